@@ -1,0 +1,101 @@
+"""The ``pig-transit`` command line.
+
+``pig-transit steady``: steady speed against bypass diameter, stall diameter,
+design chart and force-balance chart.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .forcemap import MapFormatError, MapRangeError
+from .mapio import BUNDLED_MAPS, load_map
+from .steady import stall_diameter, steady_speed
+
+__all__ = ["main"]
+
+TABLE_D = np.round(0.05 + 0.05 * np.arange(13), 10)
+"""Bypass diameters of the printed table, 0.05 to 0.65 m [m]."""
+
+
+def _steady(args) -> int:
+    maps = {}
+    for name in BUNDLED_MAPS:
+        maps[name] = load_map(name)
+    main_map = load_map(args.map, density=args.density) if args.map else \
+        load_map(args.medium, density=args.density)
+    label = args.map or args.medium
+    u = args.flow_velocity
+    d_stall = stall_diameter(main_map, u)
+    print(f"Steady speed of a bypass PIG, {label}, density {main_map.density} kg/m3, "
+          f"U = {u} m/s")
+    print(f"{'bypass_diameter [m]':>20} {'speed [m/s]':>12} {'friction [N]':>14}  state")
+    for d in TABLE_D:
+        if not main_map.d_range[0] <= d <= main_map.d_range[1]:
+            continue
+        r = steady_speed(main_map, d, u)
+        state = "stalled" if r.stalled else "moving"
+        print(f"{d:20.2f} {r.speed:12.4f} {r.friction_force:14.4g}  {state}")
+    if d_stall is None:
+        print("stall diameter: none inside the map")
+    else:
+        print(f"stall diameter: {d_stall:.4f} m (the PIG does not move for larger d)")
+    if args.no_plots:
+        return 0
+    from . import plotting
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    curves = {}
+    grid = np.linspace(0.05, 0.65, 61)
+    if args.map:
+        maps = {label: main_map}
+    for name, m in maps.items():
+        v = np.array([steady_speed(m, d, u).speed for d in grid])
+        curves[name] = (grid, v, stall_diameter(m, u))
+    p1 = plotting.design_chart(curves, u, out / "design_chart.png")
+    speeds = np.linspace(0.0, u, 141)
+    forces, steady = {}, {}
+    for d in (0.2, 0.3, 0.4, 0.5):
+        F, f, _, _ = main_map.forces(d, u - speeds)
+        forces[d] = (F, f)
+        r = steady_speed(main_map, d, u)
+        steady[d] = (r.speed, r.friction_force)
+    p2 = plotting.force_balance_chart(speeds, forces, steady, label, out / "force_balance.png")
+    print(f"wrote {p1}\nwrote {p2}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``pig-transit``."""
+    ap = argparse.ArgumentParser(prog="pig-transit", description="Bypass PIG transit simulator")
+    sub = ap.add_subparsers(dest="command", required=True)
+    st = sub.add_parser("steady", help="steady speed against bypass diameter, with charts")
+    st.add_argument("--medium", choices=BUNDLED_MAPS, default="water",
+                    help="bundled force map (default water)")
+    st.add_argument("--map", help="path of a force-map CSV file instead of --medium")
+    st.add_argument("--density", type=float, help="fluid density [kg/m3] (default: the map's)")
+    st.add_argument("--flow-velocity", type=float, default=2.8,
+                    help="bulk fluid velocity U [m/s] (default 2.8)")
+    st.add_argument("--out", default="results/steady", help="directory for the PNG charts")
+    st.add_argument("--no-plots", action="store_true", help="print the table only")
+    st.set_defaults(func=_steady)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit status (2 for bad input, with a message on stderr)."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ValueError, MapFormatError, MapRangeError) as exc:
+        print(f"pig-transit {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

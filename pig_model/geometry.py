@@ -1,0 +1,126 @@
+"""Pipe and PIG geometry.
+
+All lengths in metres, areas in square metres, angles in radians.
+
+Source of the default dimensions: ``shared/reference/bypass-pig-paper.md``,
+table "Geometry (one 40-inch-class line)".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = ["PigGeometry", "REFERENCE_GEOMETRY"]
+
+
+def _positive(name: str, value: float) -> float:
+    value = float(value)
+    if not math.isfinite(value) or value <= 0.0:
+        raise ValueError(f"{name} = {value!r}: must be a finite number > 0 [m]")
+    return value
+
+
+@dataclass(frozen=True)
+class PigGeometry:
+    """Geometry of a bypass PIG in a circular pipe.
+
+    Parameters
+    ----------
+    pipe_diameter : float
+        Pipe inner diameter ``D`` [m].
+    sealing_disk_diameter : float
+        Undeformed sealing-disk diameter ``2 R`` [m]; larger than ``D``
+        (oversize against the wall).
+    separation_disk_diameter : float
+        Separation-disk diameter ``2 r1`` [m]; the sealing disk is clamped
+        inside this radius and deforms outside it.
+    bypass_length : float
+        Length of the bypass hole through the PIG body [m].
+
+    Raises
+    ------
+    ValueError
+        If a dimension is not finite and positive, or the disks do not fit
+        the order ``2 r1 < D < 2 R``.
+    """
+
+    pipe_diameter: float = 0.9868
+    sealing_disk_diameter: float = 1.025
+    separation_disk_diameter: float = 0.7
+    bypass_length: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name in (
+            "pipe_diameter",
+            "sealing_disk_diameter",
+            "separation_disk_diameter",
+            "bypass_length",
+        ):
+            _positive(name, getattr(self, name))
+        if not self.separation_disk_diameter < self.pipe_diameter < self.sealing_disk_diameter:
+            raise ValueError(
+                "geometry: need separation_disk_diameter < pipe_diameter < "
+                f"sealing_disk_diameter [m], got {self.separation_disk_diameter!r}, "
+                f"{self.pipe_diameter!r}, {self.sealing_disk_diameter!r}"
+            )
+
+    @property
+    def pipe_area(self) -> float:
+        """Pipe bore area ``A = pi D^2 / 4`` [m2]."""
+        return math.pi * self.pipe_diameter**2 / 4.0
+
+    def bypass_area(self, d: float) -> float:
+        """Bypass-hole area ``A_b = pi d^2 / 4`` [m2] for hole diameter ``d`` [m]."""
+        return math.pi * d * d / 4.0
+
+    def face_area(self, d: float) -> float:
+        """PIG face area the pressure difference acts on, ``A - A_b`` [m2].
+
+        Parameters
+        ----------
+        d : float
+            Bypass-hole diameter [m], ``0 < d < D``.
+        """
+        self.check_bypass_diameter(d)
+        return self.pipe_area - self.bypass_area(d)
+
+    def check_bypass_diameter(self, d: float) -> float:
+        """Return ``d`` [m] or raise ``ValueError`` unless ``0 < d < D``."""
+        d = float(d)
+        if not (math.isfinite(d) and 0.0 < d < self.pipe_diameter):
+            raise ValueError(
+                f"bypass_diameter = {d!r} m: must be > 0 and below the pipe "
+                f"diameter {self.pipe_diameter} m"
+            )
+        return d
+
+    @property
+    def seal_area(self) -> float:
+        """Deforming sealing-disk area between ``r1`` and ``R`` [m2].
+
+        ``S = pi (R^2 - r1^2)`` (digest, Friction: "the disk area S between the
+        separation-disk radius r1 and the sealing-disk radius R").
+        """
+        big_r = self.sealing_disk_diameter / 2.0
+        r1 = self.separation_disk_diameter / 2.0
+        return math.pi * (big_r**2 - r1**2)
+
+    @property
+    def seal_angle(self) -> float:
+        """Angle ``theta`` between the pressure direction and the pipe axis [rad].
+
+        The free annulus of the sealing disk, of radial length ``R - r1``, is
+        bent into a cone whose tip rests on the wall at radius ``r``, so
+        ``cos(theta) = (r - r1) / (R - r1)``; the pressure acts normal to the
+        cone, at ``theta`` to the axis (digest, Friction: theta "follows from
+        R, r1 and the pipe radius r").
+        """
+        big_r = self.sealing_disk_diameter / 2.0
+        r1 = self.separation_disk_diameter / 2.0
+        r = self.pipe_diameter / 2.0
+        return math.acos((r - r1) / (big_r - r1))
+
+
+REFERENCE_GEOMETRY = PigGeometry()
+"""The study's 40-inch-class line and PIG (digest, table "Geometry")."""

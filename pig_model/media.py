@@ -1,0 +1,57 @@
+"""Liquid media: density and dynamic viscosity.
+
+Values from ``shared/reference/bypass-pig-paper.md``, section "Flow
+conditions": water at 20 C, 998.2 kg/m3 and 1.002e-3 Pa s; heated Daqing
+crude oil, 850 kg/m3 and 0.02 Pa s ("use ... as documented, adjustable").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = ["Medium", "WATER", "CRUDE_OIL", "MEDIA", "get_medium"]
+
+
+@dataclass(frozen=True)
+class Medium:
+    """An incompressible liquid.
+
+    Parameters
+    ----------
+    name : str
+        Identifier, e.g. ``"water"``.
+    density : float
+        Density [kg/m3], > 0.
+    viscosity : float
+        Dynamic viscosity [Pa s], > 0.
+    """
+
+    name: str
+    density: float
+    viscosity: float
+
+    def __post_init__(self) -> None:
+        for field, unit in (("density", "kg/m3"), ("viscosity", "Pa s")):
+            value = getattr(self, field)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"medium {self.name!r}: {field} = {value!r} {unit}: must be > 0")
+
+
+WATER = Medium("water", density=998.2, viscosity=1.002e-3)
+CRUDE_OIL = Medium("crude_oil", density=850.0, viscosity=0.02)
+MEDIA = {m.name: m for m in (WATER, CRUDE_OIL)}
+
+
+def get_medium(name: str) -> Medium:
+    """Return the bundled medium called ``name`` (``water`` or ``crude_oil``).
+
+    Raises
+    ------
+    KeyError
+        With the known names, if ``name`` is not one of them.
+    """
+    try:
+        return MEDIA[name]
+    except KeyError:
+        raise KeyError(f"medium {name!r} unknown; known media: {', '.join(sorted(MEDIA))}") from None

@@ -1,0 +1,217 @@
+"""Force-map loading, validation, range handling and interpolation properties."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pig_model import MapFormatError, MapRangeError, load_map, read_map, write_map
+from pig_model.calibrate import build_map, fit_laws
+from pig_model.mapio import bundled_map_path
+from pig_model.media import WATER
+
+HEADER = "bypass_diameter [m],slip_velocity [m/s],driving_force [N],seal_pressure_force [N]"
+META = "# medium: test\n# reference_density [kg/m3]: 1000\n# pipe_diameter [m]: 1.0\n"
+
+
+def _rows(d_axis=(0.1, 0.2), w_axis=(-1.0, 0.0, 1.0)):
+    out = []
+    for d in d_axis:
+        for w in w_axis:
+            F = math.copysign(1e4 * w * w / d**4, w) if w else 0.0
+            N1 = 1e3 * w * w / d**2
+            out.append(f"{d},{w},{F},{N1}")
+    return out
+
+
+def _write(tmp_path, rows, header=HEADER, meta=META):
+    p = tmp_path / "map.csv"
+    p.write_text(meta + header + "\n" + "\n".join(rows) + "\n", encoding="utf-8")
+    return p
+
+
+def test_small_valid_map_loads(tmp_path):
+    fmap = read_map(_write(tmp_path, _rows()))
+    assert fmap.d_range == (0.1, 0.2) and fmap.w_range == (-1.0, 1.0)
+    F, _, _, clamped = fmap.evaluate(0.1, 1.0)
+    assert F == pytest.approx(1e8) and not clamped
+
+
+def test_unsorted_axis(tmp_path):
+    rows = _rows()
+    rows[0], rows[1] = rows[1], rows[0]
+    with pytest.raises(MapFormatError, match=r"line 6: rows not sorted ascending"):
+        read_map(_write(tmp_path, rows))
+
+
+def test_unsorted_diameter_axis(tmp_path):
+    rows = _rows(d_axis=(0.2, 0.1))
+    with pytest.raises(MapFormatError, match=r"not sorted ascending by bypass_diameter"):
+        read_map(_write(tmp_path, rows))
+
+
+def test_duplicate_node(tmp_path):
+    rows = _rows()
+    rows.insert(1, rows[0])
+    with pytest.raises(MapFormatError, match=r"duplicate node bypass_diameter=0.1 m, slip_velocity=-1.0"):
+        read_map(_write(tmp_path, rows))
+
+
+def test_nan_value(tmp_path):
+    rows = _rows()
+    rows[2] = "0.1,1.0,nan,1.0"
+    with pytest.raises(MapFormatError, match=r"line 7: driving_force \[N\] = 'nan'; NaN and inf"):
+        read_map(_write(tmp_path, rows))
+
+
+def test_missing_column(tmp_path):
+    rows = [r.rsplit(",", 1)[0] for r in _rows()]
+    header = HEADER.rsplit(",", 1)[0]
+    with pytest.raises(MapFormatError, match=r"missing column 'seal_pressure_force \[N\]'"):
+        read_map(_write(tmp_path, rows, header=header))
+
+
+def test_wrong_unit(tmp_path):
+    header = HEADER.replace("driving_force [N]", "driving_force [kN]")
+    with pytest.raises(MapFormatError, match=r"column 'driving_force \[kN\]' has unit 'kN'; expected "
+                                             r"'driving_force \[N\]'"):
+        read_map(_write(tmp_path, _rows(), header=header))
+
+
+def test_wrong_metadata_unit(tmp_path):
+    meta = META.replace("[kg/m3]", "[g/cm3]")
+    with pytest.raises(MapFormatError, match=r"metadata reference_density has unit 'g/cm3'"):
+        read_map(_write(tmp_path, _rows(), meta=meta))
+
+
+def test_missing_metadata(tmp_path):
+    meta = META.replace("# pipe_diameter [m]: 1.0\n", "")
+    with pytest.raises(MapFormatError, match=r"missing metadata line '# pipe_diameter \[m\]"):
+        read_map(_write(tmp_path, _rows(), meta=meta))
+
+
+def test_drive_with_wrong_sign(tmp_path):
+    rows = _rows()
+    rows[0] = "0.1,-1.0,5.0,1.0"
+    with pytest.raises(MapFormatError, match=r"driving_force \[N\] = 5.0 at d=0.1 m, w=-1.0 m/s has a "
+                                             r"non-physical sign"):
+        read_map(_write(tmp_path, rows))
+
+
+def test_negative_seal_force(tmp_path):
+    rows = _rows()
+    rows[2] = "0.1,1.0,1e8,-3.0"
+    with pytest.raises(MapFormatError, match=r"seal_pressure_force \[N\] = -3.0 .* non-physical"):
+        read_map(_write(tmp_path, rows))
+
+
+def test_nonzero_drive_at_zero_slip(tmp_path):
+    rows = _rows()
+    rows[1] = "0.1,0.0,7.0,0.0"
+    with pytest.raises(MapFormatError, match=r"driving_force \[N\] = 7.0 at d=0.1 m, w=0.0 m/s"):
+        read_map(_write(tmp_path, rows))
+
+
+def test_not_rectilinear(tmp_path):
+    rows = _rows()
+    rows[5] = "0.2,2.0,1e8,1.0"
+    with pytest.raises(MapFormatError, match=r"not a rectilinear grid"):
+        read_map(_write(tmp_path, rows))
+
+
+def test_diameter_beyond_pipe(tmp_path):
+    with pytest.raises(MapFormatError, match=r"must lie in \(0, pipe_diameter = 1.0\)"):
+        read_map(_write(tmp_path, _rows(d_axis=(0.5, 1.2))))
+
+
+def test_axis_spanning_zero_without_zero_node(tmp_path):
+    with pytest.raises(MapFormatError, match=r"spans both signs but has no node at 0"):
+        read_map(_write(tmp_path, _rows(w_axis=(-1.0, 1.0))))
+
+
+def test_inconsistent_friction_column(tmp_path):
+    rows = [r + ",1.0" for r in _rows()]
+    with pytest.raises(MapFormatError, match=r"friction_force \[N\] = 1.0 differs from friction_coefficient"):
+        read_map(_write(tmp_path, rows, header=HEADER + ",friction_force [N]"))
+
+
+def test_unknown_name_or_missing_file():
+    with pytest.raises(MapFormatError, match=r"force_map 'honey': not a bundled map \(water, crude_oil\)"):
+        load_map("honey")
+
+
+def test_unreadable_file(tmp_path):
+    p = tmp_path / "bin.csv"
+    p.write_bytes(b"\xff\xfe\x00garbage")
+    with pytest.raises(MapFormatError, match=r"cannot be read"):
+        read_map(p)
+
+
+def test_bad_conditions(water):
+    with pytest.raises(ValueError, match=r"fluid_density = -1.0 kg/m3: must be finite and > 0"):
+        water.copy(density=-1.0)
+    with pytest.raises(ValueError, match=r"seal_contact_force = nan N"):
+        water.copy(seal_contact_force=float("nan"))
+
+
+def test_round_trip_bundled(tmp_path, water):
+    p = write_map(water, tmp_path / "copy.csv")
+    again = read_map(p)
+    assert p.read_text() .split("\n", 1)[0].startswith("# pig-transit force map")
+    np.testing.assert_array_equal(again.driving_force_table, water.driving_force_table)
+    assert bundled_map_path("water").is_file()
+
+
+def test_non_uniform_user_grid(tmp_path):
+    """A user table on an uneven grid loads and interpolates the law it came from."""
+    laws = fit_laws()
+    d = np.array([0.05, 0.06, 0.08, 0.11, 0.15, 0.2, 0.26, 0.33, 0.41, 0.5, 0.6])
+    w = np.array([-4.0, -2.5, -1.0, -0.3, 0.0, 0.2, 0.7, 1.5, 3.0, 4.5])
+    p = write_map(build_map(laws, WATER, d, w), tmp_path / "uneven.csv")
+    fmap = read_map(p)
+    rng = np.random.default_rng(2)
+    dq = rng.uniform(0.05, 0.6, 500)
+    wq = rng.uniform(-4.0, 4.5, 500)
+    F, _, _, _ = fmap.forces(dq, wq)
+    drive = laws.drive(WATER.density)
+    np.testing.assert_allclose(F, drive.driving_force(dq, wq), rtol=0.03)
+
+
+def test_outside_raises_or_clamps_with_flag(water):
+    with pytest.raises(MapRangeError, match=r"bypass_diameter=0.7 m.*outside the 'water' map"):
+        water.forces(0.7, 1.0)
+    F, _, _, clamped = water.forces([0.3, 0.3], [6.0, 1.0], out_of_range="clamp")
+    assert clamped.tolist() == [True, False]
+    assert F[0] == pytest.approx(water.evaluate(0.3, 5.0)[0])
+    assert water.evaluate(0.01, 1.0)[3] is True
+    assert water.evaluate(0.3, -9.0)[3] is True
+
+
+# -- hypothesis: node reproduction and boundedness -------------------------
+_fixed = load_map("water")
+_nd, _nw = len(_fixed.d), len(_fixed.w)
+
+
+@given(st.integers(0, _nd - 1), st.integers(0, _nw - 1))
+def test_reproduces_nodes(i, j):
+    F, f, _, _ = _fixed.evaluate(_fixed.d[i], _fixed.w[j])
+    N1 = _fixed.seal_force_table[i, j]
+    assert F == pytest.approx(_fixed.driving_force_table[i, j], rel=1e-12, abs=0)
+    assert f == pytest.approx(_fixed.friction_coefficient * (N1 + _fixed.seal_contact_force), rel=1e-12)
+
+
+@settings(max_examples=300)
+@given(st.integers(0, _nd - 2), st.integers(0, _nw - 2), st.floats(0, 1), st.floats(0, 1))
+def test_stays_between_neighbouring_nodes(i, j, a, b):
+    d = _fixed.d[i] + a * (_fixed.d[i + 1] - _fixed.d[i])
+    w = _fixed.w[j] + b * (_fixed.w[j + 1] - _fixed.w[j])
+    F, f, _, _ = _fixed.evaluate(d, w)
+    corners_F = _fixed.driving_force_table[i:i + 2, j:j + 2]
+    corners_N = _fixed.seal_force_table[i:i + 2, j:j + 2]
+    corners_f = _fixed.friction_coefficient * (corners_N + _fixed.seal_contact_force)
+    tol = 1e-12
+    assert corners_F.min() * (1 + math.copysign(tol, -corners_F.min())) <= F
+    assert F <= corners_F.max() * (1 + math.copysign(tol, corners_F.max()))
+    assert corners_f.min() * (1 - tol) <= f <= corners_f.max() * (1 + tol)
