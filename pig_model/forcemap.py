@@ -226,10 +226,7 @@ class ForceMap:
 
     # -- scalar hot path -----------------------------------------------
     def evaluate(self, d: float, w: float):
-        """Forces at one point, clamped to the map edge: the ODE's hot path.
-
-        Pure Python, no numpy; remembers the last cell, so successive calls
-        at nearby points skip the search.
+        """Forces at one point, clamped to the map edge.
 
         Parameters
         ----------
@@ -249,6 +246,26 @@ class ForceMap:
         clamped : bool
             True if ``d`` or ``w`` lay outside the map and were clamped.
         """
+        F, f, dp, _, _, clamped = self.evaluate_slopes(d, w)
+        return F, f, dp, clamped
+
+    def evaluate_slopes(self, d: float, w: float):
+        """Forces and their slopes in ``w`` at one point: the ODE's hot path.
+
+        Pure Python, no numpy; remembers the last cell, so successive calls
+        at nearby points skip the search. Clamps to the map edge like
+        :meth:`evaluate`; the slopes are zero in a clamped direction ``w``.
+
+        Returns
+        -------
+        F_drive, friction, dp : float
+            As :meth:`evaluate`, [N], [N], [Pa].
+        dF_dw, df_dw : float
+            ``dF_drive/dw`` and ``df/dw`` [N s/m], from the local power law
+            ``d ln|Q| / d ln|w|``.
+        clamped : bool
+            True if ``d`` or ``w`` was clamped.
+        """
         D = self._D
         W = self._W
         clamped = False
@@ -258,29 +275,29 @@ class ForceMap:
         elif d > D[-1]:
             d = D[-1]
             clamped = True
+        wclamp = False
         if w < W[0]:
             w = W[0]
-            clamped = True
+            wclamp = True
         elif w > W[-1]:
             w = W[-1]
-            clamped = True
+            wclamp = True
         i = self._i
         if not (D[i] <= d <= D[i + 1]):
             i = bisect_right(D, d) - 1
             if i > len(D) - 2:
                 i = len(D) - 2
             self._i = i
-        ld = math.log(d)
-        face = self._area - 0.785398163397448310 * d * d
+        mu = self.friction_coefficient
         if w == 0.0:
-            return 0.0, self.friction_coefficient * self.seal_contact_force, 0.0, clamped
+            return 0.0, mu * self.seal_contact_force, 0.0, 0.0, 0.0, clamped or wclamp
         j = self._j
         if not (W[j] <= w <= W[j + 1]):
             j = bisect_right(W, w) - 1
             if j > len(W) - 2:
                 j = len(W) - 2
             self._j = j
-        t = (ld - self._LD[i]) * self._INV[i]
+        t = (math.log(d) - self._LD[i]) * self._INV[i]
         lw = math.log(w if w > 0.0 else -w)
         k0 = i * self._nw1 + j
         k1 = k0 + self._nw1
@@ -292,7 +309,13 @@ class ForceMap:
         sN = self._sN
         n0 = aN[k0] + sN[k0] * lw
         N1 = self._kN * math.exp(n0 + t * (aN[k1] + sN[k1] * lw - n0))
-        return F, self.friction_coefficient * (N1 + self.seal_contact_force), F / face, clamped
+        if wclamp:
+            dF = dN = 0.0
+        else:
+            dF = F * (sF[k0] + t * (sF[k1] - sF[k0])) / w
+            dN = mu * N1 * (sN[k0] + t * (sN[k1] - sN[k0])) / w
+        face = self._area - 0.785398163397448310 * d * d
+        return F, mu * (N1 + self.seal_contact_force), F / face, dF, dN, clamped or wclamp
 
     # -- vectorised analysis path ----------------------------------------
     def forces(self, d, w, out_of_range: str = "raise"):

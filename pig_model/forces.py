@@ -40,7 +40,7 @@ import numpy as np
 from .geometry import REFERENCE_GEOMETRY, PigGeometry
 
 __all__ = ["DriveLaw", "FrictionLaw", "VELOCITY_SCALE", "PRESSURE_SCALE", "FRICTION_COEFFICIENT",
-           "SEAL_CONTACT_FORCE"]
+           "SEAL_CONTACT_FORCE", "GRAVITY"]
 
 VELOCITY_SCALE = 1.0
 """``w_0`` [m/s], the velocity that makes the power law dimensionally clean."""
@@ -48,6 +48,8 @@ PRESSURE_SCALE = 1.0e5
 """``p_0`` [Pa], the pressure that makes the seal-force power law clean."""
 FRICTION_COEFFICIENT = 0.5
 """Seal/wall Coulomb coefficient ``mu`` [1] (digest, "Friction": mu = 0.5)."""
+GRAVITY = 9.80665
+"""Standard gravity [m/s2], for the weight term ``m g sin(alpha)``."""
 SEAL_CONTACT_FORCE = 4.8e4
 """Contact force ``N2`` [N] of the two oversized disks (digest, "Friction":
 about 2.4e4 N per disk, 4.8e4 N for two, from nonlinear FE results)."""

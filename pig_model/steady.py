@@ -20,12 +20,9 @@ from dataclasses import dataclass
 from scipy.optimize import brentq
 
 from .forcemap import ForceMap, MapRangeError
+from .forces import GRAVITY
 
 __all__ = ["SteadyResult", "steady_speed", "stall_diameter", "bypass_for_speed", "GRAVITY"]
-
-GRAVITY = 9.80665
-"""Standard gravity [m/s2]."""
-
 
 @dataclass(frozen=True)
 class SteadyResult:

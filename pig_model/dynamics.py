@@ -1,0 +1,303 @@
+"""Time-domain PIG dynamics with Coulomb stick-slip.
+
+Equation of motion (digest ``bypass-pig-paper.md``, "Physics context":
+Nieckele, Braga and Azevedo 2000; Nguyen et al. 2001)::
+
+    m dv/dt = F_drive(d, U - v) - sign(v) f(d, U - v) - m g sin(alpha),
+    dx/dt   = v,
+
+with ``F_drive`` and the kinetic friction ``f = mu_k (N1 + N2)`` from a
+:class:`~pig_model.forcemap.ForceMap`. At rest the seal holds the PIG while
+the net applied force ``P = F_drive(d, U) - m g sin(alpha)`` stays within the
+static friction ``f_s = mu_s (N1 + N2)``; when ``|P| > f_s`` it breaks out in
+the direction of ``P`` (forwards or backwards) with kinetic friction. A moving
+PIG that decelerates to ``v = 0`` stops there (the crossing is located to
+1e-9 m/s) and the stick test is made again, so it never chatters around
+``v = 0``. Friction always opposes the velocity.
+
+Inputs are held constant over a call of :meth:`PigDynamics.advance` (zero-
+order hold, as a co-simulation master gives them). Inside, the stiff
+velocity equation (time constant ~10 ms against the master's 0.01-10 s
+steps) is integrated by the adaptive L-stable Rosenbrock pair of
+:mod:`pig_model.solver`, and the position by the trapezoidal rule, so the
+result does not depend on the communication step. At ``x = pipe_length``
+(the receiver) the PIG stops and ``arrived`` becomes true; later calls
+change nothing.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .forcemap import ForceMap
+from .forces import GRAVITY
+from .solver import next_step_size, ros23_step
+
+__all__ = ["PigParameters", "PigDynamics", "STATIC_FRICTION_COEFFICIENT", "check_inputs"]
+
+STATIC_FRICTION_COEFFICIENT = 0.6
+"""Default break-out (static) coefficient ``mu_s`` [1]: 20 % above the kinetic
+0.5 of the digest. This is our assumption, not a published value: the digest
+gives only the kinetic coefficient; set it from break-out pressure tests."""
+
+
+def _finite(name: str, value: float, unit: str, low=None, high=None, low_open=False) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r}: not a number") from None
+    bad = not math.isfinite(v)
+    if not bad and low is not None:
+        bad = v <= low if low_open else v < low
+    if not bad and high is not None:
+        bad = v > high
+    if bad:
+        rng = []
+        if low is not None:
+            rng.append(f"{'>' if low_open else '>='} {low}")
+        if high is not None:
+            rng.append(f"<= {high}")
+        allowed = " and ".join(rng) if rng else "finite"
+        raise ValueError(f"{name} = {v!r} {unit}: must be finite and {allowed}".replace("  ", " "))
+    return v
+
+
+@dataclass(frozen=True)
+class PigParameters:
+    """PIG and line parameters; validated on construction.
+
+    Parameters
+    ----------
+    mass : float
+        PIG mass [kg], > 0.
+    friction_coefficient : float
+        Kinetic seal/wall coefficient ``mu_k`` [1], > 0 (digest: 0.5).
+    static_friction_coefficient : float
+        Break-out coefficient ``mu_s`` [1], ``>= mu_k``.
+    seal_contact_force : float
+        Seal wall contact force ``N2`` [N], >= 0 (digest: 4.8e4 N).
+    pipe_length : float
+        Receiver position [m], > 0.
+    initial_position : float
+        Launch position [m], ``0 <= x0 < pipe_length``.
+    initial_speed : float
+        Launch speed [m/s], finite.
+
+    Raises
+    ------
+    ValueError
+        Naming the parameter, its value and the allowed range.
+    """
+
+    mass: float = 1500.0
+    friction_coefficient: float = 0.5
+    static_friction_coefficient: float = STATIC_FRICTION_COEFFICIENT
+    seal_contact_force: float = 4.8e4
+    pipe_length: float = 1.0e5
+    initial_position: float = 0.0
+    initial_speed: float = 0.0
+
+    def __post_init__(self) -> None:
+        _finite("pig_mass", self.mass, "kg", low=0.0, low_open=True)
+        _finite("friction_coefficient", self.friction_coefficient, "", low=0.0, low_open=True)
+        _finite("static_friction_coefficient", self.static_friction_coefficient, "",
+                low=self.friction_coefficient)
+        _finite("seal_contact_force", self.seal_contact_force, "N", low=0.0)
+        _finite("pipe_length", self.pipe_length, "m", low=0.0, low_open=True)
+        _finite("initial_position", self.initial_position, "m", low=0.0)
+        if self.initial_position >= self.pipe_length:
+            raise ValueError(f"initial_position = {self.initial_position!r} m: must be below "
+                             f"pipe_length = {self.pipe_length!r} m")
+        _finite("initial_speed", self.initial_speed, "m/s")
+
+
+def check_inputs(fluid_velocity: float, bypass_diameter: float, inclination: float,
+                 pipe_diameter: float) -> None:
+    """Raise ``ValueError`` naming the input unless all inputs are usable.
+
+    ``fluid_velocity`` [m/s] finite; ``bypass_diameter`` [m] in
+    ``(0, pipe_diameter)``; ``inclination`` [rad] in ``[-pi/2, pi/2]``.
+    """
+    _finite("fluid_velocity", fluid_velocity, "m/s")
+    d = _finite("bypass_diameter", bypass_diameter, "m", low=0.0, low_open=True)
+    if d >= pipe_diameter:
+        raise ValueError(f"bypass_diameter = {d!r} m: must be below the pipe diameter {pipe_diameter!r} m")
+    _finite("inclination", inclination, "rad", low=-math.pi / 2, high=math.pi / 2)
+
+
+class PigDynamics:
+    """State of one PIG and its time stepping.
+
+    Parameters
+    ----------
+    fmap : ForceMap
+        Force map at the fluid density; ``mu_k`` and ``N2`` are taken from
+        ``params`` (the map is copied, the caller's is left alone).
+    params : PigParameters
+        Parameters.
+    rtol, atol : float
+        Relative and absolute [m/s] tolerance on the speed per sub-step.
+
+    Attributes
+    ----------
+    position [m], speed [m/s], acceleration [m/s2], driving_force [N],
+    friction_force [N] (magnitude; at rest the static reaction), pressure_drop
+    [Pa], stuck, arrived, arrival_time [s] (NaN until arrival), clamped (the
+    map was left during the last call).
+    """
+
+    STATE = ("position", "speed", "acceleration", "driving_force", "friction_force", "pressure_drop",
+             "stuck", "arrived", "arrival_time", "clamped", "substep")
+
+    def __init__(self, fmap: ForceMap, params: PigParameters, rtol: float = 1e-8, atol: float = 1e-8):
+        self.params = params
+        self.map = fmap.copy(friction_coefficient=params.friction_coefficient,
+                             seal_contact_force=params.seal_contact_force)
+        self.rtol = rtol
+        self.atol = atol
+        self._m = params.mass
+        self._static_ratio = params.static_friction_coefficient / params.friction_coefficient
+        self.position = params.initial_position
+        self.speed = params.initial_speed
+        self.acceleration = 0.0
+        self.driving_force = 0.0
+        self.friction_force = 0.0
+        self.pressure_drop = 0.0
+        self.stuck = False
+        self.arrived = False
+        self.arrival_time = math.nan
+        self.clamped = False
+        self.substep = 1e-3
+
+    # -- state --------------------------------------------------------------
+    def get_state(self) -> dict:
+        """All the state that evolves, as a dict of plain floats and bools."""
+        return {k: getattr(self, k) for k in self.STATE}
+
+    def set_state(self, state: dict) -> None:
+        """Restore a state from :meth:`get_state`."""
+        for k in self.STATE:
+            setattr(self, k, state[k])
+
+    # -- physics --------------------------------------------------------------
+    def _rhs(self, d, u, weight, direction):
+        """``fun(v) -> (dv/dt, d(dv/dt)/dv)`` for motion in ``direction`` (+1 or -1)."""
+        ev = self.map.evaluate_slopes
+        inv_m = 1.0 / self._m
+
+        def fun(v):
+            F, f, _, dF, df, clamped = ev(d, u - v)
+            if clamped:
+                self.clamped = True
+            return (F - direction * f - weight) * inv_m, (direction * df - dF) * inv_m
+
+        return fun
+
+    def update_outputs(self, fluid_velocity: float, bypass_diameter: float, inclination: float) -> None:
+        """Forces, acceleration and the stick state at the current state and inputs."""
+        u, d = fluid_velocity, bypass_diameter
+        weight = self._m * GRAVITY * math.sin(inclination)
+        v = self.speed
+        F, f, dp, clamped = self.map.evaluate(d, u - v)
+        self.clamped = self.clamped or clamped
+        self.driving_force = F
+        self.pressure_drop = dp
+        if self.arrived:
+            self.acceleration = 0.0
+            self.friction_force = 0.0
+            self.stuck = False
+        elif v == 0.0:
+            P = F - weight
+            if abs(P) <= self._static_ratio * f:
+                self.stuck = True
+                self.acceleration = 0.0
+                self.friction_force = abs(P)
+            else:
+                self.stuck = False
+                self.friction_force = f
+                self.acceleration = (P - math.copysign(f, P)) / self._m
+        else:
+            self.stuck = False
+            self.friction_force = f
+            self.acceleration = (F - math.copysign(f, v) - weight) / self._m
+
+    def advance(self, time: float, step: float, fluid_velocity: float, bypass_diameter: float,
+                inclination: float) -> None:
+        """Integrate from ``time`` [s] over ``step`` [s] with the inputs held constant.
+
+        Parameters
+        ----------
+        time : float
+            Time at the start of the step [s].
+        step : float
+            Communication step [s], > 0.
+        fluid_velocity : float
+            ``U`` [m/s].
+        bypass_diameter : float
+            ``d`` [m].
+        inclination : float
+            ``alpha`` [rad], positive uphill.
+        """
+        self.clamped = False
+        if self.arrived:
+            self.update_outputs(fluid_velocity, bypass_diameter, inclination)
+            return
+        u, d = fluid_velocity, bypass_diameter
+        weight = self._m * GRAVITY * math.sin(inclination)
+        L = self.params.pipe_length
+        x, v = self.position, self.speed
+        left = step
+        h = self.substep
+        fun = None
+        direction = 0.0
+        vtol = 1e-9  # |v| [m/s] taken as zero when a decelerating PIG stops
+        while left > 0.0:
+            if v == 0.0:
+                F, f, _, clamped = self.map.evaluate(d, u)
+                self.clamped = self.clamped or clamped
+                P = F - weight
+                if abs(P) <= self._static_ratio * f:
+                    break  # held by static friction for the rest of the step
+                direction = 1.0 if P > 0.0 else -1.0
+                fun = self._rhs(d, u, weight, direction)
+                a0, jac = fun(0.0)
+            elif fun is None or direction * v < 0.0:
+                direction = 1.0 if v > 0.0 else -1.0
+                fun = self._rhs(d, u, weight, direction)
+                a0, jac = fun(v)
+            hs = min(h, left)
+            v_new, a_new, jac_new, err = ros23_step(fun, v, a0, jac, hs)
+            tol = self.atol + self.rtol * max(abs(v), abs(v_new))
+            if abs(err) > tol:
+                h = next_step_size(hs, err, tol)
+                continue
+            if v == 0.0:
+                if direction * v_new <= 0.0:  # break-out step too long to stay monotone
+                    h = 0.5 * hs
+                    if h < 1e-12:
+                        break
+                    continue
+            elif direction * v_new < -vtol:  # crossed v = 0: shorten to the secant estimate
+                h = hs * v / (v - v_new)
+                continue
+            elif direction * v_new <= vtol and direction * a_new < 0.0:  # stops here
+                x += 0.5 * hs * (v + v_new)
+                left -= hs
+                v = 0.0
+                h = max(hs, 1e-6)
+                continue
+            x_new = x + 0.5 * hs * (v + v_new)
+            if x_new >= L:  # reaches the receiver inside this sub-step
+                theta = (L - x) / (x_new - x)
+                self.arrival_time = time + (step - left) + theta * hs
+                x, v = L, 0.0
+                self.arrived = True
+                break
+            x, v = x_new, v_new
+            a0, jac = a_new, jac_new
+            left -= hs
+            h = next_step_size(hs, err, tol)
+        self.position, self.speed = x, v
+        self.substep = max(min(h, 1e3), 1e-9)
+        self.update_outputs(u, d, inclination)
