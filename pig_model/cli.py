@@ -1,7 +1,8 @@
 """The ``pig-transit`` command line.
 
 ``pig-transit steady``: steady speed against bypass diameter, stall diameter,
-design chart and force-balance chart.
+design chart and force-balance chart. ``pig-transit fmu-env``: the environment
+a non-Python FMI host needs to run the FMUs.
 """
 
 from __future__ import annotations
@@ -70,6 +71,13 @@ def _steady(args) -> int:
     return 0
 
 
+def _fmu_env(args) -> int:
+    from .hostenv import fmu_host_environment, format_environment
+
+    print(format_environment(fmu_host_environment()), end="")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``pig-transit``."""
     ap = argparse.ArgumentParser(prog="pig-transit", description="Bypass PIG transit simulator")
@@ -84,6 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--out", default="results/steady", help="directory for the PNG charts")
     st.add_argument("--no-plots", action="store_true", help="print the table only")
     st.set_defaults(func=_steady)
+    fe = sub.add_parser("fmu-env", help="print the environment a non-Python FMI host needs (LD_PRELOAD, ...)")
+    fe.set_defaults(func=_fmu_env)
     return ap
 
 
@@ -92,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ValueError, MapFormatError, MapRangeError) as exc:
+    except (ValueError, MapFormatError, MapRangeError, FileNotFoundError) as exc:
         print(f"pig-transit {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

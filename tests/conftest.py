@@ -15,3 +15,20 @@ def water():
 def crude():
     """The bundled crude-oil map."""
     return load_map("crude_oil")
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(tmp_path_factory):
+    """The FMUs built once per test session by build_fmu.py."""
+    import build_fmu
+
+    out = tmp_path_factory.mktemp("fmus")
+    for name in build_fmu.FMUS:
+        build_fmu.build(name, out)
+    return out
+
+
+@pytest.fixture(scope="session")
+def pig_fmu(fmu_dir):
+    """Path of the built PigTransit.fmu."""
+    return fmu_dir / "PigTransit.fmu"

@@ -1,0 +1,108 @@
+"""Bad input never crashes the host nor yields NaN: it is logged and the step discarded."""
+
+import math
+
+import pytest
+from fmpy import simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmu_runner import Slave
+
+DISCARD, ERROR, WARNING = 2, 3, 1
+NAN, INF = float("nan"), float("inf")
+
+
+@pytest.mark.parametrize(("name", "value", "match"), [
+    ("fluid_velocity", NAN, "fluid_velocity = nan m/s"),
+    ("fluid_velocity", INF, "fluid_velocity = inf m/s"),
+    ("fluid_velocity", -INF, "fluid_velocity = -inf m/s"),
+    ("bypass_diameter", NAN, "bypass_diameter = nan m"),
+    ("bypass_diameter", 0.0, "bypass_diameter = 0.0 m: must be finite and > 0"),
+    ("bypass_diameter", -0.1, "bypass_diameter = -0.1 m"),
+    ("bypass_diameter", 0.9868, "bypass_diameter = 0.9868 m: must be below the pipe diameter 0.9868 m"),
+    ("bypass_diameter", 2.0, "bypass_diameter = 2.0 m: must be below the pipe diameter"),
+    ("inclination", NAN, "inclination = nan rad"),
+    ("inclination", 2.0, "inclination = 2.0 rad: must be finite and >= -1.57"),
+])
+def test_bad_input_discards_step_and_keeps_state(pig_fmu, name, value, match):
+    s = Slave(pig_fmu)
+    try:
+        s.run(3.0, 1.0)
+        before = s.get("position", "speed")
+        with pytest.raises(FMICallException) as exc:
+            s.step(1.0, **{name: value})
+        assert exc.value.status == DISCARD
+        assert any(st == DISCARD and match in msg for st, msg in s.messages), s.messages
+        assert s.get("position", "speed") == before
+        assert s.all_reals_finite()
+        s.time -= 1.0
+        s.step(1.0, fluid_velocity=2.8, bypass_diameter=0.3, inclination=0.0)  # recovers
+        assert s.get("position") > before[0]
+    finally:
+        s.close()
+
+
+@pytest.mark.parametrize(("start", "match"), [
+    ({"force_map": "honey"}, "force_map 'honey': not a bundled map (water, crude_oil) and no such file"),
+    ({"force_map": "/no/such/map.csv"}, "force_map '/no/such/map.csv': not a bundled map"),
+    ({"pig_mass": 0.0}, "pig_mass = 0.0 kg: must be finite and > 0"),
+    ({"pig_mass": -5.0}, "pig_mass = -5.0 kg"),
+    ({"pig_mass": NAN}, "pig_mass = nan kg"),
+    ({"friction_coefficient": 0.0}, "friction_coefficient = 0.0"),
+    ({"static_friction_coefficient": 0.3}, "static_friction_coefficient = 0.3"),
+    ({"fluid_density": -1.0}, "fluid_density = -1.0 kg/m3"),
+    ({"pipe_length": 0.0}, "pipe_length = 0.0 m"),
+    ({"bypass_diameter": 0.0}, "bypass_diameter = 0.0 m"),
+])
+def test_bad_parameter_refused_at_initialisation(pig_fmu, start, match):
+    s = Slave(pig_fmu, **start)
+    try:
+        assert any(st == ERROR and match in msg for st, msg in s.messages), s.messages
+        with pytest.raises(FMICallException) as exc:
+            s.step(1.0)
+        assert exc.value.status == DISCARD
+        assert s.all_reals_finite()
+    finally:
+        s.close()
+
+
+def test_unreadable_and_invalid_map_files(pig_fmu, tmp_path):
+    binary = tmp_path / "binary.csv"
+    binary.write_bytes(b"\xff\xfe\x00\x01")
+    invalid = tmp_path / "invalid.csv"
+    invalid.write_text("# medium: x\n# reference_density [kg/m3]: 1000\n# pipe_diameter [m]: 1\n"
+                       "bypass_diameter [m],slip_velocity [m/s],driving_force [kN],seal_pressure_force [N]\n")
+    for path, match in ((binary, "cannot be read"), (invalid, "has unit 'kN'"), (tmp_path, "no such file")):
+        s = Slave(pig_fmu, force_map=str(path))
+        try:
+            assert any(st == ERROR and match in msg for st, msg in s.messages), s.messages
+            with pytest.raises(FMICallException):
+                s.step(1.0)
+        finally:
+            s.close()
+
+
+def test_leaving_the_map_is_logged_and_flagged(pig_fmu):
+    s = Slave(pig_fmu)
+    try:
+        s.step(1.0, fluid_velocity=8.0)  # w = U - v up to 8 m/s, map ends at 5 m/s
+        assert s.get("out_of_map") is True
+        warnings = [msg for st, msg in s.messages if st == WARNING]
+        assert warnings and "left the force map" in warnings[0] and "fluid_velocity = 8.0" in warnings[0]
+        assert s.all_reals_finite()
+        s.run(30.0, 1.0, fluid_velocity=2.8)
+        assert s.get("out_of_map") is False
+    finally:
+        s.close()
+
+
+def test_simulate_fmu_host_sees_the_refusal(pig_fmu):
+    calls, messages = [], []
+    result = simulate_fmu(str(pig_fmu), stop_time=2.0, output_interval=1.0, start_values={"pig_mass": -1.0},
+                          debug_logging=True, fmi_call_logger=calls.append,
+                          logger=lambda c, inst, status, cat, msg: messages.append((status, msg.decode())))
+    steps = [c for c in calls if c.startswith("fmi2DoStep")]
+    assert steps and all(c.endswith("-> DISCARD") for c in steps)
+    assert any(st == ERROR and "pig_mass = -1.0 kg" in m for st, m in messages), messages
+    assert all(math.isfinite(v) for v in result["speed"])
+    result = simulate_fmu(str(pig_fmu), stop_time=2.0, output_interval=1.0)
+    assert all(math.isfinite(v) for v in result["speed"]) and result["position"][-1] > 0

@@ -1,0 +1,95 @@
+"""The built PigTransit.fmu: model description quality and fmpy validation."""
+
+import zipfile
+from xml.etree import ElementTree as ET
+
+from fmpy.validation import validate_fmu
+
+CONTRACT = {  # name: (causality, variability, unit) -- issue 3, interface contract
+    "fluid_velocity": ("input", "continuous", "m/s"),
+    "bypass_diameter": ("input", "continuous", "m"),
+    "inclination": ("input", "continuous", "rad"),
+    "force_map": ("parameter", "fixed", None),
+    "fluid_density": ("parameter", "fixed", "kg/m3"),
+    "pig_mass": ("parameter", "fixed", "kg"),
+    "friction_coefficient": ("parameter", "fixed", "1"),
+    "static_friction_coefficient": ("parameter", "fixed", "1"),
+    "seal_contact_force": ("parameter", "fixed", "N"),
+    "pipe_length": ("parameter", "fixed", "m"),
+    "initial_position": ("parameter", "fixed", "m"),
+    "initial_speed": ("parameter", "fixed", "m/s"),
+    "position": ("output", "continuous", "m"),
+    "speed": ("output", "continuous", "m/s"),
+    "acceleration": ("output", "continuous", "m/s2"),
+    "driving_force": ("output", "continuous", "N"),
+    "friction_force": ("output", "continuous", "N"),
+    "pressure_drop": ("output", "continuous", "Pa"),
+    "stuck": ("output", "discrete", None),
+    "arrived": ("output", "discrete", None),
+}
+STARTS = {"fluid_velocity": 2.8, "bypass_diameter": 0.3, "inclination": 0.0, "pig_mass": 1500.0,
+          "friction_coefficient": 0.5, "seal_contact_force": 4.8e4, "pipe_length": 1e5,
+          "initial_position": 0.0, "initial_speed": 0.0}
+
+
+def _root(pig_fmu):
+    with zipfile.ZipFile(pig_fmu) as z:
+        return ET.fromstring(z.read("modelDescription.xml"))
+
+
+def test_fmpy_validate_reports_no_problems(pig_fmu):
+    assert validate_fmu(str(pig_fmu)) == []
+
+
+def test_contract_names_causality_units(pig_fmu):
+    root = _root(pig_fmu)
+    sv = {v.get("name"): v for v in root.iter("ScalarVariable")}
+    for name, (causality, variability, unit) in CONTRACT.items():
+        v = sv[name]
+        assert (v.get("causality"), v.get("variability")) == (causality, variability), name
+        if unit is not None:
+            assert v.find("Real").get("unit") == unit, name
+    for name, start in STARTS.items():
+        assert float(sv[name].find("Real").get("start")) == start, name
+    assert sv["force_map"].find("String").get("start") == "water"
+    assert float(sv["static_friction_coefficient"].find("Real").get("start")) >= 0.5
+
+
+def test_every_variable_described_every_real_has_a_defined_unit(pig_fmu):
+    root = _root(pig_fmu)
+    defined = {u.get("name") for u in root.find("UnitDefinitions")}
+    for v in root.iter("ScalarVariable"):
+        assert v.get("description"), v.get("name")
+        real = v.find("Real")
+        if real is not None:
+            assert real.get("unit") in defined, v.get("name")
+
+
+def test_model_structure_and_metadata(pig_fmu):
+    root = _root(pig_fmu)
+    variables = list(root.iter("ScalarVariable"))
+    outputs = {str(i) for i, v in enumerate(variables, 1) if v.get("causality") == "output"}
+    ms = root.find("ModelStructure")
+    assert {u.get("index") for u in ms.find("Outputs")} == outputs
+    assert {u.get("index") for u in ms.find("InitialUnknowns")} == outputs
+    de = root.find("DefaultExperiment")
+    assert float(de.get("stopTime")) > 0 and float(de.get("stepSize")) > 0
+    for attr in ("description", "version", "license"):
+        assert root.get(attr)
+    assert root.find("CoSimulation").get("canGetAndSetFMUstate") == "true"
+
+
+def test_bounds_where_physics_sets_them(pig_fmu):
+    root = _root(pig_fmu)
+    sv = {v.get("name"): v.find("Real") for v in root.iter("ScalarVariable")}
+    assert float(sv["pig_mass"].get("min")) == 0.0
+    assert float(sv["inclination"].get("max")) > 1.57
+
+
+def test_bundled_physics_inside_resources(pig_fmu):
+    names = zipfile.ZipFile(pig_fmu).namelist()
+    for needed in ("resources/PigTransit.py", "resources/pig_model/dynamics.py",
+                   "resources/pig_model/data/water.csv", "resources/pig_model/data/crude_oil.csv",
+                   "binaries/linux64/PigTransit.so"):
+        assert needed in names
+    assert not any("__pycache__" in n for n in names)
