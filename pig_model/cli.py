@@ -71,6 +71,41 @@ def _steady(args) -> int:
     return 0
 
 
+def _run(args) -> int:
+    from scenarios.config import load_scenario
+    from scenarios.master import run_scenario
+    from scenarios.report import format_summary, summarise, write_summary, write_trace
+
+    from .profile import load_profile
+
+    scenario = load_scenario(args.scenario)
+    result = run_scenario(scenario, step=args.step, stop_time=args.stop_time,
+                          progress=False if args.quiet else None)
+    summary = summarise(result)
+    out = Path(args.out or Path("results") / scenario.name)
+    out.mkdir(parents=True, exist_ok=True)
+    write_trace(result, out / "trace.csv")
+    write_summary(summary, out / "summary.json")
+    written = [out / "trace.csv", out / "summary.json"]
+    if not args.no_plots:
+        from . import plotting
+
+        tr = result.trace
+        prof = load_profile(scenario.pipeline.profile)
+        title = f"{scenario.name}: {scenario.description}" if scenario.description else scenario.name
+        written += [
+            plotting.speed_profile_chart(tr["position"], tr["speed"], scenario.run.speed_window, prof.distance,
+                                         prof.elevation, summary["stall_events"], title, out / "speed_profile.png"),
+            plotting.position_chart(tr["time"], tr["position"], result.line_length, summary["arrival_time_s"],
+                                    title, out / "position.png"),
+            plotting.hydraulics_chart(tr["time"], tr["inlet_pressure"], tr["pressure_drop"], tr["flow_rate"],
+                                      title, out / "hydraulics.png"),
+        ]
+    print(format_summary(summary))
+    print("wrote " + ", ".join(str(p) for p in written))
+    return 0
+
+
 def _fmu_env(args) -> int:
     from .hostenv import fmu_host_environment, format_environment
 
@@ -92,6 +127,15 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--out", default="results/steady", help="directory for the PNG charts")
     st.add_argument("--no-plots", action="store_true", help="print the table only")
     st.set_defaults(func=_steady)
+    rn = sub.add_parser("run", help="co-simulate a transit scenario (default crude_trunkline)")
+    rn.add_argument("scenario", nargs="?", default="crude_trunkline",
+                    help="bundled scenario name or path to a scenario TOML file")
+    rn.add_argument("--out", help="output directory (default results/SCENARIO)")
+    rn.add_argument("--step", type=float, help="communication step [s] (default: the scenario's)")
+    rn.add_argument("--stop-time", type=float, help="stop time [s] (default: the scenario's)")
+    rn.add_argument("--no-plots", action="store_true", help="write trace.csv and summary.json only")
+    rn.add_argument("--quiet", action="store_true", help="no progress bar")
+    rn.set_defaults(func=_run)
     fe = sub.add_parser("fmu-env", help="print the environment a non-Python FMI host needs (LD_PRELOAD, ...)")
     fe.set_defaults(func=_fmu_env)
     return ap
@@ -102,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ValueError, MapFormatError, MapRangeError, FileNotFoundError) as exc:
+    except (ValueError, MapFormatError, MapRangeError, FileNotFoundError, RuntimeError) as exc:
         print(f"pig-transit {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

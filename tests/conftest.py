@@ -20,11 +20,11 @@ def crude():
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory):
     """The FMUs built once per test session by build_fmu.py."""
-    import build_fmu
+    from fmu_src import build
 
     out = tmp_path_factory.mktemp("fmus")
-    for name in build_fmu.FMUS:
-        build_fmu.build(name, out)
+    for name in build.FMUS:
+        build.build(name, out)
     return out
 
 
@@ -32,3 +32,9 @@ def fmu_dir(tmp_path_factory):
 def pig_fmu(fmu_dir):
     """Path of the built PigTransit.fmu."""
     return fmu_dir / "PigTransit.fmu"
+
+
+@pytest.fixture(scope="session")
+def line_fmu(fmu_dir):
+    """Path of the built PipelineFlow.fmu."""
+    return fmu_dir / "PipelineFlow.fmu"

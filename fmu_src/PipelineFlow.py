@@ -1,0 +1,136 @@
+"""PipelineFlow: rigid-column flow of a full liquid line (``pig_model.pipeline``) as an FMI 2.0 slave.
+
+Thin wiring only. Co-simulated with PigTransit: it takes the PIG's position
+and pressure drop, and gives the PIG the local fluid velocity and
+inclination. Units are in the descriptions' trailing brackets (see
+``build_fmu.py``). Refusals as in PigTransit: a bad parameter is logged at
+initialisation and every step is discarded; a NaN or infinite input
+discards the step and keeps the state.
+"""
+
+import math
+from typing import ClassVar
+
+from fmu_support import CONT, DISC, FIX, IN, OUT, PAR, guarded_step, initialise, real, string
+from pythonfmu import Fmi2Slave
+from pythonfmu.default_experiment import DefaultExperiment
+
+from pig_model import __version__
+from pig_model.pipeline import PipelineFlow as LineFlow
+from pig_model.pipeline import Pump, load_schedule
+from pig_model.profile import load_profile
+
+INLET_MODES = ("pump", "schedule")
+
+
+class PipelineFlow(Fmi2Slave):
+    """Liquid pipeline: pump or prescribed flow, Darcy-Weisbach losses, elevation, PIG pressure drop."""
+
+    author = "pig-transit developers"
+    description = ("Rigid-column flow of a full liquid pipeline with Darcy-Weisbach friction (fluids, "
+                   "Clamond/Colebrook), elevation, a pump curve or a flow schedule, and a PIG's pressure drop")
+    version = __version__
+    license = "MIT"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=60000.0, step_size=1.0)
+
+    BOUNDS: ClassVar[dict] = {
+        "fluid_density": (0.0, None), "fluid_viscosity": (0.0, None), "wall_roughness": (0.0, None),
+        "pump_head": (0.0, None), "pump_coefficient": (0.0, None), "line_length": (0.0, None),
+        "inclination_at_pig": (-math.pi / 2, math.pi / 2),
+    }
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.pig_position = 0.0
+        self.pig_pressure_drop = 0.0
+        self.profile = "crude_trunkline"
+        self.fluid_density = 850.0
+        self.fluid_viscosity = 0.02
+        self.wall_roughness = 4.5e-5
+        self.receiver_pressure = 1.0e6
+        self.inlet_mode = "pump"
+        self.pump_head = 1000.0
+        self.pump_coefficient = 74.0
+        self.suction_pressure = 3.0e5
+        self.flow_schedule = ""
+        self.fluid_velocity_at_pig = self.inclination_at_pig = self.flow_rate = 0.0
+        self.inlet_pressure = self.line_length = 0.0
+        self._line = None
+        self._error = "not initialised"
+
+        real(self, "pig_position", IN, CONT, "PIG position along the line [m]")
+        real(self, "pig_pressure_drop", IN, CONT, "pressure difference across the PIG, an extra loss [Pa]")
+        string(self, "profile", "bundled profile (crude_trunkline, hilly_stall, study_line) or a profile CSV path")
+        real(self, "fluid_density", PAR, FIX, "liquid density [kg/m3]")
+        real(self, "fluid_viscosity", PAR, FIX, "liquid dynamic viscosity [Pa.s]")
+        real(self, "wall_roughness", PAR, FIX, "absolute wall roughness [m]")
+        real(self, "receiver_pressure", PAR, FIX, "pressure at the outlet (receiver) [Pa]")
+        string(self, "inlet_mode", "inlet boundary: 'pump' (head curve) or 'schedule' (prescribed flow)")
+        real(self, "pump_head", PAR, FIX, "pump shut-off head H0 in H = H0 - k Q|Q| [m]")
+        real(self, "pump_coefficient", PAR, FIX, "pump curve coefficient k in H = H0 - k Q|Q| [s2/m5]")
+        real(self, "suction_pressure", PAR, FIX, "pressure at the pump suction [Pa]")
+        string(self, "flow_schedule", "CSV path with 'time [s],flow_rate [m3/s]' for inlet_mode 'schedule'")
+        real(self, "fluid_velocity_at_pig", OUT, CONT, "flow rate over the local bore area at the PIG [m/s]")
+        real(self, "inclination_at_pig", OUT, CONT, "pipe inclination at the PIG, positive uphill [rad]")
+        real(self, "flow_rate", OUT, CONT, "volume flow rate in the line [m3/s]")
+        real(self, "inlet_pressure", OUT, CONT, "pressure at the line inlet (pump discharge) [Pa]")
+        real(self, "line_length", OUT, DISC, "length of the line, the receiver position [m]")
+
+    def _build(self):
+        if self.inlet_mode not in INLET_MODES:
+            raise ValueError(f"inlet_mode = {self.inlet_mode!r}: must be one of {', '.join(INLET_MODES)}")
+        pump = schedule = None
+        if self.inlet_mode == "pump":
+            pump = Pump(self.pump_head, self.pump_coefficient, self.suction_pressure)
+        else:
+            if not self.flow_schedule:
+                raise ValueError("flow_schedule = '': inlet_mode 'schedule' needs a schedule CSV path")
+            schedule = load_schedule(self.flow_schedule)
+        self._check_inputs()
+        line = LineFlow(load_profile(self.profile), self.fluid_density, self.fluid_viscosity,
+                        self.wall_roughness, self.receiver_pressure, pump=pump, schedule=schedule)
+        line.initialise(self.pig_pressure_drop)
+        return line
+
+    def _check_inputs(self):
+        for name in ("pig_position", "pig_pressure_drop"):
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                raise ValueError(f"{name} = {value!r}: must be finite")
+
+    def _publish(self):
+        line, x = self._line, self.pig_position
+        prof = line.profile
+        self.flow_rate = line.flow_rate
+        self.inlet_pressure = line.inlet_pressure
+        self.line_length = prof.length
+        self.fluid_velocity_at_pig = line.flow_rate / (math.pi * prof.bore(x) ** 2 / 4.0)
+        self.inclination_at_pig = prof.inclination(x)
+
+    def exit_initialization_mode(self):
+        self._line = initialise(self, self._build)
+        if self._line is not None:
+            self._publish()
+
+    def do_step(self, current_time, step_size):
+        def advance():
+            self._check_inputs()
+            self._line.advance(current_time, step_size, self.pig_pressure_drop)
+            self._publish()
+
+        return guarded_step(self, current_time, step_size, advance)
+
+    def _get_fmu_state(self):
+        state = super()._get_fmu_state()
+        state["_line"] = None if self._line is None else self._line.get_state()
+        return state
+
+    def _set_fmu_state(self, state):
+        state = dict(state)
+        line = state.pop("_line", None)
+        super()._set_fmu_state(state)
+        if line is not None and self._line is not None:
+            self._line.set_state(line)
+            self._publish()
+
+

@@ -1,0 +1,196 @@
+"""Build the pig-transit FMUs and finish their model descriptions.
+
+``python build_fmu.py [--out DIR]`` (or ``python -m fmu_src.build``) writes ``DIR/PigTransit.fmu`` and
+``DIR/PipelineFlow.fmu`` (default ``build/``), each with ``pig_model``, its
+bundled maps and profiles in ``resources/``.
+
+pythonfmu writes no units, min/max or InitialUnknowns, so the model
+description is post-processed here:
+
+* a ``unit`` on every Real, read from the trailing ``[unit]`` of its
+  description, and the matching ``UnitDefinitions`` (SI base-unit exponents);
+* ``min``/``max`` from the slave class's ``BOUNDS``;
+* ``ModelStructure``: ``Outputs`` and ``InitialUnknowns`` (every output is
+  ``initial="calculated"`` and depends on the parameters and inputs);
+* model description, version and license come from the slave class.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import re
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+from xml.dom import minidom
+from xml.etree import ElementTree as ET
+
+HERE = Path(__file__).resolve().parent.parent  # holds pig_model/ and fmu_src/
+FMUS = ("PigTransit", "PipelineFlow")
+
+# unit: exponents of (kg, m, s, rad)
+UNITS = {
+    "1": {},
+    "m": {"m": 1},
+    "m/s": {"m": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2},
+    "m3/s": {"m": 3, "s": -1},
+    "rad": {"rad": 1},
+    "kg": {"kg": 1},
+    "kg/m3": {"kg": 1, "m": -3},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "Pa": {"kg": 1, "m": -1, "s": -2},
+    "s": {"s": 1},
+    "Pa.s": {"kg": 1, "m": -1, "s": -1},
+    "s2/m5": {"s": 2, "m": -5},
+}
+_UNIT_RE = re.compile(r"\[([^\]]+)\]\s*$")
+
+
+def _load_slave_class(name: str):
+    sys.path[:0] = [str(HERE), str(HERE / "fmu_src")]
+    try:
+        spec = importlib.util.spec_from_file_location(f"_build_{name}", HERE / "fmu_src" / f"{name}.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    finally:
+        sys.path.remove(str(HERE))
+        sys.path.remove(str(HERE / "fmu_src"))
+    return getattr(module, name)
+
+
+def finish_model_description(xml: bytes, bounds: dict[str, tuple]) -> bytes:
+    """Return ``xml`` with units, bounds and a complete ModelStructure.
+
+    Raises
+    ------
+    ValueError
+        If a Real has no ``[unit]`` at the end of its description or the
+        unit is not in ``UNITS``.
+    """
+    root = ET.fromstring(xml)
+    for elem in root.iter():  # drop pythonfmu's pretty-print whitespace before printing again
+        if elem.text is not None and not elem.text.strip():
+            elem.text = None
+        if elem.tail is not None and not elem.tail.strip():
+            elem.tail = None
+    used = []
+    variables = root.find("ModelVariables")
+    outputs = []
+    for index, sv in enumerate(variables.findall("ScalarVariable"), start=1):
+        name = sv.get("name")
+        if sv.get("causality") == "output":
+            outputs.append(index)
+        real = sv.find("Real")
+        if real is None:
+            continue
+        m = _UNIT_RE.search(sv.get("description", ""))
+        if not m or m.group(1) not in UNITS:
+            raise ValueError(f"variable {name!r}: description must end with a known [unit] "
+                             f"({', '.join(UNITS)}), got {sv.get('description')!r}")
+        unit = m.group(1)
+        real.set("unit", unit)
+        if unit not in used:
+            used.append(unit)
+        lo, hi = bounds.get(name, (None, None))
+        if lo is not None:
+            real.set("min", repr(float(lo)))
+        if hi is not None:
+            real.set("max", repr(float(hi)))
+    unit_defs = ET.Element("UnitDefinitions")
+    for unit in used:
+        u = ET.SubElement(unit_defs, "Unit", name=unit)
+        ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in UNITS[unit].items()})
+    children = list(root)
+    pos = next(i for i, c in enumerate(children) if c.tag in ("LogCategories", "DefaultExperiment",
+                                                                 "ModelVariables"))
+    root.insert(pos, unit_defs)
+    structure = root.find("ModelStructure")
+    for child in list(structure):
+        structure.remove(child)
+    if outputs:
+        out = ET.SubElement(structure, "Outputs")
+        for i in outputs:
+            ET.SubElement(out, "Unknown", index=str(i))
+        init = ET.SubElement(structure, "InitialUnknowns")
+        for i in outputs:
+            ET.SubElement(init, "Unknown", index=str(i))
+    text = ET.tostring(root, encoding="unicode")
+    return minidom.parseString(text).toprettyxml(indent="  ", encoding="UTF-8")
+
+
+def build(name: str, out: Path) -> Path:
+    """Build ``fmu_src/<name>.py`` into ``out/<name>.fmu`` and finish its model description."""
+    from pythonfmu.builder import FmuBuilder
+
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="pig_fmu_") as tmp:
+        raw = FmuBuilder.build_FMU(HERE / "fmu_src" / f"{name}.py", dest=Path(tmp),
+                                   project_files=[HERE / "pig_model", HERE / "fmu_src" / "fmu_support.py"],
+                                   canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        slave = _load_slave_class(name)
+        target = out / f"{name}.fmu"
+        with zipfile.ZipFile(raw) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
+            for item in src.infolist():
+                if "__pycache__" in item.filename:
+                    continue
+                data = src.read(item.filename)
+                if item.filename == "modelDescription.xml":
+                    data = finish_model_description(data, getattr(slave, "BOUNDS", {}))
+                dst.writestr(item, data)
+    return target
+
+
+def source_digest() -> str:
+    """A hash of everything that goes into the FMUs (sources, maps, profiles, pythonfmu version)."""
+    import hashlib
+
+    import pythonfmu
+
+    h = hashlib.sha256(pythonfmu.__version__.encode())
+    for folder in (HERE / "pig_model", HERE / "fmu_src"):
+        for p in sorted(folder.rglob("*")):
+            if p.is_file() and p.suffix in (".py", ".csv") and "__pycache__" not in p.parts:
+                h.update(p.relative_to(HERE).as_posix().encode())
+                h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def ensure_built(cache: Path | None = None) -> Path:
+    """Directory holding up-to-date FMUs, building them if the sources changed.
+
+    Default cache: ``$PIG_TRANSIT_CACHE`` or ``~/.cache/pig-transit``, one
+    folder per source digest.
+    """
+    import os
+
+    root = Path(cache or os.environ.get("PIG_TRANSIT_CACHE") or Path.home() / ".cache" / "pig-transit")
+    folder = root / f"fmus-{source_digest()}"
+    if not all((folder / f"{name}.fmu").is_file() for name in FMUS):
+        tmp = Path(tempfile.mkdtemp(prefix="building-", dir=root if root.exists() else None))
+        for name in FMUS:
+            build(name, tmp)
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            tmp.rename(folder)
+        except OSError:  # another process built it meanwhile
+            import shutil
+
+            shutil.rmtree(tmp, ignore_errors=True)
+    return folder
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command line: ``python build_fmu.py [--out DIR]``."""
+    ap = argparse.ArgumentParser(description="Build the pig-transit FMUs")
+    ap.add_argument("--out", type=Path, default=Path("build"), help="output directory (default build/)")
+    args = ap.parse_args(argv)
+    for name in FMUS:
+        print(f"wrote {build(name, args.out)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

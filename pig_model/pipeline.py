@@ -1,0 +1,299 @@
+"""Rigid-column flow in a full liquid line, with a pump or a prescribed flow.
+
+Momentum balance of the whole, incompressible liquid column (the standard
+"rigid column" or lumped-inertia model of transient pipe flow; Wylie and
+Streeter, *Fluid Transients in Systems*, 1993, ch. 1), for the volume flow
+``Q`` [m3/s] common to all segments ``i`` of length ``L_i`` and bore ``D_i``::
+
+    I dQ/dt = p_in - p_out - rho g (z_L - z_0) - sum_i f_i (L_i/D_i) rho Q|Q| / (2 A_i^2) - dp_pig
+
+with the inertance ``I = rho sum_i L_i / A_i``, the Darcy friction factor
+``f_i = f(Re_i, eps/D_i)`` from ``fluids.friction.friction_factor``
+(Clamond's solution of Colebrook; laminar 64/Re below transition) and the
+PIG's pressure difference ``dp_pig`` as an extra loss.
+
+Inlet: either a pump, ``p_in = p_suction + rho g H(Q)``, ``H = H0 - k Q|Q|``,
+and ``Q`` follows the balance; or a prescribed schedule ``Q(t)`` (linear
+between points), and ``p_in`` follows from the balance. The line must stay
+full (no slack flow over a ridge); that is not checked.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from bisect import bisect_right
+from dataclasses import dataclass
+from pathlib import Path
+
+from fluids.friction import friction_factor
+
+from .forces import GRAVITY
+from .profile import PipelineProfile
+from .solver import next_step_size, ros23_step
+
+__all__ = ["Pump", "FlowSchedule", "PipelineFlow", "load_schedule", "ScheduleError"]
+
+
+class ScheduleError(ValueError):
+    """A flow schedule is malformed."""
+
+
+@dataclass(frozen=True)
+class Pump:
+    """Pump head curve ``H(Q) = H0 - k Q|Q|``.
+
+    Parameters
+    ----------
+    shutoff_head : float
+        ``H0`` [m], > 0.
+    coefficient : float
+        ``k`` [s2/m5], >= 0.
+    suction_pressure : float
+        Pressure at the pump suction [Pa].
+    """
+
+    shutoff_head: float
+    coefficient: float
+    suction_pressure: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.shutoff_head) and self.shutoff_head > 0):
+            raise ValueError(f"pump_head = {self.shutoff_head!r} m: must be finite and > 0")
+        if not (math.isfinite(self.coefficient) and self.coefficient >= 0):
+            raise ValueError(f"pump_coefficient = {self.coefficient!r} s2/m5: must be finite and >= 0")
+        if not math.isfinite(self.suction_pressure):
+            raise ValueError(f"suction_pressure = {self.suction_pressure!r} Pa: must be finite")
+
+    def head(self, q: float) -> float:
+        """Pump head [m] at flow ``q`` [m3/s]."""
+        return self.shutoff_head - self.coefficient * q * abs(q)
+
+    def head_slope(self, q: float) -> float:
+        """``dH/dQ`` [s/m2]."""
+        return -2.0 * self.coefficient * abs(q)
+
+
+@dataclass(frozen=True)
+class FlowSchedule:
+    """Prescribed volume flow against time, linear between points, held after the last.
+
+    Parameters
+    ----------
+    time : tuple of float
+        Times [s], strictly ascending.
+    flow_rate : tuple of float
+        Flow [m3/s] at those times.
+    """
+
+    time: tuple
+    flow_rate: tuple
+
+    def __post_init__(self) -> None:
+        if len(self.time) < 1 or len(self.time) != len(self.flow_rate):
+            raise ScheduleError("flow schedule: needs at least one (time, flow_rate) point")
+        for k, (t, q) in enumerate(zip(self.time, self.flow_rate, strict=True)):
+            if not (math.isfinite(t) and math.isfinite(q)):
+                raise ScheduleError(f"flow schedule point {k + 1}: ({t!r} s, {q!r} m3/s) is not finite")
+            if k and t <= self.time[k - 1]:
+                raise ScheduleError(f"flow schedule point {k + 1}: time [s] = {t!r} does not exceed "
+                                    f"the previous {self.time[k - 1]!r}")
+
+    def at(self, t: float) -> tuple[float, float]:
+        """``(Q [m3/s], dQ/dt [m3/s2])`` at time ``t`` [s]."""
+        T, Q = self.time, self.flow_rate
+        if t <= T[0] or len(T) == 1:
+            return Q[0], 0.0
+        if t >= T[-1]:
+            return Q[-1], 0.0
+        k = bisect_right(T, t) - 1
+        slope = (Q[k + 1] - Q[k]) / (T[k + 1] - T[k])
+        return Q[k] + slope * (t - T[k]), slope
+
+
+def load_schedule(path: str | Path) -> FlowSchedule:
+    """Read a schedule CSV with columns ``time [s]`` and ``flow_rate [m3/s]``.
+
+    Raises
+    ------
+    ScheduleError
+        Naming the file and the problem.
+    """
+    path = Path(path)
+    try:
+        lines = [ln for ln in path.read_text(encoding="utf-8").splitlines()
+                 if ln.strip() and not ln.startswith("#")]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScheduleError(f"flow_schedule {str(path)!r}: cannot be read ({exc})") from None
+    rows = list(csv.reader(lines))
+    if not rows or [h.strip() for h in rows[0]] != ["time [s]", "flow_rate [m3/s]"]:
+        raise ScheduleError(f"flow_schedule file {path}: header must be 'time [s],flow_rate [m3/s]'")
+    t, q = [], []
+    for k, row in enumerate(rows[1:], start=1):
+        try:
+            t.append(float(row[0]))
+            q.append(float(row[1]))
+        except (ValueError, IndexError):
+            raise ScheduleError(f"flow_schedule file {path}, data row {k}: {row!r} is not two numbers") from None
+    try:
+        return FlowSchedule(tuple(t), tuple(q))
+    except ScheduleError as exc:
+        raise ScheduleError(f"flow_schedule file {path}: {exc}") from None
+
+
+class PipelineFlow:
+    """State and time stepping of the line flow.
+
+    Parameters
+    ----------
+    profile : PipelineProfile
+        Elevation and bore along the line.
+    density : float
+        Liquid density [kg/m3], > 0.
+    viscosity : float
+        Dynamic viscosity [Pa s], > 0.
+    roughness : float
+        Wall roughness [m], >= 0.
+    receiver_pressure : float
+        Pressure at the outlet [Pa].
+    pump : Pump, optional
+        Inlet pump; exactly one of ``pump`` and ``schedule``.
+    schedule : FlowSchedule, optional
+        Prescribed inlet flow.
+    """
+
+    STATE = ("flow_rate", "inlet_pressure", "substep", "time")
+
+    def __init__(self, profile: PipelineProfile, density: float, viscosity: float, roughness: float,
+                 receiver_pressure: float, pump: Pump | None = None, schedule: FlowSchedule | None = None):
+        for name, value, unit, low in (("fluid_density", density, "kg/m3", 0.0),
+                                       ("fluid_viscosity", viscosity, "Pa s", 0.0)):
+            if not (math.isfinite(value) and value > low):
+                raise ValueError(f"{name} = {value!r} {unit}: must be finite and > 0")
+        if not (math.isfinite(roughness) and roughness >= 0):
+            raise ValueError(f"wall_roughness = {roughness!r} m: must be finite and >= 0")
+        if not math.isfinite(receiver_pressure):
+            raise ValueError(f"receiver_pressure = {receiver_pressure!r} Pa: must be finite")
+        if (pump is None) == (schedule is None):
+            raise ValueError("inlet: give exactly one of a pump and a flow schedule")
+        self.profile = profile
+        self.rho, self.mu, self.eps = float(density), float(viscosity), float(roughness)
+        self.p_out = float(receiver_pressure)
+        self.pump, self.schedule = pump, schedule
+        groups: dict[float, float] = {}
+        inertance = 0.0
+        for length, bore in profile.segments():
+            groups[bore] = groups.get(bore, 0.0) + length
+            inertance += length / (math.pi * bore * bore / 4.0)
+        self.inertance = self.rho * inertance  # [kg/m4]
+        # per bore: (Re per unit Q, eps/D, loss factor rho L / (2 D A^2))
+        self._groups = [(self.rho * bore / (self.mu * math.pi * bore * bore / 4.0), self.eps / bore,
+                         self.rho * length / (2.0 * bore * (math.pi * bore * bore / 4.0) ** 2))
+                        for bore, length in groups.items()]
+        self.static_head = self.rho * GRAVITY * (profile.elevation[-1] - profile.elevation[0])
+        self.time = 0.0
+        self.flow_rate = 0.0
+        self.inlet_pressure = 0.0
+        self.substep = 1.0
+
+    # -- physics ------------------------------------------------------------------
+    def friction_loss(self, q: float) -> float:
+        """Wall friction pressure loss along the whole line at flow ``q`` [m3/s], sign of ``q`` [Pa]."""
+        aq = abs(q)
+        if aq == 0.0:
+            return 0.0
+        total = 0.0
+        for re_per_q, ed, factor in self._groups:
+            total += friction_factor(re_per_q * aq, ed) * factor
+        return total * q * aq
+
+    def _friction_slope(self, q: float) -> float:
+        h = max(1e-6, 1e-6 * abs(q))
+        return (self.friction_loss(q + h) - self.friction_loss(q - h)) / (2.0 * h)
+
+    def driving_pressure(self, q: float) -> float:
+        """``p_in - p_out - rho g dz`` [Pa] with the pump at flow ``q`` [m3/s]."""
+        p_in = self.pump.suction_pressure + self.rho * GRAVITY * self.pump.head(q)
+        return p_in - self.p_out - self.static_head
+
+    def steady_flow(self, pig_pressure_drop: float = 0.0) -> float:
+        """Steady pump operating point [m3/s]: pump pressure = losses + ``dp_pig`` [Pa].
+
+        Raises
+        ------
+        ValueError
+            If the pump cannot push a forward flow through the line.
+        """
+        from scipy.optimize import brentq
+
+        def g(q):
+            return self.driving_pressure(q) - self.friction_loss(q) - pig_pressure_drop
+
+        if g(0.0) <= 0.0:
+            raise ValueError(f"pump_head = {self.pump.shutoff_head!r} m cannot overcome the receiver "
+                             f"pressure, elevation and PIG ({-g(0.0):.4g} Pa short at zero flow)")
+        hi = 1.0
+        while g(hi) > 0.0:
+            hi *= 2.0
+        return brentq(g, 0.0, hi, xtol=1e-12, rtol=1e-14)
+
+    def inlet_pressure_for(self, q: float, dqdt: float, pig_pressure_drop: float) -> float:
+        """Inlet pressure [Pa] the balance needs for flow ``q`` and ``dQ/dt`` [m3/s2]."""
+        return (self.p_out + self.static_head + self.friction_loss(q) + pig_pressure_drop
+                + self.inertance * dqdt)
+
+    # -- state ---------------------------------------------------------------------
+    def initialise(self, pig_pressure_drop: float = 0.0) -> None:
+        """Start at the pump's steady operating point, or at the schedule's first flow."""
+        if self.pump is not None:
+            self.flow_rate = self.steady_flow(pig_pressure_drop)
+            self.inlet_pressure = self.pump.suction_pressure + self.rho * GRAVITY * self.pump.head(self.flow_rate)
+        else:
+            q, dq = self.schedule.at(0.0)
+            self.flow_rate = q
+            self.inlet_pressure = self.inlet_pressure_for(q, dq, pig_pressure_drop)
+
+    def get_state(self) -> dict:
+        """The evolving state as plain floats."""
+        return {k: getattr(self, k) for k in self.STATE}
+
+    def set_state(self, state: dict) -> None:
+        """Restore a state from :meth:`get_state`."""
+        for k in self.STATE:
+            setattr(self, k, state[k])
+
+    def advance(self, time: float, step: float, pig_pressure_drop: float) -> None:
+        """Integrate from ``time`` over ``step`` [s] with ``dp_pig`` [Pa] held constant."""
+        end = time + step
+        if self.schedule is not None:
+            q, dq = self.schedule.at(end)
+            self.flow_rate = q
+            self.inlet_pressure = self.inlet_pressure_for(q, dq, pig_pressure_drop)
+            self.time = end
+            return
+        inv_i = 1.0 / self.inertance
+        g_rho = self.rho * GRAVITY
+        pump = self.pump
+
+        def fun(q):
+            a = (self.driving_pressure(q) - self.friction_loss(q) - pig_pressure_drop) * inv_i
+            jac = (g_rho * pump.head_slope(q) - self._friction_slope(q)) * inv_i
+            return a, jac
+
+        q = self.flow_rate
+        a0, jac = fun(q)
+        left, h = step, self.substep
+        while left > 0.0:
+            hs = min(h, left)
+            q_new, a_new, jac_new, err = ros23_step(fun, q, a0, jac, hs)
+            tol = 1e-9 + 1e-9 * abs(q_new)
+            if abs(err) > tol:
+                h = next_step_size(hs, err, tol)
+                continue
+            q, a0, jac = q_new, a_new, jac_new
+            left -= hs
+            h = next_step_size(hs, err, tol)
+        self.flow_rate = q
+        self.substep = min(max(h, 1e-6), 1e4)
+        self.inlet_pressure = pump.suction_pressure + g_rho * pump.head(q)
+        self.time = end

@@ -1,0 +1,170 @@
+"""Pipeline profiles: elevation and bore along the line.
+
+A profile is a CSV table with the columns ``distance [m]`` (strictly
+ascending from 0), ``elevation [m]`` and optionally ``inner_diameter [m]``
+(default: the reference 0.9868 m bore of ``shared/reference/bypass-pig-paper.md``,
+"Geometry"). ``#`` lines are comments. Elevation and bore are linear between
+rows, so the inclination is constant on each segment.
+
+Bundled profiles (``pig_model/data/profiles``):
+
+* ``crude_trunkline``: about 100 km of 0.9868 m bore with a long climb, a
+  ridge and a valley (synthetic, realistic gradients below 2 %);
+* ``hilly_stall``: 20 km with a 15 % climb between 5 and 8 km;
+* ``study_line``: 1 km, flat, the straight line of the study.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from bisect import bisect_right
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from .geometry import REFERENCE_GEOMETRY
+
+__all__ = ["PipelineProfile", "ProfileError", "load_profile", "BUNDLED_PROFILES"]
+
+BUNDLED_PROFILES = ("crude_trunkline", "hilly_stall", "study_line")
+_COLUMNS = {"distance": "m", "elevation": "m", "inner_diameter": "m"}
+
+
+class ProfileError(ValueError):
+    """A profile file or table is malformed."""
+
+
+@dataclass(frozen=True)
+class PipelineProfile:
+    """Elevation and bore against distance.
+
+    Parameters
+    ----------
+    distance : tuple of float
+        Stations [m], strictly ascending, first 0.
+    elevation : tuple of float
+        Elevation at each station [m].
+    inner_diameter : tuple of float
+        Bore at each station [m], > 0.
+    name : str
+        Where it came from.
+    """
+
+    distance: tuple
+    elevation: tuple
+    inner_diameter: tuple
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        n = len(self.distance)
+        if n < 2:
+            raise ProfileError(f"profile {self.name!r}: needs at least 2 rows, got {n}")
+        if len(self.elevation) != n or len(self.inner_diameter) != n:
+            raise ProfileError(f"profile {self.name!r}: columns differ in length")
+        for k, (x, z, dia) in enumerate(zip(self.distance, self.elevation, self.inner_diameter, strict=True)):
+            for label, v in (("distance", x), ("elevation", z), ("inner_diameter", dia)):
+                if not math.isfinite(v):
+                    raise ProfileError(f"profile {self.name!r}, row {k + 1}: {label} [m] = {v!r} is not finite")
+            if dia <= 0:
+                raise ProfileError(f"profile {self.name!r}, row {k + 1}: inner_diameter [m] = {dia!r}: must be > 0")
+        if self.distance[0] != 0.0:
+            raise ProfileError(f"profile {self.name!r}: distance [m] must start at 0, got {self.distance[0]!r}")
+        for k in range(1, n):
+            if self.distance[k] <= self.distance[k - 1]:
+                raise ProfileError(f"profile {self.name!r}, row {k + 1}: distance [m] = {self.distance[k]!r} "
+                                   f"does not exceed the previous {self.distance[k - 1]!r}")
+        object.__setattr__(self, "_cache", [0])
+
+    @property
+    def length(self) -> float:
+        """Line length [m]."""
+        return self.distance[-1]
+
+    def _segment(self, x: float) -> int:
+        X = self.distance
+        k = self._cache[0]
+        if not (X[k] <= x <= X[k + 1]):
+            k = min(max(bisect_right(X, x) - 1, 0), len(X) - 2)
+            self._cache[0] = k
+        return k
+
+    def inclination(self, x: float) -> float:
+        """Inclination at ``x`` [m] as ``atan(dz/dx)`` [rad], positive uphill; ends extend the end segments."""
+        k = self._segment(min(max(x, 0.0), self.length))
+        X, Z = self.distance, self.elevation
+        return math.atan2(Z[k + 1] - Z[k], X[k + 1] - X[k])
+
+    def bore(self, x: float) -> float:
+        """Inner diameter at ``x`` [m], linear between stations, held beyond the ends [m]."""
+        x = min(max(x, 0.0), self.length)
+        k = self._segment(x)
+        X, D = self.distance, self.inner_diameter
+        t = (x - X[k]) / (X[k + 1] - X[k])
+        return D[k] + t * (D[k + 1] - D[k])
+
+    def elevation_at(self, x: float) -> float:
+        """Elevation at ``x`` [m], linear between stations [m]."""
+        x = min(max(x, 0.0), self.length)
+        k = self._segment(x)
+        X, Z = self.distance, self.elevation
+        t = (x - X[k]) / (X[k + 1] - X[k])
+        return Z[k] + t * (Z[k + 1] - Z[k])
+
+    def segments(self):
+        """Per segment: ``(length [m], mean bore [m])``."""
+        X, D = self.distance, self.inner_diameter
+        return [(X[k + 1] - X[k], 0.5 * (D[k] + D[k + 1])) for k in range(len(X) - 1)]
+
+
+def load_profile(name_or_path: str | Path) -> PipelineProfile:
+    """Load a bundled profile by name or a profile CSV by path.
+
+    Raises
+    ------
+    ProfileError
+        Naming the file, line and column, for an unknown name, a missing
+        file, a missing or unknown column, a wrong unit or a bad value.
+    """
+    key = str(name_or_path)
+    if key in BUNDLED_PROFILES:
+        path = Path(str(resources.files("pig_model") / "data" / "profiles" / f"{key}.csv"))
+    else:
+        path = Path(key)
+        if not path.is_file():
+            raise ProfileError(f"profile {key!r}: not a bundled profile ({', '.join(BUNDLED_PROFILES)}) "
+                               "and no such file")
+    try:
+        lines = [ln for ln in path.read_text(encoding="utf-8").splitlines()
+                 if ln.strip() and not ln.startswith("#")]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ProfileError(f"profile file {path}: cannot be read ({exc})") from None
+    rows = list(csv.reader(lines))
+    if not rows:
+        raise ProfileError(f"profile file {path}: empty")
+    cols = {}
+    for k, label in enumerate(rows[0]):
+        label = label.strip()
+        name, _, unit = label.partition(" [")
+        unit = unit.rstrip("]")
+        if name not in _COLUMNS:
+            raise ProfileError(f"profile file {path}: unknown column {label!r}; known: "
+                               + ", ".join(f"{c} [{u}]" for c, u in _COLUMNS.items()))
+        if unit != _COLUMNS[name]:
+            raise ProfileError(f"profile file {path}: column {label!r} must be '{name} [{_COLUMNS[name]}]'")
+        cols[name] = k
+    for need in ("distance", "elevation"):
+        if need not in cols:
+            raise ProfileError(f"profile file {path}: missing column '{need} [m]'")
+    data = {c: [] for c in _COLUMNS}
+    for lineno, row in enumerate(rows[1:], start=2):
+        for c, k in cols.items():
+            try:
+                data[c].append(float(row[k]))
+            except (ValueError, IndexError):
+                raise ProfileError(f"profile file {path}, data row {lineno - 1}: {c} [m] = "
+                                   f"{row[k] if k < len(row) else ''!r} is not a number") from None
+    if "inner_diameter" not in cols:
+        data["inner_diameter"] = [REFERENCE_GEOMETRY.pipe_diameter] * len(data["distance"])
+    return PipelineProfile(tuple(data["distance"]), tuple(data["elevation"]), tuple(data["inner_diameter"]),
+                           name=str(path))

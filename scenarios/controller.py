@@ -1,0 +1,61 @@
+"""PI speed controller for an active bypass valve, run in the co-simulation master.
+
+The controller is part of the master rather than a third FMU: it needs only
+the PIG's speed at each communication point and sets the PIG FMU's
+``bypass_diameter`` input, so an FMU boundary would add plumbing and nothing
+else. It is reverse-acting: a PIG slower than the set-point needs a smaller
+hole. Anti-windup by conditional integration: the integral is frozen while
+the valve sits at a limit and the error pushes it further into that limit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["PIController"]
+
+
+@dataclass
+class PIController:
+    """``d = clamp(d_initial - kp e - I, d_min, d_max)``, ``dI/dt = ki e``, ``e = set_point - v``.
+
+    Parameters
+    ----------
+    set_point : float
+        Target PIG speed [m/s].
+    kp : float
+        Proportional gain [m per m/s].
+    ki : float
+        Integral gain [m per (m/s) s].
+    d_min, d_max : float
+        Valve limits on the bypass diameter [m].
+    d_initial : float
+        Valve opening before the first update [m].
+    """
+
+    set_point: float
+    kp: float
+    ki: float
+    d_min: float
+    d_max: float
+    d_initial: float
+    integral: float = 0.0
+    output: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not self.d_min <= self.d_initial <= self.d_max:
+            raise ValueError(f"d_initial = {self.d_initial!r} m: must lie in [d_min, d_max] = "
+                             f"[{self.d_min!r}, {self.d_max!r}] m")
+        self.output = self.d_initial
+
+    def update(self, speed: float, dt: float) -> float:
+        """New bypass diameter [m] after a step ``dt`` [s] for a measured ``speed`` [m/s]."""
+        e = self.set_point - speed
+        trial = self.integral + self.ki * e * dt
+        raw = self.d_initial - self.kp * e - trial
+        if (raw < self.d_min and e > 0) or (raw > self.d_max and e < 0):
+            trial = self.integral  # saturated and winding further: hold the integral
+            raw = self.d_initial - self.kp * e - trial
+        self.integral = trial
+        self.output = min(max(raw, self.d_min), self.d_max)
+        return self.output
