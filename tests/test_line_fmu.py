@@ -5,8 +5,8 @@ import math
 import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
-
 from fmu_runner import Slave
+
 from pig_model.pipeline import PipelineFlow, Pump
 from pig_model.profile import load_profile
 

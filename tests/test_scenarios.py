@@ -66,7 +66,7 @@ def test_controller_holds_the_set_point(runs):
 
 
 def test_stall_reported_on_the_hill(runs):
-    res, s = runs["hilly_stall"]
+    _res, s = runs["hilly_stall"]
     assert len(s["stall_events"]) == 1
     event = s["stall_events"][0]
     assert 5000.0 < event["position_m"] < 8000.0  # the 15 % climb
