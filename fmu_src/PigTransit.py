@@ -15,7 +15,22 @@ state unchanged. No exception reaches the host and no output is NaN.
 import math
 from typing import ClassVar
 
-from fmu_support import CONT, DISC, FIX, IN, OUT, PAR, boolean, guarded_step, initialise, real, string
+import fmu_support
+from fmu_support import (
+    CONT,
+    DISC,
+    FIX,
+    IN,
+    OUT,
+    PAR,
+    Idle,
+    boolean,
+    guarded_step,
+    index_real_io,
+    initialise,
+    real,
+    string,
+)
 from pythonfmu import Fmi2Slave
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
@@ -23,9 +38,6 @@ from pythonfmu.enums import Fmi2Status
 from pig_model import __version__
 from pig_model.dynamics import STATIC_FRICTION_COEFFICIENT, PigDynamics, PigParameters, check_inputs
 from pig_model.mapio import load_map
-
-OUTPUTS = ("position", "speed", "acceleration", "driving_force", "friction_force", "pressure_drop",
-           "stuck", "arrived")
 
 
 class PigTransit(Fmi2Slave):
@@ -46,6 +58,10 @@ class PigTransit(Fmi2Slave):
         "arrival_time": (0.0, None),
     }
 
+    get_real = fmu_support.get_real
+    set_real = fmu_support.set_real
+    get_boolean = fmu_support.get_boolean
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.fluid_velocity = 2.8
@@ -60,11 +76,7 @@ class PigTransit(Fmi2Slave):
         self.pipe_length = 1.0e5
         self.initial_position = 0.0
         self.initial_speed = 0.0
-        for name in OUTPUTS:
-            setattr(self, name, 0.0)
-        self.stuck = self.arrived = self.out_of_map = False
-        self.arrival_time = 0.0
-        self._dyn = None
+        self._pig = Idle()  # outputs read from here: the PigDynamics once initialised
         self._error = "not initialised"
         self._warned_map = False
 
@@ -82,26 +94,30 @@ class PigTransit(Fmi2Slave):
         real(self, "pipe_length", PAR, FIX, "receiver position [m]")
         real(self, "initial_position", PAR, FIX, "launch position [m]")
         real(self, "initial_speed", PAR, FIX, "launch speed [m/s]")
-        real(self, "position", OUT, CONT, "PIG position along the line [m]")
-        real(self, "speed", OUT, CONT, "PIG speed, positive downstream [m/s]")
-        real(self, "acceleration", OUT, CONT, "PIG acceleration [m/s2]")
-        real(self, "driving_force", OUT, CONT, "fluid driving force on the PIG [N]")
-        real(self, "friction_force", OUT, CONT, "seal friction magnitude; at rest the static reaction [N]")
-        real(self, "pressure_drop", OUT, CONT, "pressure difference across the PIG [Pa]")
-        boolean(self, "stuck", "at rest and held by static friction")
-        boolean(self, "arrived", "reached the receiver at pipe_length")
-        boolean(self, "out_of_map", "inputs left the force map during the last step (clamped)")
-        real(self, "arrival_time", OUT, DISC, "time the PIG reached the receiver; 0 until arrived [s]")
+        real(self, "position", OUT, CONT, "PIG position along the line [m]", "_pig.position")
+        real(self, "speed", OUT, CONT, "PIG speed, positive downstream [m/s]", "_pig.speed")
+        real(self, "acceleration", OUT, CONT, "PIG acceleration [m/s2]", "_pig.acceleration")
+        real(self, "driving_force", OUT, CONT, "fluid driving force on the PIG [N]", "_pig.driving_force")
+        real(self, "friction_force", OUT, CONT, "seal friction magnitude; at rest the static reaction [N]",
+             "_pig.friction_force")
+        real(self, "pressure_drop", OUT, CONT, "pressure difference across the PIG [Pa]", "_pig.pressure_drop")
+        boolean(self, "stuck", "at rest and held by static friction", "_pig.stuck")
+        boolean(self, "arrived", "reached the receiver at pipe_length", "_pig.arrived")
+        boolean(self, "out_of_map", "inputs left the force map during the last step (clamped)", "_pig.clamped")
+        real(self, "arrival_time", OUT, DISC, "time the PIG reached the receiver; 0 until arrived [s]",
+             "_arrival_time")
+        index_real_io(self)
+
+    @property
+    def _arrival_time(self):
+        p = self._pig
+        return p.arrival_time if p.arrived else 0.0
 
     def _inputs(self):
         return self.fluid_velocity, self.bypass_diameter, self.inclination
 
-    def _publish(self):
-        dyn = self._dyn
-        for name in OUTPUTS:
-            setattr(self, name, getattr(dyn, name))
-        self.arrival_time = dyn.arrival_time if dyn.arrived else 0.0
-        self.out_of_map = dyn.clamped
+    def _warn_map(self):
+        dyn = self._pig
         if dyn.clamped and not self._warned_map:
             m = dyn.map
             self.log(f"inputs left the force map (d in {m.d_range} m, w = U - v in {m.w_range} m/s): "
@@ -122,21 +138,24 @@ class PigTransit(Fmi2Slave):
         return dyn
 
     def exit_initialization_mode(self):
-        self._dyn = initialise(self, self._build)
-        if self._dyn is not None:
-            self._publish()
+        dyn = initialise(self, self._build)
+        if dyn is not None:
+            self._pig = dyn
+            self._diameter = dyn.map.metadata.pipe_diameter
+            self._warn_map()
 
     def do_step(self, current_time, step_size):
         def advance():
-            check_inputs(*self._inputs(), self._dyn.map.metadata.pipe_diameter)
-            self._dyn.advance(current_time, step_size, *self._inputs())
-            self._publish()
+            u, d, a = self.fluid_velocity, self.bypass_diameter, self.inclination
+            check_inputs(u, d, a, self._diameter)
+            self._pig.advance(current_time, step_size, u, d, a)
+            self._warn_map()
 
         return guarded_step(self, current_time, step_size, advance)
 
     def _get_fmu_state(self):
         state = super()._get_fmu_state()
-        state["_pig"] = None if self._dyn is None else self._dyn.get_state()
+        state["_pig"] = None if self._error is not None else self._pig.get_state()
         state["_warned_map"] = self._warned_map
         return state
 
@@ -145,6 +164,5 @@ class PigTransit(Fmi2Slave):
         pig = state.pop("_pig", None)
         self._warned_map = state.pop("_warned_map", False)
         super()._set_fmu_state(state)
-        if pig is not None and self._dyn is not None:
-            self._dyn.set_state(pig)
-            self._publish()
+        if pig is not None and self._error is None:
+            self._pig.set_state(pig)

@@ -11,7 +11,8 @@ discards the step and keeps the state.
 import math
 from typing import ClassVar
 
-from fmu_support import CONT, DISC, FIX, IN, OUT, PAR, guarded_step, initialise, real, string
+import fmu_support
+from fmu_support import CONT, DISC, FIX, IN, OUT, PAR, guarded_step, index_real_io, initialise, real, string
 from pythonfmu import Fmi2Slave
 from pythonfmu.default_experiment import DefaultExperiment
 
@@ -38,6 +39,9 @@ class PipelineFlow(Fmi2Slave):
         "pump_head": (0.0, None), "pump_coefficient": (0.0, None), "line_length": (0.0, None),
         "inclination_at_pig": (-math.pi / 2, math.pi / 2),
     }
+
+    get_real = fmu_support.get_real
+    set_real = fmu_support.set_real
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -75,6 +79,7 @@ class PipelineFlow(Fmi2Slave):
         real(self, "flow_rate", OUT, CONT, "volume flow rate in the line [m3/s]")
         real(self, "inlet_pressure", OUT, CONT, "pressure at the line inlet (pump discharge) [Pa]")
         real(self, "line_length", OUT, DISC, "length of the line, the receiver position [m]")
+        index_real_io(self)
 
     def _build(self):
         if self.inlet_mode not in INLET_MODES:
@@ -99,13 +104,12 @@ class PipelineFlow(Fmi2Slave):
                 raise ValueError(f"{name} = {value!r}: must be finite")
 
     def _publish(self):
-        line, x = self._line, self.pig_position
-        prof = line.profile
-        self.flow_rate = line.flow_rate
+        line = self._line
+        bore, self.inclination_at_pig = line.profile.local(self.pig_position)
+        self.flow_rate = q = line.flow_rate
         self.inlet_pressure = line.inlet_pressure
-        self.line_length = prof.length
-        self.fluid_velocity_at_pig = line.flow_rate / (math.pi * prof.bore(x) ** 2 / 4.0)
-        self.inclination_at_pig = prof.inclination(x)
+        self.line_length = line.profile.length
+        self.fluid_velocity_at_pig = q / (0.7853981633974483 * bore * bore)
 
     def exit_initialization_mode(self):
         self._line = initialise(self, self._build)

@@ -5,6 +5,9 @@ FMU script, so the slaves cannot share a base class; they share these
 functions instead.
 """
 
+from functools import partial
+from operator import attrgetter
+
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Variability, Real, String
 from pythonfmu.enums import Fmi2Status
 
@@ -13,15 +16,79 @@ CONT, DISC, FIX = Fmi2Variability.continuous, Fmi2Variability.discrete, Fmi2Vari
 CALC = Fmi2Initial.calculated
 
 
-def real(slave, name, causality, variability, text):
-    """Register a Real; outputs are ``initial="calculated"``. ``text`` ends with ``[unit]``."""
+class Idle:
+    """Stands in for the model object before initialisation: every output reads 0 / false."""
+
+    def __getattr__(self, name):
+        return 0.0
+
+
+def reader(slave, path):
+    """A zero-argument getter for the dotted attribute ``path`` of ``slave`` (C-level, no lambda)."""
+    return partial(attrgetter(path), slave)
+
+
+def real(slave, name, causality, variability, text, source=None):
+    """Register a Real; outputs are ``initial="calculated"``. ``text`` ends with ``[unit]``.
+
+    ``source`` (a dotted attribute path on the slave, e.g. ``"_pig.position"``) makes the
+    variable read straight from the model object instead of a copy on the slave.
+    """
     kw = {"initial": CALC} if causality is OUT else {}
+    if source is not None:
+        kw["getter"] = reader(slave, source)
     slave.register_variable(Real(name, causality=causality, variability=variability, description=text, **kw))
 
 
-def boolean(slave, name, text):
-    """Register a discrete Boolean output."""
-    slave.register_variable(Boolean(name, causality=OUT, variability=DISC, description=text, initial=CALC))
+def boolean(slave, name, text, source):
+    """Register a discrete Boolean output read from the dotted attribute ``source``."""
+    slave.register_variable(Boolean(name, causality=OUT, variability=DISC, description=text, initial=CALC,
+                                    getter=reader(slave, source)))
+
+
+def index_real_io(slave):
+    """Index the Real getters and setters by value reference, for :func:`get_real` and :func:`set_real`.
+
+    Call at the end of the slave's ``__init__``. pythonfmu's own ``get_real`` looks up
+    and type-checks every variable on every call; these do one dict lookup.
+    """
+    slave._real_get = {vr: v.getter for vr, v in slave.vars.items() if isinstance(v, Real)}
+    index_boolean_io(slave)
+    slave._real_set = {vr: v.setter for vr, v in slave.vars.items()
+                       if isinstance(v, Real) and v.setter is not None}
+
+
+def index_boolean_io(slave):
+    """Index the Boolean getters by value reference, for :func:`get_boolean`."""
+    slave._bool_get = {vr: v.getter for vr, v in slave.vars.items() if isinstance(v, Boolean)}
+
+
+def get_boolean(slave, vrs):
+    """``Fmi2Slave.get_boolean`` through the index (assign as a class attribute)."""
+    g = slave._bool_get
+    try:
+        return [bool(g[vr]()) for vr in vrs]
+    except KeyError as exc:
+        raise TypeError(f"Variable with valueReference={exc.args[0]} is not a Boolean") from None
+
+
+def get_real(slave, vrs):
+    """``Fmi2Slave.get_real`` through the index (assign as a class attribute)."""
+    g = slave._real_get
+    try:
+        return [g[vr]() for vr in vrs]
+    except KeyError as exc:
+        raise TypeError(f"Variable with valueReference={exc.args[0]} is not a settable Real") from None
+
+
+def set_real(slave, vrs, values):
+    """``Fmi2Slave.set_real`` through the index (assign as a class attribute)."""
+    s = slave._real_set
+    try:
+        for vr, value in zip(vrs, values, strict=False):
+            s[vr](value)
+    except KeyError as exc:
+        raise TypeError(f"Variable with valueReference={exc.args[0]} is not a settable Real") from None
 
 
 def string(slave, name, text):

@@ -42,6 +42,9 @@ STATIC_FRICTION_COEFFICIENT = 0.6
 gives only the kinetic coefficient; set it from break-out pressure tests."""
 
 
+_HALF_PI = math.pi / 2
+
+
 def _finite(name: str, value: float, unit: str, low=None, high=None, low_open=False) -> float:
     try:
         v = float(value)
@@ -119,6 +122,9 @@ def check_inputs(fluid_velocity: float, bypass_diameter: float, inclination: flo
     ``fluid_velocity`` [m/s] finite; ``bypass_diameter`` [m] in
     ``(0, pipe_diameter)``; ``inclination`` [rad] in ``[-pi/2, pi/2]``.
     """
+    if (fluid_velocity - fluid_velocity == 0.0 and 0.0 < bypass_diameter < pipe_diameter
+            and -_HALF_PI <= inclination <= _HALF_PI):
+        return  # the common case, without building messages (NaN and inf fail the first test)
     _finite("fluid_velocity", fluid_velocity, "m/s")
     d = _finite("bypass_diameter", bypass_diameter, "m", low=0.0, low_open=True)
     if d >= pipe_diameter:
@@ -148,7 +154,11 @@ class PigDynamics:
     """
 
     STATE = ("position", "speed", "acceleration", "driving_force", "friction_force", "pressure_drop",
-             "stuck", "arrived", "arrival_time", "clamped", "substep")
+             "stuck", "arrived", "arrival_time", "clamped", "substep", "_key")
+    SAME_INPUT = 1e-12
+    """Relative change of an input [1] below which a step counts as having the same inputs."""
+    STEADY = 1e-12
+    """``|acceleration| * step`` [m/s] below which the PIG counts as at rest on its equilibrium."""
 
     def __init__(self, fmap: ForceMap, params: PigParameters, rtol: float = 1e-8, atol: float = 1e-8):
         self.params = params
@@ -169,6 +179,7 @@ class PigDynamics:
         self.arrival_time = math.nan
         self.clamped = False
         self.substep = 1e-3
+        self._key = None  # inputs (U, d, alpha) of the last full evaluation
 
     # -- state --------------------------------------------------------------
     def get_state(self) -> dict:
@@ -179,6 +190,8 @@ class PigDynamics:
         """Restore a state from :meth:`get_state`."""
         for k in self.STATE:
             setattr(self, k, state[k])
+        if self._key is not None:
+            self._key = tuple(self._key)  # a serialised state holds a list
 
     # -- physics --------------------------------------------------------------
     def _rhs(self, d, u, weight, direction):
@@ -239,10 +252,24 @@ class PigDynamics:
         inclination : float
             ``alpha`` [rad], positive uphill.
         """
-        self.clamped = False
         if self.arrived:
+            self.clamped = False
             self.update_outputs(fluid_velocity, bypass_diameter, inclination)
             return
+        key = self._key
+        if (key is not None and abs(fluid_velocity - key[0]) <= self.SAME_INPUT * (abs(key[0]) + 1e-3)
+                and abs(bypass_diameter - key[1]) <= self.SAME_INPUT * key[1]
+                and abs(inclination - key[2]) <= self.SAME_INPUT * (abs(key[2]) + 1e-3)):
+            # Same inputs as the last full step and already on the equilibrium (or held): the
+            # integrator would return the same speed, so only the position moves.
+            if self.stuck:
+                return
+            if abs(self.acceleration) * step <= self.STEADY:
+                x_new = self.position + self.speed * step
+                if 0.0 <= x_new < self.params.pipe_length:
+                    self.position = x_new
+                    return
+        self.clamped = False
         u, d = fluid_velocity, bypass_diameter
         weight = self._m * GRAVITY * math.sin(inclination)
         L = self.params.pipe_length
@@ -301,3 +328,4 @@ class PigDynamics:
         self.position, self.speed = x, v
         self.substep = max(min(h, 1e3), 1e-9)
         self.update_outputs(u, d, inclination)
+        self._key = (u, d, inclination)

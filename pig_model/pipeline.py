@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from fluids.friction import friction_factor
+from fluids.numerics import brenth
 
 from .forces import GRAVITY
 from .profile import PipelineProfile
@@ -162,7 +163,9 @@ class PipelineFlow:
         Prescribed inlet flow.
     """
 
-    STATE = ("flow_rate", "inlet_pressure", "substep", "time")
+    STATE = ("flow_rate", "inlet_pressure", "substep", "time", "_key", "_rate")
+    SAME_INPUT = 1e-12
+    """Relative change of ``dp_pig`` [1] below which a step counts as having the same input."""
 
     def __init__(self, profile: PipelineProfile, density: float, viscosity: float, roughness: float,
                  receiver_pressure: float, pump: Pump | None = None, schedule: FlowSchedule | None = None):
@@ -195,6 +198,8 @@ class PipelineFlow:
         self.flow_rate = 0.0
         self.inlet_pressure = 0.0
         self.substep = 1.0
+        self._key = None  # dp_pig of the last full pump-mode step [Pa]
+        self._rate = math.inf  # dQ/dt at the end of that step [m3/s2]
 
     # -- physics ------------------------------------------------------------------
     def friction_loss(self, q: float) -> float:
@@ -224,8 +229,6 @@ class PipelineFlow:
         ValueError
             If the pump cannot push a forward flow through the line.
         """
-        from scipy.optimize import brentq
-
         def g(q):
             return self.driving_pressure(q) - self.friction_loss(q) - pig_pressure_drop
 
@@ -235,7 +238,8 @@ class PipelineFlow:
         hi = 1.0
         while g(hi) > 0.0:
             hi *= 2.0
-        return brentq(g, 0.0, hi, xtol=1e-12, rtol=1e-14)
+        # fluids' pure-Python Brent solver: scipy.optimize would add 0.5 s to the FMU's start-up
+        return brenth(g, 0.0, hi, xtol=1e-12, rtol=1e-14)
 
     def inlet_pressure_for(self, q: float, dqdt: float, pig_pressure_drop: float) -> float:
         """Inlet pressure [Pa] the balance needs for flow ``q`` and ``dQ/dt`` [m3/s2]."""
@@ -271,6 +275,11 @@ class PipelineFlow:
             self.inlet_pressure = self.inlet_pressure_for(q, dq, pig_pressure_drop)
             self.time = end
             return
+        key = self._key
+        if (key is not None and abs(pig_pressure_drop - key) <= self.SAME_INPUT * (abs(key) + 1.0)
+                and abs(self._rate) * step <= 1e-12 * (abs(self.flow_rate) + 1e-3)):
+            self.time = end  # same load, already at the operating point: nothing changes
+            return
         inv_i = 1.0 / self.inertance
         g_rho = self.rho * GRAVITY
         pump = self.pump
@@ -297,3 +306,4 @@ class PipelineFlow:
         self.substep = min(max(h, 1e-6), 1e4)
         self.inlet_pressure = pump.suction_pressure + g_rho * pump.head(q)
         self.time = end
+        self._key, self._rate = pig_pressure_drop, a0

@@ -95,6 +95,14 @@ class PipelineProfile:
         X, Z = self.distance, self.elevation
         return math.atan2(Z[k + 1] - Z[k], X[k + 1] - X[k])
 
+    def local(self, x: float) -> tuple[float, float]:
+        """``(bore [m], inclination [rad])`` at ``x`` [m] with one segment look-up (see :meth:`bore`)."""
+        x = min(max(x, 0.0), self.length)
+        k = self._segment(x)
+        X, Z, D = self.distance, self.elevation, self.inner_diameter
+        dx = X[k + 1] - X[k]
+        return D[k] + (x - X[k]) / dx * (D[k + 1] - D[k]), math.atan2(Z[k + 1] - Z[k], dx)
+
     def bore(self, x: float) -> float:
         """Inner diameter at ``x`` [m], linear between stations, held beyond the ends [m]."""
         x = min(max(x, 0.0), self.length)

@@ -97,34 +97,19 @@ class _Slave:
                 f.setReal(vr, [float(value)])
         f.exitInitializationMode()
 
-    def real_port(self, names):
-        """``(set(values) or get() -> ctypes array)`` closures for a fixed list of Real names."""
+    def raw(self, name):
+        """The FMU's C function ``name`` without fmpy's logging wrapper; callers check the status."""
+        return getattr(self.fmu.dll, name)
+
+    def reals(self, names):
+        """``(value references, buffer)`` ctypes arrays for a fixed list of Real names."""
         n = len(names)
-        vrs = (fmi2ValueReference * n)(*[self.vr[k] for k in names])
-        buf = (fmi2Real * n)()
-        comp, set_real, get_real = self.fmu.component, self.fmu.fmi2SetReal, self.fmu.fmi2GetReal
+        return (fmi2ValueReference * n)(*[self.vr[k] for k in names]), (fmi2Real * n)()
 
-        def put(values):
-            buf[:] = values
-            set_real(comp, vrs, n, buf)
-
-        def get():
-            get_real(comp, vrs, n, buf)
-            return buf
-
-        return put, get
-
-    def boolean_getter(self, names):
+    def booleans(self, names):
+        """``(value references, buffer)`` ctypes arrays for a fixed list of Boolean names."""
         n = len(names)
-        vrs = (fmi2ValueReference * n)(*[self.vr[k] for k in names])
-        buf = (fmi2Boolean * n)()
-        comp, get_bool = self.fmu.component, self.fmu.fmi2GetBoolean
-
-        def get():
-            get_bool(comp, vrs, n, buf)
-            return buf
-
-        return get
+        return (fmi2ValueReference * n)(*[self.vr[k] for k in names]), (fmi2Boolean * n)()
 
     def close(self):
         try:
@@ -159,8 +144,8 @@ class _Progress:
             self.stream.write("\n")
 
 
-def _refusal(messages, who):
-    lines = [m for n, st, m in messages if n == who and st >= 3]
+def _refusal(messages, who, level=3):
+    lines = [m for n, st, m in messages if n == who and st >= level]
     return "; ".join(lines) or "no message logged"
 
 
@@ -235,11 +220,9 @@ def run_scenario(scenario: Scenario, *, step: float | None = None, stop_time: fl
             line.start(values)
             if any(st >= 3 for n, st, _ in messages if n == "line"):
                 raise SimulationError(f"PipelineFlow refused the scenario: {_refusal(messages, 'line')}")
-            line_out_names = ("fluid_velocity_at_pig", "inclination_at_pig", "flow_rate", "inlet_pressure",
-                              "line_length")
-            line_put, _ = line.real_port(("pig_position", "pig_pressure_drop"))
-            _, line_get = line.real_port(line_out_names)
-            u0, a0, _, _, length = list(line_get())
+            lvr, lbuf = line.reals(("fluid_velocity_at_pig", "inclination_at_pig", "line_length"))
+            line.raw("fmi2GetReal")(line.fmu.component, lvr, 3, lbuf)
+            u0, a0, length = list(lbuf)
 
             controller = None
             if pg.controller is not None:
@@ -262,65 +245,66 @@ def run_scenario(scenario: Scenario, *, step: float | None = None, stop_time: fl
                        "bypass_diameter": d0, "inclination": a0})
             if any(st >= 3 for n, st, _ in messages if n == "pig"):
                 raise SimulationError(f"PigTransit refused the scenario: {_refusal(messages, 'pig')}")
-            pig_put, _ = pig.real_port(("fluid_velocity", "bypass_diameter", "inclination"))
-            pig_out_names = ("position", "speed", "driving_force", "friction_force", "pressure_drop",
-                             "arrival_time")
-            _, pig_get = pig.real_port(pig_out_names)
-            pig_flags = pig.boolean_getter(("stuck", "arrived"))
-
-            n_max = math.ceil(t_stop / h - 1e-9) + 1
-            cols = {name: np.empty(n_max) for name, _ in TRACE_COLUMNS}
-            bar = _Progress(t_stop, length, enabled=progress)
-
-            def record(k, t, po, lo, flags, d, u, a):
-                cols["time"][k] = t
-                cols["position"][k] = po[0]
-                cols["speed"][k] = po[1]
-                cols["driving_force"][k] = po[2]
-                cols["friction_force"][k] = po[3]
-                cols["pressure_drop"][k] = po[4]
-                cols["flow_rate"][k] = lo[2]
-                cols["inlet_pressure"][k] = lo[3]
-                cols["bypass_diameter"][k] = d
-                cols["fluid_velocity"][k] = u
-                cols["inclination"][k] = a
-                cols["stuck"][k] = flags[0]
-
-            po, lo, flags = pig_get(), line_get(), pig_flags()
-            d = d0
-            record(0, 0.0, po, lo, flags, d, lo[0], lo[1])
-            k, t, arrived = 0, 0.0, False
-            do_pig, do_line = pig.fmu.fmi2DoStep, line.fmu.fmi2DoStep
+            pin_vr, pin = pig.reals(("fluid_velocity", "bypass_diameter", "inclination"))
+            pout_vr, pout = pig.reals(("position", "speed", "driving_force", "friction_force", "pressure_drop",
+                                       "arrival_time"))
+            flag_vr, flags = pig.booleans(("stuck", "arrived"))
+            lin_vr, lin = line.reals(("pig_position", "pig_pressure_drop"))
+            lout_vr, lout = line.reals(("fluid_velocity_at_pig", "inclination_at_pig", "flow_rate",
+                                        "inlet_pressure", "line_length"))
+            set_p, get_p, getb_p, do_p = (pig.raw(f) for f in ("fmi2SetReal", "fmi2GetReal", "fmi2GetBoolean",
+                                                               "fmi2DoStep"))
+            set_l, get_l, do_l = (line.raw(f) for f in ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep"))
             cp, cl = pig.fmu.component, line.fmu.component
+            n_steps = math.ceil(t_stop / h - 1e-9)
+            bar = _Progress(t_stop, length, enabled=progress)
+            show = bar.enabled
+            rows: list[tuple] = []
+            append = rows.append
+            if (get_p(cp, pout_vr, 6, pout) | get_l(cl, lout_vr, 5, lout) | getb_p(cp, flag_vr, 2, flags)) > 1:
+                raise SimulationError("reading the initial outputs failed")
+            d = d0
+            append((0.0, pout[0], pout[1], pout[2], pout[3], pout[4], lout[2], lout[3], d, lout[0], lout[1],
+                    flags[0]))
+            k, t, arrived = 0, 0.0, False
             try:
-                while k + 1 < n_max:
-                    t_next = min((k + 1) * h, t_stop)
-                    dt = t_next - t
-                    u, a = lo[0], lo[1]
-                    pig_put((u, d, a))
-                    line_put((po[0], po[4]))
-                    do_pig(cp, t, dt, 1)
-                    do_line(cl, t, dt, 1)
-                    t = t_next
+                while k < n_steps:
                     k += 1
-                    po, lo, flags = pig_get(), line_get(), pig_flags()
-                    record(k, t, po, lo, flags, d, u, a)
+                    t_next = k * h if k < n_steps else t_stop
+                    dt = t_next - t
+                    u = pin[0] = lout[0]
+                    pin[1] = d
+                    a = pin[2] = lout[1]
+                    lin[0] = pout[0]
+                    lin[1] = pout[4]
+                    # statuses are 0 (ok) to 4 (fatal): their bitwise or exceeds 1 iff one exceeds 1
+                    if (set_p(cp, pin_vr, 3, pin) | set_l(cl, lin_vr, 2, lin)
+                            | do_p(cp, t, dt, 1) | do_l(cl, t, dt, 1)) > 1:
+                        raise SimulationError("an FMU refused the inputs or discarded the step")
+                    if (get_p(cp, pout_vr, 6, pout) | get_l(cl, lout_vr, 5, lout)
+                            | getb_p(cp, flag_vr, 2, flags)) > 1:
+                        raise SimulationError("reading the outputs failed")
+                    t = t_next
+                    append((t, pout[0], pout[1], pout[2], pout[3], pout[4], lout[2], lout[3], d, u, a, flags[0]))
                     if controller is not None:
-                        d = controller.update(po[1], dt)
-                    bar.update(t, po[0])
+                        d = controller.update(pout[1], dt)
+                    if show:
+                        bar.update(t, pout[0])
                     if flags[1]:
                         arrived = True
                         break
             except Exception as exc:
-                raise SimulationError(f"step at t = {t} s failed: {exc}; FMU log: "
-                                      f"{_refusal(messages, 'pig')}; {_refusal(messages, 'line')}") from None
+                raise SimulationError(f"step at t = {t} s failed: {exc}; FMU log: PigTransit: "
+                                      f"{_refusal(messages, 'pig', 2)}; PipelineFlow: "
+                                      f"{_refusal(messages, 'line', 2)}") from None
             finally:
-                bar.update(t, po[0], force=True)
+                bar.update(t, pout[0], force=True)
                 bar.close()
-            arrival = po[5] if arrived else math.nan
+            arrival = pout[5] if arrived else math.nan
         finally:
             line.close()
             if pig is not None:
                 pig.close()
-    trace = {name: arr[:k + 1].copy() for name, arr in cols.items()}
+    table = np.array(rows, dtype=float)
+    trace = {name: table[:, j].copy() for j, (name, _) in enumerate(TRACE_COLUMNS)}
     return TransitResult(scenario, trace, length, arrived, arrival, d0, _time.perf_counter() - wall0, h, messages)

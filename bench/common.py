@@ -1,0 +1,166 @@
+"""Shared pieces of the benchmarks: a trivial pythonfmu FMU and a timed FMU2Slave loop.
+
+Every benchmark measures its baseline in the same run and prints ratios, so
+the figures do not depend on how fast or busy the machine is.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import platform
+import statistics
+import tempfile
+import textwrap
+import time
+from pathlib import Path
+
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
+
+TRIVIAL_SOURCE = '''
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
+
+
+class {name}(Fmi2Slave):
+    """Does nothing in do_step: the cost floor of a pythonfmu FMU."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        for k in range({n_in}):
+            setattr(self, f"u{{k}}", 0.0)
+            self.register_variable(Real(f"u{{k}}", causality=Fmi2Causality.input,
+                                        variability=Fmi2Variability.continuous, start=0.0))
+        for k in range({n_out}):
+            setattr(self, f"y{{k}}", 0.0)
+            self.register_variable(Real(f"y{{k}}", causality=Fmi2Causality.output,
+                                        variability=Fmi2Variability.continuous, start=0.0,
+                                        initial=None))
+
+    def do_step(self, current_time, step_size):
+        return True
+'''
+
+
+CLONE_SOURCE = '''
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real, String
+
+
+class {name}(Fmi2Slave):
+    """Same variables as {original}, does nothing in do_step: the cost floor for that interface."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        for kind, var, causality, variability, start in {variables!r}:
+            setattr(self, var, start)
+            cls = {{"Real": Real, "Boolean": Boolean, "String": String}}[kind]
+            extra = {{"initial": Fmi2Initial.exact}} if causality == "output" else {{}}
+            self.register_variable(cls(var, causality=Fmi2Causality[causality],
+                                       variability=Fmi2Variability[variability], start=start, **extra))
+
+    def do_step(self, current_time, step_size):
+        return True
+'''
+
+
+def build_clone(original: Path, folder: Path) -> Path:
+    """A do-nothing FMU with the interface of ``original``, written as ``folder/<original name>.fmu``.
+
+    Its class is ``Trivial<modelIdentifier>``, so it loads beside other FMUs in one process.
+    """
+    from pythonfmu.builder import FmuBuilder
+
+    md = read_model_description(str(original))
+    defaults = {"Real": 0.0, "Boolean": False, "String": ""}
+    variables = []
+    for v in md.modelVariables:
+        start = v.start if v.start is not None else defaults[v.type]
+        if v.type == "Real":
+            start = float(start)
+        elif v.type == "Boolean":
+            start = start in (True, "true", "1", 1)
+        variables.append((v.type, v.name, v.causality, v.variability, start))
+    name = f"Trivial{md.coSimulation.modelIdentifier}"
+    Path(folder).mkdir(parents=True, exist_ok=True)
+    src = Path(folder) / f"{name}.py"
+    src.write_text(textwrap.dedent(CLONE_SOURCE).format(name=name, original=md.modelName, variables=variables))
+    return FmuBuilder.build_FMU(src, dest=Path(folder) / Path(original).name)
+
+
+def machine() -> str:
+    """One line describing this machine."""
+    import os
+
+    return f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+
+
+def build_trivial(folder: Path, name: str, n_in: int, n_out: int) -> Path:
+    """Build a do-nothing FMU with ``n_in`` inputs and ``n_out`` outputs into ``folder``."""
+    from pythonfmu.builder import FmuBuilder
+
+    src = Path(folder) / f"{name}.py"
+    code = textwrap.dedent(TRIVIAL_SOURCE).format(name=name, n_in=n_in, n_out=n_out)
+    code = code.replace("initial=None", "initial=Fmi2Initial.exact").replace(
+        "from pythonfmu import Fmi2Causality,", "from pythonfmu import Fmi2Initial, Fmi2Causality,")
+    src.write_text(code)
+    return FmuBuilder.build_FMU(src, dest=folder)
+
+
+class Instance:
+    """An FMU instance with preallocated arrays for one setReal, doStep, getReal per step."""
+
+    def __init__(self, path: Path, inputs, outputs, start=None):
+        md = read_model_description(str(path))
+        vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.dir = tempfile.mkdtemp(prefix="bench_")
+        extract(str(path), unzipdir=self.dir)
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=self.dir,
+                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=path.stem)
+        self.fmu.instantiate()
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
+        for k, value in (start or {}).items():
+            if isinstance(value, str):
+                self.fmu.setString([vr[k]], [value])
+            else:
+                self.fmu.setReal([vr[k]], [value])
+        self.fmu.exitInitializationMode()
+        self.in_vr = (fmi2ValueReference * len(inputs))(*[vr[k] for k in inputs])
+        self.out_vr = (fmi2ValueReference * len(outputs))(*[vr[k] for k in outputs])
+        self.in_buf = (fmi2Real * len(inputs))()
+        self.out_buf = (fmi2Real * len(outputs))()
+        self.n_in, self.n_out = len(inputs), len(outputs)
+
+    def loop(self, n: int, h: float, values, wobble: float = 0.0) -> float:
+        """Run ``n`` steps of ``h`` [s] (setReal, doStep, getReal); returns seconds per step.
+
+        ``wobble`` alternates the first input by that amount on every other step, so a model
+        never sees the same inputs twice in a row.
+        """
+        f = self.fmu
+        comp, set_real, do_step, get_real = f.component, f.fmi2SetReal, f.fmi2DoStep, f.fmi2GetReal
+        in_vr, out_vr, in_buf, out_buf, n_in, n_out = (self.in_vr, self.out_vr, self.in_buf, self.out_buf,
+                                                        self.n_in, self.n_out)
+        in_buf[:] = values
+        first = (values[0], values[0] + wobble)
+        t = self.time if hasattr(self, "time") else 0.0
+        t0 = time.perf_counter()
+        for k in range(n):
+            in_buf[0] = first[k & 1]
+            set_real(comp, in_vr, n_in, in_buf)
+            do_step(comp, t, h, 1)
+            get_real(comp, out_vr, n_out, out_buf)
+            t += h
+        self.time = t
+        return (time.perf_counter() - t0) / n
+
+    def close(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+def best_of(fn, repeats: int = 5) -> float:
+    """Median of ``repeats`` calls of ``fn()`` (each returns a time)."""
+    return statistics.median(fn() for _ in range(repeats))
+
+
+__all__ = ["build_trivial", "build_clone", "Instance", "best_of", "machine", "ctypes"]
