@@ -53,7 +53,7 @@ def main(argv=None) -> int:
     print(f"machine: {machine()}")
     print(f"trivial pythonfmu FMU: {tt * 1e6:8.1f} us per step (setReal + doStep + getReal)")
     print(f"PigTransit          : {tp * 1e6:8.1f} us per step at 1 s communication steps, constant inputs")
-    print(f"with the flow changing every step (full integration each step): PigTransit {tpv * 1e6:.1f} us, "
+    print(f"with the flow changing on every step: PigTransit {tpv * 1e6:.1f} us, "
           f"trivial {ttv * 1e6:.1f} us, ratio {tpv / ttv:.2f}x")
     verdict = "target met" if ratio <= 2 else ("must-reach met, target missed" if ratio <= 3 else "MISSED")
     print(f"step_cost: ratio {ratio:.2f}x against the trivial FMU (target <= 2x, must <= 3x): {verdict}")

@@ -43,6 +43,8 @@ gives only the kinetic coefficient; set it from break-out pressure tests."""
 
 
 _HALF_PI = math.pi / 2
+_GAUSS3 = ((-math.sqrt(0.6), 5.0 / 9.0), (0.0, 8.0 / 9.0), (math.sqrt(0.6), 5.0 / 9.0))
+"""3-point Gauss-Legendre nodes and weights on [-1, 1]."""
 
 
 def _finite(name: str, value: float, unit: str, low=None, high=None, low_open=False) -> float:
@@ -207,6 +209,59 @@ class PigDynamics:
 
         return fun
 
+    RELAX_DECAYS = 40.0
+    """Minimum ``step * |dA/dv|`` [1] for :meth:`_relax`: the transient decays by e^-40 within the step."""
+
+    def _relax(self, step, u, d, weight, inclination, x, v, L) -> bool:
+        """Advance a moving PIG by the exact relaxation to its equilibrium, if that is valid here.
+
+        For the scalar autonomous equation ``dv/dt = A(v)`` (inputs held), ``v`` moves
+        monotonically to the nearest root ``v*`` of ``A``; if the step is many time
+        constants long, ``v(t_end) = v*`` to round-off, and the distance covered is
+        ``v* h + int_0^inf (v - v*) dt = v* h + int_{v0}^{v*} (v - v*) / A(v) dv`` (since
+        ``dt = dv / A``), the last integral by 3-point Gauss-Legendre in ``v``. Used only
+        when ``v*`` is found by Newton within 6 iterations, the PIG keeps its direction,
+        the deviation is below 5 % of ``|v*|``, the equilibrium is stable with
+        ``step |A'| >= RELAX_DECAYS`` at both ends, and the receiver is not reached.
+        Returns False (nothing changed) otherwise; the adaptive integrator then runs.
+        """
+        direction = 1.0 if v > 0.0 else -1.0
+        fun = self._rhs(d, u, weight, direction)
+        a0, j0 = fun(v)
+        if not (j0 < 0.0 and step * -j0 >= self.RELAX_DECAYS):
+            return False
+        vs, a, j = v, a0, j0
+        for _ in range(6):
+            vs = vs - a / j
+            a, j = fun(vs)
+            if not j < 0.0:
+                return False
+            if abs(a / j) <= 1e-13 * (abs(vs) + 1e-3):
+                break
+        else:
+            return False
+        dv = vs - v
+        if direction * vs <= 1e-3 or abs(dv) > 0.05 * abs(vs) or step * -j < self.RELAX_DECAYS:
+            return False
+        if a0 * dv < 0.0:  # A(v0) must point towards v*
+            return False
+        extra = 0.0
+        if dv != 0.0:
+            for node, weight_q in _GAUSS3:
+                vn = v + (0.5 + 0.5 * node) * dv
+                an = fun(vn)[0]
+                if an * dv <= 0.0:  # another root between v0 and v*: not a clean relaxation
+                    return False
+                extra += weight_q * (vn - vs) / an
+            extra *= 0.5 * dv
+        x_new = x + vs * step + extra
+        if not (0.0 <= x_new < L):
+            return False
+        self.position, self.speed = x_new, vs
+        self.update_outputs(u, d, inclination)
+        self._key = (u, d, inclination)
+        return True
+
     def update_outputs(self, fluid_velocity: float, bypass_diameter: float, inclination: float) -> None:
         """Forces, acceleration and the stick state at the current state and inputs."""
         u, d = fluid_velocity, bypass_diameter
@@ -274,6 +329,8 @@ class PigDynamics:
         weight = self._m * GRAVITY * math.sin(inclination)
         L = self.params.pipe_length
         x, v = self.position, self.speed
+        if v != 0.0 and self._relax(step, u, d, weight, inclination, x, v, L):
+            return
         left = step
         h = self.substep
         fun = None
