@@ -20,7 +20,6 @@ full (no slack flow over a ridge); that is not checked.
 
 from __future__ import annotations
 
-import csv
 import math
 from bisect import bisect_right
 from dataclasses import dataclass
@@ -32,6 +31,7 @@ from fluids.numerics import brenth
 from .forces import GRAVITY
 from .profile import PipelineProfile
 from .solver import next_step_size, ros23_step
+from .tables import read_rows
 
 __all__ = ["Pump", "FlowSchedule", "PipelineFlow", "load_schedule", "ScheduleError"]
 
@@ -121,12 +121,7 @@ def load_schedule(path: str | Path) -> FlowSchedule:
         Naming the file and the problem.
     """
     path = Path(path)
-    try:
-        lines = [ln for ln in path.read_text(encoding="utf-8").splitlines()
-                 if ln.strip() and not ln.startswith("#")]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScheduleError(f"flow_schedule {str(path)!r}: cannot be read ({exc})") from None
-    rows = list(csv.reader(lines))
+    rows = read_rows(path, ScheduleError, "flow_schedule")
     if not rows or [h.strip() for h in rows[0]] != ["time [s]", "flow_rate [m3/s]"]:
         raise ScheduleError(f"flow_schedule file {path}: header must be 'time [s],flow_rate [m3/s]'")
     t, q = [], []

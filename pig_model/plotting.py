@@ -22,6 +22,14 @@ def _pyplot():
     return plt
 
 
+def _save(plt, fig, path) -> Path:
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
 def design_chart(curves: dict[str, tuple[np.ndarray, np.ndarray, float | None]],
                  flow_velocity: float, path: str | Path) -> Path:
     """Steady speed against bypass diameter, one curve per medium.
@@ -50,11 +58,7 @@ def design_chart(curves: dict[str, tuple[np.ndarray, np.ndarray, float | None]],
     ax.set_ylim(bottom=0)
     ax.grid(True, alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
 
 
 def force_balance_chart(v: np.ndarray, forces: dict[float, tuple[np.ndarray, np.ndarray]],
@@ -89,11 +93,7 @@ def force_balance_chart(v: np.ndarray, forces: dict[float, tuple[np.ndarray, np.
     ax.set_title(f"Force balance ({medium.replace('_', ' ')}): steady speed where F_drive = f")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
 
 
 def speed_profile_chart(position, speed, window, profile_x, profile_z, stalls, title, path) -> Path:
@@ -135,11 +135,7 @@ def speed_profile_chart(position, speed, window, profile_x, profile_z, stalls, t
     az.set_ylabel("elevation [m]")
     az.set_xlabel("distance along the line [km]")
     az.grid(True, alpha=0.3)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
 
 
 def position_chart(time, position, line_length, arrival_time, title, path) -> Path:
@@ -157,11 +153,7 @@ def position_chart(time, position, line_length, arrival_time, title, path) -> Pa
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
 
 
 def hydraulics_chart(time, inlet_pressure, pressure_drop, flow_rate, title, path) -> Path:
@@ -182,8 +174,4 @@ def hydraulics_chart(time, inlet_pressure, pressure_drop, flow_rate, title, path
     aq.set_ylabel("flow rate [m3/s]")
     aq.set_xlabel("time [h]")
     aq.grid(True, alpha=0.3)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)

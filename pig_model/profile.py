@@ -16,7 +16,6 @@ Bundled profiles (``pig_model/data/profiles``):
 
 from __future__ import annotations
 
-import csv
 import math
 from bisect import bisect_right
 from dataclasses import dataclass
@@ -24,6 +23,7 @@ from importlib import resources
 from pathlib import Path
 
 from .geometry import REFERENCE_GEOMETRY
+from .tables import read_rows
 
 __all__ = ["PipelineProfile", "ProfileError", "load_profile", "BUNDLED_PROFILES"]
 
@@ -103,21 +103,19 @@ class PipelineProfile:
         dx = X[k + 1] - X[k]
         return D[k] + (x - X[k]) / dx * (D[k + 1] - D[k]), math.atan2(Z[k + 1] - Z[k], dx)
 
-    def bore(self, x: float) -> float:
-        """Inner diameter at ``x`` [m], linear between stations, held beyond the ends [m]."""
+    def _linear(self, x: float, column: tuple) -> float:
         x = min(max(x, 0.0), self.length)
         k = self._segment(x)
-        X, D = self.distance, self.inner_diameter
-        t = (x - X[k]) / (X[k + 1] - X[k])
-        return D[k] + t * (D[k + 1] - D[k])
+        X = self.distance
+        return column[k] + (x - X[k]) / (X[k + 1] - X[k]) * (column[k + 1] - column[k])
+
+    def bore(self, x: float) -> float:
+        """Inner diameter at ``x`` [m], linear between stations, held beyond the ends [m]."""
+        return self._linear(x, self.inner_diameter)
 
     def elevation_at(self, x: float) -> float:
         """Elevation at ``x`` [m], linear between stations [m]."""
-        x = min(max(x, 0.0), self.length)
-        k = self._segment(x)
-        X, Z = self.distance, self.elevation
-        t = (x - X[k]) / (X[k + 1] - X[k])
-        return Z[k] + t * (Z[k + 1] - Z[k])
+        return self._linear(x, self.elevation)
 
     def segments(self):
         """Per segment: ``(length [m], mean bore [m])``."""
@@ -142,12 +140,7 @@ def load_profile(name_or_path: str | Path) -> PipelineProfile:
         if not path.is_file():
             raise ProfileError(f"profile {key!r}: not a bundled profile ({', '.join(BUNDLED_PROFILES)}) "
                                "and no such file")
-    try:
-        lines = [ln for ln in path.read_text(encoding="utf-8").splitlines()
-                 if ln.strip() and not ln.startswith("#")]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ProfileError(f"profile file {path}: cannot be read ({exc})") from None
-    rows = list(csv.reader(lines))
+    rows = read_rows(path, ProfileError, "profile file")
     if not rows:
         raise ProfileError(f"profile file {path}: empty")
     cols = {}
