@@ -38,6 +38,8 @@ f.exitInitializationMode()
 t1 = time.perf_counter()
 f.doStep(currentCommunicationPoint=0.0, communicationStepSize=1.0)
 t2 = time.perf_counter()
+f.terminate()
+f.freeInstance()
 print(json.dumps({"init": t1 - t0, "total": t2 - t0}))
 """
 
@@ -46,7 +48,9 @@ def measure(path: Path, repeats: int) -> float:
     """Median seconds from instantiate to the end of the first doStep, fresh process each time."""
     times = []
     for _ in range(repeats):
-        out = subprocess.run([sys.executable, "-c", PROBE, str(path)], capture_output=True, text=True, check=True)
+        out = subprocess.run([sys.executable, "-c", PROBE, str(path)], capture_output=True, text=True)
+        if out.returncode != 0:
+            raise RuntimeError(f"probe of {path.name} exited with {out.returncode}: {out.stderr[-2000:]}")
         times.append(json.loads(out.stdout.strip().splitlines()[-1])["total"])
     return statistics.median(times)
 

@@ -1,12 +1,18 @@
-"""The bench/ scripts run from a clean checkout (tiny sizes; no timing is asserted)."""
+"""The bench/ scripts run from a clean checkout, as a user runs them (tiny sizes; no timing asserted).
 
-import runpy
+Each script runs in its own interpreter, as from the command line: a bench
+loads and unloads several distinct pythonfmu libraries (its trivial
+baselines), which we keep out of the test process.
+"""
+
+import os
+import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
-BENCH = Path(__file__).resolve().parent.parent / "bench"
+ROOT = Path(__file__).resolve().parent.parent
 
 
 @pytest.fixture(scope="module")
@@ -22,11 +28,9 @@ def bench_cache(tmp_path_factory):
     ("startup.py", ["--repeats", "1"], "startup: slowest FMU"),
     ("memory.py", ["--steps", "2000"], "memory: largest growth"),
 ])
-def test_bench_script_runs(script, args, summary, monkeypatch, capsys, bench_cache):
-    monkeypatch.setenv("PIG_TRANSIT_CACHE", str(bench_cache))
-    monkeypatch.setattr(sys, "argv", [script, *args])
-    with pytest.raises(SystemExit) as done:
-        runpy.run_path(str(BENCH / script), run_name="__main__")
-    assert done.value.code == 0
-    lines = capsys.readouterr().out.strip().splitlines()
-    assert lines[-1].startswith(summary)
+def test_bench_script_runs(script, args, summary, bench_cache):
+    env = {**os.environ, "PIG_TRANSIT_CACHE": str(bench_cache)}
+    proc = subprocess.run([sys.executable, str(ROOT / "bench" / script), *args], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert proc.stdout.strip().splitlines()[-1].startswith(summary)
