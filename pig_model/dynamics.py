@@ -20,9 +20,13 @@ order hold, as a co-simulation master gives them). Inside, the stiff
 velocity equation (time constant ~10 ms against the master's 0.01-10 s
 steps) is integrated by the adaptive L-stable Rosenbrock pair of
 :mod:`pig_model.solver`, and the position by the trapezoidal rule, so the
-result does not depend on the communication step. At ``x = pipe_length``
-(the receiver) the PIG stops and ``arrived`` becomes true; later calls
-change nothing.
+result does not depend on the communication step. Two exact shortcuts
+spare the integrator on long steps: with the same inputs as the last step
+and the PIG on its equilibrium (or held), only the position moves; and a
+moving PIG whose inputs changed, on a step many time constants long, jumps
+to its new equilibrium speed with the distance of the relaxation integrated
+in ``v`` (:meth:`PigDynamics._relax`). At ``x = pipe_length`` (the receiver)
+the PIG stops and ``arrived`` becomes true; later calls change nothing.
 """
 
 from __future__ import annotations
