@@ -158,9 +158,24 @@ class Instance:
         self.fmu.freeInstance()
 
 
+def finish(code: int) -> None:
+    """Leave the process with ``code`` once the results are printed, skipping the interpreter's teardown.
+
+    After several distinct pythonfmu libraries were loaded and unloaded in one process (every
+    bench builds its own do-nothing baselines), pythonfmu's native teardown can corrupt the heap
+    at exit (PythonFMU issue #228, open upstream). The figures are out by then.
+    """
+    import os
+    import sys
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 def best_of(fn, repeats: int = 5) -> float:
     """Median of ``repeats`` calls of ``fn()`` (each returns a time)."""
     return statistics.median(fn() for _ in range(repeats))
 
 
-__all__ = ["build_trivial", "build_clone", "Instance", "best_of", "machine", "ctypes"]
+__all__ = ["build_trivial", "build_clone", "Instance", "best_of", "finish", "machine", "ctypes"]

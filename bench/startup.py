@@ -18,12 +18,12 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from common import build_clone, machine
+from common import build_clone, finish, machine
 
 from fmu_src.build import ensure_built
 
 PROBE = r"""
-import json, sys, tempfile, time
+import json, os, sys, tempfile, time
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 path = sys.argv[1]
@@ -40,7 +40,8 @@ f.doStep(currentCommunicationPoint=0.0, communicationStepSize=1.0)
 t2 = time.perf_counter()
 f.terminate()
 f.freeInstance()
-print(json.dumps({"init": t1 - t0, "total": t2 - t0}))
+print(json.dumps({"init": t1 - t0, "total": t2 - t0}), flush=True)
+os._exit(0)  # skip the interpreter teardown: see common.finish (PythonFMU issue #228)
 """
 
 
@@ -74,4 +75,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    finish(main())

@@ -35,6 +35,8 @@ from pythonfmu import Fmi2Slave
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
+fmu_support.forget_stale("pig_model")  # before importing it: see forget_stale
+
 from pig_model import __version__
 from pig_model.dynamics import STATIC_FRICTION_COEFFICIENT, PigDynamics, PigParameters, check_inputs
 from pig_model.mapio import load_map
@@ -126,7 +128,7 @@ class PigTransit(Fmi2Slave):
         self._warned_map = dyn.clamped
 
     def _build(self):
-        fmap = load_map(self.force_map, density=self.fluid_density or None)
+        fmap = load_map(self.force_map, data_dir=fmu_support.data_dir(self), density=self.fluid_density or None)
         params = PigParameters(
             mass=self.pig_mass, friction_coefficient=self.friction_coefficient,
             static_friction_coefficient=self.static_friction_coefficient,

@@ -16,6 +16,8 @@ from fmu_support import CONT, DISC, FIX, IN, OUT, PAR, guarded_step, index_real_
 from pythonfmu import Fmi2Slave
 from pythonfmu.default_experiment import DefaultExperiment
 
+fmu_support.forget_stale("pig_model")  # before importing it: see forget_stale
+
 from pig_model import __version__
 from pig_model.pipeline import PipelineFlow as LineFlow
 from pig_model.pipeline import Pump, load_schedule
@@ -92,8 +94,9 @@ class PipelineFlow(Fmi2Slave):
                 raise ValueError("flow_schedule = '': inlet_mode 'schedule' needs a schedule CSV path")
             schedule = load_schedule(self.flow_schedule)
         self._check_inputs()
-        line = LineFlow(load_profile(self.profile), self.fluid_density, self.fluid_viscosity,
-                        self.wall_roughness, self.receiver_pressure, pump=pump, schedule=schedule)
+        profile = load_profile(self.profile, fmu_support.data_dir(self))
+        line = LineFlow(profile, self.fluid_density, self.fluid_viscosity, self.wall_roughness,
+                        self.receiver_pressure, pump=pump, schedule=schedule)
         line.initialise(self.pig_pressure_drop)
         return line
 

@@ -5,8 +5,11 @@ FMU script, so the slaves cannot share a base class; they share these
 functions instead.
 """
 
+import os
+import sys
 from functools import partial
 from operator import attrgetter
+from pathlib import Path
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Variability, Real, String
 from pythonfmu.enums import Fmi2Status
@@ -14,6 +17,25 @@ from pythonfmu.enums import Fmi2Status
 IN, OUT, PAR = Fmi2Causality.input, Fmi2Causality.output, Fmi2Causality.parameter
 CONT, DISC, FIX = Fmi2Variability.continuous, Fmi2Variability.discrete, Fmi2Variability.fixed
 CALC = Fmi2Initial.calculated
+
+
+def forget_stale(package: str) -> None:
+    """Drop ``package`` from ``sys.modules`` if it was imported from a folder that no longer exists.
+
+    A Python host that extracts an FMU, runs it and deletes the folder (fmpy's
+    ``simulate_fmu`` does) leaves the FMU's modules cached with a dead path;
+    the next FMU would otherwise import the rest of ``package`` from there.
+    """
+    cached = sys.modules.get(package)
+    where = getattr(cached, "__file__", None)
+    if cached is not None and where and not os.path.isdir(os.path.dirname(where)):
+        for name in [n for n in sys.modules if n == package or n.startswith(package + ".")]:
+            del sys.modules[name]
+
+
+def data_dir(slave) -> Path:
+    """This FMU instance's bundled data folder, ``resources/pig_model/data`` (not the cached module's)."""
+    return Path(slave.resources) / "pig_model" / "data"
 
 
 class Idle:

@@ -61,18 +61,22 @@ BUNDLED_MAPS = ("water", "crude_oil")
 _NAME_UNIT = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[([^\]]*)\])?\s*$")
 
 
-def bundled_map_path(name: str) -> Path:
-    """Path of the bundled map ``name`` (``water`` or ``crude_oil``)."""
-    return Path(str(resources.files("pig_model") / "data" / f"{name}.csv"))
+def bundled_map_path(name: str, data_dir: str | Path | None = None) -> Path:
+    """Path of the bundled map ``name`` (``water`` or ``crude_oil``) in ``data_dir`` (default: the package's)."""
+    folder = Path(data_dir) if data_dir is not None else Path(str(resources.files("pig_model") / "data"))
+    return folder / f"{name}.csv"
 
 
-def load_map(name_or_path: str | Path, **conditions) -> ForceMap:
+def load_map(name_or_path: str | Path, data_dir: str | Path | None = None, **conditions) -> ForceMap:
     """Load a bundled map by name or a user map by path.
 
     Parameters
     ----------
     name_or_path : str or Path
         ``"water"``, ``"crude_oil"`` or the path of a map CSV file.
+    data_dir : str or Path, optional
+        Folder of the bundled maps; default ``pig_model/data``. An FMU passes
+        its own ``resources/pig_model/data``.
     **conditions
         ``density`` [kg/m3], ``friction_coefficient`` [1],
         ``seal_contact_force`` [N]; see :meth:`ForceMap.configure`.
@@ -85,7 +89,7 @@ def load_map(name_or_path: str | Path, **conditions) -> ForceMap:
     """
     key = str(name_or_path)
     if key in BUNDLED_MAPS:
-        path = bundled_map_path(key)
+        path = bundled_map_path(key, data_dir)
     else:
         path = Path(key)
         if not path.is_file():

@@ -123,8 +123,11 @@ class PipelineProfile:
         return [(X[k + 1] - X[k], 0.5 * (D[k] + D[k + 1])) for k in range(len(X) - 1)]
 
 
-def load_profile(name_or_path: str | Path) -> PipelineProfile:
+def load_profile(name_or_path: str | Path, data_dir: str | Path | None = None) -> PipelineProfile:
     """Load a bundled profile by name or a profile CSV by path.
+
+    ``data_dir`` is the folder holding ``profiles/`` (default ``pig_model/data``;
+    an FMU passes its own ``resources/pig_model/data``).
 
     Raises
     ------
@@ -134,7 +137,8 @@ def load_profile(name_or_path: str | Path) -> PipelineProfile:
     """
     key = str(name_or_path)
     if key in BUNDLED_PROFILES:
-        path = Path(str(resources.files("pig_model") / "data" / "profiles" / f"{key}.csv"))
+        folder = Path(data_dir) if data_dir is not None else Path(str(resources.files("pig_model") / "data"))
+        path = folder / "profiles" / f"{key}.csv"
     else:
         path = Path(key)
         if not path.is_file():

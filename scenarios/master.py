@@ -34,6 +34,10 @@ from fmpy.fmi2 import (
     fmi2ValueReference,
 )
 
+from pig_model.mapio import load_map
+from pig_model.profile import load_profile
+from pig_model.steady import bypass_for_speed
+
 from .config import Scenario, ScenarioError
 from .controller import PIController
 
@@ -151,8 +155,6 @@ def _refusal(messages, who, level=3):
 
 def _schedule_csv(scenario: Scenario, folder: Path) -> str:
     """Write the scenario's inline flow schedule as a CSV for the line FMU; returns its path."""
-    from pig_model.profile import load_profile
-
     pl = scenario.pipeline
     factor = 1.0
     if pl.schedule_quantity == "velocity":
@@ -187,9 +189,6 @@ def run_scenario(scenario: Scenario, *, step: float | None = None, stop_time: fl
     SimulationError
         If an FMU refuses its parameters or a step.
     """
-    from pig_model.mapio import load_map
-    from pig_model.steady import bypass_for_speed
-
     h = float(step or scenario.run.step)
     t_stop = float(stop_time or scenario.run.stop_time)
     if not (math.isfinite(h) and h > 0):

@@ -27,6 +27,7 @@ def bench_cache(tmp_path_factory):
     ("accuracy.py", ["--scenario", "paper_water", "--steps", "5", "10"], "accuracy: spread"),
     ("startup.py", ["--repeats", "1"], "startup: slowest FMU"),
     ("memory.py", ["--steps", "2000"], "memory: largest growth"),
+    ("hosts.py", ["--steps", "12"], "hosts: largest cross-host speed difference"),
     ("fmu_steps.py", ["--steps", "0.5", "5", "--end", "10"], "fmu_steps: worst speed difference"),
 ])
 def test_bench_script_runs(script, args, summary, bench_cache):

@@ -4,93 +4,38 @@ Default parameters (water, d = 0.3 m, U = 2.8 m/s), 1 s steps for 20 s; the
 speed traces must agree within 1e-6 m/s (ecos writes 6 decimals).
 """
 
-import csv
-import ctypes.util
 import os
-import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import simulate_fmu
-from fmu_runner import Slave
 
-from pig_model.hostenv import fmu_host_environment
+from fmu_src import hosts
 
-T_END, DT = 20, 1.0
+STEPS, DT = 20, 1.0
 
 
 @pytest.fixture(scope="module")
 def reference(pig_fmu):
-    s = Slave(pig_fmu)
-    try:
-        trace = s.run(T_END, DT, record=("speed", "position"))
-    finally:
-        s.close()
-    return np.array([v for _, v, _ in trace]), np.array([x for _, _, x in trace])
+    return np.array(hosts.with_fmu2slave(pig_fmu, "speed", STEPS, DT))
 
 
-def test_simulate_fmu_agrees(pig_fmu, reference):
-    r = simulate_fmu(str(pig_fmu), stop_time=T_END, step_size=DT, output_interval=DT,
-                     output=["speed", "position"])
-    speed = np.asarray(r["speed"][1:])
-    assert np.max(np.abs(speed - reference[0])) < 1e-6
-    assert np.max(np.abs(np.asarray(r["position"][1:]) - reference[1])) < 1e-6
+def test_reference_is_the_steady_speed(reference):
+    from pig_model import load_map
+    from pig_model.steady import steady_speed
+
+    assert reference[-1] == pytest.approx(steady_speed(load_map("water"), 0.3, 2.8).speed, abs=1e-9)
 
 
-def test_libcosim_agrees(pig_fmu, reference):
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
-
-    log_output_level(CosimLogLevel.ERROR)
-    ex = CosimExecution.from_step_size(step_size=int(DT * 1e9))
-    index = ex.add_local_slave(local_slave=CosimLocalSlave(fmu_path=str(pig_fmu), instance_name="pig"))
-    refs = {v.name.decode(): v.reference for v in ex.slave_variables(index)}
-    observer = CosimObserver.create_last_value()
-    ex.add_observer(observer=observer)
-    speeds = []
-    for _ in range(T_END):
-        assert ex.step(1)
-        speeds.append(observer.last_real_values(index, [refs["speed"]])[0])
-    assert np.max(np.abs(np.array(speeds) - reference[0])) < 1e-6
-
-
-def _ecos_binary():
-    try:
-        import ecospy
-    except ImportError:
-        return None
-    exe = Path(ecospy.__file__).parent / "binaries" / "ecos"
-    return exe if exe.is_file() else None
-
-
-def test_ecos_cli_agrees(pig_fmu, reference, tmp_path):
-    """The ecos C++ host, run with exactly the environment ``pig-transit fmu-env`` prints."""
-    exe = _ecos_binary()
-    have_tbb = ctypes.util.find_library("tbb") is not None
-    if exe is None or not have_tbb:
+@pytest.mark.parametrize("host", ["with_simulate_fmu", "with_libcosim", "with_ecos"])
+def test_hosts_agree(pig_fmu, reference, host):
+    if host == "with_ecos" and hosts.ecos_binary() is None:
         if os.environ.get("CI"):
-            pytest.fail(f"ecos host unavailable in CI (binary {exe}, libtbb12 {have_tbb})")
+            pytest.fail("ecos host unavailable in CI (ecospy wheel or Debian's libtbb12 missing)")
         pytest.skip("ecos binary or Debian's libtbb12 missing")
-    if not os.access(exe, os.X_OK):
-        exe.chmod(exe.stat().st_mode | 0o111)
-    env = {"PATH": "/usr/bin:/bin", "TMPDIR": str(tmp_path), **fmu_host_environment()}
-    fmu = tmp_path / "PigTransit.fmu"
-    shutil.copy(pig_fmu, fmu)
-    proc = subprocess.run([str(exe), "simulate", "--path", str(fmu), "--stopTime", str(T_END),
-                           "--stepSize", str(DT), "--logLevel", "warn"],
-                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    with open(tmp_path / "PigTransit.csv", newline="") as fh:
-        rows = list(csv.reader(fh))
-    header = [h.strip() for h in rows[0]]
-    k = header.index("instance::speed[REAL]")
-    speeds = np.array([float(r[k]) for r in rows[2:]])  # rows[1] is t = 0
-    assert len(speeds) == T_END
-    assert np.max(np.abs(speeds - reference[0])) < 1e-6
+    speeds = np.array(getattr(hosts, host)(pig_fmu, "speed", STEPS, DT))
+    assert len(speeds) == STEPS
+    assert np.max(np.abs(speeds - reference)) < 1e-6
 
 
 def test_fmu_env_command_prints_a_usable_environment(capsys):
@@ -105,3 +50,30 @@ def test_fmu_env_command_prints_a_usable_environment(capsys):
 
     assert any(Path(p, "numpy").is_dir() for p in env["PYTHONPATH"].split(os.pathsep))
     assert Path(numpy.__file__).parent.parent.as_posix() in env["PYTHONPATH"]
+
+
+def test_fmus_survive_a_host_that_deletes_each_extraction(pig_fmu, line_fmu, tmp_path):
+    """fmpy's simulate_fmu extracts to a temporary folder and deletes it afterwards; the next
+    FMU in the same process must not depend on the deleted copy of pig_model (a fresh
+    interpreter, so pig_model is first imported from inside an FMU)."""
+    import subprocess
+    import sys
+
+    # os._exit skips the interpreter's teardown, where pythonfmu's native layer may corrupt the heap
+    # after several FMU libraries were loaded and unloaded (PythonFMU issue #228, open upstream)
+    code = (
+        "import os, sys\n"
+        "from fmpy import simulate_fmu\n"
+        "for f in sys.argv[1:]:\n"
+        "    r = simulate_fmu(f, stop_time=3.0, output_interval=1.0)\n"
+        "    print(float(r[r.dtype.names[2]][-1]))\n"
+        "sys.stdout.flush()\n"
+        "os._exit(0)\n"
+    )
+    args = [str(pig_fmu), str(line_fmu), str(pig_fmu), str(line_fmu)]
+    proc = subprocess.run([sys.executable, "-c", code, *args], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    values = [float(v) for v in proc.stdout.split()]
+    assert values[0] == values[2] and values[1] == values[3]
+    assert values[0] == pytest.approx(2.21097, abs=1e-5) and values[1] == pytest.approx(0.0034, abs=1e-4)
