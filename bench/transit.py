@@ -10,8 +10,11 @@ factor and the ratio. Target: under 2 s wall time and a ratio of 2x or less.
 
 import argparse
 import dataclasses
+import statistics
+import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -28,31 +31,43 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--scenario", default="crude_trunkline")
     ap.add_argument("--step", type=float, default=1.0, help="communication step [s]")
+    ap.add_argument("--rounds", type=int, default=3, help="interleaved rounds; medians are reported")
     args = ap.parse_args(argv)
     fmu_dir = ensure_built()
     sc = load_scenario(args.scenario)
-    res = run_scenario(sc, step=args.step, fmu_dir=fmu_dir, progress=False)
-    steps = len(res.trace["time"]) - 1
-    sim_time = float(res.trace["time"][-1])
-    fixed = dataclasses.replace(sc, pig=dataclasses.replace(sc.pig, bypass_diameter=res.initial_bypass_diameter,
-                                                            target_speed=None, controller=None))
+    walls, bases = [], []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         for name in ("PigTransit", "PipelineFlow"):
             build_clone(fmu_dir / f"{name}.fmu", tmp)
-        floor = run_scenario(fixed, step=args.step, stop_time=steps * args.step, fmu_dir=tmp, progress=False)
-    base = floor.wall_time
-    ratio = res.wall_time / base
+        for _ in range(args.rounds):
+            res = run_scenario(sc, step=args.step, fmu_dir=fmu_dir, progress=False)
+            steps = len(res.trace["time"]) - 1
+            fixed = dataclasses.replace(sc, pig=dataclasses.replace(
+                sc.pig, bypass_diameter=res.initial_bypass_diameter, target_speed=None, controller=None))
+            floor = run_scenario(fixed, step=args.step, stop_time=steps * args.step, fmu_dir=tmp, progress=False)
+            walls.append(res.wall_time)
+            bases.append(floor.wall_time)
+    wall, base = statistics.median(walls), statistics.median(bases)
+    sim_time = float(res.trace["time"][-1])
+    ratio = wall / base
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "pig_model.cli", "run", args.scenario, "--step", repr(args.step),
+                    "--out", str(Path(tempfile.gettempdir()) / "pig-transit-bench"), "--no-plots", "--quiet"],
+                   check=True, capture_output=True)
+    command = time.perf_counter() - t0
     print(f"machine: {machine()}")
     print(f"{args.scenario}: {steps} steps of {args.step} s, {sim_time:.0f} s simulated, "
           f"{res.line_length / 1000:.1f} km, arrived = {res.arrived}")
-    print(f"pig-transit master + PigTransit + PipelineFlow: {res.wall_time:.3f} s wall "
-          f"(includes instantiation), real-time factor {sim_time / res.wall_time:.0f}")
-    print(f"same master, two trivial FMUs, same interfaces:  {base:.3f} s wall ({len(floor.trace['time']) - 1} steps)")
-    wall_ok = "met" if res.wall_time < 2.0 else "MISSED"
+    print(f"run_scenario with PigTransit + PipelineFlow: {wall:.3f} s wall, median of {args.rounds} "
+          f"({', '.join(f'{w:.2f}' for w in walls)}); FMU instantiation included, the master's own imports "
+          f"not; real-time factor {sim_time / wall:.0f}")
+    print(f"same master, two do-nothing FMUs with the same interfaces: {base:.3f} s wall, median of "
+          f"{args.rounds} ({', '.join(f'{b:.2f}' for b in bases)})")
+    print(f"whole command 'pig-transit run {args.scenario} --no-plots', from process start: {command:.2f} s")
+    wall_ok = "met" if wall < 2.0 else "MISSED"
     ratio_ok = "met" if ratio <= 2.0 else "MISSED"
-    print(f"transit: wall {res.wall_time:.2f} s (target < 2 s: {wall_ok}), ratio {ratio:.2f}x "
-          f"(target <= 2x: {ratio_ok})")
+    print(f"transit: wall {wall:.2f} s (target < 2 s: {wall_ok}), ratio {ratio:.2f}x (target <= 2x: {ratio_ok})")
     return 0
 
 
