@@ -26,7 +26,9 @@ and the PIG on its equilibrium (or held), only the position moves; and a
 moving PIG whose inputs changed, on a step many time constants long, jumps
 to its new equilibrium speed with the distance of the relaxation integrated
 in ``v`` (:meth:`PigDynamics._relax`). At ``x = pipe_length`` (the receiver)
-the PIG stops and ``arrived`` becomes true; later calls change nothing.
+the PIG stops and ``arrived`` becomes true; it is then in the receiver trap,
+out of the flow, so its forces and pressure drop are zero; later calls
+change nothing.
 """
 
 from __future__ import annotations
@@ -275,7 +277,8 @@ class PigDynamics:
         self.clamped = self.clamped or clamped
         self.driving_force = F
         self.pressure_drop = dp
-        if self.arrived:
+        if self.arrived:  # in the receiver trap, out of the flow path: no forces, no pressure drop
+            self.driving_force = self.pressure_drop = 0.0
             self.acceleration = 0.0
             self.friction_force = 0.0
             self.stuck = False
