@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import ctypes
 import platform
-import statistics
 import tempfile
 import textwrap
 import time
@@ -173,9 +172,4 @@ def finish(code: int) -> None:
     os._exit(code)
 
 
-def best_of(fn, repeats: int = 5) -> float:
-    """Median of ``repeats`` calls of ``fn()`` (each returns a time)."""
-    return statistics.median(fn() for _ in range(repeats))
-
-
-__all__ = ["build_trivial", "build_clone", "Instance", "best_of", "finish", "machine", "ctypes"]
+__all__ = ["build_trivial", "build_clone", "Instance", "finish", "machine", "ctypes"]

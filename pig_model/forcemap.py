@@ -220,10 +220,6 @@ class ForceMap:
         """``(w_min, w_max)`` of the grid [m/s]."""
         return self._W[0], self._W[-1]
 
-    def face_area(self, d):
-        """Face area ``A - A_b`` [m2] for bypass diameter ``d`` [m]."""
-        return self._area - np.pi * np.asarray(d, dtype=float) ** 2 / 4.0
-
     # -- scalar hot path -----------------------------------------------
     def evaluate(self, d: float, w: float):
         """Forces at one point, clamped to the map edge.
