@@ -36,6 +36,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .checks import check_number
 from .forcemap import ForceMap
 from .forces import GRAVITY
 from .solver import next_step_size, ros23_step
@@ -51,27 +52,6 @@ gives only the kinetic coefficient; set it from break-out pressure tests."""
 _HALF_PI = math.pi / 2
 _GAUSS3 = ((-math.sqrt(0.6), 5.0 / 9.0), (0.0, 8.0 / 9.0), (math.sqrt(0.6), 5.0 / 9.0))
 """3-point Gauss-Legendre nodes and weights on [-1, 1]."""
-
-
-def _finite(name: str, value: float, unit: str, low=None, high=None, low_open=False) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r}: not a number") from None
-    bad = not math.isfinite(v)
-    if not bad and low is not None:
-        bad = v <= low if low_open else v < low
-    if not bad and high is not None:
-        bad = v > high
-    if bad:
-        rng = []
-        if low is not None:
-            rng.append(f"{'>' if low_open else '>='} {low}")
-        if high is not None:
-            rng.append(f"<= {high}")
-        allowed = " and ".join(rng) if rng else "finite"
-        raise ValueError(f"{name} = {v!r} {unit}: must be finite and {allowed}".replace("  ", " "))
-    return v
 
 
 @dataclass(frozen=True)
@@ -110,17 +90,17 @@ class PigParameters:
     initial_speed: float = 0.0
 
     def __post_init__(self) -> None:
-        _finite("pig_mass", self.mass, "kg", low=0.0, low_open=True)
-        _finite("friction_coefficient", self.friction_coefficient, "", low=0.0, low_open=True)
-        _finite("static_friction_coefficient", self.static_friction_coefficient, "",
+        check_number("pig_mass", self.mass, "kg", low=0.0, low_open=True)
+        check_number("friction_coefficient", self.friction_coefficient, "", low=0.0, low_open=True)
+        check_number("static_friction_coefficient", self.static_friction_coefficient, "",
                 low=self.friction_coefficient)
-        _finite("seal_contact_force", self.seal_contact_force, "N", low=0.0)
-        _finite("pipe_length", self.pipe_length, "m", low=0.0, low_open=True)
-        _finite("initial_position", self.initial_position, "m", low=0.0)
+        check_number("seal_contact_force", self.seal_contact_force, "N", low=0.0)
+        check_number("pipe_length", self.pipe_length, "m", low=0.0, low_open=True)
+        check_number("initial_position", self.initial_position, "m", low=0.0)
         if self.initial_position >= self.pipe_length:
             raise ValueError(f"initial_position = {self.initial_position!r} m: must be below "
                              f"pipe_length = {self.pipe_length!r} m")
-        _finite("initial_speed", self.initial_speed, "m/s")
+        check_number("initial_speed", self.initial_speed, "m/s")
 
 
 def check_inputs(fluid_velocity: float, bypass_diameter: float, inclination: float,
@@ -133,11 +113,11 @@ def check_inputs(fluid_velocity: float, bypass_diameter: float, inclination: flo
     if (fluid_velocity - fluid_velocity == 0.0 and 0.0 < bypass_diameter < pipe_diameter
             and -_HALF_PI <= inclination <= _HALF_PI):
         return  # the common case, without building messages (NaN and inf fail the first test)
-    _finite("fluid_velocity", fluid_velocity, "m/s")
-    d = _finite("bypass_diameter", bypass_diameter, "m", low=0.0, low_open=True)
+    check_number("fluid_velocity", fluid_velocity, "m/s")
+    d = check_number("bypass_diameter", bypass_diameter, "m", low=0.0, low_open=True)
     if d >= pipe_diameter:
         raise ValueError(f"bypass_diameter = {d!r} m: must be below the pipe diameter {pipe_diameter!r} m")
-    _finite("inclination", inclination, "rad", low=-math.pi / 2, high=math.pi / 2)
+    check_number("inclination", inclination, "rad", low=-math.pi / 2, high=math.pi / 2)
 
 
 class PigDynamics:

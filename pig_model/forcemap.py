@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .checks import check_number
 from .forces import FRICTION_COEFFICIENT, SEAL_CONTACT_FORCE
 
 __all__ = ["ForceMap", "MapRangeError", "MapFormatError", "MapMetadata"]
@@ -186,12 +187,9 @@ class ForceMap:
         rho = m.reference_density if density is None else float(density)
         mu = m.friction_coefficient if friction_coefficient is None else float(friction_coefficient)
         n2 = m.seal_contact_force if seal_contact_force is None else float(seal_contact_force)
-        if not (math.isfinite(rho) and rho > 0):
-            raise ValueError(f"fluid_density = {rho!r} kg/m3: must be finite and > 0")
-        if not (math.isfinite(mu) and mu > 0):
-            raise ValueError(f"friction_coefficient = {mu!r}: must be finite and > 0")
-        if not (math.isfinite(n2) and n2 >= 0):
-            raise ValueError(f"seal_contact_force = {n2!r} N: must be finite and >= 0")
+        check_number("fluid_density", rho, "kg/m3", low=0.0, low_open=True)
+        check_number("friction_coefficient", mu, "", low=0.0, low_open=True)
+        check_number("seal_contact_force", n2, "N", low=0.0)
         self.density = rho
         self.friction_coefficient = mu
         self.seal_contact_force = n2

@@ -11,14 +11,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .checks import check_number
+
 __all__ = ["PigGeometry", "REFERENCE_GEOMETRY"]
-
-
-def _positive(name: str, value: float) -> float:
-    value = float(value)
-    if not math.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} = {value!r}: must be a finite number > 0 [m]")
-    return value
 
 
 @dataclass(frozen=True)
@@ -57,7 +52,7 @@ class PigGeometry:
             "separation_disk_diameter",
             "bypass_length",
         ):
-            _positive(name, getattr(self, name))
+            check_number(name, getattr(self, name), "m", low=0.0, low_open=True)
         if not self.separation_disk_diameter < self.pipe_diameter < self.sealing_disk_diameter:
             raise ValueError(
                 "geometry: need separation_disk_diameter < pipe_diameter < "

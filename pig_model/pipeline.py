@@ -28,6 +28,7 @@ from pathlib import Path
 from fluids.friction import friction_factor
 from fluids.numerics import brenth
 
+from .checks import check_number
 from .forces import GRAVITY
 from .profile import PipelineProfile
 from .solver import next_step_size, ros23_step
@@ -59,12 +60,9 @@ class Pump:
     suction_pressure: float = 0.0
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.shutoff_head) and self.shutoff_head > 0):
-            raise ValueError(f"pump_head = {self.shutoff_head!r} m: must be finite and > 0")
-        if not (math.isfinite(self.coefficient) and self.coefficient >= 0):
-            raise ValueError(f"pump_coefficient = {self.coefficient!r} s2/m5: must be finite and >= 0")
-        if not math.isfinite(self.suction_pressure):
-            raise ValueError(f"suction_pressure = {self.suction_pressure!r} Pa: must be finite")
+        check_number("pump_head", self.shutoff_head, "m", low=0.0, low_open=True)
+        check_number("pump_coefficient", self.coefficient, "s2/m5", low=0.0)
+        check_number("suction_pressure", self.suction_pressure, "Pa")
 
     def head(self, q: float) -> float:
         """Pump head [m] at flow ``q`` [m3/s]."""
@@ -164,14 +162,10 @@ class PipelineFlow:
 
     def __init__(self, profile: PipelineProfile, density: float, viscosity: float, roughness: float,
                  receiver_pressure: float, pump: Pump | None = None, schedule: FlowSchedule | None = None):
-        for name, value, unit, low in (("fluid_density", density, "kg/m3", 0.0),
-                                       ("fluid_viscosity", viscosity, "Pa s", 0.0)):
-            if not (math.isfinite(value) and value > low):
-                raise ValueError(f"{name} = {value!r} {unit}: must be finite and > 0")
-        if not (math.isfinite(roughness) and roughness >= 0):
-            raise ValueError(f"wall_roughness = {roughness!r} m: must be finite and >= 0")
-        if not math.isfinite(receiver_pressure):
-            raise ValueError(f"receiver_pressure = {receiver_pressure!r} Pa: must be finite")
+        check_number("fluid_density", density, "kg/m3", low=0.0, low_open=True)
+        check_number("fluid_viscosity", viscosity, "Pa s", low=0.0, low_open=True)
+        check_number("wall_roughness", roughness, "m", low=0.0)
+        check_number("receiver_pressure", receiver_pressure, "Pa")
         if (pump is None) == (schedule is None):
             raise ValueError("inlet: give exactly one of a pump and a flow schedule")
         self.profile = profile
