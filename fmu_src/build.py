@@ -169,16 +169,18 @@ def ensure_built(cache: Path | None = None) -> Path:
     root = Path(cache or os.environ.get("PIG_TRANSIT_CACHE") or Path.home() / ".cache" / "pig-transit")
     folder = root / f"fmus-{source_digest()}"
     if not all((folder / f"{name}.fmu").is_file() for name in FMUS):
-        tmp = Path(tempfile.mkdtemp(prefix="building-", dir=root if root.exists() else None))
+        root.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix="building-", dir=root))  # same file system: rename is atomic
         for name in FMUS:
             build(name, tmp)
-        folder.parent.mkdir(parents=True, exist_ok=True)
         try:
             tmp.rename(folder)
-        except OSError:  # another process built it meanwhile
+        except OSError:  # another process finished the same build first
             import shutil
 
             shutil.rmtree(tmp, ignore_errors=True)
+            if not all((folder / f"{name}.fmu").is_file() for name in FMUS):
+                raise
     return folder
 
 

@@ -93,3 +93,14 @@ def test_bundled_physics_inside_resources(pig_fmu):
                    "binaries/linux64/PigTransit.so"):
         assert needed in names
     assert not any("__pycache__" in n for n in names)
+
+
+def test_ensure_built_caches_by_source_digest(tmp_path):
+    from fmu_src.build import FMUS, ensure_built, source_digest
+
+    folder = ensure_built(tmp_path / "new" / "cache")
+    assert folder.name == f"fmus-{source_digest()}"
+    stamps = {n: (folder / f"{n}.fmu").stat().st_mtime_ns for n in FMUS}
+    assert ensure_built(tmp_path / "new" / "cache") == folder
+    assert {n: (folder / f"{n}.fmu").stat().st_mtime_ns for n in FMUS} == stamps  # not rebuilt
+    assert not list(folder.parent.glob("building-*"))
