@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import ctypes
 import platform
+import shutil
 import tempfile
 import textwrap
 import time
@@ -16,36 +17,12 @@ from pathlib import Path
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
 
-TRIVIAL_SOURCE = '''
-from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
-
-
-class {name}(Fmi2Slave):
-    """Does nothing in do_step: the cost floor of a pythonfmu FMU."""
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        for k in range({n_in}):
-            setattr(self, f"u{{k}}", 0.0)
-            self.register_variable(Real(f"u{{k}}", causality=Fmi2Causality.input,
-                                        variability=Fmi2Variability.continuous, start=0.0))
-        for k in range({n_out}):
-            setattr(self, f"y{{k}}", 0.0)
-            self.register_variable(Real(f"y{{k}}", causality=Fmi2Causality.output,
-                                        variability=Fmi2Variability.continuous, start=0.0,
-                                        initial=None))
-
-    def do_step(self, current_time, step_size):
-        return True
-'''
-
-
 CLONE_SOURCE = '''
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real, String
 
 
 class {name}(Fmi2Slave):
-    """Same variables as {original}, does nothing in do_step: the cost floor for that interface."""
+    """Same variables as {original}; does nothing in do_step: the cost floor of a pythonfmu FMU."""
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -61,13 +38,21 @@ class {name}(Fmi2Slave):
 '''
 
 
+def _build_nothing(folder: Path, name: str, original: str, variables: list, dest: Path) -> Path:
+    """Build a do-nothing FMU class ``name`` with ``variables`` [(type, name, causality, variability, start)]."""
+    from pythonfmu.builder import FmuBuilder
+
+    Path(folder).mkdir(parents=True, exist_ok=True)
+    src = Path(folder) / f"{name}.py"
+    src.write_text(textwrap.dedent(CLONE_SOURCE).format(name=name, original=original, variables=variables))
+    return FmuBuilder.build_FMU(src, dest=dest)
+
+
 def build_clone(original: Path, folder: Path) -> Path:
     """A do-nothing FMU with the interface of ``original``, written as ``folder/<original name>.fmu``.
 
     Its class is ``Trivial<modelIdentifier>``, so it loads beside other FMUs in one process.
     """
-    from pythonfmu.builder import FmuBuilder
-
     md = read_model_description(str(original))
     defaults = {"Real": 0.0, "Boolean": False, "String": ""}
     variables = []
@@ -79,10 +64,14 @@ def build_clone(original: Path, folder: Path) -> Path:
             start = start in (True, "true", "1", 1)
         variables.append((v.type, v.name, v.causality, v.variability, start))
     name = f"Trivial{md.coSimulation.modelIdentifier}"
-    Path(folder).mkdir(parents=True, exist_ok=True)
-    src = Path(folder) / f"{name}.py"
-    src.write_text(textwrap.dedent(CLONE_SOURCE).format(name=name, original=md.modelName, variables=variables))
-    return FmuBuilder.build_FMU(src, dest=Path(folder) / Path(original).name)
+    return _build_nothing(folder, name, md.modelName, variables, Path(folder) / Path(original).name)
+
+
+def build_trivial(folder: Path, name: str, n_in: int, n_out: int) -> Path:
+    """A do-nothing FMU with Real inputs ``u0..`` and outputs ``y0..`` in ``folder``."""
+    variables = ([("Real", f"u{k}", "input", "continuous", 0.0) for k in range(n_in)]
+                 + [("Real", f"y{k}", "output", "continuous", 0.0) for k in range(n_out)])
+    return _build_nothing(folder, name, f"{n_in} inputs, {n_out} outputs", variables, Path(folder))
 
 
 def machine() -> str:
@@ -90,18 +79,6 @@ def machine() -> str:
     import os
 
     return f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
-
-
-def build_trivial(folder: Path, name: str, n_in: int, n_out: int) -> Path:
-    """Build a do-nothing FMU with ``n_in`` inputs and ``n_out`` outputs into ``folder``."""
-    from pythonfmu.builder import FmuBuilder
-
-    src = Path(folder) / f"{name}.py"
-    code = textwrap.dedent(TRIVIAL_SOURCE).format(name=name, n_in=n_in, n_out=n_out)
-    code = code.replace("initial=None", "initial=Fmi2Initial.exact").replace(
-        "from pythonfmu import Fmi2Causality,", "from pythonfmu import Fmi2Initial, Fmi2Causality,")
-    src.write_text(code)
-    return FmuBuilder.build_FMU(src, dest=folder)
 
 
 class Instance:
@@ -155,6 +132,7 @@ class Instance:
     def close(self):
         self.fmu.terminate()
         self.fmu.freeInstance()
+        shutil.rmtree(self.dir, ignore_errors=True)
 
 
 def finish(code: int) -> None:

@@ -24,9 +24,6 @@ TABLE_D = np.round(0.05 + 0.05 * np.arange(13), 10)
 
 
 def _steady(args) -> int:
-    maps = {}
-    for name in BUNDLED_MAPS:
-        maps[name] = load_map(name)
     main_map = load_map(args.map, density=args.density) if args.map else \
         load_map(args.medium, density=args.density)
     label = args.map or args.medium
@@ -53,8 +50,7 @@ def _steady(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     curves = {}
     grid = np.linspace(0.05, 0.65, 61)
-    if args.map:
-        maps = {label: main_map}
+    maps = {label: main_map} if args.map else {name: load_map(name) for name in BUNDLED_MAPS}
     for name, m in maps.items():
         v = np.array([steady_speed(m, d, u).speed for d in grid])
         curves[name] = (grid, v, stall_diameter(m, u))
