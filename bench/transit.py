@@ -32,6 +32,8 @@ def main(argv=None) -> int:
     ap.add_argument("--scenario", default="crude_trunkline")
     ap.add_argument("--step", type=float, default=1.0, help="communication step [s]")
     ap.add_argument("--rounds", type=int, default=3, help="interleaved rounds; medians are reported")
+    ap.add_argument("--profile", type=int, default=0, metavar="N",
+                    help="also profile one run (cProfile) and print its N costliest functions by own time")
     args = ap.parse_args(argv)
     fmu_dir = ensure_built()
     sc = load_scenario(args.scenario)
@@ -57,6 +59,17 @@ def main(argv=None) -> int:
                    check=True, capture_output=True)
     command = time.perf_counter() - t0
     print(f"machine: {machine()}")
+    if args.profile:
+        import cProfile
+        import io
+        import pstats
+
+        prof = cProfile.Profile()
+        prof.runcall(run_scenario, sc, step=args.step, fmu_dir=fmu_dir, progress=False)
+        text = io.StringIO()
+        pstats.Stats(prof, stream=text).sort_stats("tottime").print_stats(args.profile)
+        print("profile of one run (own time; time inside the FMI C calls counts to the caller):")
+        print("\n".join(ln for ln in text.getvalue().splitlines() if ln.strip())[-4000:])
     print(f"{args.scenario}: {steps} steps of {args.step} s, {sim_time:.0f} s simulated, "
           f"{res.line_length / 1000:.1f} km, arrived = {res.arrived}")
     print(f"run_scenario with PigTransit + PipelineFlow: {wall:.3f} s wall, median of {args.rounds} "

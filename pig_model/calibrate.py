@@ -3,7 +3,8 @@
 ``python -m pig_model.calibrate`` rewrites ``pig_model/data/water.csv`` and
 ``crude_oil.csv`` byte for byte from ``pig_model/data/published_points.csv``;
 ``--check`` only compares and exits 1 on a difference; ``--out DIR`` writes
-elsewhere.
+elsewhere; ``--report`` prints the map against every published value and
+slope.
 
 Method
 ------
@@ -174,13 +175,55 @@ def map_texts() -> dict[str, str]:
     return out
 
 
+def report(points: list[PublishedPoint] | None = None) -> str:
+    """The bundled water map against every published value and slope, as text.
+
+    Slopes are central differences of the map (step 1e-4 m/s and 1e-4 m).
+    """
+    from .mapio import load_map
+
+    points = read_published_points() if points is None else points
+    fmap = load_map("water")
+    h = 1e-4
+
+    def at(d, v):
+        F, f, _, _ = fmap.forces(d, FLOW_VELOCITY - v)
+        return float(F), float(f)
+
+    lines = [f"{'d [m]':>6} {'v [m/s]':>8} {'quantity':>18} {'published':>11} {'map':>11} {'error':>8}"]
+    for p in points:
+        d, v = p.bypass_diameter, p.pig_speed
+        F, f = at(d, v)
+        slopes = {
+            "dF/dv [N s/m]": (at(d, v + h)[0] - at(d, v - h)[0]) / (2 * h),
+            "dF/dd [N/m]": (at(d + h, v)[0] - at(d - h, v)[0]) / (2 * h),
+            "df/dv [N s/m]": (at(d, v + h)[1] - at(d, v - h)[1]) / (2 * h),
+            "df/dd [N/m]": (at(d + h, v)[1] - at(d - h, v)[1]) / (2 * h),
+        }
+        rows = [("F_drive [N]", p.driving_force, F), ("f [N]", p.friction_force, f),
+                ("dF/dv [N s/m]", p.driving_force_dv, slopes["dF/dv [N s/m]"]),
+                ("dF/dd [N/m]", p.driving_force_dd, slopes["dF/dd [N/m]"]),
+                ("df/dv [N s/m]", p.friction_force_dv, slopes["df/dv [N s/m]"]),
+                ("df/dd [N/m]", p.friction_force_dd, slopes["df/dd [N/m]"])]
+        for name, pub, value in rows:
+            if math.isfinite(pub):
+                lines.append(f"{d:6.2f} {v:8.2f} {name:>18} {pub:11.4g} {value:11.4g} "
+                             f"{100 * (value / pub - 1):+7.1f}%")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Command line: regenerate (default), ``--check`` or ``--out DIR``."""
+    """Command line: regenerate (default), ``--check``, ``--report`` or ``--out DIR``."""
     ap = argparse.ArgumentParser(prog="python -m pig_model.calibrate", description=__doc__.split("\n")[0])
     ap.add_argument("--out", type=Path, help="directory to write to (default: the bundled data)")
     ap.add_argument("--check", action="store_true", help="compare with the bundled maps only")
+    ap.add_argument("--report", action="store_true",
+                    help="print the bundled water map against every published value and slope")
     args = ap.parse_args(argv)
     laws = fit_laws()
+    if args.report:
+        print(report())
+        return 0
     print(f"K = {laws.loss_coefficient:.6g}, n = {laws.exponent:.6g}, "
           f"c_N = {laws.pressure_factor:.6g}, p = {laws.pressure_exponent:.6g}")
     status = 0

@@ -57,8 +57,10 @@ def _check_velocity(fmap: ForceMap, flow_velocity: float) -> float:
 
 
 def _net(fmap: ForceMap, d: float, u: float, v: float, weight: float) -> float:
-    F, f, _, _ = fmap.forces(d, u - v)
-    return float(F - f) - weight
+    """Net forward force at speed ``v`` [N]; callers keep ``(d, u - v)`` inside the map, so the
+    scalar path (which would clamp) is used for the root searches."""
+    F, f, _, _ = fmap.evaluate(d, u - v)
+    return F - f - weight
 
 
 def steady_speed(fmap: ForceMap, bypass_diameter: float, flow_velocity: float, *,
