@@ -2,7 +2,7 @@
 
 import sys
 
-from fmu_src.build import main
+from pig_transit_fmu.build import main
 
 if __name__ == "__main__":
     sys.exit(main())

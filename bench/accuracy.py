@@ -17,10 +17,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from common import finish, machine
 
-from fmu_src.build import ensure_built
-from scenarios.config import load_scenario
-from scenarios.master import run_scenario
-from scenarios.report import summarise
+from pig_transit.config import load_scenario
+from pig_transit.master import run_scenario
+from pig_transit.report import summarise
+from pig_transit_fmu.build import ensure_built
 
 
 def main(argv=None) -> int:

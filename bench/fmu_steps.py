@@ -15,7 +15,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from common import Instance, finish, machine
 
-from fmu_src.build import ensure_built
+from pig_transit_fmu.build import ensure_built
 
 
 def trace(path: Path, h: float, end: float) -> dict:

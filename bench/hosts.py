@@ -9,12 +9,12 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))  # the test hosts
 
+import hosts
 from common import finish
 
-from fmu_src import hosts
-from fmu_src.build import ensure_built
+from pig_transit_fmu.build import ensure_built
 
 
 def main(argv=None) -> int:

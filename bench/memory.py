@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from common import Instance, build_clone, finish, machine
 
-from fmu_src.build import ensure_built
+from pig_transit_fmu.build import ensure_built
 
 PAGE = os.sysconf("SC_PAGE_SIZE")
 

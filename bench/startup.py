@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from common import build_clone, finish, machine
 
-from fmu_src.build import ensure_built
+from pig_transit_fmu.build import ensure_built
 
 PROBE = r"""
 import json, os, sys, tempfile, time

@@ -16,7 +16,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from common import Instance, build_trivial, finish, machine
 
-from fmu_src.build import build
+from pig_transit_fmu.build import build
 
 INPUTS = ("fluid_velocity", "bypass_diameter", "inclination")
 OUTPUTS = ("position", "speed", "driving_force", "friction_force", "pressure_drop", "acceleration")

@@ -22,9 +22,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from common import build_clone, finish, machine
 
-from fmu_src.build import ensure_built
-from scenarios.config import load_scenario
-from scenarios.master import run_scenario
+from pig_transit.config import load_scenario
+from pig_transit.master import run_scenario
+from pig_transit_fmu.build import ensure_built
 
 
 def main(argv=None) -> int:
@@ -54,7 +54,7 @@ def main(argv=None) -> int:
     sim_time = float(res.trace["time"][-1])
     ratio = wall / base
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "pig_model.cli", "run", args.scenario, "--step", repr(args.step),
+    subprocess.run([sys.executable, "-m", "pig_transit.cli", "run", args.scenario, "--step", repr(args.step),
                     "--out", str(Path(tempfile.gettempdir()) / "pig-transit-bench"), "--no-plots", "--quiet"],
                    check=True, capture_output=True)
     command = time.perf_counter() - t0

@@ -15,8 +15,12 @@ state unchanged. No exception reaches the host and no output is NaN.
 import math
 from typing import ClassVar
 
-import fmu_support
-from fmu_support import (
+from pythonfmu import Fmi2Slave
+from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.enums import Fmi2Status
+
+from pig_transit_fmu import fmu_support
+from pig_transit_fmu.fmu_support import (
     CONT,
     DISC,
     FIX,
@@ -31,9 +35,6 @@ from fmu_support import (
     real,
     string,
 )
-from pythonfmu import Fmi2Slave
-from pythonfmu.default_experiment import DefaultExperiment
-from pythonfmu.enums import Fmi2Status
 
 fmu_support.forget_stale("pig_model")  # before importing it: see forget_stale
 

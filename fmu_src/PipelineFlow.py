@@ -11,10 +11,23 @@ discards the step and keeps the state.
 import math
 from typing import ClassVar
 
-import fmu_support
-from fmu_support import CONT, DISC, FIX, IN, OUT, PAR, guarded_step, index_real_io, initialise, real, string
 from pythonfmu import Fmi2Slave
 from pythonfmu.default_experiment import DefaultExperiment
+
+from pig_transit_fmu import fmu_support
+from pig_transit_fmu.fmu_support import (
+    CONT,
+    DISC,
+    FIX,
+    IN,
+    OUT,
+    PAR,
+    guarded_step,
+    index_real_io,
+    initialise,
+    real,
+    string,
+)
 
 fmu_support.forget_stale("pig_model")  # before importing it: see forget_stale
 

@@ -1,8 +1,10 @@
 """Build the pig-transit FMUs and finish their model descriptions.
 
-``python build_fmu.py [--out DIR]`` (or ``python -m fmu_src.build``) writes ``DIR/PigTransit.fmu`` and
-``DIR/PipelineFlow.fmu`` (default ``build/``), each with ``pig_model``, its
-bundled maps and profiles in ``resources/``.
+``python build_fmu.py [--out DIR]`` (or ``python -m pig_transit_fmu.build``) writes ``DIR/PigTransit.fmu`` and
+``DIR/PipelineFlow.fmu`` (default ``build/``). Only the physics travels in
+each FMU's ``resources/``: ``pig_model`` without its offline analysis tools
+(``FMU_PHYSICS_EXCLUDE``), with its bundled maps and profiles, and the FMU
+helpers as ``pig_transit_fmu/fmu_support.py``.
 
 pythonfmu writes no units, min/max or InitialUnknowns, so the model
 description is post-processed here:
@@ -18,8 +20,9 @@ description is post-processed here:
 from __future__ import annotations
 
 import argparse
-import importlib.util
+import importlib
 import re
+import shutil
 import sys
 import tempfile
 import zipfile
@@ -27,7 +30,14 @@ from pathlib import Path
 from xml.dom import minidom
 from xml.etree import ElementTree as ET
 
-HERE = Path(__file__).resolve().parent.parent  # holds pig_model/ and fmu_src/
+import pig_model
+
+FMU_SRC = Path(__file__).resolve().parent
+"""The slave scripts and ``fmu_support.py`` (the ``fmu_src/`` folder, installed as ``pig_transit_fmu``)."""
+PHYSICS = Path(pig_model.__file__).resolve().parent
+"""The ``pig_model`` package that travels inside each FMU."""
+FMU_PHYSICS_EXCLUDE = ("calibrate.py", "steady.py")
+"""Offline analysis modules of ``pig_model`` that no FMU imports (``steady`` needs scipy)."""
 FMUS = ("PigTransit", "PipelineFlow")
 
 # unit: exponents of (kg, m, s, rad)
@@ -50,15 +60,18 @@ _UNIT_RE = re.compile(r"\[([^\]]+)\]\s*$")
 
 
 def _load_slave_class(name: str):
-    sys.path[:0] = [str(HERE), str(HERE / "fmu_src")]
-    try:
-        spec = importlib.util.spec_from_file_location(f"_build_{name}", HERE / "fmu_src" / f"{name}.py")
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-    finally:
-        sys.path.remove(str(HERE))
-        sys.path.remove(str(HERE / "fmu_src"))
-    return getattr(module, name)
+    return getattr(importlib.import_module(f"pig_transit_fmu.{name}"), name)
+
+
+def _stage_project_files(tmp: Path) -> list[Path]:
+    """Copy what travels inside an FMU into ``tmp``: the physics package and the FMU helpers."""
+    physics = tmp / "pig_model"
+    shutil.copytree(PHYSICS, physics, ignore=shutil.ignore_patterns("__pycache__", *FMU_PHYSICS_EXCLUDE))
+    helpers = tmp / "pig_transit_fmu"
+    helpers.mkdir()
+    (helpers / "__init__.py").write_text('"""FMU helpers bundled into an FMU\'s resources."""\n')
+    shutil.copy(FMU_SRC / "fmu_support.py", helpers / "fmu_support.py")
+    return [physics, helpers]
 
 
 def finish_model_description(xml: bytes, bounds: dict[str, tuple]) -> bytes:
@@ -127,9 +140,15 @@ def build(name: str, out: Path) -> Path:
 
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="pig_fmu_") as tmp:
-        raw = FmuBuilder.build_FMU(HERE / "fmu_src" / f"{name}.py", dest=Path(tmp),
-                                   project_files=[HERE / "pig_model", HERE / "fmu_src" / "fmu_support.py"],
-                                   canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        staged = Path(tmp) / "staged"
+        staged.mkdir()
+        path_before = list(sys.path)
+        try:
+            raw = FmuBuilder.build_FMU(FMU_SRC / f"{name}.py", dest=Path(tmp),
+                                       project_files=_stage_project_files(staged),
+                                       canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        finally:
+            sys.path[:] = path_before  # the builder leaves fmu_src/ on sys.path
         slave = _load_slave_class(name)
         target = out / f"{name}.fmu"
         with zipfile.ZipFile(raw) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
@@ -150,10 +169,10 @@ def source_digest() -> str:
     import pythonfmu
 
     h = hashlib.sha256(pythonfmu.__version__.encode())
-    for folder in (HERE / "pig_model", HERE / "fmu_src"):
+    for folder in (PHYSICS, FMU_SRC):
         for p in sorted(folder.rglob("*")):
             if p.is_file() and p.suffix in (".py", ".csv") and "__pycache__" not in p.parts:
-                h.update(p.relative_to(HERE).as_posix().encode())
+                h.update(f"{folder.name}/{p.relative_to(folder).as_posix()}".encode())
                 h.update(p.read_bytes())
     return h.hexdigest()[:16]
 
@@ -176,8 +195,6 @@ def ensure_built(cache: Path | None = None) -> Path:
         try:
             tmp.rename(folder)
         except OSError:  # another process finished the same build first
-            import shutil
-
             shutil.rmtree(tmp, ignore_errors=True)
             if not all((folder / f"{name}.fmu").is_file() for name in FMUS):
                 raise

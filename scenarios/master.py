@@ -6,7 +6,7 @@ see the other's outputs from the start of the step):
 * the PIG gets ``fluid_velocity`` and ``inclination`` from the line's
   ``fluid_velocity_at_pig`` and ``inclination_at_pig``, and its
   ``bypass_diameter`` from the scenario (fixed, sized for a target speed, or
-  from the PI controller of :mod:`scenarios.controller`);
+  from the PI controller of :mod:`pig_transit.controller`);
 * the line gets ``pig_position`` and ``pig_pressure_drop`` from the PIG.
 
 The run stops when the PIG arrives at the receiver or at the stop time.
@@ -180,7 +180,7 @@ def run_scenario(scenario: Scenario, *, step: float | None = None, stop_time: fl
         Stop time [s]; default the scenario's (for shortened runs).
     fmu_dir : Path, optional
         Folder with ``PigTransit.fmu`` and ``PipelineFlow.fmu``; default: built on
-        demand by :func:`fmu_src.build.ensure_built`.
+        demand by :func:`pig_transit_fmu.build.ensure_built`.
     progress : bool, optional
         Force the progress bar on or off; default: on when stderr is a terminal.
 
@@ -194,7 +194,7 @@ def run_scenario(scenario: Scenario, *, step: float | None = None, stop_time: fl
     if not (math.isfinite(h) and h > 0):
         raise ScenarioError(f"step = {h!r} s: must be finite and > 0")
     if fmu_dir is None:
-        from fmu_src.build import ensure_built
+        from pig_transit_fmu.build import ensure_built
 
         fmu_dir = ensure_built()
     fmu_dir = Path(fmu_dir)

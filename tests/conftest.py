@@ -20,7 +20,7 @@ def crude():
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory):
     """The FMUs built once per test session by build_fmu.py."""
-    from fmu_src import build
+    from pig_transit_fmu import build
 
     out = tmp_path_factory.mktemp("fmus")
     for name in build.FMUS:

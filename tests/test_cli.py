@@ -1,6 +1,6 @@
 """The pig-transit command line."""
 
-from pig_model.cli import main
+from pig_transit.cli import main
 
 
 def test_steady_prints_table_and_writes_charts(tmp_path, capsys):

@@ -96,7 +96,7 @@ def test_bundled_physics_inside_resources(pig_fmu):
 
 
 def test_ensure_built_caches_by_source_digest(tmp_path):
-    from fmu_src.build import FMUS, ensure_built, source_digest
+    from pig_transit_fmu.build import FMUS, ensure_built, source_digest
 
     folder = ensure_built(tmp_path / "new" / "cache")
     assert folder.name == f"fmus-{source_digest()}"

@@ -7,10 +7,9 @@ speed traces must agree within 1e-6 m/s (ecos writes 6 decimals).
 import os
 from pathlib import Path
 
+import hosts
 import numpy as np
 import pytest
-
-from fmu_src import hosts
 
 STEPS, DT = 20, 1.0
 
@@ -39,7 +38,7 @@ def test_hosts_agree(pig_fmu, reference, host):
 
 
 def test_fmu_env_command_prints_a_usable_environment(capsys):
-    from pig_model.cli import main
+    from pig_transit.cli import main
 
     assert main(["fmu-env"]) == 0
     out = capsys.readouterr().out

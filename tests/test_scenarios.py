@@ -8,9 +8,9 @@ import pytest
 
 from pig_model import load_map
 from pig_model.steady import steady_speed
-from scenarios.config import BUNDLED_SCENARIOS, ScenarioError, load_scenario
-from scenarios.master import run_scenario
-from scenarios.report import summarise
+from pig_transit.config import BUNDLED_SCENARIOS, ScenarioError, load_scenario
+from pig_transit.master import run_scenario
+from pig_transit.report import summarise
 
 SHORT = {"crude_trunkline": 1500.0, "speed_control": 1500.0}  # long runs shortened for CI [s]
 
@@ -129,7 +129,7 @@ def test_relative_paths_resolve_against_the_scenario_file(tmp_path):
 
 
 def test_run_command_writes_trace_summary_and_plots(tmp_path, fmu_dir, monkeypatch, capsys):
-    from pig_model.cli import main
+    from pig_transit.cli import main
 
     monkeypatch.setenv("PIG_TRANSIT_CACHE", str(tmp_path / "cache"))
     out = tmp_path / "out"

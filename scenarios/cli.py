@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .forcemap import MapFormatError, MapRangeError
-from .mapio import BUNDLED_MAPS, load_map
-from .steady import stall_diameter, steady_speed
+from pig_model.forcemap import MapFormatError, MapRangeError
+from pig_model.mapio import BUNDLED_MAPS, load_map
+from pig_model.steady import stall_diameter, steady_speed
 
 __all__ = ["main"]
 
@@ -68,11 +68,11 @@ def _steady(args) -> int:
 
 
 def _run(args) -> int:
-    from scenarios.config import load_scenario
-    from scenarios.master import run_scenario
-    from scenarios.report import format_summary, summarise, write_summary, write_trace
+    from pig_model.profile import load_profile
 
-    from .profile import load_profile
+    from .config import load_scenario
+    from .master import run_scenario
+    from .report import format_summary, summarise, write_summary, write_trace
 
     scenario = load_scenario(args.scenario)
     result = run_scenario(scenario, step=args.step, stop_time=args.stop_time,
@@ -103,7 +103,7 @@ def _run(args) -> int:
 
 
 def _fmu_env(args) -> int:
-    from .hostenv import fmu_host_environment, format_environment
+    from pig_transit_fmu.hostenv import fmu_host_environment, format_environment
 
     print(format_environment(fmu_host_environment()), end="")
     return 0

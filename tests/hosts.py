@@ -4,7 +4,7 @@ Used by the test suite and ``bench/hosts.py`` to check that PigTransit gives
 the same answer everywhere: fmpy's ``simulate_fmu`` and its low-level
 ``FMU2Slave``, OSP libcosim through ``libcosimpy`` (FMI Library, C++), and
 the ``ecos`` command line of the ``ecospy`` wheel (C++, no Python of its own;
-run with the environment of :func:`pig_model.hostenv.fmu_host_environment`).
+run with the environment of :func:`pig_transit_fmu.hostenv.fmu_host_environment`).
 Each function returns the values of ``variable`` after each of ``steps``
 communication steps of ``dt`` seconds, with default parameters and inputs.
 """
@@ -19,7 +19,7 @@ import tempfile
 from pathlib import Path
 
 # imported before any FMU is loaded: an FMU's own copy of pig_model may live in a folder a host deletes
-from pig_model.hostenv import fmu_host_environment
+from pig_transit_fmu.hostenv import fmu_host_environment
 
 __all__ = ["with_simulate_fmu", "with_fmu2slave", "with_libcosim", "with_ecos", "ecos_binary"]
 
@@ -95,9 +95,10 @@ def with_ecos(fmu: Path, variable: str, steps: int, dt: float) -> list[float]:
         raise FileNotFoundError("ecos binary (pip install ecospy) or Debian's libtbb12 missing")
     if steps < 10:
         raise ValueError(f"steps = {steps}: ecos divides by zero below 10 steps")
-    exe.chmod(exe.stat().st_mode | 0o111)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
+        exe = Path(shutil.copytree(exe.parent, tmp / "ecos-bin")) / exe.name  # the wheel ships it not executable
+        exe.chmod(exe.stat().st_mode | 0o111)
         local = tmp / Path(fmu).name
         shutil.copy(fmu, local)
         env = {"PATH": "/usr/bin:/bin", "TMPDIR": str(tmp), **fmu_host_environment()}
