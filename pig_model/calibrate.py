@@ -8,13 +8,13 @@ slope.
 
 Method
 ------
-1. Driving force (digest ``bypass-pig-paper.md``, "Driving force" table,
+1. Driving force (study, doi 10.1177/0020294020947123, "Driving force" table,
    four water points at U = 2.8 m/s). With the orifice law of
    :class:`pig_model.forces.DriveLaw`, ``ln F - ln[(rho/2)(A/A_b)^2 (A-A_b)]``
    is linear in ``ln w`` with intercept ``ln K`` and slope ``n``: an
    ordinary least-squares fit in log space, closed form.
-2. Friction (digest, "Friction" table). With ``mu = 0.5`` and
-   ``N2 = 4.8e4 N`` from the digest, each published ``f`` gives
+2. Friction (doi 10.1177/0020294020947123, "Friction" table). With ``mu = 0.5`` and
+   ``N2 = 4.8e4 N`` from the study, each published ``f`` gives
    ``N1 = f / mu - N2``; ``ln N1`` is fitted linearly in ``ln(dp / p_0)``,
    ``dp`` from the fitted drive law, giving ``c_N`` and ``p``.
 3. Crude oil is not fitted: the same geometry and coefficients at the crude
@@ -51,10 +51,10 @@ MAP_D_GRID = np.round(0.05 + 0.01 * np.arange(61), 10)
 MAP_W_GRID = np.round(0.1 * np.arange(-50, 51), 10)
 """Bundled map slip velocities, -5 to +5 m/s every 0.1 m/s [m/s]."""
 FLOW_VELOCITY = 2.8
-"""Mean fluid velocity of the published points [m/s] (digest, "Flow conditions")."""
+"""Mean fluid velocity of the published points [m/s] (doi 10.1177/0020294020947123, "Flow conditions")."""
 SOURCE = ("pig-transit calibration (pig_model/calibrate.py) of the water CFD driving forces and "
-          "friction forces in shared/reference/bypass-pig-paper.md (Measurement and Control 2020, "
-          "doi 10.1177/0020294020947123)")
+          "friction forces of Measurement and Control 2020, doi 10.1177/0020294020947123 "
+          "(docs/references.md)")
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """Time-domain PIG dynamics with Coulomb stick-slip.
 
-Equation of motion (digest ``bypass-pig-paper.md``, "Physics context":
+Equation of motion (study, doi 10.1177/0020294020947123, "Physics context":
 Nieckele, Braga and Azevedo 2000; Nguyen et al. 2001)::
 
     m dv/dt = F_drive(d, U - v) - sign(v) f(d, U - v) - m g sin(alpha),
@@ -45,8 +45,9 @@ __all__ = ["PigParameters", "PigDynamics", "STATIC_FRICTION_COEFFICIENT", "check
 
 STATIC_FRICTION_COEFFICIENT = 0.6
 """Default break-out (static) coefficient ``mu_s`` [1]: 20 % above the kinetic
-0.5 of the digest. This is our assumption, not a published value: the digest
-gives only the kinetic coefficient; set it from break-out pressure tests."""
+0.5 of the study (doi 10.1177/0020294020947123, "Friction"). This is our
+assumption, not a published value: the study gives only the kinetic
+coefficient; set it from break-out pressure tests."""
 
 
 _HALF_PI = math.pi / 2
@@ -63,11 +64,11 @@ class PigParameters:
     mass : float
         PIG mass [kg], > 0.
     friction_coefficient : float
-        Kinetic seal/wall coefficient ``mu_k`` [1], > 0 (digest: 0.5).
+        Kinetic seal/wall coefficient ``mu_k`` [1], > 0 (doi 10.1177/0020294020947123, "Friction": 0.5).
     static_friction_coefficient : float
         Break-out coefficient ``mu_s`` [1], ``>= mu_k``.
     seal_contact_force : float
-        Seal wall contact force ``N2`` [N], >= 0 (digest: 4.8e4 N).
+        Seal wall contact force ``N2`` [N], >= 0 (doi 10.1177/0020294020947123, "Friction": 4.8e4 N).
     pipe_length : float
         Receiver position [m], > 0.
     initial_position : float

@@ -4,7 +4,7 @@ Sign convention: ``w = U - v`` [m/s] is the fluid velocity relative to the PIG
 (``U`` bulk fluid velocity, ``v`` PIG velocity). ``w > 0`` pushes the PIG
 forward; ``w < 0`` (PIG faster than the fluid) reverses the driving force.
 
-Driving force (digest ``bypass-pig-paper.md``, "Driving force" and "Physics
+Driving force (study, doi 10.1177/0020294020947123, "Driving force" and "Physics
 context"): all the flow the PIG meets in its own frame, ``w A``, passes the
 bypass hole, so the pressure difference across the PIG is orifice-like,
 
@@ -14,7 +14,7 @@ with ``w_0 = 1 m/s`` and an exponent ``n`` a little below 2 ("a power of
 (U - v) a little below 2 fits the CFD above better"). The driving force is
 that pressure difference on the face area, ``F_drive = dp (A - A_b)``.
 
-Friction (digest, "Friction"): ``f = mu (N1 + N2)``. ``N2`` is the wall
+Friction (doi 10.1177/0020294020947123, "Friction"): ``f = mu (N1 + N2)``. ``N2`` is the wall
 contact force of the oversized disks (4.8e4 N for two disks), ``N1`` the
 normal force of the pressure difference on the deformed seal. ``N1`` grows
 with ``|dp|`` but more slowly than ``F_drive``; we write it as
@@ -47,11 +47,11 @@ VELOCITY_SCALE = 1.0
 PRESSURE_SCALE = 1.0e5
 """``p_0`` [Pa], the pressure that makes the seal-force power law clean."""
 FRICTION_COEFFICIENT = 0.5
-"""Seal/wall Coulomb coefficient ``mu`` [1] (digest, "Friction": mu = 0.5)."""
+"""Seal/wall Coulomb coefficient ``mu`` [1] (doi 10.1177/0020294020947123, "Friction": mu = 0.5)."""
 GRAVITY = 9.80665
 """Standard gravity [m/s2], for the weight term ``m g sin(alpha)``."""
 SEAL_CONTACT_FORCE = 4.8e4
-"""Contact force ``N2`` [N] of the two oversized disks (digest, "Friction":
+"""Contact force ``N2`` [N] of the two oversized disks (doi 10.1177/0020294020947123, "Friction":
 about 2.4e4 N per disk, 4.8e4 N for two, from nonlinear FE results)."""
 
 
@@ -98,7 +98,7 @@ class DriveLaw:
         return q * np.sign(w) * np.abs(w / VELOCITY_SCALE) ** self.exponent
 
     def driving_force(self, d, w):
-        """Driving force ``F_drive = dp (A - A_b)`` [N] (digest, "Driving force").
+        """Driving force ``F_drive = dp (A - A_b)`` [N] (doi 10.1177/0020294020947123, "Driving force").
 
         Parameters
         ----------
@@ -114,7 +114,7 @@ class DriveLaw:
 
 @dataclass(frozen=True)
 class FrictionLaw:
-    """Two-part seal friction ``f = mu (N1 + N2)`` (digest, "Friction").
+    """Two-part seal friction ``f = mu (N1 + N2)`` (doi 10.1177/0020294020947123, "Friction").
 
     Parameters
     ----------
@@ -123,9 +123,9 @@ class FrictionLaw:
     pressure_exponent : float
         ``p`` [1], power of ``|dp|`` in ``N1``.
     friction_coefficient : float
-        ``mu`` [1], default 0.5 (digest).
+        ``mu`` [1], default 0.5 (doi 10.1177/0020294020947123).
     seal_contact_force : float
-        ``N2`` [N], default 4.8e4 N (digest).
+        ``N2`` [N], default 4.8e4 N (doi 10.1177/0020294020947123).
     geometry : PigGeometry
         Pipe and PIG geometry (seal area and angle).
     """

@@ -2,8 +2,8 @@
 
 All lengths in metres, areas in square metres, angles in radians.
 
-Source of the default dimensions: ``shared/reference/bypass-pig-paper.md``,
-table "Geometry (one 40-inch-class line)".
+Source of the default dimensions: the study, doi 10.1177/0020294020947123,
+"Geometry" (one 40-inch-class line; facts in docs/references.md).
 """
 
 from __future__ import annotations
@@ -94,7 +94,7 @@ class PigGeometry:
     def seal_area(self) -> float:
         """Deforming sealing-disk area between ``r1`` and ``R`` [m2].
 
-        ``S = pi (R^2 - r1^2)`` (digest, Friction: "the disk area S between the
+        ``S = pi (R^2 - r1^2)`` (doi 10.1177/0020294020947123, "Friction": "the disk area S between the
         separation-disk radius r1 and the sealing-disk radius R").
         """
         big_r = self.sealing_disk_diameter / 2.0
@@ -108,7 +108,7 @@ class PigGeometry:
         The free annulus of the sealing disk, of radial length ``R - r1``, is
         bent into a cone whose tip rests on the wall at radius ``r``, so
         ``cos(theta) = (r - r1) / (R - r1)``; the pressure acts normal to the
-        cone, at ``theta`` to the axis (digest, Friction: theta "follows from
+        cone, at ``theta`` to the axis (doi 10.1177/0020294020947123, "Friction": theta "follows from
         R, r1 and the pipe radius r").
         """
         big_r = self.sealing_disk_diameter / 2.0
@@ -118,4 +118,4 @@ class PigGeometry:
 
 
 REFERENCE_GEOMETRY = PigGeometry()
-"""The study's 40-inch-class line and PIG (digest, table "Geometry")."""
+"""The study's 40-inch-class line and PIG (doi 10.1177/0020294020947123, "Geometry")."""

@@ -1,7 +1,7 @@
 """Liquid media: density and dynamic viscosity.
 
-Values from ``shared/reference/bypass-pig-paper.md``, section "Flow
-conditions": water at 20 C, 998.2 kg/m3 and 1.002e-3 Pa s; heated Daqing
+Values from the study, doi 10.1177/0020294020947123, "Flow
+conditions" (docs/references.md): water at 20 C, 998.2 kg/m3 and 1.002e-3 Pa s; heated Daqing
 crude oil, 850 kg/m3 and 0.02 Pa s ("use ... as documented, adjustable").
 """
 

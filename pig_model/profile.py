@@ -2,7 +2,7 @@
 
 A profile is a CSV table with the columns ``distance [m]`` (strictly
 ascending from 0), ``elevation [m]`` and optionally ``inner_diameter [m]``
-(default: the reference 0.9868 m bore of ``shared/reference/bypass-pig-paper.md``,
+(default: the reference 0.9868 m bore of the study, doi 10.1177/0020294020947123,
 "Geometry"). ``#`` lines are comments. Elevation and bore are linear between
 rows, so the inclination is constant on each segment.
 

@@ -1,9 +1,9 @@
 """Steady PIG speed from the force balance ``F_drive = f`` (and its inverse).
 
 The study reads the steady speed off the intersection of the driving-force
-and friction curves at each bypass diameter (digest ``bypass-pig-paper.md``,
+and friction curves at each bypass diameter (doi 10.1177/0020294020947123,
 "What the study does"). Here the intersection is solved for, with optional
-gravity on an inclined line (digest, "Physics context": ``m g sin(alpha)``):
+gravity on an inclined line (same, "Physics context": ``m g sin(alpha)``):
 
     h(v) = F_drive(d, U - v) - f(d, U - v) - m g sin(alpha) = 0 ,  v > 0.
 

@@ -1,8 +1,8 @@
 """The calibrated maps against the published values.
 
-Source of every number in PUBLISHED: shared/reference/bypass-pig-paper.md,
+Source of every number in PUBLISHED: doi 10.1177/0020294020947123 (docs/references.md),
 tables under "Driving force" and "Friction" (water, U = 2.8 m/s, mu = 0.5,
-N2 = 4.8e4 N). The digest prints dF/dd at d = 0.4 m as +7.14e5 "sign as
+N2 = 4.8e4 N). The study prints dF/dd at d = 0.4 m as +7.14e5 "sign as
 printed; the curve falls with d": compared here as -7.14e5.
 """
 
@@ -13,9 +13,9 @@ import pytest
 from pig_model.calibrate import fit_laws, map_texts, read_published_points
 from pig_model.mapio import bundled_map_path
 
-U = 2.8  # digest, "Flow conditions" [m/s]
+U = 2.8  # doi 10.1177/0020294020947123, "Flow conditions" [m/s]
 
-# (d [m], v [m/s], F_drive [N], f [N]) -- digest, Driving force and Friction tables, row by row
+# (d [m], v [m/s], F_drive [N], f [N]) -- doi 10.1177/0020294020947123, Driving force and Friction tables, row by row
 PUBLISHED = [
     (0.3, 1.0, 2.14e5, 6.12e4),  # row 1
     (0.3, 2.0, 5.19e4, 3.47e4),  # row 2
@@ -48,7 +48,7 @@ def _slopes(fmap, d, v, h=1e-4):
             float(fp - fm) / (2 * h), float(fdp - fdm) / (2 * h))
 
 
-# digest slopes: dF/dv at (0.3, 1) = -2.18e5 and (0.3, 2) = -1.08e5 N s/m;
+# doi 10.1177/0020294020947123, slopes: dF/dv at (0.3, 1) = -2.18e5 and (0.3, 2) = -1.08e5 N s/m;
 # dF/dd at (0.2, 1) = -2.51e7 and (0.4, 1) = -7.14e5 N/m (sign corrected, see module doc)
 @pytest.mark.parametrize(("d", "v", "kind", "published"), [
     (0.3, 1.0, "dv", -2.18e5), (0.3, 2.0, "dv", -1.08e5),
@@ -61,7 +61,7 @@ def test_driving_force_slopes_match(water, d, v, kind, published):
 
 
 def test_friction_speed_slopes_sign_and_order(water):
-    # digest: df/dv = -3.55e4 at (0.3, 1) and -1.29e4 N s/m at (0.3, 2)
+    # doi 10.1177/0020294020947123: df/dv = -3.55e4 at (0.3, 1) and -1.29e4 N s/m at (0.3, 2)
     _, _, s1, _ = _slopes(water, 0.3, 1.0)
     _, _, s2, _ = _slopes(water, 0.3, 2.0)
     assert s1 == pytest.approx(-3.55e4, rel=0.15)

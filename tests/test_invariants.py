@@ -88,7 +88,7 @@ def test_seal_contact_force_rebuilds_friction(water):
     _, f0, _, _ = water.forces(DD, WW)
     _, f1, _, _ = heavy.forces(DD, WW)
     np.testing.assert_allclose(f1 - f0, FRICTION_COEFFICIENT * SEAL_CONTACT_FORCE, rtol=1e-9)
-    # a larger disk contact force means more friction and a lower speed (digest, Friction)
+    # a larger disk contact force means more friction and a lower speed (doi 10.1177/0020294020947123, "Friction")
     assert steady_speed(heavy, 0.3, 2.8).speed < steady_speed(water, 0.3, 2.8).speed
 
 
@@ -107,7 +107,7 @@ def test_water_faster_than_crude(water, crude):
         vc = steady_speed(crude, d, 2.8).speed
         assert vw > vc
         diffs.append(vw - vc)
-    assert np.all(np.diff(diffs) > 0)  # digest: "the difference grows with d"
+    assert np.all(np.diff(diffs) > 0)  # doi 10.1177/0020294020947123: "the difference grows with d"
 
 
 def test_stall_just_above_half_a_metre(water):
