@@ -38,8 +38,8 @@ from pig_transit_fmu.fmu_support import (
 
 fmu_support.forget_stale("pig_model")  # before importing it: see forget_stale
 
-from pig_model import __version__
-from pig_model.dynamics import STATIC_FRICTION_COEFFICIENT, PigDynamics, PigParameters, check_inputs
+from pig_model import __version__, parameters
+from pig_model.dynamics import PigDynamics, PigParameters, check_inputs
 from pig_model.mapio import load_map
 
 
@@ -67,16 +67,16 @@ class PigTransit(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.fluid_velocity = 2.8
-        self.bypass_diameter = 0.3
+        self.fluid_velocity = parameters.FLOW_VELOCITY
+        self.bypass_diameter = parameters.BYPASS_DIAMETER
         self.inclination = 0.0
         self.force_map = "water"
         self.fluid_density = 0.0
-        self.pig_mass = 1500.0
-        self.friction_coefficient = 0.5
-        self.static_friction_coefficient = STATIC_FRICTION_COEFFICIENT
-        self.seal_contact_force = 4.8e4
-        self.pipe_length = 1.0e5
+        self.pig_mass = parameters.PIG_MASS
+        self.friction_coefficient = parameters.FRICTION_COEFFICIENT
+        self.static_friction_coefficient = parameters.STATIC_FRICTION_COEFFICIENT
+        self.seal_contact_force = parameters.SEAL_CONTACT_FORCE
+        self.pipe_length = parameters.PIPE_LENGTH
         self.initial_position = 0.0
         self.initial_speed = 0.0
         self._pig = Idle()  # outputs read from here: the PigDynamics once initialised

@@ -31,7 +31,7 @@ from pig_transit_fmu.fmu_support import (
 
 fmu_support.forget_stale("pig_model")  # before importing it: see forget_stale
 
-from pig_model import __version__
+from pig_model import __version__, parameters
 from pig_model.pipeline import PipelineFlow as LineFlow
 from pig_model.pipeline import Pump, load_schedule
 from pig_model.profile import load_profile
@@ -63,14 +63,14 @@ class PipelineFlow(Fmi2Slave):
         self.pig_position = 0.0
         self.pig_pressure_drop = 0.0
         self.profile = "crude_trunkline"
-        self.fluid_density = 850.0
-        self.fluid_viscosity = 0.02
-        self.wall_roughness = 4.5e-5
-        self.receiver_pressure = 1.0e6
+        self.fluid_density = parameters.CRUDE_DENSITY
+        self.fluid_viscosity = parameters.CRUDE_VISCOSITY
+        self.wall_roughness = parameters.WALL_ROUGHNESS
+        self.receiver_pressure = parameters.RECEIVER_PRESSURE
         self.inlet_mode = "pump"
-        self.pump_head = 1000.0
-        self.pump_coefficient = 74.0
-        self.suction_pressure = 3.0e5
+        self.pump_head = parameters.PUMP_HEAD
+        self.pump_coefficient = parameters.PUMP_COEFFICIENT
+        self.suction_pressure = parameters.SUCTION_PRESSURE
         self.flow_schedule = ""
         self.fluid_velocity_at_pig = self.inclination_at_pig = self.flow_rate = 0.0
         self.inlet_pressure = self.line_length = 0.0

@@ -42,6 +42,7 @@ from .forces import FRICTION_COEFFICIENT, PRESSURE_SCALE, SEAL_CONTACT_FORCE, Dr
 from .geometry import REFERENCE_GEOMETRY, PigGeometry
 from .mapio import bundled_map_path, format_map
 from .media import CRUDE_OIL, WATER, Medium
+from .parameters import FLOW_VELOCITY  # of the published points [m/s]
 
 __all__ = ["PublishedPoint", "read_published_points", "fit_laws", "CalibratedLaws", "build_map",
            "MAP_D_GRID", "MAP_W_GRID", "main"]
@@ -50,8 +51,6 @@ MAP_D_GRID = np.round(0.05 + 0.01 * np.arange(61), 10)
 """Bundled map bypass diameters, 0.05 to 0.65 m every 0.01 m [m]."""
 MAP_W_GRID = np.round(0.1 * np.arange(-50, 51), 10)
 """Bundled map slip velocities, -5 to +5 m/s every 0.1 m/s [m/s]."""
-FLOW_VELOCITY = 2.8
-"""Mean fluid velocity of the published points [m/s] (doi 10.1177/0020294020947123, "Flow conditions")."""
 SOURCE = ("pig-transit calibration (pig_model/calibrate.py) of the water CFD driving forces and "
           "friction forces of Measurement and Control 2020, doi 10.1177/0020294020947123 "
           "(docs/references.md)")

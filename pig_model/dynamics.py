@@ -39,15 +39,11 @@ from dataclasses import dataclass
 from .checks import check_number
 from .forcemap import ForceMap
 from .forces import GRAVITY
+from .parameters import FRICTION_COEFFICIENT, PIG_MASS, PIPE_LENGTH, SEAL_CONTACT_FORCE, STATIC_FRICTION_COEFFICIENT
 from .solver import next_step_size, ros23_step
 
 __all__ = ["PigParameters", "PigDynamics", "STATIC_FRICTION_COEFFICIENT", "check_inputs"]
 
-STATIC_FRICTION_COEFFICIENT = 0.6
-"""Default break-out (static) coefficient ``mu_s`` [1]: 20 % above the kinetic
-0.5 of the study (doi 10.1177/0020294020947123, "Friction"). This is our
-assumption, not a published value: the study gives only the kinetic
-coefficient; set it from break-out pressure tests."""
 
 
 _HALF_PI = math.pi / 2
@@ -82,11 +78,11 @@ class PigParameters:
         Naming the parameter, its value and the allowed range.
     """
 
-    mass: float = 1500.0
-    friction_coefficient: float = 0.5
+    mass: float = PIG_MASS
+    friction_coefficient: float = FRICTION_COEFFICIENT
     static_friction_coefficient: float = STATIC_FRICTION_COEFFICIENT
-    seal_contact_force: float = 4.8e4
-    pipe_length: float = 1.0e5
+    seal_contact_force: float = SEAL_CONTACT_FORCE
+    pipe_length: float = PIPE_LENGTH
     initial_position: float = 0.0
     initial_speed: float = 0.0
 

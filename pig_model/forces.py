@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .geometry import REFERENCE_GEOMETRY, PigGeometry
+from .parameters import FRICTION_COEFFICIENT, GRAVITY, SEAL_CONTACT_FORCE  # re-exported: mu, N2, g
 
 __all__ = ["DriveLaw", "FrictionLaw", "VELOCITY_SCALE", "PRESSURE_SCALE", "FRICTION_COEFFICIENT",
            "SEAL_CONTACT_FORCE", "GRAVITY"]
@@ -46,13 +47,6 @@ VELOCITY_SCALE = 1.0
 """``w_0`` [m/s], the velocity that makes the power law dimensionally clean."""
 PRESSURE_SCALE = 1.0e5
 """``p_0`` [Pa], the pressure that makes the seal-force power law clean."""
-FRICTION_COEFFICIENT = 0.5
-"""Seal/wall Coulomb coefficient ``mu`` [1] (doi 10.1177/0020294020947123, "Friction": mu = 0.5)."""
-GRAVITY = 9.80665
-"""Standard gravity [m/s2], for the weight term ``m g sin(alpha)``."""
-SEAL_CONTACT_FORCE = 4.8e4
-"""Contact force ``N2`` [N] of the two oversized disks (doi 10.1177/0020294020947123, "Friction":
-about 2.4e4 N per disk, 4.8e4 N for two, from nonlinear FE results)."""
 
 
 @dataclass(frozen=True)

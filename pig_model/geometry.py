@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 
 from .checks import check_number
+from .parameters import BYPASS_LENGTH, PIPE_DIAMETER, SEALING_DISK_DIAMETER, SEPARATION_DISK_DIAMETER
 
 __all__ = ["PigGeometry", "REFERENCE_GEOMETRY"]
 
@@ -40,10 +41,10 @@ class PigGeometry:
         the order ``2 r1 < D < 2 R``.
     """
 
-    pipe_diameter: float = 0.9868
-    sealing_disk_diameter: float = 1.025
-    separation_disk_diameter: float = 0.7
-    bypass_length: float = 2.0
+    pipe_diameter: float = PIPE_DIAMETER
+    sealing_disk_diameter: float = SEALING_DISK_DIAMETER
+    separation_disk_diameter: float = SEPARATION_DISK_DIAMETER
+    bypass_length: float = BYPASS_LENGTH
 
     def __post_init__(self) -> None:
         for name in (

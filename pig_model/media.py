@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .parameters import CRUDE_DENSITY, CRUDE_VISCOSITY, WATER_DENSITY, WATER_VISCOSITY
+
 __all__ = ["Medium", "WATER", "CRUDE_OIL", "MEDIA", "get_medium"]
 
 
@@ -38,8 +40,8 @@ class Medium:
                 raise ValueError(f"medium {self.name!r}: {field} = {value!r} {unit}: must be > 0")
 
 
-WATER = Medium("water", density=998.2, viscosity=1.002e-3)
-CRUDE_OIL = Medium("crude_oil", density=850.0, viscosity=0.02)
+WATER = Medium("water", density=WATER_DENSITY, viscosity=WATER_VISCOSITY)
+CRUDE_OIL = Medium("crude_oil", density=CRUDE_DENSITY, viscosity=CRUDE_VISCOSITY)
 MEDIA = {m.name: m for m in (WATER, CRUDE_OIL)}
 
 

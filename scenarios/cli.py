@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pig_model import parameters
 from pig_model.forcemap import MapFormatError, MapRangeError
 from pig_model.mapio import BUNDLED_MAPS, load_map
 from pig_model.steady import stall_diameter, steady_speed
@@ -118,8 +119,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="bundled force map (default water)")
     st.add_argument("--map", help="path of a force-map CSV file instead of --medium")
     st.add_argument("--density", type=float, help="fluid density [kg/m3] (default: the map's)")
-    st.add_argument("--flow-velocity", type=float, default=2.8,
-                    help="bulk fluid velocity U [m/s] (default 2.8)")
+    st.add_argument("--flow-velocity", type=float, default=parameters.FLOW_VELOCITY,
+                    help=f"bulk fluid velocity U [m/s] (default {parameters.FLOW_VELOCITY})")
     st.add_argument("--out", default="results/steady", help="directory for the PNG charts")
     st.add_argument("--no-plots", action="store_true", help="print the table only")
     st.set_defaults(func=_steady)

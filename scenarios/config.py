@@ -38,7 +38,7 @@ A scenario is a TOML file with three tables (units SI, as in the comments)::
     # ki = 0.1                      # [m per m]  (d changes by ki * error per second)
     # d_min = 0.05                  # valve limits [m]
     # d_max = 0.5
-    # d_initial = 0.3               # [m]
+    # d_initial = 0.3               # [m], default 0.3 (pig_model.parameters), clamped into the limits
 
     [run]
     stop_time = 60000.0             # [s]
@@ -58,6 +58,8 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from pig_model import parameters
+
 __all__ = ["ScenarioError", "Scenario", "PipelineConfig", "PigConfig", "ControllerConfig", "RunConfig",
            "load_scenario", "BUNDLED_SCENARIOS", "scenario_path", "DEFAULT_SCENARIO"]
 
@@ -75,11 +77,11 @@ class ControllerConfig:
     """PI bypass controller: set-point [m/s], gains, valve limits [m]."""
 
     set_point: float
-    kp: float = 0.02
-    ki: float = 0.1
-    d_min: float = 0.05
-    d_max: float = 0.5
-    d_initial: float = 0.3
+    kp: float = parameters.CONTROLLER_KP
+    ki: float = parameters.CONTROLLER_KI
+    d_min: float = parameters.VALVE_D_MIN
+    d_max: float = parameters.VALVE_D_MAX
+    d_initial: float = parameters.VALVE_D_INITIAL
 
 
 @dataclass(frozen=True)
@@ -119,7 +121,7 @@ class RunConfig:
 
     stop_time: float
     step: float = 1.0
-    speed_window: tuple = (0.3, 5.0)
+    speed_window: tuple = parameters.SPEED_WINDOW
 
 
 @dataclass(frozen=True)
@@ -259,8 +261,8 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     medium = MEDIA[fluid]
     density = pl.number("density", medium.density, low=0.0, low_open=True, unit="kg/m3")
     viscosity = pl.number("viscosity", medium.viscosity, low=0.0, low_open=True, unit="Pa s")
-    roughness = pl.number("roughness", 4.5e-5, low=0.0, high=0.1, unit="m")
-    receiver = pl.number("receiver_pressure", 1.0e6, unit="Pa")
+    roughness = pl.number("roughness", parameters.WALL_ROUGHNESS, low=0.0, high=0.1, unit="m")
+    receiver = pl.number("receiver_pressure", parameters.RECEIVER_PRESSURE, unit="Pa")
     pump = schedule = sfile = None
     quantity = "flow_rate"
     if pl.has("pump") == pl.has("flow_schedule"):
@@ -302,10 +304,10 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     pg = _Table(path, "pig", data["pig"])
     fmap = pg.string("map", fluid)
     fmap = _resolve(path, fmap, BUNDLED_MAPS)
-    mass = pg.number("mass", 1500.0, low=0.0, low_open=True, unit="kg")
-    mu = pg.number("friction_coefficient", 0.5, low=0.0, low_open=True)
-    mu_s = pg.number("static_friction_coefficient", max(0.6, mu), low=mu)
-    n2 = pg.number("seal_contact_force", 4.8e4, low=0.0, unit="N")
+    mass = pg.number("mass", parameters.PIG_MASS, low=0.0, low_open=True, unit="kg")
+    mu = pg.number("friction_coefficient", parameters.FRICTION_COEFFICIENT, low=0.0, low_open=True)
+    mu_s = pg.number("static_friction_coefficient", max(parameters.STATIC_FRICTION_COEFFICIENT, mu), low=mu)
+    n2 = pg.number("seal_contact_force", parameters.SEAL_CONTACT_FORCE, low=0.0, unit="N")
     x0 = pg.number("initial_position", 0.0, low=0.0, unit="m")
     choices = [k for k in ("bypass_diameter", "target_speed", "controller") if pg.has(k)]
     if len(choices) != 1:
@@ -313,26 +315,27 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
                             f"[pig.controller], got {choices or 'none'}")
     d = target = ctrl = None
     if choices[0] == "bypass_diameter":
-        d = pg.number("bypass_diameter", low=0.0, low_open=True, high=0.9868, unit="m")
+        d = pg.number("bypass_diameter", low=0.0, low_open=True, high=parameters.PIPE_DIAMETER, unit="m")
     elif choices[0] == "target_speed":
         target = pg.number("target_speed", low=0.0, low_open=True, unit="m/s")
     else:
         ct = pg.table("controller")
-        d_min = ct.number("d_min", 0.05, low=0.0, low_open=True, unit="m")
-        d_max = ct.number("d_max", 0.5, low=d_min, low_open=True, unit="m")
+        d_min = ct.number("d_min", parameters.VALVE_D_MIN, low=0.0, low_open=True, unit="m")
+        d_max = ct.number("d_max", parameters.VALVE_D_MAX, low=d_min, low_open=True, unit="m")
         ctrl = ControllerConfig(
             set_point=ct.number("set_point", low=0.0, low_open=True, unit="m/s"),
-            kp=ct.number("kp", 0.02, low=0.0, unit="m per m/s"),
-            ki=ct.number("ki", 0.1, low=0.0, unit="m per m"),
+            kp=ct.number("kp", parameters.CONTROLLER_KP, low=0.0, unit="m per m/s"),
+            ki=ct.number("ki", parameters.CONTROLLER_KI, low=0.0, unit="m per m"),
             d_min=d_min, d_max=d_max,
-            d_initial=ct.number("d_initial", 0.5 * (d_min + d_max), low=d_min, high=d_max, unit="m"))
+            d_initial=ct.number("d_initial", min(max(parameters.VALVE_D_INITIAL, d_min), d_max),
+                                low=d_min, high=d_max, unit="m"))
         ct.done()
     pg.done()
 
     rn = _Table(path, "run", data["run"])
     stop = rn.number("stop_time", low=0.0, low_open=True, unit="s")
     step = rn.number("step", 1.0, low=0.0, low_open=True, high=stop, unit="s")
-    window = (0.3, 5.0)
+    window = parameters.SPEED_WINDOW
     if rn.has("speed_window"):
         w = rn.raw("speed_window")
         if not (isinstance(w, list) and len(w) == 2

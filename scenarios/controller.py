@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from pig_model import parameters
+
 __all__ = ["PIController"]
 
 
@@ -34,11 +36,11 @@ class PIController:
     """
 
     set_point: float
-    kp: float
-    ki: float
-    d_min: float
-    d_max: float
-    d_initial: float
+    kp: float = parameters.CONTROLLER_KP
+    ki: float = parameters.CONTROLLER_KI
+    d_min: float = parameters.VALVE_D_MIN
+    d_max: float = parameters.VALVE_D_MAX
+    d_initial: float = parameters.VALVE_D_INITIAL
     integral: float = 0.0
     output: float = 0.0
 
