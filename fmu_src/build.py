@@ -15,6 +15,12 @@ description is post-processed here:
 * ``ModelStructure``: ``Outputs`` and ``InitialUnknowns`` (every output is
   ``initial="calculated"`` and depends on the parameters and inputs);
 * model description, version and license come from the slave class.
+
+Each FMU is made self-sufficient on Linux (:func:`install_loader`): pythonfmu's
+``binaries/linux64/<model>.so`` becomes ``<model>_py.so``, the C loader of
+``loader/pig_fmu_loader.c`` (compiled by :func:`compile_loader`) takes its
+name, and ``resources/python.cfg`` records the Python runtime it starts
+(:mod:`pig_transit_fmu.hostenv`).
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ import argparse
 import importlib
 import re
 import shutil
+import subprocess
 import sys
 import tempfile
 import zipfile
@@ -39,6 +46,13 @@ PHYSICS = Path(pig_model.__file__).resolve().parent
 FMU_PHYSICS_EXCLUDE = ("calibrate.py", "steady.py")
 """Offline analysis modules of ``pig_model`` that no FMU imports (``steady`` needs scipy)."""
 FMUS = ("PigTransit", "PipelineFlow")
+LOADER_SOURCE = FMU_SRC / "loader" / "pig_fmu_loader.c"
+"""The C forwarding library put in front of pythonfmu's library (no Python headers)."""
+LOADER_FLAGS = ("-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-U_FORTIFY_SOURCE", "-D_FORTIFY_SOURCE=0",
+                "-fno-stack-protector", "-s")
+"""Compiler flags: no fortified or stack-protector libc entry points, so the glibc floor stays 2.2.5."""
+ZIG_TARGET = "x86_64-linux-gnu.2.17"
+"""Target of the ``ziglang`` fallback compiler: the oldest glibc zig links against."""
 
 # unit: exponents of (kg, m, s, rad)
 UNITS = {
@@ -159,7 +173,72 @@ def build(name: str, out: Path) -> Path:
                 if item.filename == "modelDescription.xml":
                     data = finish_model_description(data, getattr(slave, "BOUNDS", {}))
                 dst.writestr(item, data)
+        install_loader(target, compile_loader(Path(tmp) / "loader.so"))
     return target
+
+
+def c_compiler() -> list[str]:
+    """The C compiler command: ``$CC``, else ``cc`` on the PATH, else the ``ziglang`` package's ``zig cc``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is none of them.
+    """
+    import os
+
+    if os.environ.get("CC"):
+        return os.environ["CC"].split()
+    if shutil.which("cc"):
+        return ["cc"]
+    try:
+        import ziglang  # noqa: F401
+    except ImportError:
+        raise FileNotFoundError("no C compiler for the FMU loader: set CC, install one (apt-get install gcc) "
+                                "or pip install ziglang") from None
+    return [sys.executable, "-m", "ziglang", "cc", "-target", ZIG_TARGET]
+
+
+def compile_loader(dest: Path, compiler: list[str] | None = None) -> Path:
+    """Compile ``LOADER_SOURCE`` into the shared library ``dest`` and return it.
+
+    Raises
+    ------
+    RuntimeError
+        If the compiler fails; the message holds its command and output.
+    """
+    cmd = [*(compiler or c_compiler()), *LOADER_FLAGS, "-o", str(dest), str(LOADER_SOURCE)]
+    if "ziglang" not in cmd:
+        cmd += ["-Wl,--no-as-needed", "-l:libdl.so.2"]  # where glibc < 2.34 keeps the dl* functions
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    if proc.returncode != 0 or not dest.is_file():
+        raise RuntimeError(f"compiling the FMU loader failed: {' '.join(cmd)}\n{proc.stdout}{proc.stderr}")
+    return dest
+
+
+def install_loader(fmu: Path, loader: Path) -> None:
+    """Put ``loader`` in front of pythonfmu's Linux library in ``fmu`` and add ``resources/python.cfg``.
+
+    ``binaries/linux64/<model>.so`` is renamed ``<model>_py.so`` and ``loader``
+    takes its name. The archive is rewritten in place.
+    """
+    from pig_transit_fmu.hostenv import python_config
+
+    model = ET.fromstring(zipfile.ZipFile(fmu).read("modelDescription.xml")).find("CoSimulation").get(
+        "modelIdentifier")
+    lib = f"binaries/linux64/{model}.so"
+    tmp = fmu.with_suffix(".shimmed")
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            if item.filename == lib:
+                renamed = zipfile.ZipInfo(f"binaries/linux64/{model}_py.so", item.date_time)
+                renamed.external_attr, renamed.compress_type = item.external_attr, zipfile.ZIP_DEFLATED
+                dst.writestr(renamed, src.read(item))
+                dst.write(loader, lib)
+            elif item.filename != "resources/python.cfg":
+                dst.writestr(item, src.read(item))
+        dst.writestr("resources/python.cfg", python_config())
+    tmp.replace(fmu)
 
 
 def source_digest() -> str:
@@ -168,10 +247,13 @@ def source_digest() -> str:
 
     import pythonfmu
 
+    from pig_transit_fmu.hostenv import python_config
+
     h = hashlib.sha256(pythonfmu.__version__.encode())
+    h.update(python_config().encode())  # the runtime each FMU's loader starts
     for folder in (PHYSICS, FMU_SRC):
         for p in sorted(folder.rglob("*")):
-            if p.is_file() and p.suffix in (".py", ".csv") and "__pycache__" not in p.parts:
+            if p.is_file() and p.suffix in (".py", ".csv", ".c") and "__pycache__" not in p.parts:
                 h.update(f"{folder.name}/{p.relative_to(folder).as_posix()}".encode())
                 h.update(p.read_bytes())
     return h.hexdigest()[:16]

@@ -1,17 +1,20 @@
-"""Environment a non-Python FMI host needs to run the pythonfmu-based FMUs.
+"""The Python runtime the pythonfmu-based FMUs embed, for the FMU loader and for relocation.
 
-A pythonfmu FMU embeds CPython through ``libpythonfmu-export.so``, which is
-not linked against libpython. A host written in C/C++ (OSP ``ecos``,
-OpenModelica's OMSimulator, Dymola on Linux, ...) therefore needs
+A pythonfmu FMU embeds CPython through pythonfmu's library, which is not
+linked against libpython. Each FMU therefore carries the loader of
+``fmu_src/loader/pig_fmu_loader.c`` in front of that library and a
+``resources/python.cfg`` (:func:`python_config`) naming
 
-* ``LD_PRELOAD`` naming the shared libpython of the interpreter that has
-  the FMU's dependencies (numpy);
-* ``PYTHONHOME`` set to that interpreter's base prefix, so the embedded
-  interpreter finds its standard library (without it, a pyenv or other
-  non-system Python segfaults in the host);
-* ``PYTHONPATH`` reaching the site-packages that hold numpy.
+* ``libpython``: the realpath of this interpreter's shared libpython;
+* ``home``: its base prefix, holding the standard library;
+* ``path``: the site-packages holding numpy, pythonfmu and fluids of this
+  install (``os.pathsep``-separated);
+* ``version``: ``major.minor``.
 
-``pig-transit fmu-env`` prints these lines for the current install.
+A host needs no environment. For an install moved elsewhere, the loader
+reads ``PIG_TRANSIT_LIBPYTHON``, ``PIG_TRANSIT_PYTHONHOME`` and
+``PIG_TRANSIT_PYTHONPATH`` instead of the recorded values;
+``pig-transit fmu-env`` prints them for the current install.
 """
 
 from __future__ import annotations
@@ -22,7 +25,11 @@ import sys
 import sysconfig
 from pathlib import Path
 
-__all__ = ["fmu_host_environment", "format_environment"]
+__all__ = ["python_runtime", "python_config", "fmu_host_environment", "format_environment", "OVERRIDES"]
+
+OVERRIDES = {"libpython": "PIG_TRANSIT_LIBPYTHON", "home": "PIG_TRANSIT_PYTHONHOME",
+             "path": "PIG_TRANSIT_PYTHONPATH"}
+"""python.cfg key: the environment variable the FMU loader reads in its place."""
 
 
 def _libpython() -> Path:
@@ -36,15 +43,15 @@ def _libpython() -> Path:
         for folder in (libdir, os.path.join(sys.base_prefix, "lib"), "/usr/lib/x86_64-linux-gnu"):
             p = Path(folder) / name
             if p.is_file():
-                return p
+                return p.resolve()
     raise FileNotFoundError(
         f"no shared libpython found for {sys.executable} (looked for {', '.join(n for n in names if n)} "
         f"in {libdir}); use a Python built with --enable-shared"
     )
 
 
-def fmu_host_environment() -> dict[str, str]:
-    """``LD_PRELOAD``, ``PYTHONHOME`` and ``PYTHONPATH`` for a non-Python host.
+def python_runtime() -> dict[str, str]:
+    """``libpython``, ``home``, ``path`` and ``version`` of this interpreter (see the module docstring).
 
     Raises
     ------
@@ -52,17 +59,31 @@ def fmu_host_environment() -> dict[str, str]:
         If this Python has no shared libpython (a static build cannot host
         the FMUs in a C/C++ program).
     """
+    import fluids
     import numpy
+    import pythonfmu
 
-    paths = [str(Path(numpy.__file__).resolve().parent.parent)]
-    for p in site.getsitepackages():
-        if p not in paths and Path(p).is_dir():
-            paths.append(p)
-    return {
-        "LD_PRELOAD": str(_libpython()),
-        "PYTHONHOME": sys.base_prefix,
-        "PYTHONPATH": os.pathsep.join(paths),
-    }
+    paths = []
+    for p in [Path(m.__file__).resolve().parent.parent for m in (numpy, pythonfmu, fluids)] + \
+            [Path(p) for p in site.getsitepackages()]:
+        if p.is_dir() and str(p) not in paths:
+            paths.append(str(p))
+    return {"libpython": str(_libpython()), "home": sys.base_prefix, "path": os.pathsep.join(paths),
+            "version": sysconfig.get_python_version()}
+
+
+def python_config() -> str:
+    """The text of an FMU's ``resources/python.cfg``: ``key = value`` lines of :func:`python_runtime`."""
+    lines = ["# Python runtime of this FMU, read by its loader (binaries/linux64); environment overrides: "
+             + ", ".join(f"{k} <- {v}" for k, v in OVERRIDES.items())]
+    lines += [f"{k} = {v}" for k, v in python_runtime().items()]
+    return "\n".join(lines) + "\n"
+
+
+def fmu_host_environment() -> dict[str, str]:
+    """The loader's override variables for the current install, for a relocated FMU."""
+    rt = python_runtime()
+    return {var: rt[key] for key, var in OVERRIDES.items()}
 
 
 def format_environment(env: dict[str, str]) -> str:

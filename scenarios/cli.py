@@ -1,8 +1,8 @@
 """The ``pig-transit`` command line.
 
 ``pig-transit steady``: steady speed against bypass diameter, stall diameter,
-design chart and force-balance chart. ``pig-transit fmu-env``: the environment
-a non-Python FMI host needs to run the FMUs.
+design chart and force-balance chart. ``pig-transit fmu-env``: the FMU loader's
+override variables, for FMUs whose Python install has moved.
 """
 
 from __future__ import annotations
@@ -133,7 +133,7 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--no-plots", action="store_true", help="write trace.csv and summary.json only")
     rn.add_argument("--quiet", action="store_true", help="no progress bar")
     rn.set_defaults(func=_run)
-    fe = sub.add_parser("fmu-env", help="print the environment a non-Python FMI host needs (LD_PRELOAD, ...)")
+    fe = sub.add_parser("fmu-env", help="print the FMU loader's override variables for a relocated install")
     fe.set_defaults(func=_fmu_env)
     return ap
 

@@ -4,7 +4,7 @@ Used by the test suite and ``bench/hosts.py`` to check that PigTransit gives
 the same answer everywhere: fmpy's ``simulate_fmu`` and its low-level
 ``FMU2Slave``, OSP libcosim through ``libcosimpy`` (FMI Library, C++), and
 the ``ecos`` command line of the ``ecospy`` wheel (C++, no Python of its own;
-run with the environment of :func:`pig_transit_fmu.hostenv.fmu_host_environment`).
+run as ``env -i PATH=/usr/bin:/bin``: the FMUs' loader needs no environment).
 Each function returns the values of ``variable`` after each of ``steps``
 communication steps of ``dt`` seconds, with default parameters and inputs.
 """
@@ -18,10 +18,11 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-# imported before any FMU is loaded: an FMU's own copy of pig_model may live in a folder a host deletes
-from pig_transit_fmu.hostenv import fmu_host_environment
+# imported before any FMU is loaded: an FMU's own copy of pig_transit_fmu may live in a folder a host deletes
+import pig_transit_fmu  # noqa: F401
 
-__all__ = ["with_simulate_fmu", "with_fmu2slave", "with_libcosim", "with_ecos", "ecos_binary"]
+__all__ = ["with_simulate_fmu", "with_fmu2slave", "with_libcosim", "with_ecos", "ecos_binary", "run_ecos",
+           "read_ecos_csv", "CLEAN_ENV"]
 
 
 def with_simulate_fmu(fmu: Path, variable: str, steps: int, dt: float) -> list[float]:
@@ -88,26 +89,39 @@ def ecos_binary() -> Path | None:
     return exe
 
 
-def with_ecos(fmu: Path, variable: str, steps: int, dt: float) -> list[float]:
-    """The ``ecos`` C++ command line (CSV output, 6 decimals). Needs at least 10 steps (an ecos quirk)."""
+CLEAN_ENV = {"PATH": "/usr/bin:/bin"}
+"""The whole environment of an ecos run (``env -i PATH=/usr/bin:/bin``): the FMUs need nothing else."""
+
+
+def run_ecos(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    """Run the ecos command line with ``args`` in ``cwd`` under :data:`CLEAN_ENV`; raise if it fails."""
     exe = ecos_binary()
     if exe is None:
         raise FileNotFoundError("ecos binary (pip install ecospy) or Debian's libtbb12 missing")
+    exe = Path(shutil.copytree(exe.parent, cwd / "ecos-bin")) / exe.name  # the wheel ships it not executable
+    exe.chmod(exe.stat().st_mode | 0o111)
+    proc = subprocess.run([str(exe), *args], cwd=cwd, env=CLEAN_ENV, capture_output=True, text=True, timeout=600)
+    if proc.returncode != 0:
+        raise RuntimeError(f"ecos exited with {proc.returncode}: {proc.stdout[-1000:]}{proc.stderr[-1000:]}")
+    return proc
+
+
+def read_ecos_csv(path: Path, instance: str, variable: str) -> list[float]:
+    """Column ``instance::variable`` of an ecos result CSV after t = 0 (6 decimals)."""
+    rows = list(csv.reader(path.open(newline="")))
+    header = [h.strip() for h in rows[0]]
+    k = header.index(f"{instance}::{variable}[REAL]")
+    return [float(r[k]) for r in rows[2:]]  # rows[1] is t = 0
+
+
+def with_ecos(fmu: Path, variable: str, steps: int, dt: float) -> list[float]:
+    """The ``ecos`` C++ command line (CSV output, 6 decimals). Needs at least 10 steps (an ecos quirk)."""
     if steps < 10:
         raise ValueError(f"steps = {steps}: ecos divides by zero below 10 steps")
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        exe = Path(shutil.copytree(exe.parent, tmp / "ecos-bin")) / exe.name  # the wheel ships it not executable
-        exe.chmod(exe.stat().st_mode | 0o111)
         local = tmp / Path(fmu).name
         shutil.copy(fmu, local)
-        env = {"PATH": "/usr/bin:/bin", "TMPDIR": str(tmp), **fmu_host_environment()}
-        proc = subprocess.run([str(exe), "simulate", "--path", str(local), "--stopTime", repr(steps * dt),
-                               "--stepSize", repr(dt), "--logLevel", "warn"],
-                              cwd=tmp, env=env, capture_output=True, text=True, timeout=600)
-        if proc.returncode != 0:
-            raise RuntimeError(f"ecos exited with {proc.returncode}: {proc.stdout[-1000:]}{proc.stderr[-1000:]}")
-        rows = list(csv.reader((tmp / f"{local.stem}.csv").open(newline="")))
-    header = [h.strip() for h in rows[0]]
-    k = header.index(f"instance::{variable}[REAL]")
-    return [float(r[k]) for r in rows[2:]]  # rows[1] is t = 0
+        run_ecos(["simulate", "--path", str(local), "--stopTime", repr(steps * dt), "--stepSize", repr(dt),
+                  "--logLevel", "warn"], tmp)
+        return read_ecos_csv(tmp / f"{local.stem}.csv", "instance", variable)

@@ -37,18 +37,18 @@ def test_hosts_agree(pig_fmu, reference, host):
     assert np.max(np.abs(speeds - reference)) < 1e-6
 
 
-def test_fmu_env_command_prints_a_usable_environment(capsys):
+def test_fmu_env_command_prints_the_loader_overrides(capsys):
     from pig_transit.cli import main
 
     assert main(["fmu-env"]) == 0
     out = capsys.readouterr().out
     env = dict(line.removeprefix("export ").split("=", 1) for line in out.splitlines())
-    assert Path(env["LD_PRELOAD"]).is_file() and "libpython" in env["LD_PRELOAD"]
-    assert Path(env["PYTHONHOME"]).is_dir()
+    assert set(env) == {"PIG_TRANSIT_LIBPYTHON", "PIG_TRANSIT_PYTHONHOME", "PIG_TRANSIT_PYTHONPATH"}
+    assert Path(env["PIG_TRANSIT_LIBPYTHON"]).is_file() and "libpython" in env["PIG_TRANSIT_LIBPYTHON"]
+    assert Path(env["PIG_TRANSIT_PYTHONHOME"]).is_dir()
     import numpy
 
-    assert any(Path(p, "numpy").is_dir() for p in env["PYTHONPATH"].split(os.pathsep))
-    assert Path(numpy.__file__).parent.parent.as_posix() in env["PYTHONPATH"]
+    assert Path(numpy.__file__).parent.parent.as_posix() in env["PIG_TRANSIT_PYTHONPATH"].split(os.pathsep)
 
 
 def test_fmus_survive_a_host_that_deletes_each_extraction(pig_fmu, line_fmu, tmp_path):

@@ -1,0 +1,406 @@
+/*
+ * pig-transit FMU loader: makes a pythonfmu FMU self-sufficient in any FMI 2.0 host on Linux.
+ *
+ * pythonfmu's library (renamed binaries/linux64/<model>_py.so by the build) embeds CPython but
+ * is not linked against libpython. This library takes its place as binaries/linux64/<model>.so.
+ * In fmi2Instantiate it
+ *   - does nothing to Python when an interpreter already runs in the process (fmpy, libcosimpy);
+ *   - otherwise reads resources/python.cfg (written at build time), checks every recorded path,
+ *     dlopens the recorded libpython RTLD_NOW | RTLD_GLOBAL, starts the interpreter with
+ *     PYTHONHOME and PYTHONPATH set only for the start (the host's values are restored), checks
+ *     that numpy and pythonfmu import, and releases the GIL;
+ *   - then dlopens <model>_py.so and forwards every fmi2* call to it.
+ * The interpreter it starts is never finalised and <model>_py.so is never unloaded
+ * (RTLD_NODELETE): the host's process exit does not run Python's or pythonfmu's teardown.
+ *
+ * Overrides for a relocated install (each replaces the recorded value):
+ *   PIG_TRANSIT_LIBPYTHON   the shared libpython
+ *   PIG_TRANSIT_PYTHONHOME  the interpreter's home (prefix holding lib/pythonX.Y)
+ *   PIG_TRANSIT_PYTHONPATH  ':'-separated folders holding numpy, pythonfmu and the project
+ * When a path is missing or unusable, fmi2Instantiate returns NULL and the reason, naming the
+ * path and the fix, goes to the host's logger and to stderr.
+ *
+ * No Python or FMI headers: the few declarations needed are below. dl* functions are bound to
+ * their oldest x86_64 version so the glibc floor stays at 2.2.5.
+ */
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#if defined(__x86_64__) && !defined(PIG_NO_SYMVER)
+__asm__(".symver dlopen,dlopen@GLIBC_2.2.5");
+__asm__(".symver dlsym,dlsym@GLIBC_2.2.5");
+__asm__(".symver dlerror,dlerror@GLIBC_2.2.5");
+__asm__(".symver dladdr,dladdr@GLIBC_2.2.5");
+__asm__(".symver memcpy,memcpy@GLIBC_2.2.5");
+#endif
+
+#define EXPORT __attribute__((visibility("default")))
+
+typedef void *fmi2Component;
+typedef void *fmi2ComponentEnvironment;
+typedef void *fmi2FMUstate;
+typedef unsigned int fmi2ValueReference;
+typedef double fmi2Real;
+typedef int fmi2Integer;
+typedef int fmi2Boolean;
+typedef char fmi2Char;
+typedef const fmi2Char *fmi2String;
+typedef char fmi2Byte;
+typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
+typedef enum { fmi2ModelExchange, fmi2CoSimulation } fmi2Type;
+typedef int fmi2StatusKind;
+typedef struct {
+    void (*logger)(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
+    void *(*allocateMemory)(size_t, size_t);
+    void (*freeMemory)(void *);
+    void (*stepFinished)(fmi2ComponentEnvironment, fmi2Status);
+    fmi2ComponentEnvironment componentEnvironment;
+} fmi2CallbackFunctions;
+
+#define MSG_LEN 2048
+#define PATH_LEN 4096
+
+struct config {
+    char libpython[PATH_LEN];
+    char home[PATH_LEN];
+    char path[PATH_LEN];
+    char version[32];
+};
+
+static void *real_lib; /* <model>_py.so, loaded once, never unloaded */
+
+static void report(const fmi2CallbackFunctions *f, fmi2String instance, const char *fmt, ...)
+{
+    char msg[MSG_LEN];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    for (char *p = msg; *p; ++p)
+        if (*p == '%')
+            *p = ' '; /* the logger's message is a format string */
+    fprintf(stderr, "%s: %s\n", instance ? instance : "pig-transit FMU", msg);
+    fflush(stderr);
+    if (f && f->logger)
+        f->logger(f->componentEnvironment, instance, fmi2Error, "logStatusError", msg);
+}
+
+static const char *fix_hint(void)
+{
+    return "Fix: rebuild the FMU on this machine (python build_fmu.py, or pig-transit export-ssp), "
+           "or point PIG_TRANSIT_LIBPYTHON, PIG_TRANSIT_PYTHONHOME and PIG_TRANSIT_PYTHONPATH at a "
+           "Python that has numpy and pythonfmu (pig-transit fmu-env prints them)";
+}
+
+/* Folder of this library (binaries/linux64), without the trailing slash; 0 on failure. */
+static int own_path(char *out, size_t n)
+{
+    Dl_info info;
+    if (!dladdr((void *)&own_path, &info) || !info.dli_fname)
+        return 0;
+    if (strlen(info.dli_fname) >= n)
+        return 0;
+    strcpy(out, info.dli_fname);
+    return 1;
+}
+
+static void set_value(struct config *c, const char *key, const char *value)
+{
+    char *dst = NULL;
+    size_t n = PATH_LEN;
+    if (!strcmp(key, "libpython")) dst = c->libpython;
+    else if (!strcmp(key, "home")) dst = c->home;
+    else if (!strcmp(key, "path")) dst = c->path;
+    else if (!strcmp(key, "version")) { dst = c->version; n = sizeof c->version; }
+    if (dst && strlen(value) < n)
+        strcpy(dst, value);
+}
+
+/* Read "key = value" lines; returns 0 if the file cannot be read. */
+static int read_config(const char *file, struct config *c)
+{
+    char line[PATH_LEN + 64];
+    FILE *fp = fopen(file, "r");
+    if (!fp)
+        return 0;
+    while (fgets(line, sizeof line, fp)) {
+        char *eq = strchr(line, '=');
+        if (line[0] == '#' || !eq)
+            continue;
+        char *end = eq;
+        while (end > line && (end[-1] == ' ' || end[-1] == '\t')) --end;
+        *end = '\0';
+        char *value = eq + 1;
+        while (*value == ' ' || *value == '\t') ++value;
+        size_t len = strlen(value);
+        while (len && (value[len - 1] == '\n' || value[len - 1] == '\r' || value[len - 1] == ' ')) value[--len] = '\0';
+        set_value(c, line, value);
+    }
+    fclose(fp);
+    return 1;
+}
+
+static void override(char *dst, const char *var)
+{
+    const char *v = getenv(var);
+    if (v && *v && strlen(v) < PATH_LEN)
+        strcpy(dst, v);
+}
+
+static int is_file(const char *dir, const char *rel)
+{
+    char p[PATH_LEN * 2];
+    snprintf(p, sizeof p, "%s/%s", dir, rel);
+    return access(p, R_OK) == 0;
+}
+
+/* Every path of the config usable, or 0 after reporting which is not. */
+static int check_config(const struct config *c, const char *cfg, const fmi2CallbackFunctions *f, fmi2String inst)
+{
+    char std[64];
+    if (!c->libpython[0] || !c->home[0] || !c->path[0] || !c->version[0]) {
+        report(f, inst, "python.cfg %s lacks libpython, home, path or version. %s", cfg, fix_hint());
+        return 0;
+    }
+    if (access(c->libpython, R_OK) != 0) {
+        report(f, inst, "libpython %s (PIG_TRANSIT_LIBPYTHON) does not exist. %s", c->libpython, fix_hint());
+        return 0;
+    }
+    snprintf(std, sizeof std, "lib/python%s/encodings/__init__.py", c->version);
+    if (!is_file(c->home, std)) {
+        report(f, inst, "Python home %s (PIG_TRANSIT_PYTHONHOME) has no standard library %s. %s",
+               c->home, std, fix_hint());
+        return 0;
+    }
+    char paths[PATH_LEN];
+    strcpy(paths, c->path);
+    for (char *dir = strtok(paths, ":"); dir; dir = strtok(NULL, ":"))
+        if (is_file(dir, "numpy/__init__.py"))
+            return 1;
+    report(f, inst, "no numpy in the Python path %s (PIG_TRANSIT_PYTHONPATH). %s", c->path, fix_hint());
+    return 0;
+}
+
+static void swap_env(const char *name, const char *value, char **saved)
+{
+    const char *old = getenv(name);
+    *saved = old ? strdup(old) : NULL;
+    setenv(name, value, 1);
+}
+
+static void restore_env(const char *name, char *saved)
+{
+    if (saved) {
+        setenv(name, saved, 1);
+        free(saved);
+    } else {
+        unsetenv(name);
+    }
+}
+
+typedef int (*int_void)(void);
+typedef void (*void_int)(int);
+typedef void *(*ptr_str)(const char *);
+typedef void *(*ptr_void)(void);
+typedef const char *(*str_void)(void);
+typedef void (*void_void)(void);
+typedef void (*void_ptr)(void *);
+
+/* After the start: import numpy and pythonfmu, release the GIL; the module that failed, or NULL. */
+static const char *start_checks(int ok, ptr_str import, void_void print, void_ptr decref,
+                                ptr_void save)
+{
+    static const char *const needed[] = {"numpy", "pythonfmu"};
+    const char *missing = NULL;
+    if (!ok)
+        return NULL;
+    for (size_t i = 0; i < 2 && !missing; ++i) {
+        void *mod = import(needed[i]);
+        if (mod) decref(mod);
+        else { print(); missing = needed[i]; }
+    }
+    save(); /* release the GIL: pythonfmu takes it per call, from any thread */
+    return missing;
+}
+
+/* Start the interpreter of libpython `py` with home and path set for the start only, and numpy's
+ * OpenBLAS on one thread unless the host chose: its thread pool corrupts the heap at the exit of a
+ * C host that never finalises Python (free(): corrupted unsorted chunks). */
+static int start_python(void *py, const struct config *c, const fmi2CallbackFunctions *f, fmi2String inst)
+{
+    str_void version = (str_void)dlsym(py, "Py_GetVersion");
+    void_int init = (void_int)dlsym(py, "Py_InitializeEx");
+    int_void ready = (int_void)dlsym(py, "Py_IsInitialized");
+    ptr_str import = (ptr_str)dlsym(py, "PyImport_ImportModule");
+    void_void print = (void_void)dlsym(py, "PyErr_Print");
+    void_ptr decref = (void_ptr)dlsym(py, "Py_DecRef");
+    ptr_void save = (ptr_void)dlsym(py, "PyEval_SaveThread");
+    if (!version || !init || !ready || !import || !print || !decref || !save) {
+        report(f, inst, "%s is not a libpython (no Py_InitializeEx). %s", c->libpython, fix_hint());
+        return 0;
+    }
+    size_t n = strlen(c->version);
+    const char *v = version();
+    if (strncmp(v, c->version, n) != 0 || (v[n] != '.' && v[n] != ' ')) {
+        report(f, inst, "libpython %s is Python %.12s, the FMU was built for %s. %s", c->libpython, v,
+               c->version, fix_hint());
+        return 0;
+    }
+    char *old_home, *old_path, *old_blas;
+    swap_env("PYTHONHOME", c->home, &old_home);
+    swap_env("PYTHONPATH", c->path, &old_path);
+    swap_env("OPENBLAS_NUM_THREADS", getenv("OPENBLAS_NUM_THREADS") ? getenv("OPENBLAS_NUM_THREADS") : "1",
+             &old_blas);
+    init(0); /* 0: leave the host's signal handlers alone */
+    int ok = ready();
+    const char *missing = start_checks(ok, import, print, decref, save);
+    restore_env("PYTHONHOME", old_home);
+    restore_env("PYTHONPATH", old_path);
+    restore_env("OPENBLAS_NUM_THREADS", old_blas);
+    if (!ok || missing) {
+        report(f, inst, "the Python of %s (home %s, path %s) cannot import %s. %s", c->libpython, c->home,
+               c->path, missing ? missing : "its standard library", fix_hint());
+        return 0;
+    }
+    return 1;
+}
+
+/* Make sure a usable interpreter runs in the process; 0 after reporting why not. */
+static int ensure_python(const char *self, const fmi2CallbackFunctions *f, fmi2String inst)
+{
+    int_void running = (int_void)dlsym(RTLD_DEFAULT, "Py_IsInitialized");
+    if (running && running())
+        return 1;
+    char cfg[PATH_LEN];
+    const char *slash = strrchr(self, '/');
+    snprintf(cfg, sizeof cfg, "%.*s/../../resources/python.cfg", (int)(slash ? slash - self : 1),
+             slash ? self : ".");
+    struct config c;
+    memset(&c, 0, sizeof c);
+    if (!read_config(cfg, &c) && !getenv("PIG_TRANSIT_LIBPYTHON")) {
+        report(f, inst, "cannot read %s. %s", cfg, fix_hint());
+        return 0;
+    }
+    override(c.libpython, "PIG_TRANSIT_LIBPYTHON");
+    override(c.home, "PIG_TRANSIT_PYTHONHOME");
+    override(c.path, "PIG_TRANSIT_PYTHONPATH");
+    if (!check_config(&c, cfg, f, inst))
+        return 0;
+    void *py = dlopen(c.libpython, RTLD_NOW | RTLD_GLOBAL);
+    if (!py) {
+        report(f, inst, "cannot load libpython %s: %s. %s", c.libpython, dlerror(), fix_hint());
+        return 0;
+    }
+    return start_python(py, &c, f, inst);
+}
+
+/* dlopen <model>_py.so next to this library; 0 after reporting why not. */
+static int load_real(const char *self, const fmi2CallbackFunctions *f, fmi2String inst)
+{
+    if (real_lib)
+        return 1;
+    char path[PATH_LEN];
+    size_t n = strlen(self);
+    if (n < 4 || strcmp(self + n - 3, ".so") != 0 || n + 4 >= sizeof path) {
+        report(f, inst, "unexpected loader file name %s", self);
+        return 0;
+    }
+    snprintf(path, sizeof path, "%.*s_py.so", (int)(n - 3), self);
+    real_lib = dlopen(path, RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
+    if (!real_lib)
+        report(f, inst, "cannot load the FMU's Python library %s: %s. %s", path, dlerror(), fix_hint());
+    return real_lib != NULL;
+}
+
+typedef fmi2Component (*instantiate_t)(fmi2String, fmi2Type, fmi2String, fmi2String,
+                                       const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
+
+EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                                     fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                                     fmi2Boolean visible, fmi2Boolean loggingOn)
+{
+    char self[PATH_LEN];
+    if (!own_path(self, sizeof self)) {
+        report(functions, instanceName, "the loader cannot find its own file (dladdr failed)");
+        return NULL;
+    }
+    if (!ensure_python(self, functions, instanceName) || !load_real(self, functions, instanceName))
+        return NULL;
+    instantiate_t real = (instantiate_t)dlsym(real_lib, "fmi2Instantiate");
+    if (!real) {
+        report(functions, instanceName, "the FMU's Python library has no fmi2Instantiate");
+        return NULL;
+    }
+    return real(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
+}
+
+EXPORT const char *fmi2GetTypesPlatform(void) { return "default"; }
+EXPORT const char *fmi2GetVersion(void) { return "2.0"; }
+
+/* The real function `name`, looked up once; NULL before the first fmi2Instantiate. */
+static void *real_fn(const char *name, void **cache)
+{
+    if (!*cache && real_lib)
+        *cache = dlsym(real_lib, name);
+    return *cache;
+}
+
+#define FORWARD(name, params, args)                                                    \
+    typedef fmi2Status(*name##_t) params;                                              \
+    EXPORT fmi2Status name params                                                      \
+    {                                                                                  \
+        static void *fn;                                                               \
+        name##_t p = (name##_t)real_fn(#name, &fn);                                    \
+        return p ? p args : fmi2Error;                                                 \
+    }
+
+typedef const fmi2ValueReference *vrs;
+
+EXPORT void fmi2FreeInstance(fmi2Component c)
+{
+    static void *fn;
+    void (*p)(fmi2Component) = (void (*)(fmi2Component))real_fn("fmi2FreeInstance", &fn);
+    if (p && c)
+        p(c);
+}
+
+FORWARD(fmi2SetDebugLogging, (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]), (c, on, n, cat))
+FORWARD(fmi2SetupExperiment, (fmi2Component c, fmi2Boolean td, fmi2Real tol, fmi2Real t0, fmi2Boolean sd,
+                              fmi2Real t1), (c, td, tol, t0, sd, t1))
+FORWARD(fmi2EnterInitializationMode, (fmi2Component c), (c))
+FORWARD(fmi2ExitInitializationMode, (fmi2Component c), (c))
+FORWARD(fmi2Terminate, (fmi2Component c), (c))
+FORWARD(fmi2Reset, (fmi2Component c), (c))
+FORWARD(fmi2GetReal, (fmi2Component c, vrs vr, size_t n, fmi2Real v[]), (c, vr, n, v))
+FORWARD(fmi2GetInteger, (fmi2Component c, vrs vr, size_t n, fmi2Integer v[]), (c, vr, n, v))
+FORWARD(fmi2GetBoolean, (fmi2Component c, vrs vr, size_t n, fmi2Boolean v[]), (c, vr, n, v))
+FORWARD(fmi2GetString, (fmi2Component c, vrs vr, size_t n, fmi2String v[]), (c, vr, n, v))
+FORWARD(fmi2SetReal, (fmi2Component c, vrs vr, size_t n, const fmi2Real v[]), (c, vr, n, v))
+FORWARD(fmi2SetInteger, (fmi2Component c, vrs vr, size_t n, const fmi2Integer v[]), (c, vr, n, v))
+FORWARD(fmi2SetBoolean, (fmi2Component c, vrs vr, size_t n, const fmi2Boolean v[]), (c, vr, n, v))
+FORWARD(fmi2SetString, (fmi2Component c, vrs vr, size_t n, const fmi2String v[]), (c, vr, n, v))
+FORWARD(fmi2GetFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s))
+FORWARD(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate s), (c, s))
+FORWARD(fmi2FreeFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s))
+FORWARD(fmi2SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate s, size_t *n), (c, s, n))
+FORWARD(fmi2SerializeFMUstate, (fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n), (c, s, b, n))
+FORWARD(fmi2DeSerializeFMUstate, (fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *s), (c, b, n, s))
+FORWARD(fmi2GetDirectionalDerivative, (fmi2Component c, vrs u, size_t nu, vrs z, size_t nz, const fmi2Real dv[],
+                                       fmi2Real df[]), (c, u, nu, z, nz, dv, df))
+FORWARD(fmi2SetRealInputDerivatives, (fmi2Component c, vrs vr, size_t n, const fmi2Integer o[], const fmi2Real v[]),
+        (c, vr, n, o, v))
+FORWARD(fmi2GetRealOutputDerivatives, (fmi2Component c, vrs vr, size_t n, const fmi2Integer o[], fmi2Real v[]),
+        (c, vr, n, o, v))
+FORWARD(fmi2DoStep, (fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_prior), (c, t, h, no_prior))
+FORWARD(fmi2CancelStep, (fmi2Component c), (c))
+FORWARD(fmi2GetStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Status *v), (c, k, v))
+FORWARD(fmi2GetRealStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Real *v), (c, k, v))
+FORWARD(fmi2GetIntegerStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Integer *v), (c, k, v))
+FORWARD(fmi2GetBooleanStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v), (c, k, v))
+FORWARD(fmi2GetStringStatus, (fmi2Component c, const fmi2StatusKind k, fmi2String *v), (c, k, v))
