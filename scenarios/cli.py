@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -68,6 +69,28 @@ def _steady(args) -> int:
     return 0
 
 
+class _Progress:
+    """A one-line progress bar on stderr for ``run_scenario(progress=...)``; redrawn at most every 0.2 s."""
+
+    def __init__(self, total_time: float, length: float, stream=None):
+        self.stream = stream or sys.stderr
+        self.total, self.length, self.last = total_time, length, 0.0
+
+    def __call__(self, t: float, x: float, force: bool = False) -> None:
+        now = time.perf_counter()
+        if not force and now - self.last < 0.2:
+            return
+        self.last = now
+        frac = min(max(x / self.length, t / self.total), 1.0)
+        bar = "#" * int(30 * frac)
+        self.stream.write(f"\r[{bar:<30}] {100 * frac:5.1f}%  t = {t:9.0f} s  x = {x / 1000:8.3f} km")
+        self.stream.flush()
+
+    def close(self) -> None:
+        self.stream.write("\n")
+        self.stream.flush()
+
+
 def _run(args) -> int:
     from pig_model.profile import load_profile
 
@@ -76,8 +99,15 @@ def _run(args) -> int:
     from .report import format_summary, summarise, write_summary, write_trace
 
     scenario = load_scenario(args.scenario)
-    result = run_scenario(scenario, step=args.step, stop_time=args.stop_time,
-                          progress=False if args.quiet else None)
+    bar = None
+    if not args.quiet and sys.stderr.isatty():
+        prof = load_profile(scenario.pipeline.profile)
+        bar = _Progress(args.stop_time or scenario.run.stop_time, prof.length)
+    try:
+        result = run_scenario(scenario, step=args.step, stop_time=args.stop_time, progress=bar)
+    finally:
+        if bar is not None:
+            bar.close()
     summary = summarise(result)
     out = Path(args.out or Path("results") / scenario.name)
     out.mkdir(parents=True, exist_ok=True)

@@ -30,6 +30,8 @@ A scenario is a TOML file with three tables (units SI, as in the comments)::
     static_friction_coefficient = 0.6
     seal_contact_force = 4.8e4      # [N]
     initial_position = 0.0          # [m]
+    initial_speed = 0.0             # launch speed [m/s], default 0 (from rest), or "steady": the local
+                                    # equilibrium speed at the launch flow, inclination and bypass
     bypass_diameter = 0.3           # a fixed bypass [m], or
     # target_speed = 2.0            # size the bypass for this steady speed at the initial flow [m/s], or
     # [pig.controller]              # an active bypass valve held at a speed set-point by a PI controller
@@ -47,13 +49,18 @@ A scenario is a TOML file with three tables (units SI, as in the comments)::
 
 Unknown keys, wrong types and out-of-range values raise
 :class:`ScenarioError` naming the file, the key, the value and what is
-allowed.
+allowed (for an unknown key: every key the table allows). A scenario file
+is at most :data:`MAX_SCENARIO_BYTES` and its dotted keys have at most
+:data:`MAX_KEY_DEPTH` parts, checked before parsing (Python's TOML parser
+takes time quadratic in a dotted key's depth); arrays and inline tables
+nested beyond the parser's recursion limit are refused with the file named.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -61,11 +68,38 @@ from pathlib import Path
 from pig_model import parameters
 
 __all__ = ["ScenarioError", "Scenario", "PipelineConfig", "PigConfig", "ControllerConfig", "RunConfig",
-           "load_scenario", "BUNDLED_SCENARIOS", "scenario_path", "DEFAULT_SCENARIO"]
+           "load_scenario", "BUNDLED_SCENARIOS", "SCENARIO_DESCRIPTIONS", "scenario_path", "DEFAULT_SCENARIO",
+           "MAX_SCENARIO_BYTES", "MAX_KEY_DEPTH", "TABLE_KEYS"]
 
 HERE = Path(__file__).resolve().parent
-BUNDLED_SCENARIOS = ("crude_trunkline", "paper_water", "paper_crude", "speed_control", "hilly_stall")
+SCENARIO_DESCRIPTIONS = {
+    "crude_trunkline": "100 km crude trunk line (climb, ridge, valley), pump curve, bypass sized for 2 m/s",
+    "paper_water": "the study's straight 1 km line, water at 2.8 m/s, d = 0.3 m: launch, settle at steady speed",
+    "paper_crude": "the same line in crude oil: launch, settle at the steady speed",
+    "speed_control": "3.5 m/s crude line; an active bypass valve (PI, anti-windup) holds the PIG at 2 m/s",
+    "hilly_stall": "15 % climb and a flow dip: the PIG stalls on the hill and restarts",
+}
+"""What each bundled scenario shows (``pig-transit run --list``)."""
+BUNDLED_SCENARIOS = tuple(SCENARIO_DESCRIPTIONS)
 DEFAULT_SCENARIO = "crude_trunkline"
+MAX_SCENARIO_BYTES = 256 * 1024
+"""Largest scenario file [bytes]: 100 times the bundled ones, room for some 15,000 inline schedule points."""
+MAX_KEY_DEPTH = 16
+"""Most parts of one dotted key (``a.b.c`` has 3); the schema needs 3."""
+
+TABLE_KEYS = {
+    "": ("scenario", "pipeline", "pig", "run"),
+    "scenario": ("description",),
+    "pipeline": ("profile", "fluid", "density", "viscosity", "roughness", "receiver_pressure", "pump",
+                 "flow_schedule"),
+    "pipeline.pump": ("head", "coefficient", "suction_pressure"),
+    "pipeline.flow_schedule": ("quantity", "points", "file"),
+    "pig": ("map", "mass", "friction_coefficient", "static_friction_coefficient", "seal_contact_force",
+            "initial_position", "initial_speed", "bypass_diameter", "target_speed", "controller"),
+    "pig.controller": ("set_point", "kp", "ki", "d_min", "d_max", "d_initial"),
+    "run": ("stop_time", "step", "speed_window"),
+}
+"""Every key each table allows (``""``: the top level)."""
 
 
 class ScenarioError(ValueError):
@@ -74,14 +108,22 @@ class ScenarioError(ValueError):
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """PI bypass controller: set-point [m/s], gains, valve limits [m]."""
+    """PI bypass controller: set-point [m/s], gains, valve limits and initial opening [m].
+
+    ``d_initial`` defaults to ``parameters.VALVE_D_INITIAL`` clamped into ``[d_min, d_max]`` (this is the
+    one place that default is applied).
+    """
 
     set_point: float
     kp: float = parameters.CONTROLLER_KP
     ki: float = parameters.CONTROLLER_KI
     d_min: float = parameters.VALVE_D_MIN
     d_max: float = parameters.VALVE_D_MAX
-    d_initial: float = parameters.VALVE_D_INITIAL
+    d_initial: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.d_initial is None:
+            object.__setattr__(self, "d_initial", min(max(parameters.VALVE_D_INITIAL, self.d_min), self.d_max))
 
 
 @dataclass(frozen=True)
@@ -102,7 +144,10 @@ class PipelineConfig:
 
 @dataclass(frozen=True)
 class PigConfig:
-    """The PIG: map, mass, friction, and a fixed bypass, a target speed or a controller."""
+    """The PIG: map, mass, friction, launch, and a fixed bypass, a target speed or a controller.
+
+    ``initial_speed`` is a launch speed [m/s] or ``"steady"`` (the local equilibrium speed).
+    """
 
     map: str
     mass: float
@@ -113,6 +158,7 @@ class PigConfig:
     bypass_diameter: float | None = None
     target_speed: float | None = None
     controller: ControllerConfig | None = None
+    initial_speed: float | str = 0.0
 
 
 @dataclass(frozen=True)
@@ -137,13 +183,22 @@ class Scenario:
     extra: dict = field(default_factory=dict)
 
 
+def _unit(unit: str) -> str:
+    return f" [{unit}]" if unit else ""
+
+
 class _Table:
-    """Typed access to one TOML table, tracking the keys used."""
+    """Typed access to one TOML table; an unknown key is refused on construction, naming every allowed key."""
 
     def __init__(self, path: Path, prefix: str, data):
         if not isinstance(data, dict):
             raise ScenarioError(f"{path}: [{prefix}] must be a table, got {type(data).__name__}")
-        self.path, self.prefix, self.data, self.used = path, prefix, data, set()
+        self.path, self.prefix, self.data = path, prefix, data
+        allowed = TABLE_KEYS[prefix]
+        unknown = [k for k in data if k not in allowed]
+        if unknown:
+            raise ScenarioError(f"{path}: unknown key {prefix}.{unknown[0]}; allowed in [{prefix}]: "
+                                f"{', '.join(allowed)}")
 
     def _where(self, key):
         return f"{self.path}: {self.prefix}.{key}"
@@ -152,34 +207,24 @@ class _Table:
         return key in self.data
 
     def number(self, key, default=None, *, low=None, low_open=False, high=None, unit=""):
-        self.used.add(key)
         if key not in self.data:
             if default is None:
-                raise ScenarioError(f"{self._where(key)} is missing: a number{' [' + unit + ']' if unit else ''} "
-                                    "is required")
+                raise ScenarioError(f"{self._where(key)} is missing: a number{_unit(unit)} is required")
             return float(default)
         v = self.data[key]
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise ScenarioError(f"{self._where(key)} = {v!r}: must be a number{' [' + unit + ']' if unit else ''}")
+            raise ScenarioError(f"{self._where(key)} = {v!r}: must be a number{_unit(unit)}")
         v = float(v)
-        ok = math.isfinite(v)
-        if ok and low is not None:
-            ok = v > low if low_open else v >= low
-        if ok and high is not None:
-            ok = v <= high
+        ok = math.isfinite(v) and (low is None or (v > low if low_open else v >= low)) \
+            and (high is None or v <= high)
         if not ok:
-            allowed = []
-            if low is not None:
-                allowed.append(f"{'>' if low_open else '>='} {low:g}")
-            if high is not None:
-                allowed.append(f"<= {high:g}")
+            allowed = [f"{'>' if low_open else '>='} {low:g}"] if low is not None else []
+            allowed += [f"<= {high:g}"] if high is not None else []
             raise ScenarioError(f"{self._where(key)} = {v!r}: must be finite"
-                                + (" and " + " and ".join(allowed) if allowed else "")
-                                + (f" [{unit}]" if unit else ""))
+                                + "".join(f" and {a}" for a in allowed) + _unit(unit))
         return v
 
     def string(self, key, default=None, choices=None):
-        self.used.add(key)
         if key not in self.data:
             if default is None:
                 raise ScenarioError(f"{self._where(key)} is missing: a string is required")
@@ -192,18 +237,10 @@ class _Table:
         return v
 
     def table(self, key):
-        self.used.add(key)
         return _Table(self.path, f"{self.prefix}.{key}", self.data[key])
 
     def raw(self, key):
-        self.used.add(key)
         return self.data[key]
-
-    def done(self, allowed_tables=()):
-        unknown = sorted(set(self.data) - self.used - set(allowed_tables))
-        if unknown:
-            raise ScenarioError(f"{self.path}: unknown key {self.prefix}.{unknown[0]}; "
-                                f"allowed in [{self.prefix}]: {', '.join(sorted(self.used | set(allowed_tables)))}")
 
 
 def scenario_path(name_or_path: str | Path) -> Path:
@@ -226,36 +263,84 @@ def _resolve(base: Path, name: str, bundled: tuple) -> str:
     return str(p if p.is_absolute() else (base.parent / p).resolve())
 
 
-def load_scenario(name_or_path: str | Path) -> Scenario:
-    """Read and validate a scenario (see the module docstring for the schema).
+_STRINGS = re.compile(r'"""[\s\S]*?"""|\'\'\'[\s\S]*?\'\'\'|"(?:\\.|[^"\\\n])*"|\'[^\'\n]*\'|#[^\n]*')
+_DOTTED = re.compile(r"[A-Za-z0-9_-]+(?:[ \t]*\.[ \t]*[A-Za-z0-9_-]+)+")
 
-    Raises
-    ------
-    ScenarioError
-        Naming the file, the key, the value and what is allowed.
-    """
-    from pig_model.mapio import BUNDLED_MAPS
+
+def _check_structure(path: Path, text: str) -> None:
+    """Refuse dotted keys deeper than :data:`MAX_KEY_DEPTH`, before the parser sees them."""
+    bare = _STRINGS.sub(" ", text)  # strings and comments may hold anything
+    for match in _DOTTED.finditer(bare):
+        parts = match.group().count(".") + 1
+        if parts > MAX_KEY_DEPTH:
+            raise ScenarioError(f"{path}: a dotted key of {parts} parts: keys nest at most {MAX_KEY_DEPTH} "
+                                "levels in a scenario")
+
+
+def _read_toml(path: Path) -> dict:
+    """Parse the scenario file within the size and nesting limits; every error names the file."""
+    try:
+        with path.open("rb") as fh:
+            raw = fh.read(MAX_SCENARIO_BYTES + 1)
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot be read ({exc.strerror})") from exc
+    if len(raw) > MAX_SCENARIO_BYTES:
+        raise ScenarioError(f"{path}: larger than {MAX_SCENARIO_BYTES} bytes, the limit for a scenario file")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from exc
+    _check_structure(path, text)
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML ({exc})") from exc
+    except RecursionError as exc:  # arrays or inline tables nested some thousand deep
+        raise ScenarioError(f"{path}: arrays or inline tables nested too deeply for the TOML parser") from exc
+
+
+def _pump(pt: _Table) -> dict:
+    return {"head": pt.number("head", low=0.0, low_open=True, unit="m"),
+            "coefficient": pt.number("coefficient", low=0.0, unit="s2/m5"),
+            "suction_pressure": pt.number("suction_pressure", 0.0, unit="Pa")}
+
+
+def _schedule_points(st: _Table) -> tuple:
+    path = st.path
+    pts = st.raw("points")
+    ok = isinstance(pts, list) and pts and all(
+        isinstance(p, list) and len(p) == 2
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in p)
+        for p in pts)
+    if not ok:
+        raise ScenarioError(f"{path}: pipeline.flow_schedule.points = {pts!r}"[:300] + ": must be a list of "
+                            "[time [s], value] pairs of finite numbers")
+    times = [float(p[0]) for p in pts]
+    bad = next((k for k, (a, b) in enumerate(itertools.pairwise(times)) if b <= a), None)
+    if bad is not None:
+        raise ScenarioError(f"{path}: pipeline.flow_schedule.points: times [s] must be strictly ascending, "
+                            f"got {times[bad]!r} then {times[bad + 1]!r} (points {bad + 1} and {bad + 2})")
+    return tuple((float(t), float(v)) for t, v in pts)
+
+
+def _flow_schedule(path: Path, st: _Table) -> tuple[str, tuple | None, str | None]:
+    """``(quantity, points or None, file or None)`` of ``[pipeline.flow_schedule]``."""
+    quantity = st.string("quantity", "flow_rate", choices=("flow_rate", "velocity"))
+    if st.has("points") == st.has("file"):
+        raise ScenarioError(f"{path}: [pipeline.flow_schedule] needs exactly one of 'points' and 'file'")
+    if st.has("points"):
+        return quantity, _schedule_points(st), None
+    if quantity != "flow_rate":
+        raise ScenarioError(f"{path}: pipeline.flow_schedule.quantity = {quantity!r}: a schedule file "
+                            "holds flow_rate [m3/s]")
+    return quantity, None, _resolve(path, st.string("file"), ())
+
+
+def _pipeline(path: Path, data) -> PipelineConfig:
     from pig_model.media import MEDIA
     from pig_model.profile import BUNDLED_PROFILES
 
-    path = scenario_path(name_or_path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: not valid TOML ({exc})") from None
-    for key in data:
-        if key not in ("scenario", "pipeline", "pig", "run"):
-            raise ScenarioError(f"{path}: unknown table [{key}]; allowed: [scenario], [pipeline], [pig], [run]")
-    for key in ("pipeline", "pig", "run"):
-        if key not in data:
-            raise ScenarioError(f"{path}: table [{key}] is missing")
-    description = ""
-    if "scenario" in data:
-        sc = _Table(path, "scenario", data["scenario"])
-        description = sc.string("description", "")
-        sc.done()
-
-    pl = _Table(path, "pipeline", data["pipeline"])
+    pl = _Table(path, "pipeline", data)
     profile = _resolve(path, pl.string("profile"), BUNDLED_PROFILES)
     fluid = pl.string("fluid", choices=tuple(MEDIA))
     medium = MEDIA[fluid]
@@ -263,52 +348,44 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     viscosity = pl.number("viscosity", medium.viscosity, low=0.0, low_open=True, unit="Pa s")
     roughness = pl.number("roughness", parameters.WALL_ROUGHNESS, low=0.0, high=0.1, unit="m")
     receiver = pl.number("receiver_pressure", parameters.RECEIVER_PRESSURE, unit="Pa")
-    pump = schedule = sfile = None
-    quantity = "flow_rate"
     if pl.has("pump") == pl.has("flow_schedule"):
         raise ScenarioError(f"{path}: [pipeline] needs exactly one of [pipeline.pump] and "
                             "[pipeline.flow_schedule]")
     if pl.has("pump"):
-        pt = pl.table("pump")
-        pump = {"head": pt.number("head", low=0.0, low_open=True, unit="m"),
-                "coefficient": pt.number("coefficient", low=0.0, unit="s2/m5"),
-                "suction_pressure": pt.number("suction_pressure", 0.0, unit="Pa")}
-        pt.done()
-    else:
-        st = pl.table("flow_schedule")
-        quantity = st.string("quantity", "flow_rate", choices=("flow_rate", "velocity"))
-        if st.has("points") == st.has("file"):
-            raise ScenarioError(f"{path}: [pipeline.flow_schedule] needs exactly one of 'points' and 'file'")
-        if st.has("file"):
-            sfile = _resolve(path, st.string("file"), ())
-            if quantity != "flow_rate":
-                raise ScenarioError(f"{path}: pipeline.flow_schedule.quantity = {quantity!r}: a schedule file "
-                                    "holds flow_rate [m3/s]")
-        else:
-            pts = st.raw("points")
-            ok = isinstance(pts, list) and pts and all(
-                isinstance(p, list) and len(p) == 2
-                and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in p)
-                for p in pts)
-            if not ok:
-                raise ScenarioError(f"{path}: pipeline.flow_schedule.points = {pts!r}: must be a list of "
-                                    "[time [s], value] pairs of finite numbers")
-            times = [float(p[0]) for p in pts]
-            if any(b <= a for a, b in itertools.pairwise(times)):
-                raise ScenarioError(f"{path}: pipeline.flow_schedule.points: times [s] must be strictly "
-                                    f"ascending, got {times!r}")
-            schedule = tuple((float(t), float(v)) for t, v in pts)
-        st.done()
-    pl.done()
+        return PipelineConfig(profile, fluid, density, viscosity, roughness, receiver, _pump(pl.table("pump")),
+                              None)
+    quantity, schedule, sfile = _flow_schedule(path, pl.table("flow_schedule"))
+    return PipelineConfig(profile, fluid, density, viscosity, roughness, receiver, None, schedule, quantity, sfile)
 
-    pg = _Table(path, "pig", data["pig"])
-    fmap = pg.string("map", fluid)
-    fmap = _resolve(path, fmap, BUNDLED_MAPS)
+
+def _controller(ct: _Table) -> ControllerConfig:
+    d_min = ct.number("d_min", parameters.VALVE_D_MIN, low=0.0, low_open=True, unit="m")
+    d_max = ct.number("d_max", parameters.VALVE_D_MAX, low=d_min, low_open=True, unit="m")
+    return ControllerConfig(
+        set_point=ct.number("set_point", low=0.0, low_open=True, unit="m/s"),
+        kp=ct.number("kp", parameters.CONTROLLER_KP, low=0.0, unit="m per m/s"),
+        ki=ct.number("ki", parameters.CONTROLLER_KI, low=0.0, unit="m per m"),
+        d_min=d_min, d_max=d_max,
+        d_initial=ct.number("d_initial", low=d_min, high=d_max, unit="m") if ct.has("d_initial") else None)
+
+
+def _initial_speed(pg: _Table) -> float | str:
+    if isinstance(pg.data.get("initial_speed"), str):
+        return pg.string("initial_speed", choices=("steady",))
+    return pg.number("initial_speed", 0.0, low=0.0, unit="m/s")
+
+
+def _pig(path: Path, data, fluid: str) -> PigConfig:
+    from pig_model.mapio import BUNDLED_MAPS
+
+    pg = _Table(path, "pig", data)
+    fmap = _resolve(path, pg.string("map", fluid), BUNDLED_MAPS)
     mass = pg.number("mass", parameters.PIG_MASS, low=0.0, low_open=True, unit="kg")
     mu = pg.number("friction_coefficient", parameters.FRICTION_COEFFICIENT, low=0.0, low_open=True)
     mu_s = pg.number("static_friction_coefficient", max(parameters.STATIC_FRICTION_COEFFICIENT, mu), low=mu)
     n2 = pg.number("seal_contact_force", parameters.SEAL_CONTACT_FORCE, low=0.0, unit="N")
     x0 = pg.number("initial_position", 0.0, low=0.0, unit="m")
+    v0 = _initial_speed(pg)
     choices = [k for k in ("bypass_diameter", "target_speed", "controller") if pg.has(k)]
     if len(choices) != 1:
         raise ScenarioError(f"{path}: [pig] needs exactly one of bypass_diameter, target_speed and "
@@ -319,20 +396,12 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     elif choices[0] == "target_speed":
         target = pg.number("target_speed", low=0.0, low_open=True, unit="m/s")
     else:
-        ct = pg.table("controller")
-        d_min = ct.number("d_min", parameters.VALVE_D_MIN, low=0.0, low_open=True, unit="m")
-        d_max = ct.number("d_max", parameters.VALVE_D_MAX, low=d_min, low_open=True, unit="m")
-        ctrl = ControllerConfig(
-            set_point=ct.number("set_point", low=0.0, low_open=True, unit="m/s"),
-            kp=ct.number("kp", parameters.CONTROLLER_KP, low=0.0, unit="m per m/s"),
-            ki=ct.number("ki", parameters.CONTROLLER_KI, low=0.0, unit="m per m"),
-            d_min=d_min, d_max=d_max,
-            d_initial=ct.number("d_initial", min(max(parameters.VALVE_D_INITIAL, d_min), d_max),
-                                low=d_min, high=d_max, unit="m"))
-        ct.done()
-    pg.done()
+        ctrl = _controller(pg.table("controller"))
+    return PigConfig(fmap, mass, mu, mu_s, n2, x0, d, target, ctrl, v0)
 
-    rn = _Table(path, "run", data["run"])
+
+def _run(path: Path, data) -> RunConfig:
+    rn = _Table(path, "run", data)
     stop = rn.number("stop_time", low=0.0, low_open=True, unit="s")
     step = rn.number("step", 1.0, low=0.0, low_open=True, high=stop, unit="s")
     window = parameters.SPEED_WINDOW
@@ -344,11 +413,27 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
             raise ScenarioError(f"{path}: run.speed_window = {w!r}: must be [low, high] speeds [m/s] "
                                 "with 0 <= low < high")
         window = (float(w[0]), float(w[1]))
-    rn.done()
+    return RunConfig(stop, step, window)
 
-    return Scenario(
-        name=path.stem, path=path, description=description,
-        pipeline=PipelineConfig(profile, fluid, density, viscosity, roughness, receiver, pump, schedule,
-                                quantity, sfile),
-        pig=PigConfig(fmap, mass, mu, mu_s, n2, x0, d, target, ctrl),
-        run=RunConfig(stop, step, window))
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Read and validate a scenario (see the module docstring for the schema).
+
+    Raises
+    ------
+    ScenarioError
+        Naming the file, the key, the value and what is allowed.
+    """
+    path = scenario_path(name_or_path)
+    data = _read_toml(path)
+    for key in data:
+        if key not in TABLE_KEYS[""]:
+            raise ScenarioError(f"{path}: unknown table [{key}]; allowed: "
+                                + ", ".join(f"[{k}]" for k in TABLE_KEYS[""]))
+    for key in ("pipeline", "pig", "run"):
+        if key not in data:
+            raise ScenarioError(f"{path}: table [{key}] is missing")
+    description = _Table(path, "scenario", data["scenario"]).string("description", "") if "scenario" in data else ""
+    pipeline = _pipeline(path, data["pipeline"])
+    return Scenario(name=path.stem, path=path, description=description, pipeline=pipeline,
+                    pig=_pig(path, data["pig"], pipeline.fluid), run=_run(path, data["run"]))

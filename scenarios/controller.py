@@ -4,8 +4,10 @@ The controller is part of the master rather than a third FMU: it needs only
 the PIG's speed at each communication point and sets the PIG FMU's
 ``bypass_diameter`` input, so an FMU boundary would add plumbing and nothing
 else. It is reverse-acting: a PIG slower than the set-point needs a smaller
-hole. Anti-windup by conditional integration: the integral is frozen while
-the valve sits at a limit and the error pushes it further into that limit.
+hole. Anti-windup by clamped integration: the integral stops where the
+valve reaches the limit the error pushes it into (a plain freeze of the
+whole step's integration would hold the valve short of the limit, with a
+lasting speed error, whenever one step's integral would cross it).
 """
 
 from __future__ import annotations
@@ -51,13 +53,19 @@ class PIController:
         self.output = self.d_initial
 
     def update(self, speed: float, dt: float) -> float:
-        """New bypass diameter [m] after a step ``dt`` [s] for a measured ``speed`` [m/s]."""
+        """New bypass diameter [m] after a step ``dt`` [s] for a measured ``speed`` [m/s].
+
+        Anti-windup: the integral moves with the error only as far as puts
+        the valve at the limit the error drives it towards, and is held
+        where the proportional part alone already saturates the valve.
+        """
         e = self.set_point - speed
+        proportional = self.d_initial - self.kp * e
         trial = self.integral + self.ki * e * dt
-        raw = self.d_initial - self.kp * e - trial
-        if (raw < self.d_min and e > 0) or (raw > self.d_max and e < 0):
-            trial = self.integral  # saturated and winding further: hold the integral
-            raw = self.d_initial - self.kp * e - trial
+        if e > 0 and proportional - trial < self.d_min:  # closing beyond d_min
+            trial = min(trial, max(self.integral, proportional - self.d_min))
+        elif e < 0 and proportional - trial > self.d_max:  # opening beyond d_max
+            trial = max(trial, min(self.integral, proportional - self.d_max))
         self.integral = trial
-        self.output = min(max(raw, self.d_min), self.d_max)
+        self.output = min(max(proportional - trial, self.d_min), self.d_max)
         return self.output

@@ -1,30 +1,42 @@
 """Co-simulation master: PipelineFlow and PigTransit coupled both ways on fmpy's FMU2Slave API.
 
 At every communication point (fixed step ``h``, Jacobi coupling: both FMUs
-see the other's outputs from the start of the step):
+see the other's outputs from the start of the step) the values move as the
+table :data:`COUPLINGS` says, by variable name:
 
 * the PIG gets ``fluid_velocity`` and ``inclination`` from the line's
   ``fluid_velocity_at_pig`` and ``inclination_at_pig``, and its
-  ``bypass_diameter`` from the scenario (fixed, sized for a target speed, or
+  ``bypass_diameter`` from the master (fixed, sized for a target speed, or
   from the PI controller of :mod:`pig_transit.controller`);
 * the line gets ``pig_position`` and ``pig_pressure_drop`` from the PIG.
 
-The run stops when the PIG arrives at the receiver or at the stop time.
-Values are exchanged through preallocated ctypes arrays, one
-``fmi2SetReal``/``fmi2GetReal`` call per FMU and step.
+Each trace column is bound by name to an FMU variable or a master value in
+:data:`TRACE_BINDINGS`; the columns the FMUs do not output (pressures either
+side of the PIG, elevation, receiver pressure) are derived after the run by
+:func:`_derived_columns`. The run stops when the PIG arrives at the receiver
+or at the stop time. Values move through ctypes arrays, one
+``fmi2SetReal``/``fmi2GetReal`` call per FMU, kind and step; the arrays are
+laid out from the names, so no position has to line up by hand.
+
+Progress display is the caller's: ``run_scenario(..., progress=callback)``
+calls ``callback(time [s], position [m])`` after every step.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
-import sys
+import signal
 import tempfile
+import threading
 import time as _time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2Boolean,
@@ -34,20 +46,54 @@ from fmpy.fmi2 import (
     fmi2ValueReference,
 )
 
+from pig_model.forces import GRAVITY
 from pig_model.mapio import load_map
 from pig_model.profile import load_profile
-from pig_model.steady import bypass_for_speed
+from pig_model.steady import bypass_for_speed, steady_speed
 
 from .config import Scenario, ScenarioError
 from .controller import PIController
 
-__all__ = ["TransitResult", "run_scenario", "TRACE_COLUMNS", "SimulationError"]
+__all__ = ["TransitResult", "run_scenario", "TRACE_COLUMNS", "TRACE_BINDINGS", "COUPLINGS", "SimulationError"]
 
-TRACE_COLUMNS = (
-    ("time", "s"), ("position", "m"), ("speed", "m/s"), ("driving_force", "N"), ("friction_force", "N"),
-    ("pressure_drop", "Pa"), ("flow_rate", "m3/s"), ("inlet_pressure", "Pa"), ("bypass_diameter", "m"),
-    ("fluid_velocity", "m/s"), ("inclination", "rad"), ("stuck", "1"),
+COUPLINGS = (
+    # (FMU input, source): "fmu.variable" names; "master.*" are the master's own values
+    ("pig.fluid_velocity", "line.fluid_velocity_at_pig"),
+    ("pig.inclination", "line.inclination_at_pig"),
+    ("pig.bypass_diameter", "master.bypass_diameter"),
+    ("line.pig_position", "pig.position"),
+    ("line.pig_pressure_drop", "pig.pressure_drop"),
 )
+"""What each FMU input receives at every communication point."""
+
+TRACE_BINDINGS = (
+    # (column, unit, source); source None: derived after the run by _derived_columns
+    ("time", "s", "master.time"),
+    ("position", "m", "pig.position"),
+    ("speed", "m/s", "pig.speed"),
+    ("acceleration", "m/s2", "pig.acceleration"),
+    ("driving_force", "N", "pig.driving_force"),
+    ("friction_force", "N", "pig.friction_force"),
+    ("pressure_drop", "Pa", "pig.pressure_drop"),
+    ("flow_rate", "m3/s", "line.flow_rate"),
+    ("inlet_pressure", "Pa", "line.inlet_pressure"),
+    ("pressure_upstream", "Pa", None),
+    ("pressure_downstream", "Pa", None),
+    ("receiver_pressure", "Pa", None),
+    ("elevation", "m", None),
+    ("bypass_diameter", "m", "pig.bypass_diameter"),
+    ("fluid_velocity", "m/s", "pig.fluid_velocity"),
+    ("inclination", "rad", "pig.inclination"),
+    ("stuck", "1", "pig.stuck"),
+    ("out_of_map", "1", "pig.out_of_map"),
+)
+"""Trace columns: an input source (``pig.fluid_velocity``) is the value the FMU held over the step ending there."""
+
+TRACE_COLUMNS = tuple((name, unit) for name, unit, _ in TRACE_BINDINGS)
+"""``(name, unit)`` of every trace column, in order."""
+
+UNIFORM_BORE = 1e-12
+"""Relative bore spread [1] below which a line counts as one bore (pressures either side of the PIG exact)."""
 
 
 class SimulationError(RuntimeError):
@@ -67,17 +113,18 @@ class TransitResult:
     wall_time: float
     step: float
     messages: list = field(default_factory=list)
+    initial_speed: float = 0.0
+    interrupted: bool = False
 
 
 class _Slave:
-    """One FMU instance with batched, allocation-free Real exchange."""
+    """One FMU instance: its model description, log and fmpy handle."""
 
     def __init__(self, path: Path, name: str, messages: list, unzipdir: Path):
         self.md = read_model_description(str(path))
         self.name = name
         self.messages = messages
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.types = {v.name: v.type for v in self.md.modelVariables}
+        self.vars = {v.name: v for v in self.md.modelVariables}
 
         def logger(env, instance, status, category, message):
             messages.append((name, status, message.decode(errors="replace")))
@@ -89,68 +136,108 @@ class _Slave:
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
         self.fmu.instantiate(loggingOn=True, callbacks=self._cb)
 
-    def start(self, values: dict):
+    def log(self, level: int = 3) -> str:
+        """This FMU's logged messages at ``level`` (3 error, 2 discard...) or worse, joined."""
+        lines = [m for n, st, m in self.messages if n == self.name and st >= level]
+        return "; ".join(lines) or "no message logged"
+
+    def start(self, values: dict, label: str) -> None:
+        """Set the start values and initialise; a refusal raises :class:`SimulationError` with the log."""
         f = self.fmu
-        f.setupExperiment(startTime=0.0)
-        f.enterInitializationMode()
-        for key, value in values.items():
-            vr = [self.vr[key]]
-            if self.types[key] == "String":
-                f.setString(vr, [str(value)])
-            else:
-                f.setReal(vr, [float(value)])
-        f.exitInitializationMode()
-
-    def raw(self, name):
-        """The FMU's C function ``name`` without fmpy's logging wrapper; callers check the status."""
-        return getattr(self.fmu.dll, name)
-
-    def reals(self, names):
-        """``(value references, buffer)`` ctypes arrays for a fixed list of Real names."""
-        n = len(names)
-        return (fmi2ValueReference * n)(*[self.vr[k] for k in names]), (fmi2Real * n)()
-
-    def booleans(self, names):
-        """``(value references, buffer)`` ctypes arrays for a fixed list of Boolean names."""
-        n = len(names)
-        return (fmi2ValueReference * n)(*[self.vr[k] for k in names]), (fmi2Boolean * n)()
+        try:
+            f.setupExperiment(startTime=0.0)
+            f.enterInitializationMode()
+            for key, value in values.items():
+                if self.vars[key].type == "String":
+                    f.setString([self.vars[key].valueReference], [str(value)])
+                else:
+                    f.setReal([self.vars[key].valueReference], [float(value)])
+            f.exitInitializationMode()
+        except FMICallException as exc:
+            raise SimulationError(f"{label} refused the scenario: {self.log()}") from exc
+        if any(st >= 3 for n, st, _ in self.messages if n == self.name):
+            raise SimulationError(f"{label} refused the scenario: {self.log()}")
 
     def close(self):
         try:
             self.fmu.terminate()
-        except Exception:  # a refused instance may not terminate cleanly; free it anyway
+        except FMICallException:  # a refused instance may not terminate cleanly; free it anyway
             pass
         self.fmu.freeInstance()
 
 
-class _Progress:
-    """A one-line progress bar on a terminal; silent when the stream is not a terminal."""
+class _Port:
+    """Named variables of one kind (Real or Boolean) of one FMU, moved in one C call.
 
-    def __init__(self, total_time: float, length: float, stream=None, enabled=None):
-        self.stream = stream or sys.stderr
-        self.enabled = self.stream.isatty() if enabled is None else enabled
-        self.total, self.length, self.last = total_time, length, 0.0
+    ``values[k]`` belongs to ``names[k]``; :meth:`slot` gives the index of a name.
+    """
 
-    def update(self, t: float, x: float, force: bool = False):
-        if not self.enabled:
-            return
-        now = _time.perf_counter()
-        if not force and now - self.last < 0.2:
-            return
-        self.last = now
-        frac = min(max(x / self.length, t / self.total), 1.0)
-        bar = "#" * int(30 * frac)
-        self.stream.write(f"\r[{bar:<30}] {100 * frac:5.1f}%  t = {t:9.0f} s  x = {x / 1000:8.3f} km")
-        self.stream.flush()
+    def __init__(self, slave: _Slave, names: tuple, kind: str, direction: str):
+        ctype = fmi2Real if kind == "Real" else fmi2Boolean
+        self.names = names
+        self.n = len(names)
+        self.vr = (fmi2ValueReference * self.n)(*[slave.vars[k].valueReference for k in names])
+        self.values = (ctype * self.n)()
+        # fmpy's wrappers log and raise per call; the raw C functions only return the status
+        self._call = getattr(slave.fmu.dll, f"fmi2{direction}{kind}")
+        self._component = slave.fmu.component
 
-    def close(self):
-        if self.enabled:
-            self.stream.write("\n")
+    def slot(self, name: str) -> int:
+        return self.names.index(name)
+
+    def transfer(self) -> int:
+        """Get or set all the values; returns the FMI status (0 ok ... 4 fatal)."""
+        return self._call(self._component, self.vr, self.n, self.values) if self.n else 0
 
 
-def _refusal(messages, who, level=3):
-    lines = [m for n, st, m in messages if n == who and st >= level]
-    return "; ".join(lines) or "no message logged"
+class _Wiring:
+    """The ports of both FMUs, laid out from :data:`COUPLINGS` and :data:`TRACE_BINDINGS`.
+
+    Every ``"fmu.variable"`` name maps to ``(array, index)``; copying the
+    couplings and assembling a trace row are loops over those pairs.
+    """
+
+    def __init__(self, slaves: dict[str, _Slave]):
+        self.master = [0.0, 0.0]  # time [s], bypass_diameter [m]
+        where = {"master.time": (self.master, 0), "master.bypass_diameter": (self.master, 1)}
+        sources = {s for _, s in COUPLINGS} | {s for _, _, s in TRACE_BINDINGS if s}
+        sources |= {"pig.arrived", "pig.arrival_time"}
+        inputs = {dst for dst, _ in COUPLINGS}
+        self.outputs, self.inputs = [], []
+        for fmu, slave in slaves.items():
+            for kind in ("Real", "Boolean"):
+                for group, direction, ports in ((sources - inputs, "Get", self.outputs), (inputs, "Set", self.inputs)):
+                    names = tuple(sorted(v.split(".", 1)[1] for v in group if v.split(".", 1)[0] == fmu
+                                         and slave.vars[v.split(".", 1)[1]].type == kind))
+                    if names:
+                        port = _Port(slave, names, kind, direction)
+                        ports.append(port)
+                        where.update({f"{fmu}.{n}": (port.values, port.slot(n)) for n in names})
+        self.where = where
+        self.copies = [(*where[dst], *where[src]) for dst, src in COUPLINGS]
+        self.row_sources = [where[s] for _, _, s in TRACE_BINDINGS if s]
+
+    def value(self, name: str) -> float:
+        array, k = self.where[name]
+        return array[k]
+
+    def read(self) -> int:
+        status = 0
+        for port in self.outputs:
+            status |= port.transfer()
+        return status
+
+    def couple(self) -> int:
+        """Copy every coupled output to its input and set them; returns the or of the statuses."""
+        for dst, i, src, j in self.copies:
+            dst[i] = src[j]
+        status = 0
+        for port in self.inputs:
+            status |= port.transfer()
+        return status
+
+    def row(self) -> tuple:
+        return tuple(array[k] for array, k in self.row_sources)
 
 
 def _schedule_csv(scenario: Scenario, folder: Path) -> str:
@@ -159,151 +246,237 @@ def _schedule_csv(scenario: Scenario, folder: Path) -> str:
     factor = 1.0
     if pl.schedule_quantity == "velocity":
         bore = load_profile(pl.profile).bore(0.0)
-        factor = math.pi * bore * bore / 4.0
+        factor = math.pi * bore * bore / 4.0  # bore area [m2]: velocity [m/s] to flow rate [m3/s]
     path = folder / "flow_schedule.csv"
     rows = "".join(f"{t!r},{v * factor!r}\n" for t, v in pl.schedule)
     path.write_text("time [s],flow_rate [m3/s]\n" + rows, encoding="utf-8")
     return str(path)
 
 
+def _line_values(scenario: Scenario, folder: Path) -> dict:
+    """Start values of the PipelineFlow FMU."""
+    pl, pg = scenario.pipeline, scenario.pig
+    values = {"profile": pl.profile, "fluid_density": pl.density, "fluid_viscosity": pl.viscosity,
+              "wall_roughness": pl.roughness, "receiver_pressure": pl.receiver_pressure,
+              "pig_position": pg.initial_position, "pig_pressure_drop": 0.0}
+    if pl.pump is not None:
+        values.update(inlet_mode="pump", pump_head=pl.pump["head"], pump_coefficient=pl.pump["coefficient"],
+                      suction_pressure=pl.pump["suction_pressure"])
+    else:
+        values.update(inlet_mode="schedule", flow_schedule=pl.schedule_file or _schedule_csv(scenario, folder))
+    return values
+
+
+def _launch(scenario: Scenario, u0: float, a0: float) -> tuple[float, float, PIController | None]:
+    """``(bypass diameter [m], launch speed [m/s], controller or None)`` at launch in flow ``u0`` [m/s]."""
+    pl, pg = scenario.pipeline, scenario.pig
+    controller = None
+    fmap = None
+    if pg.target_speed is not None or pg.initial_speed == "steady":
+        fmap = load_map(pg.map, density=pl.density, friction_coefficient=pg.friction_coefficient,
+                        seal_contact_force=pg.seal_contact_force)
+    if pg.controller is not None:
+        c = pg.controller
+        controller = PIController(c.set_point, c.kp, c.ki, c.d_min, c.d_max, c.d_initial)
+        d0 = c.d_initial
+    elif pg.target_speed is not None:
+        d0 = bypass_for_speed(fmap, pg.target_speed, u0)
+    else:
+        d0 = pg.bypass_diameter
+    if pg.initial_speed == "steady":
+        v0 = steady_speed(fmap, d0, u0, inclination=a0, mass=pg.mass).speed
+    else:
+        v0 = float(pg.initial_speed)
+    return d0, v0, controller
+
+
+def _pig_values(scenario: Scenario, length: float, u0: float, a0: float, d0: float, v0: float) -> dict:
+    """Start values of the PigTransit FMU."""
+    pl, pg = scenario.pipeline, scenario.pig
+    return {"force_map": pg.map, "fluid_density": pl.density, "pig_mass": pg.mass,
+            "friction_coefficient": pg.friction_coefficient,
+            "static_friction_coefficient": pg.static_friction_coefficient,
+            "seal_contact_force": pg.seal_contact_force, "pipe_length": length,
+            "initial_position": pg.initial_position, "initial_speed": v0, "fluid_velocity": u0,
+            "bypass_diameter": d0, "inclination": a0}
+
+
+@contextlib.contextmanager
+def _deferred_sigint():
+    """Hold Ctrl-C back from the FMUs: a SIGINT sets a flag the loop checks between steps.
+
+    Inside an FMU's Python code a ``KeyboardInterrupt`` would become an
+    error status ("refused the inputs"); deferred, the loop raises it
+    itself. Only in the main thread and only over Python's default handler.
+    """
+    flag = [False]
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        yield flag
+        return
+
+    def handler(signum, frame):
+        flag[0] = True
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if flag[0]:
+        raise KeyboardInterrupt
+
+
+def _step_failure(t: float, slaves: dict[str, _Slave], what: str) -> SimulationError:
+    return SimulationError(f"step at t = {t} s: {what}; FMU log: PigTransit: {slaves['pig'].log(2)}; "
+                           f"PipelineFlow: {slaves['line'].log(2)}")
+
+
+def _simulate(wiring: _Wiring, slaves, controller, h: float, t_stop: float, progress) -> tuple[list, bool]:
+    """The stepping loop: couple, step both FMUs, read, record; returns ``(rows, arrived)``."""
+    do_pig, do_line = (s.fmu.dll.fmi2DoStep for s in (slaves["pig"], slaves["line"]))
+    cp, cl = slaves["pig"].fmu.component, slaves["line"].fmu.component
+    master = wiring.master
+    n_steps = math.ceil(t_stop / h - 1e-9)
+    wiring.couple()  # the inputs the first step will hold, for the launch row
+    rows = [wiring.row()]
+    t = 0.0
+    with _deferred_sigint() as interrupted:
+        for k in range(1, n_steps + 1):
+            t_next = k * h if k < n_steps else t_stop
+            dt = t_next - t
+            # statuses are 0 (ok) to 4 (fatal): their bitwise or exceeds 1 iff one exceeds 1
+            if (wiring.couple() | do_pig(cp, t, dt, 1) | do_line(cl, t, dt, 1)) > 1:
+                if interrupted[0]:
+                    break
+                raise _step_failure(t, slaves, "an FMU refused the inputs or discarded the step")
+            if wiring.read() > 1:
+                raise _step_failure(t, slaves, "reading the outputs failed")
+            t = master[0] = t_next
+            rows.append(wiring.row())
+            if controller is not None:
+                master[1] = controller.update(wiring.value("pig.speed"), dt)
+            if progress:
+                progress(t, wiring.value("pig.position"))
+            if wiring.value("pig.arrived") or interrupted[0]:
+                break
+    return rows, bool(wiring.value("pig.arrived"))
+
+
+def _derived_columns(trace: dict, scenario: Scenario) -> None:
+    """Add the pressures either side of the PIG, the receiver pressure and the elevation to ``trace``.
+
+    The line is one incompressible column at one flow ``Q``: with one bore,
+    wall friction and column inertia ``I dQ/dt`` are the same per metre
+    everywhere, so the part ``R = p_in - p_out - rho g (z_L - z_0) - dp``
+    the line loses to them is shared in proportion to length and the
+    pressure just downstream of the PIG at ``x`` is, exactly within the
+    line model (Wylie and Streeter, *Fluid Transients in Systems*, 1993, ch. 1)::
+
+        p_down = p_out + rho g (z_L - z(x)) + R (L - x) / L,   p_up = p_down + dp
+
+    ``dp`` is the PIG pressure drop the line held over the step ending at
+    the sample (the PIG's output one sample earlier; 0 at launch). For a
+    line of varying bore that share depends on the friction factor of each
+    bore, which the line FMU does not output: both columns are NaN then.
+    """
+    pl = scenario.pipeline
+    prof = load_profile(pl.profile)
+    x = trace["position"]
+    z = np.array([prof.elevation_at(float(xi)) for xi in x])
+    length, z0, z_end = prof.length, prof.elevation[0], prof.elevation[-1]
+    trace["elevation"] = z
+    trace["receiver_pressure"] = np.full(len(x), pl.receiver_pressure)
+    bores = prof.inner_diameter
+    if max(bores) - min(bores) > UNIFORM_BORE * max(bores):
+        trace["pressure_downstream"] = trace["pressure_upstream"] = np.full(len(x), math.nan)
+        return
+    dp_line = np.concatenate([[0.0], trace["pressure_drop"][:-1]])
+    rho_g = pl.density * GRAVITY
+    losses = trace["inlet_pressure"] - pl.receiver_pressure - rho_g * (z_end - z0) - dp_line
+    down = pl.receiver_pressure + rho_g * (z_end - z) + losses * (length - np.clip(x, 0.0, length)) / length
+    trace["pressure_downstream"] = down
+    trace["pressure_upstream"] = down + dp_line
+
+
+def _trace(rows: list, scenario: Scenario) -> dict:
+    table = np.array(rows, dtype=float)
+    bound = [name for name, _, source in TRACE_BINDINGS if source]
+    trace = {name: table[:, j].copy() for j, name in enumerate(bound)}
+    _derived_columns(trace, scenario)
+    return {name: trace[name] for name, _ in TRACE_COLUMNS}
+
+
+def _checked_times(scenario: Scenario, step, stop_time) -> tuple[float, float]:
+    """The step and stop time [s]: the arguments when given (``None``: the scenario's), checked."""
+    h = float(scenario.run.step if step is None else step)
+    t_stop = float(scenario.run.stop_time if stop_time is None else stop_time)
+    if not (math.isfinite(h) and h > 0):
+        raise ScenarioError(f"step = {h!r} s: must be finite and > 0")
+    if not (math.isfinite(t_stop) and t_stop > 0):
+        raise ScenarioError(f"stop_time = {t_stop!r} s: must be finite and > 0")
+    if h > t_stop:
+        raise ScenarioError(f"step = {h!r} s: must not exceed the stop time {t_stop!r} s")
+    return h, t_stop
+
+
 def run_scenario(scenario: Scenario, *, step: float | None = None, stop_time: float | None = None,
-                 fmu_dir: Path | None = None, progress: bool | None = None) -> TransitResult:
+                 fmu_dir: Path | None = None, progress: Callable[[float, float], None] | None = None
+                 ) -> TransitResult:
     """Run a transit scenario and return its trace.
 
     Parameters
     ----------
     scenario : Scenario
-        From :func:`scenarios.config.load_scenario`.
+        From :func:`pig_transit.config.load_scenario`.
     step : float, optional
-        Communication step [s]; default the scenario's.
+        Communication step [s], > 0; default (``None``) the scenario's.
     stop_time : float, optional
-        Stop time [s]; default the scenario's (for shortened runs).
+        Stop time [s], > 0; default (``None``) the scenario's (for shortened runs).
     fmu_dir : Path, optional
         Folder with ``PigTransit.fmu`` and ``PipelineFlow.fmu``; default: built on
         demand by :func:`pig_transit_fmu.build.ensure_built`.
-    progress : bool, optional
-        Force the progress bar on or off; default: on when stderr is a terminal.
+    progress : callable, optional
+        ``progress(time [s], position [m])``, called after every step (a
+        false value: none).
 
     Raises
     ------
+    ScenarioError
+        For a step or stop time that is not finite and > 0.
     SimulationError
-        If an FMU refuses its parameters or a step.
+        If an FMU refuses its parameters or a step (with the FMU's log).
+    KeyboardInterrupt
+        On Ctrl-C, between two steps.
     """
-    h = float(step or scenario.run.step)
-    t_stop = float(stop_time or scenario.run.stop_time)
-    if not (math.isfinite(h) and h > 0):
-        raise ScenarioError(f"step = {h!r} s: must be finite and > 0")
+    h, t_stop = _checked_times(scenario, step, stop_time)
     if fmu_dir is None:
         from pig_transit_fmu.build import ensure_built
 
         fmu_dir = ensure_built()
     fmu_dir = Path(fmu_dir)
-    pl, pg = scenario.pipeline, scenario.pig
     messages: list = []
     wall0 = _time.perf_counter()
+    slaves: dict[str, _Slave] = {}
     with tempfile.TemporaryDirectory(prefix="pig-transit-run-") as tmp:
         tmp = Path(tmp)
-        line = _Slave(fmu_dir / "PipelineFlow.fmu", "line", messages, tmp / "line")
-        pig = None
         try:
-            values = {"profile": pl.profile, "fluid_density": pl.density, "fluid_viscosity": pl.viscosity,
-                      "wall_roughness": pl.roughness, "receiver_pressure": pl.receiver_pressure,
-                      "pig_position": pg.initial_position, "pig_pressure_drop": 0.0}
-            if pl.pump is not None:
-                values.update(inlet_mode="pump", pump_head=pl.pump["head"],
-                              pump_coefficient=pl.pump["coefficient"],
-                              suction_pressure=pl.pump["suction_pressure"])
-            else:
-                values.update(inlet_mode="schedule",
-                              flow_schedule=pl.schedule_file or _schedule_csv(scenario, tmp))
-            line.start(values)
-            if any(st >= 3 for n, st, _ in messages if n == "line"):
-                raise SimulationError(f"PipelineFlow refused the scenario: {_refusal(messages, 'line')}")
-            lvr, lbuf = line.reals(("fluid_velocity_at_pig", "inclination_at_pig", "line_length"))
-            line.raw("fmi2GetReal")(line.fmu.component, lvr, 3, lbuf)
-            u0, a0, length = list(lbuf)
-
-            controller = None
-            if pg.controller is not None:
-                c = pg.controller
-                controller = PIController(c.set_point, c.kp, c.ki, c.d_min, c.d_max, c.d_initial)
-                d0 = c.d_initial
-            elif pg.target_speed is not None:
-                fmap = load_map(pg.map, density=pl.density, friction_coefficient=pg.friction_coefficient,
-                                seal_contact_force=pg.seal_contact_force)
-                d0 = bypass_for_speed(fmap, pg.target_speed, u0)
-            else:
-                d0 = pg.bypass_diameter
-
-            pig = _Slave(fmu_dir / "PigTransit.fmu", "pig", messages, tmp / "pig")
-            pig.start({"force_map": pg.map, "fluid_density": pl.density, "pig_mass": pg.mass,
-                       "friction_coefficient": pg.friction_coefficient,
-                       "static_friction_coefficient": pg.static_friction_coefficient,
-                       "seal_contact_force": pg.seal_contact_force, "pipe_length": length,
-                       "initial_position": pg.initial_position, "fluid_velocity": u0,
-                       "bypass_diameter": d0, "inclination": a0})
-            if any(st >= 3 for n, st, _ in messages if n == "pig"):
-                raise SimulationError(f"PigTransit refused the scenario: {_refusal(messages, 'pig')}")
-            pin_vr, pin = pig.reals(("fluid_velocity", "bypass_diameter", "inclination"))
-            pout_vr, pout = pig.reals(("position", "speed", "driving_force", "friction_force", "pressure_drop",
-                                       "arrival_time"))
-            flag_vr, flags = pig.booleans(("stuck", "arrived"))
-            lin_vr, lin = line.reals(("pig_position", "pig_pressure_drop"))
-            lout_vr, lout = line.reals(("fluid_velocity_at_pig", "inclination_at_pig", "flow_rate",
-                                        "inlet_pressure", "line_length"))
-            set_p, get_p, getb_p, do_p = (pig.raw(f) for f in ("fmi2SetReal", "fmi2GetReal", "fmi2GetBoolean",
-                                                               "fmi2DoStep"))
-            set_l, get_l, do_l = (line.raw(f) for f in ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep"))
-            cp, cl = pig.fmu.component, line.fmu.component
-            n_steps = math.ceil(t_stop / h - 1e-9)
-            bar = _Progress(t_stop, length, enabled=progress)
-            show = bar.enabled
-            rows: list[tuple] = []
-            append = rows.append
-            if (get_p(cp, pout_vr, 6, pout) | get_l(cl, lout_vr, 5, lout) | getb_p(cp, flag_vr, 2, flags)) > 1:
+            slaves["line"] = _Slave(fmu_dir / "PipelineFlow.fmu", "line", messages, tmp / "line")
+            slaves["line"].start(_line_values(scenario, tmp), "PipelineFlow")
+            line_now = {k: slaves["line"].fmu.getReal([slaves["line"].vars[k].valueReference])[0]
+                        for k in ("fluid_velocity_at_pig", "inclination_at_pig", "line_length")}
+            u0, a0, length = (line_now[k] for k in ("fluid_velocity_at_pig", "inclination_at_pig", "line_length"))
+            d0, v0, controller = _launch(scenario, u0, a0)
+            slaves["pig"] = _Slave(fmu_dir / "PigTransit.fmu", "pig", messages, tmp / "pig")
+            slaves["pig"].start(_pig_values(scenario, length, u0, a0, d0, v0), "PigTransit")
+            wiring = _Wiring(slaves)
+            wiring.master[1] = d0
+            if wiring.read() > 1:
                 raise SimulationError("reading the initial outputs failed")
-            d = d0
-            append((0.0, pout[0], pout[1], pout[2], pout[3], pout[4], lout[2], lout[3], d, lout[0], lout[1],
-                    flags[0]))
-            k, t, arrived = 0, 0.0, False
-            try:
-                while k < n_steps:
-                    k += 1
-                    t_next = k * h if k < n_steps else t_stop
-                    dt = t_next - t
-                    u = pin[0] = lout[0]
-                    pin[1] = d
-                    a = pin[2] = lout[1]
-                    lin[0] = pout[0]
-                    lin[1] = pout[4]
-                    # statuses are 0 (ok) to 4 (fatal): their bitwise or exceeds 1 iff one exceeds 1
-                    if (set_p(cp, pin_vr, 3, pin) | set_l(cl, lin_vr, 2, lin)
-                            | do_p(cp, t, dt, 1) | do_l(cl, t, dt, 1)) > 1:
-                        raise SimulationError("an FMU refused the inputs or discarded the step")
-                    if (get_p(cp, pout_vr, 6, pout) | get_l(cl, lout_vr, 5, lout)
-                            | getb_p(cp, flag_vr, 2, flags)) > 1:
-                        raise SimulationError("reading the outputs failed")
-                    t = t_next
-                    append((t, pout[0], pout[1], pout[2], pout[3], pout[4], lout[2], lout[3], d, u, a, flags[0]))
-                    if controller is not None:
-                        d = controller.update(pout[1], dt)
-                    if show:
-                        bar.update(t, pout[0])
-                    if flags[1]:
-                        arrived = True
-                        break
-            except Exception as exc:
-                raise SimulationError(f"step at t = {t} s failed: {exc}; FMU log: PigTransit: "
-                                      f"{_refusal(messages, 'pig', 2)}; PipelineFlow: "
-                                      f"{_refusal(messages, 'line', 2)}") from None
-            finally:
-                bar.update(t, pout[0], force=True)
-                bar.close()
-            arrival = pout[5] if arrived else math.nan
+            rows, arrived = _simulate(wiring, slaves, controller, h, t_stop, progress)
+            arrival = wiring.value("pig.arrival_time") if arrived else math.nan
         finally:
-            line.close()
-            if pig is not None:
-                pig.close()
-    table = np.array(rows, dtype=float)
-    trace = {name: table[:, j].copy() for j, (name, _) in enumerate(TRACE_COLUMNS)}
-    return TransitResult(scenario, trace, length, arrived, arrival, d0, _time.perf_counter() - wall0, h, messages)
+            for slave in slaves.values():
+                slave.close()
+    return TransitResult(scenario, _trace(rows, scenario), length, arrived, arrival, d0,
+                         _time.perf_counter() - wall0, h, messages, v0)

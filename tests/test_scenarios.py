@@ -145,3 +145,28 @@ def test_run_command_writes_trace_summary_and_plots(tmp_path, fmu_dir, monkeypat
     for png in ("speed_profile.png", "position.png", "hydraulics.png"):
         assert (out / png).stat().st_size > 20_000
     assert main(["run", "no_such_scenario", "--quiet"]) == 2
+
+
+def test_fmu_refusal_is_reported_with_the_fmu_log(tmp_path, fmu_dir):
+    from pig_transit.master import SimulationError
+
+    sc = load_scenario(_write(tmp_path, BASE.replace('"study_line"', '"no_such_line.csv"')))
+    with pytest.raises(SimulationError, match=r"PipelineFlow refused the scenario: .*no_such_line.csv"):
+        run_scenario(sc, fmu_dir=fmu_dir)
+
+
+def test_pig_inputs_are_the_line_outputs_one_step_earlier(runs):
+    """Jacobi coupling by name: over step k the PIG holds the line's outputs at sample k - 1."""
+    from pig_model.profile import load_profile
+    from pig_transit.master import TRACE_COLUMNS
+
+    res, _ = runs["hilly_stall"]
+    tr = res.trace
+    assert [n for n, _ in TRACE_COLUMNS] == list(tr)
+    bore = load_profile("hilly_stall").bore(0.0)
+    u_line = tr["flow_rate"] / (np.pi * bore**2 / 4.0)
+    assert np.allclose(tr["fluid_velocity"][1:], u_line[:-1], rtol=1e-12, atol=0.0)
+    prof = load_profile("hilly_stall")
+    # the line's output at k - 1 is at the position it held over step k - 1, the PIG's at k - 2
+    slope = np.array([prof.inclination(x) for x in tr["position"][:-2]])
+    assert np.allclose(tr["inclination"][2:], slope, rtol=0.0, atol=1e-12)
