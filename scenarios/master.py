@@ -454,29 +454,32 @@ def run_scenario(scenario: Scenario, *, step: float | None = None, stop_time: fl
         from pig_transit_fmu.build import ensure_built
 
         fmu_dir = ensure_built()
-    fmu_dir = Path(fmu_dir)
-    messages: list = []
     wall0 = _time.perf_counter()
-    slaves: dict[str, _Slave] = {}
     with tempfile.TemporaryDirectory(prefix="pig-transit-run-") as tmp:
-        tmp = Path(tmp)
-        try:
-            slaves["line"] = _Slave(fmu_dir / "PipelineFlow.fmu", "line", messages, tmp / "line")
-            slaves["line"].start(_line_values(scenario, tmp), "PipelineFlow")
-            line_now = {k: slaves["line"].fmu.getReal([slaves["line"].vars[k].valueReference])[0]
-                        for k in ("fluid_velocity_at_pig", "inclination_at_pig", "line_length")}
-            u0, a0, length = (line_now[k] for k in ("fluid_velocity_at_pig", "inclination_at_pig", "line_length"))
-            d0, v0, controller = _launch(scenario, u0, a0)
-            slaves["pig"] = _Slave(fmu_dir / "PigTransit.fmu", "pig", messages, tmp / "pig")
-            slaves["pig"].start(_pig_values(scenario, length, u0, a0, d0, v0), "PigTransit")
-            wiring = _Wiring(slaves)
-            wiring.master[1] = d0
-            if wiring.read() > 1:
-                raise SimulationError("reading the initial outputs failed")
-            rows, arrived = _simulate(wiring, slaves, controller, h, t_stop, progress)
-            arrival = wiring.value("pig.arrival_time") if arrived else math.nan
-        finally:
-            for slave in slaves.values():
-                slave.close()
-    return TransitResult(scenario, _trace(rows, scenario), length, arrived, arrival, d0,
-                         _time.perf_counter() - wall0, h, messages, v0)
+        result = _cosimulate(scenario, h, t_stop, Path(fmu_dir), Path(tmp), progress)
+    result.wall_time = _time.perf_counter() - wall0
+    return result
+
+
+def _cosimulate(scenario: Scenario, h: float, t_stop: float, fmu_dir: Path, tmp: Path, progress) -> TransitResult:
+    """Instantiate and start both FMUs (line first: the PIG needs its flow), run, free them."""
+    messages: list = []
+    slaves: dict[str, _Slave] = {}
+    try:
+        line = slaves["line"] = _Slave(fmu_dir / "PipelineFlow.fmu", "line", messages, tmp / "line")
+        line.start(_line_values(scenario, tmp), "PipelineFlow")
+        names = ("fluid_velocity_at_pig", "inclination_at_pig", "line_length")
+        u0, a0, length = line.fmu.getReal([line.vars[k].valueReference for k in names])
+        d0, v0, controller = _launch(scenario, u0, a0)
+        slaves["pig"] = _Slave(fmu_dir / "PigTransit.fmu", "pig", messages, tmp / "pig")
+        slaves["pig"].start(_pig_values(scenario, length, u0, a0, d0, v0), "PigTransit")
+        wiring = _Wiring(slaves)
+        wiring.master[1] = d0
+        if wiring.read() > 1:
+            raise SimulationError("reading the initial outputs failed")
+        rows, arrived = _simulate(wiring, slaves, controller, h, t_stop, progress)
+        arrival = wiring.value("pig.arrival_time") if arrived else math.nan
+    finally:
+        for slave in slaves.values():
+            slave.close()
+    return TransitResult(scenario, _trace(rows, scenario), length, arrived, arrival, d0, math.nan, h, messages, v0)
