@@ -20,7 +20,7 @@ from pig_transit_fmu.build import ensure_built
 
 def trace(path: Path, h: float, end: float) -> dict:
     inst = Instance(path, ("fluid_velocity", "bypass_diameter", "inclination"), ("position", "speed"),
-                    {"pipe_length": 1e9})
+                    {"pipe_length": 1e7})
     out = {}
     n = round(end / h)
     for k in range(1, n + 1):

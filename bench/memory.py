@@ -65,7 +65,7 @@ def main(argv=None) -> int:
     cases = {
         "PigTransit": (("fluid_velocity", "bypass_diameter", "inclination"),
                        ("position", "speed", "driving_force", "friction_force", "pressure_drop"),
-                       (2.8, 0.3, 0.0), {"pipe_length": 1e12}),
+                       (2.8, 0.3, 0.0), {"pipe_length": 1e7}),
         "PipelineFlow": (("pig_pressure_drop", "pig_position"),
                          ("fluid_velocity_at_pig", "flow_rate", "inlet_pressure"), (4.0e4, 1000.0), None),
     }

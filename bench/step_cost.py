@@ -30,7 +30,7 @@ def main(argv=None) -> int:
         tmp = Path(tmp)
         pig_path = build("PigTransit", tmp)
         triv_path = build_trivial(tmp, "TrivialStep", len(INPUTS), len(OUTPUTS))
-        pig = Instance(pig_path, INPUTS, OUTPUTS, {"pipe_length": 1e9})
+        pig = Instance(pig_path, INPUTS, OUTPUTS, {"pipe_length": 1e7})
         triv = Instance(triv_path, [f"u{k}" for k in range(3)], [f"y{k}" for k in range(6)])
         pig.loop(500, 1.0, (2.8, 0.3, 0.0))  # warm-up: launch transient, caches
         triv.loop(500, 1.0, (2.8, 0.3, 0.0))

@@ -5,11 +5,13 @@ Thin wiring only: variables are declared here, all physics is in
 brackets; ``build_fmu.py`` turns that into the ``unit`` attribute and adds
 UnitDefinitions, min/max (``BOUNDS``) and the ModelStructure.
 
-Refusals: a bad parameter (unknown or invalid map, non-positive mass, ...)
-is logged at initialisation with the variable and value, and every
-``fmi2DoStep`` is then discarded. A bad input (NaN or infinite values, a
-bypass diameter outside ``(0, D)``, ...) discards that step and leaves the
-state unchanged. No exception reaches the host and no output is NaN.
+Refusals (see ``fmu_support``): a bad parameter (outside ``BOUNDS``, an
+unknown or invalid map, non-positive mass, ...) makes
+``fmi2ExitInitializationMode`` fail with the variable and value in the log,
+and every ``fmi2DoStep`` is then discarded. A bad input (NaN, outside
+``BOUNDS``, a bypass diameter not below ``D``, ...) or a communication point
+that does not continue the last step discards that step and leaves the state
+unchanged. An illegal call is refused; no output is NaN.
 """
 
 import math
@@ -29,9 +31,8 @@ from pig_transit_fmu.fmu_support import (
     PAR,
     Idle,
     boolean,
-    guarded_step,
-    index_real_io,
-    initialise,
+    fmi_slave,
+    note,
     real,
     string,
 )
@@ -43,6 +44,7 @@ from pig_model.dynamics import PigDynamics, PigParameters, check_inputs
 from pig_model.mapio import load_map
 
 
+@fmi_slave
 class PigTransit(Fmi2Slave):
     """Bypass PIG in a liquid line: position and speed from the drive/friction force balance."""
 
@@ -53,17 +55,19 @@ class PigTransit(Fmi2Slave):
     license = "MIT"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=60000.0, step_size=1.0)
 
-    BOUNDS: ClassVar[dict] = {  # variable: (min, max), physical limits written into modelDescription.xml
-        "bypass_diameter": (0.0, None), "inclination": (-math.pi / 2, math.pi / 2),
-        "fluid_density": (0.0, None), "pig_mass": (0.0, None), "friction_coefficient": (0.0, None),
-        "static_friction_coefficient": (0.0, None), "seal_contact_force": (0.0, None),
-        "pipe_length": (0.0, None), "initial_position": (0.0, None), "friction_force": (0.0, None),
-        "arrival_time": (0.0, None),
+    BOUNDS: ClassVar[dict] = {  # variable: (min, max), refused outside; written into modelDescription.xml
+        # inputs: |U| and launch speed up to 30 m/s, our assumption (liquid lines run at 1-3 m/s; an order
+        # of magnitude above), the bypass inside the bore, the inclination of a vertical riser at most
+        "fluid_velocity": (-fmu_support.SPEED_LIMIT, fmu_support.SPEED_LIMIT), "bypass_diameter": (0.0, None),
+        "inclination": (-math.pi / 2, math.pi / 2),
+        "fluid_density": (0.0, fmu_support.DENSITY_LIMIT), "pig_mass": (0.0, 1.0e5),  # our assumption: ten
+        # times the ~10 t of the heaviest inline-inspection tools
+        "friction_coefficient": (0.0, 2.0), "static_friction_coefficient": (0.0, 2.0),  # our assumption
+        "seal_contact_force": (0.0, 1.0e7),  # our assumption: 200 times the reference N2 = 4.8e4 N
+        "pipe_length": (0.0, fmu_support.LENGTH_LIMIT), "initial_position": (0.0, fmu_support.LENGTH_LIMIT),
+        "initial_speed": (-fmu_support.SPEED_LIMIT, fmu_support.SPEED_LIMIT),
+        "friction_force": (0.0, None), "arrival_time": (0.0, None),
     }
-
-    get_real = fmu_support.get_real
-    set_real = fmu_support.set_real
-    get_boolean = fmu_support.get_boolean
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -80,7 +84,6 @@ class PigTransit(Fmi2Slave):
         self.initial_position = 0.0
         self.initial_speed = 0.0
         self._pig = Idle()  # outputs read from here: the PigDynamics once initialised
-        self._error = "not initialised"
         self._warned_map = False
 
         real(self, "fluid_velocity", IN, CONT, "bulk fluid velocity at the PIG [m/s]")
@@ -109,7 +112,7 @@ class PigTransit(Fmi2Slave):
         boolean(self, "out_of_map", "inputs left the force map during the last step (clamped)", "_pig.clamped")
         real(self, "arrival_time", OUT, DISC, "time the PIG reached the receiver; 0 until arrived [s]",
              "_arrival_time")
-        index_real_io(self)
+        fmu_support.ready(self, **kwargs)
 
     @property
     def _arrival_time(self):
@@ -123,7 +126,7 @@ class PigTransit(Fmi2Slave):
         dyn = self._pig
         if dyn.clamped and not self._warned_map:
             m = dyn.map
-            self.log(f"inputs left the force map (d in {m.d_range} m, w = U - v in {m.w_range} m/s): "
+            note(self, f"inputs left the force map (d in {m.d_range} m, w = U - v in {m.w_range} m/s): "
                      f"fluid_velocity = {self.fluid_velocity!r} m/s, bypass_diameter = "
                      f"{self.bypass_diameter!r} m; forces are clamped to the map edge", Fmi2Status.warning)
         self._warned_map = dyn.clamped
@@ -140,32 +143,23 @@ class PigTransit(Fmi2Slave):
         dyn.update_outputs(*self._inputs())
         return dyn
 
-    def exit_initialization_mode(self):
-        dyn = initialise(self, self._build)
-        if dyn is not None:
-            self._pig = dyn
-            self._diameter = dyn.map.metadata.pipe_diameter
-            self._warn_map()
+    def _start(self, dyn):
+        self._pig = dyn
+        self._diameter = dyn.map.metadata.pipe_diameter
+        self._warn_map()
 
     def do_step(self, current_time, step_size):
-        def advance():
-            u, d, a = self.fluid_velocity, self.bypass_diameter, self.inclination
-            check_inputs(u, d, a, self._diameter)
-            self._pig.advance(current_time, step_size, u, d, a)
-            self._warn_map()
+        return fmu_support.do_step(self, current_time, step_size)
 
-        return guarded_step(self, current_time, step_size, advance)
+    def _advance(self, current_time, step_size):
+        u, d, a = self.fluid_velocity, self.bypass_diameter, self.inclination
+        check_inputs(u, d, a, self._diameter)
+        self._pig.advance(current_time, step_size, u, d, a)
+        self._warn_map()
 
-    def _get_fmu_state(self):
-        state = super()._get_fmu_state()
-        state["_pig"] = None if self._error is not None else self._pig.get_state()
-        state["_warned_map"] = self._warned_map
-        return state
+    def _model_state(self):
+        return {"pig": self._pig.get_state(), "warned_map": self._warned_map}
 
-    def _set_fmu_state(self, state):
-        state = dict(state)
-        pig = state.pop("_pig", None)
-        self._warned_map = state.pop("_warned_map", False)
-        super()._set_fmu_state(state)
-        if pig is not None and self._error is None:
-            self._pig.set_state(pig)
+    def _restore(self, state):
+        self._pig.set_state(state["pig"])
+        self._warned_map = state["warned_map"]

@@ -4,8 +4,9 @@ Thin wiring only. Co-simulated with PigTransit: it takes the PIG's position
 and pressure drop, and gives the PIG the local fluid velocity and
 inclination. Units are in the descriptions' trailing brackets (see
 ``build_fmu.py``). Refusals as in PigTransit: a bad parameter is logged at
-initialisation and every step is discarded; a NaN or infinite input
-discards the step and keeps the state.
+initialisation (``fmi2ExitInitializationMode`` fails) and every step is
+discarded; an input that is NaN or outside ``BOUNDS`` discards the step and
+keeps the state.
 """
 
 import math
@@ -22,9 +23,7 @@ from pig_transit_fmu.fmu_support import (
     IN,
     OUT,
     PAR,
-    guarded_step,
-    index_real_io,
-    initialise,
+    fmi_slave,
     real,
     string,
 )
@@ -39,6 +38,7 @@ from pig_model.profile import load_profile
 INLET_MODES = ("pump", "schedule")
 
 
+@fmi_slave
 class PipelineFlow(Fmi2Slave):
     """Liquid pipeline: pump or prescribed flow, Darcy-Weisbach losses, elevation, PIG pressure drop."""
 
@@ -49,14 +49,19 @@ class PipelineFlow(Fmi2Slave):
     license = "MIT"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=60000.0, step_size=1.0)
 
-    BOUNDS: ClassVar[dict] = {
-        "fluid_density": (0.0, None), "fluid_viscosity": (0.0, None), "wall_roughness": (0.0, None),
-        "pump_head": (0.0, None), "pump_coefficient": (0.0, None), "line_length": (0.0, None),
+    BOUNDS: ClassVar[dict] = {  # (min, max), refused outside; limits and our assumptions in fmu_support
+        "pig_position": (0.0, fmu_support.LENGTH_LIMIT),
+        "pig_pressure_drop": (-fmu_support.PRESSURE_LIMIT, fmu_support.PRESSURE_LIMIT),
+        "fluid_density": (0.0, fmu_support.DENSITY_LIMIT),
+        "fluid_viscosity": (0.0, 100.0),  # our assumption: above heavy crudes (about 10 Pa.s at pipeline T)
+        "wall_roughness": (0.0, 0.01),  # our assumption: ten times badly corroded steel (about 1 mm)
+        "receiver_pressure": (0.0, fmu_support.PRESSURE_LIMIT),
+        "pump_head": (0.0, 1.0e4),  # our assumption: 10 km of head, above multistage pipeline pumps
+        "pump_coefficient": (0.0, 1.0e12),  # our assumption: a pump that delivers nearly nothing
+        "suction_pressure": (0.0, fmu_support.PRESSURE_LIMIT),
         "inclination_at_pig": (-math.pi / 2, math.pi / 2),
+        "line_length": (0.0, fmu_support.LENGTH_LIMIT),
     }
-
-    get_real = fmu_support.get_real
-    set_real = fmu_support.set_real
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -75,7 +80,6 @@ class PipelineFlow(Fmi2Slave):
         self.fluid_velocity_at_pig = self.inclination_at_pig = self.flow_rate = 0.0
         self.inlet_pressure = self.line_length = 0.0
         self._line = None
-        self._error = "not initialised"
 
         real(self, "pig_position", IN, CONT, "PIG position along the line [m]")
         real(self, "pig_pressure_drop", IN, CONT, "pressure difference across the PIG, an extra loss [Pa]")
@@ -94,7 +98,7 @@ class PipelineFlow(Fmi2Slave):
         real(self, "flow_rate", OUT, CONT, "volume flow rate in the line [m3/s]")
         real(self, "inlet_pressure", OUT, CONT, "pressure at the line inlet (pump discharge) [Pa]")
         real(self, "line_length", OUT, DISC, "length of the line, the receiver position [m]")
-        index_real_io(self)
+        fmu_support.ready(self, **kwargs)
 
     def _build(self):
         if self.inlet_mode not in INLET_MODES:
@@ -106,18 +110,11 @@ class PipelineFlow(Fmi2Slave):
             if not self.flow_schedule:
                 raise ValueError("flow_schedule = '': inlet_mode 'schedule' needs a schedule CSV path")
             schedule = load_schedule(self.flow_schedule)
-        self._check_inputs()
         profile = load_profile(self.profile, fmu_support.data_dir(self))
         line = LineFlow(profile, self.fluid_density, self.fluid_viscosity, self.wall_roughness,
                         self.receiver_pressure, pump=pump, schedule=schedule)
         line.initialise(self.pig_pressure_drop)
         return line
-
-    def _check_inputs(self):
-        for name in ("pig_position", "pig_pressure_drop"):
-            value = getattr(self, name)
-            if not math.isfinite(value):
-                raise ValueError(f"{name} = {value!r}: must be finite")
 
     def _publish(self):
         line = self._line
@@ -127,30 +124,20 @@ class PipelineFlow(Fmi2Slave):
         self.line_length = line.profile.length
         self.fluid_velocity_at_pig = q / (0.7853981633974483 * bore * bore)
 
-    def exit_initialization_mode(self):
-        self._line = initialise(self, self._build)
-        if self._line is not None:
-            self._publish()
+    def _start(self, line):
+        self._line = line
+        self._publish()
 
     def do_step(self, current_time, step_size):
-        def advance():
-            self._check_inputs()
-            self._line.advance(current_time, step_size, self.pig_pressure_drop)
-            self._publish()
+        return fmu_support.do_step(self, current_time, step_size)
 
-        return guarded_step(self, current_time, step_size, advance)
+    def _advance(self, current_time, step_size):
+        self._line.advance(current_time, step_size, self.pig_pressure_drop)
+        self._publish()
 
-    def _get_fmu_state(self):
-        state = super()._get_fmu_state()
-        state["_line"] = None if self._line is None else self._line.get_state()
-        return state
+    def _model_state(self):
+        return self._line.get_state()
 
-    def _set_fmu_state(self, state):
-        state = dict(state)
-        line = state.pop("_line", None)
-        super()._set_fmu_state(state)
-        if line is not None and self._line is not None:
-            self._line.set_state(line)
-            self._publish()
-
-
+    def _restore(self, state):
+        self._line.set_state(state)
+        self._publish()

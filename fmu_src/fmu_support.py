@@ -1,22 +1,82 @@
 """Helpers shared by the pig-transit FMU slaves (bundled into each FMU's resources).
 
 pythonfmu finds the slave class by the literal ``class X(Fmi2Slave):`` in the
-FMU script, so the slaves cannot share a base class; they share these
-functions instead.
+FMU script, so the slaves cannot share a base class; the class decorator
+:func:`fmi_slave` gives each one the same FMI call discipline instead:
+
+* every method pythonfmu's C++ layer calls catches everything;
+* an illegal call (unknown value reference, wrong type, setting an output, a
+  fixed parameter after initialisation, a call in the wrong phase, a state
+  that does not belong here) is logged at ``fmi2Error`` and refused.
+
+How a refusal reaches the host. pythonfmu 0.7's C++ layer has no error
+status for an accessor: the only way a Python method can make a call return
+anything but ``fmi2OK`` is to raise, and any exception becomes ``fmi2Fatal``
+(``handle_py_exception``). That function also drops the C++ layer's
+references to the slave class, the instance and its log queue while it keeps
+using them, so the third refused call used to crash the host. :func:`refuse`
+first takes one extra reference on each of the three, which keeps every
+count balanced: the instance stays usable after a refusal and is freed by
+``fmi2FreeInstance`` as usual. ``fmi2DoStep`` refusals return
+``fmi2Discard`` (a ``False`` from ``do_step``, no exception).
+
+Lifecycle: ``instantiated`` -> ``initialising`` (``fmi2EnterInitializationMode``)
+-> ``stepping`` (``fmi2ExitInitializationMode``) -> ``terminated``. After
+``fmi2Terminate`` the getters still answer (FMI 2.0 allows them there, the
+state is frozen); every other call is refused.
+
+A slave provides ``BOUNDS`` (physical limits, also written into the model
+description), ``_build()`` (the model object from the parameters; raises
+``ValueError``), ``_start(model)``, ``_advance(time, step)``,
+``_model_state()`` and ``_restore(model_state)``.
 """
 
+import ctypes
+import json
+import math
 import os
 import sys
-from functools import partial
+from functools import partial, wraps
 from operator import attrgetter
 from pathlib import Path
 
+import pythonfmu
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Variability, Real, String
 from pythonfmu.enums import Fmi2Status
 
 IN, OUT, PAR = Fmi2Causality.input, Fmi2Causality.output, Fmi2Causality.parameter
 CONT, DISC, FIX = Fmi2Variability.continuous, Fmi2Variability.discrete, Fmi2Variability.fixed
 CALC = Fmi2Initial.calculated
+
+INSTANTIATED, INITIALISING, STEPPING, TERMINATED = "instantiated", "initialising", "stepping", "terminated"
+
+STEP_JOIN_TOLERANCE = 1e-6
+"""How far [1, relative to the step sizes] a communication point may miss the end of the last step.
+
+Bounds the rounding of a host's accumulated time (``t + h`` against ``t0 + n h``: a few
+ulps); a backward, skipped or repeated step misses by a whole step.
+"""
+
+# Physical limits the FMUs refuse values beyond (each slave's BOUNDS; also the model
+# description's min/max). Our assumptions, each far outside any real liquid line:
+SPEED_LIMIT = 30.0
+"""Largest fluid or PIG speed [m/s]: liquid lines run at 1 to 3 m/s, an order of magnitude above."""
+DENSITY_LIMIT = 3000.0
+"""Largest liquid density [kg/m3]: above heavy brines and drilling muds (about 2500)."""
+LENGTH_LIMIT = 1.0e7
+"""Longest line [m]: 10 000 km, above the longest pipeline systems (about 9 000 km)."""
+PRESSURE_LIMIT = 1.0e8
+"""Largest pressure or pressure difference [Pa]: 1000 bar, several times the highest liquid-line design pressures."""
+
+NAN_IN_STATE = frozenset({"arrival_time"})
+"""Model-state entries that are NaN by design (``arrival_time`` until arrival)."""
+
+_LOGGER_LAYOUT_VERSION = "0.7.0"
+"""pythonfmu version whose C++ logger keeps its debug-logging flag in the byte after its vtable."""
+
+
+class RefusedCallError(Exception):
+    """An illegal FMI call, raised to pythonfmu's C++ layer (which answers ``fmi2Fatal``)."""
 
 
 def forget_stale(package: str) -> None:
@@ -45,6 +105,66 @@ class Idle:
         return 0.0
 
 
+# -- messages --------------------------------------------------------------------------------------
+def _host_logging_on(slave) -> bool:
+    """Whether the host enabled this instance's logging (``loggingOn`` / ``fmi2SetDebugLogging``).
+
+    pythonfmu 0.7 forwards a message only when it is; the instance gets the address of
+    the C++ logger (``logger``), whose flag sits right after its vtable pointer. For
+    another pythonfmu version the layout is unknown: report "off" (messages then also
+    go to stderr rather than being lost).
+    """
+    address = getattr(slave, "_logger_address", None)
+    if not address or pythonfmu.__version__ != _LOGGER_LAYOUT_VERSION:
+        return False
+    return bool(ctypes.c_bool.from_address(address + ctypes.sizeof(ctypes.c_void_p)).value)
+
+
+def note(slave, message: str, status: Fmi2Status) -> None:
+    """Log ``message`` to the host; a warning or worse also goes to stderr if the host's logging is off.
+
+    Without this, a plain ``fmpy simulate`` (logging off) would never show why a
+    parameter was refused or that the inputs left the force map.
+    """
+    slave.log(message, status)
+    if status >= Fmi2Status.warning and not _host_logging_on(slave):
+        print(f"[{status.name.upper()}] {slave.instance_name}: {message}", file=sys.stderr, flush=True)
+
+
+def _keep_alive(slave) -> None:
+    """Take the references pythonfmu's ``handle_py_exception`` drops while it keeps using the objects."""
+    incref = ctypes.pythonapi.Py_IncRef
+    incref.argtypes, incref.restype = [ctypes.py_object], None
+    for obj in (type(slave), slave, slave.log_queue):
+        incref(obj)
+
+
+def refuse(slave, call: str, reason) -> None:
+    """Log ``call`` refused for ``reason`` at ``fmi2Error`` and raise :class:`RefusedCallError` (see module doc)."""
+    message = f"{call} refused: {reason}"
+    note(slave, message, Fmi2Status.error)
+    _keep_alive(slave)
+    raise RefusedCallError(message)
+
+
+def guarded(call: str, phases=None):
+    """Decorate a slave method pythonfmu calls: refuse outside ``phases``; any exception -> :func:`refuse`."""
+    def wrap(method):
+        @wraps(method)
+        def run(slave, *args):
+            if phases is not None and slave._phase not in phases:
+                refuse(slave, call, f"not allowed when the instance is {slave._phase}")
+            try:
+                return method(slave, *args)
+            except RefusedCallError:
+                raise
+            except Exception as exc:
+                refuse(slave, call, exc if isinstance(exc, ValueError) else f"unexpected {type(exc).__name__}: {exc}")
+        return run
+    return wrap
+
+
+# -- variables --------------------------------------------------------------------------------------
 def reader(slave, path):
     """A zero-argument getter for the dotted attribute ``path`` of ``slave`` (C-level, no lambda)."""
     return partial(attrgetter(path), slave)
@@ -68,89 +188,310 @@ def boolean(slave, name, text, source):
                                     getter=reader(slave, source)))
 
 
-def index_real_io(slave):
-    """Index the Real getters and setters by value reference, for :func:`get_real` and :func:`set_real`.
-
-    Call at the end of the slave's ``__init__``. pythonfmu's own ``get_real`` looks up
-    and type-checks every variable on every call; these do one dict lookup.
-    """
-    slave._real_get = {vr: v.getter for vr, v in slave.vars.items() if isinstance(v, Real)}
-    index_boolean_io(slave)
-    slave._real_set = {vr: v.setter for vr, v in slave.vars.items()
-                       if isinstance(v, Real) and v.setter is not None}
-
-
-def index_boolean_io(slave):
-    """Index the Boolean getters by value reference, for :func:`get_boolean`."""
-    slave._bool_get = {vr: v.getter for vr, v in slave.vars.items() if isinstance(v, Boolean)}
-
-
-def get_boolean(slave, vrs):
-    """``Fmi2Slave.get_boolean`` through the index (assign as a class attribute)."""
-    g = slave._bool_get
-    try:
-        return [bool(g[vr]()) for vr in vrs]
-    except KeyError as exc:
-        raise TypeError(f"Variable with valueReference={exc.args[0]} is not a Boolean") from None
-
-
-def get_real(slave, vrs):
-    """``Fmi2Slave.get_real`` through the index (assign as a class attribute)."""
-    g = slave._real_get
-    try:
-        return [g[vr]() for vr in vrs]
-    except KeyError as exc:
-        raise TypeError(f"Variable with valueReference={exc.args[0]} is not a settable Real") from None
-
-
-def set_real(slave, vrs, values):
-    """``Fmi2Slave.set_real`` through the index (assign as a class attribute)."""
-    s = slave._real_set
-    try:
-        for vr, value in zip(vrs, values, strict=False):
-            s[vr](value)
-    except KeyError as exc:
-        raise TypeError(f"Variable with valueReference={exc.args[0]} is not a settable Real") from None
-
-
 def string(slave, name, text):
     """Register a fixed String parameter."""
     slave.register_variable(String(name, causality=PAR, variability=FIX, description=text))
 
 
-def initialise(slave, build):
-    """Run ``build()``; on failure log an error and remember it, so every step is discarded.
+def unit_of(var) -> str:
+    """The unit in the trailing ``[unit]`` of a variable's description."""
+    text = var.description or ""
+    return text[text.rfind("[") + 1:-1] if text.endswith("]") else ""
 
-    Returns the built object or ``None``. No exception leaves this function.
+
+def ready(slave, **kwargs):
+    """Finish a slave's ``__init__``: the lifecycle, the accessor indexes and the input bounds.
+
+    pythonfmu's own accessors look up and type-check every variable on every call;
+    these do one dict lookup. Settable before initialisation: inputs and parameters;
+    after it, inputs only.
     """
-    try:
-        obj = build()
-    except ValueError as exc:
-        slave._error = str(exc)
-        slave.log(f"initialisation refused: {exc}; every step will be discarded", Fmi2Status.error)
-        return None
-    except Exception as exc:  # never let an exception reach the host (it would be fmi2Fatal)
-        slave._error = f"unexpected {type(exc).__name__}: {exc}"
-        slave.log(f"initialisation failed: {slave._error}; every step will be discarded", Fmi2Status.error)
-        return None
-    slave._error = None
-    return obj
+    slave._phase = INSTANTIATED
+    slave._error = "not initialised"
+    slave._t_next = slave._h_last = None
+    slave._logger_address = kwargs.get("logger")
+    reals = {vr: v for vr, v in slave.vars.items() if isinstance(v, Real)}
+    slave._real_get = {vr: v.getter for vr, v in reals.items()}
+    slave._bool_get = {vr: v.getter for vr, v in slave.vars.items() if isinstance(v, Boolean)}
+    slave._before_init_set = {vr: v.setter for vr, v in reals.items() if v.causality in (IN, PAR)}
+    slave._input_set = {vr: v.setter for vr, v in reals.items() if v.causality is IN}
+    slave._real_set = slave._before_init_set
+    slave._input_bounds = tuple((v.name, *slave.BOUNDS.get(v.name, (None, None)))
+                                for v in reals.values() if v.causality is IN)
 
 
-def guarded_step(slave, current_time, step_size, advance):
-    """Run ``advance()`` for one communication step; log and return False (discard) on any problem."""
-    if slave._error is not None:
-        slave.log(f"step at t = {current_time} s discarded: {slave._error}", Fmi2Status.discard)
-        return False
+def _why_not(slave, vr, kind, setting: bool) -> str:
+    """Why value reference ``vr`` cannot be read or written as ``kind`` now."""
+    var = slave.vars.get(vr)
+    if var is None:
+        return f"no variable has value reference {vr}"
+    if not isinstance(var, kind):
+        return f"{var.name} (value reference {vr}) is a {type(var).__name__}, not a {kind.__name__}"
+    if setting and var.causality is OUT:
+        return f"{var.name} is an output"
+    if setting and slave._phase == TERMINATED:
+        return f"{var.name} cannot be set after fmi2Terminate"
+    if setting and var.variability is FIX:
+        return f"{var.name} is a fixed parameter: set it before fmi2ExitInitializationMode"
+    return f"{var.name} cannot be accessed so"
+
+
+def get_real(slave, vrs):
+    """``fmi2GetReal`` through the index (assign as a class attribute)."""
+    g = slave._real_get
     try:
-        if not (step_size > 0 and step_size < float("inf")):
-            raise ValueError(f"communication step = {step_size!r} s: must be finite and > 0")
-        advance()
-    except ValueError as exc:
-        slave.log(f"step at t = {current_time} s discarded: {exc}", Fmi2Status.discard)
-        return False
+        return [g[vr]() for vr in vrs]
+    except KeyError as exc:
+        refuse(slave, "fmi2GetReal", _why_not(slave, exc.args[0], Real, False))
     except Exception as exc:
-        slave.log(f"step at t = {current_time} s discarded: unexpected {type(exc).__name__}: {exc}",
-                  Fmi2Status.discard)
-        return False
+        refuse(slave, "fmi2GetReal", f"unexpected {type(exc).__name__}: {exc}")
+
+
+def set_real(slave, vrs, values):
+    """``fmi2SetReal`` through the index (assign as a class attribute): inputs, and parameters before init."""
+    s = slave._real_set
+    try:
+        for vr, value in zip(vrs, values, strict=True):
+            s[vr](value)
+    except KeyError as exc:
+        refuse(slave, "fmi2SetReal", _why_not(slave, exc.args[0], Real, True))
+    except Exception as exc:
+        refuse(slave, "fmi2SetReal", f"unexpected {type(exc).__name__}: {exc}")
+
+
+def get_boolean(slave, vrs):
+    """``fmi2GetBoolean`` through the index (assign as a class attribute)."""
+    g = slave._bool_get
+    try:
+        return [bool(g[vr]()) for vr in vrs]
+    except KeyError as exc:
+        refuse(slave, "fmi2GetBoolean", _why_not(slave, exc.args[0], Boolean, False))
+    except Exception as exc:
+        refuse(slave, "fmi2GetBoolean", f"unexpected {type(exc).__name__}: {exc}")
+
+
+@guarded("fmi2GetString")
+def get_string(slave, vrs):
+    """``fmi2GetString``: String parameters only."""
+    out = []
+    for vr in vrs:
+        var = slave.vars.get(vr)
+        if not isinstance(var, String):
+            raise ValueError(_why_not(slave, vr, String, False))
+        out.append(str(var.getter()))
+    return out
+
+
+@guarded("fmi2SetString", (INSTANTIATED, INITIALISING))
+def set_string(slave, vrs, values):
+    """``fmi2SetString``: the String parameters, before initialisation ends."""
+    for vr, value in zip(vrs, values, strict=True):
+        var = slave.vars.get(vr)
+        if not isinstance(var, String) or var.causality is OUT:
+            raise ValueError(_why_not(slave, vr, String, True))
+        if not isinstance(value, str):
+            raise ValueError(f"{var.name} = {value!r}: not a string")
+        var.setter(value)
+
+
+@guarded("fmi2GetInteger")
+def get_integer(slave, vrs):
+    """``fmi2GetInteger``: the FMUs have no Integer variable."""
+    for vr in vrs:
+        raise ValueError(_why_not(slave, vr, pythonfmu.Integer, False))
+    return []
+
+
+@guarded("fmi2SetInteger")
+def set_integer(slave, vrs, values):
+    """``fmi2SetInteger``: the FMUs have no Integer variable."""
+    for vr in vrs:
+        raise ValueError(_why_not(slave, vr, pythonfmu.Integer, True))
+
+
+@guarded("fmi2SetBoolean")
+def set_boolean(slave, vrs, values):
+    """``fmi2SetBoolean``: every Boolean is an output."""
+    for vr in vrs:
+        raise ValueError(_why_not(slave, vr, Boolean, True))
+
+
+# -- lifecycle ------------------------------------------------------------------------------------
+@guarded("fmi2SetupExperiment", (INSTANTIATED,))
+def setup_experiment(slave, start_time, stop_time=None, tolerance=None):
+    """Record the start time the first step must begin at."""
+    if not math.isfinite(start_time):
+        raise ValueError(f"startTime = {start_time!r} s: must be finite")
+    slave._t_next = float(start_time)
+
+
+@guarded("fmi2EnterInitializationMode", (INSTANTIATED,))
+def enter_initialization_mode(slave):
+    """Enter initialisation: parameters stay settable until it ends."""
+    slave._phase = INITIALISING
+
+
+def check_bounds(slave, names) -> None:
+    """Raise ``ValueError`` naming the variable, value and range unless each of ``names`` is within ``BOUNDS``."""
+    from pig_model.checks import check_number  # after the slave's forget_stale (see there)
+
+    by_name = {v.name: v for v in slave.vars.values()}
+    for name in names:
+        lo, hi = slave.BOUNDS.get(name, (None, None))
+        check_number(name, getattr(slave, name), unit_of(by_name[name]), lo, hi)
+
+
+@guarded("fmi2ExitInitializationMode", (INITIALISING,))
+def exit_initialization_mode(slave):
+    """Build the model from the parameters; an unusable one is refused and every step then discarded."""
+    slave._phase = STEPPING
+    slave._real_set = slave._input_set
+    settable = [v.name for v in slave.vars.values() if v.causality in (IN, PAR) and isinstance(v, Real)]
+    try:
+        check_bounds(slave, settable)
+        model = slave._build()
+    except Exception as exc:
+        slave._error = str(exc) if isinstance(exc, ValueError) else f"unexpected {type(exc).__name__}: {exc}"
+        raise ValueError(f"{slave._error}; every step will be discarded") from None
+    slave._error = None
+    slave._start(model)
+
+
+@guarded("fmi2Terminate", (STEPPING,))
+def terminate(slave):
+    """End the run: from now on only the getters answer."""
+    slave._phase = TERMINATED
+    slave._real_set = {}
+
+
+def _discard(slave, current_time, reason) -> bool:
+    note(slave, f"step at t = {current_time!r} s discarded: {reason}", Fmi2Status.discard)
+    return False
+
+
+def _step_refusal(slave, t, h):
+    """Why a step from ``t`` [s] over ``h`` [s] cannot be taken now, or None."""
+    if slave._phase != STEPPING:
+        return f"fmi2DoStep is not allowed when the instance is {slave._phase}"
+    if slave._error is not None:
+        return slave._error
+    if not math.isfinite(t):
+        return f"currentCommunicationPoint = {t!r} s: must be finite"
+    if not (h > 0.0 and math.isfinite(h)):
+        return f"communicationStepSize = {h!r} s: must be finite and > 0"
+    expected = slave._t_next
+    if expected is not None:
+        slack = STEP_JOIN_TOLERANCE * (h + (slave._h_last or 0.0)) + 4.0 * math.ulp(expected)
+        if abs(t - expected) > slack:
+            return (f"currentCommunicationPoint = {t!r} s does not continue the last step, "
+                    f"which ended at {expected!r} s")
+    for name, lo, hi in slave._input_bounds:
+        value = getattr(slave, name)
+        if not ((lo is None or value >= lo) and (hi is None or value <= hi)) or value != value:
+            check_bounds(slave, (name,))
+    return None
+
+
+def do_step(slave, current_time, step_size) -> bool:
+    """``fmi2DoStep``: check the call and the inputs, run ``_advance``; discard (and keep the state) on a problem."""
+    try:
+        reason = _step_refusal(slave, current_time, step_size)
+        if reason is not None:
+            return _discard(slave, current_time, reason)
+        slave._advance(current_time, step_size)
+    except ValueError as exc:
+        return _discard(slave, current_time, exc)
+    except Exception as exc:
+        return _discard(slave, current_time, f"unexpected {type(exc).__name__}: {exc}")
+    slave._t_next, slave._h_last = current_time + step_size, step_size
     return True
+
+
+# -- FMU state --------------------------------------------------------------------------------------
+def _parameters(slave) -> dict:
+    return {v.name: v.getter() for v in slave.vars.values() if v.causality is PAR}
+
+
+def _all_finite(obj, key=None) -> bool:
+    if isinstance(obj, float):
+        return math.isfinite(obj) or key in NAN_IN_STATE
+    if isinstance(obj, dict):
+        return all(_all_finite(v, k) for k, v in obj.items())
+    if isinstance(obj, (list, tuple)):
+        return all(_all_finite(v, key) for v in obj)
+    return True
+
+
+@guarded("fmi2GetFMUstate")
+def get_fmu_state(slave):
+    """The instance's state: its model, phase, parameters, inputs and the model's evolving state."""
+    started = slave._phase in (STEPPING, TERMINATED) and slave._error is None
+    return {"model": type(slave).__name__, "phase": slave._phase if slave._phase != TERMINATED else STEPPING,
+            "error": slave._error, "parameters": _parameters(slave),
+            "inputs": {v.name: v.getter() for v in slave.vars.values() if v.causality is IN},
+            "state": slave._model_state() if started else None}
+
+
+def _state_refusal(slave, state):
+    """Why ``state`` cannot be restored into ``slave``, or None."""
+    if not isinstance(state, dict) or "model" not in state:
+        return state.get("invalid", "not a state of this FMU") if isinstance(state, dict) else "not a state"
+    if state["model"] != type(slave).__name__:
+        return f"the state is a {state['model']} state, this is {type(slave).__name__}"
+    if state["phase"] != slave._phase:
+        return f"the state was taken when its instance was {state['phase']}, this instance is {slave._phase}"
+    if state["error"] is not None and slave._error is None:
+        return f"the state is of an instance whose initialisation was refused ({state['error']})"
+    ours = _parameters(slave)
+    for name, value in state["parameters"].items():
+        if ours.get(name) != value:
+            return f"the state has {name} = {value!r}, this instance {ours.get(name)!r}: restore into an " \
+                   f"instance with the same parameters"
+    if not _all_finite(state["inputs"]) or not _all_finite(state["state"]):
+        return "the state holds NaN or infinite values"
+    return None
+
+
+@guarded("fmi2SetFMUstate", (INSTANTIATED, INITIALISING, STEPPING))
+def set_fmu_state(slave, state):
+    """Restore a state of an instance of the same FMU, in the same phase and with the same parameters."""
+    reason = _state_refusal(slave, state)
+    if reason is not None:
+        raise ValueError(reason)
+    by_name = {v.name: v for v in slave.vars.values()}
+    for name, value in state["inputs"].items():
+        by_name[name].setter(value)
+    if state["state"] is not None and slave._error is None:
+        slave._restore(state["state"])
+    slave._t_next = slave._h_last = None  # the next step may start anywhere
+
+
+def state_to_bytes(state) -> bytes:
+    """Serialise a state (never raises: a state that cannot be written becomes an invalid one)."""
+    try:
+        return json.dumps(state).encode("utf-8")
+    except Exception as exc:
+        return json.dumps({"invalid": f"the state could not be serialised: {exc}"}).encode("utf-8")
+
+
+def state_from_bytes(data: bytes):
+    """Deserialise a state (never raises: bytes that are not a state give one :func:`set_fmu_state` refuses)."""
+    try:
+        return json.loads(bytes(data).decode("utf-8"))
+    except Exception as exc:
+        return {"invalid": f"the serialised state could not be read: {type(exc).__name__}"}
+
+
+def fmi_slave(cls):
+    """Class decorator: give a slave the guarded FMI methods of this module (see the module doc)."""
+    for name, function in (("get_real", get_real), ("set_real", set_real), ("get_boolean", get_boolean),
+                           ("get_string", get_string), ("set_string", set_string),
+                           ("get_integer", get_integer), ("set_integer", set_integer),
+                           ("set_boolean", set_boolean), ("setup_experiment", setup_experiment),
+                           ("enter_initialization_mode", enter_initialization_mode),
+                           ("exit_initialization_mode", exit_initialization_mode), ("terminate", terminate),
+                           ("_get_fmu_state", get_fmu_state), ("_set_fmu_state", set_fmu_state)):
+        setattr(cls, name, function)
+    cls._fmu_state_to_bytes = staticmethod(state_to_bytes)
+    cls._fmu_state_from_bytes = staticmethod(state_from_bytes)
+    return cls

@@ -7,6 +7,7 @@ import shutil
 import tempfile
 
 from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 
 _EXTRACTED: dict[str, tuple] = {}
@@ -22,7 +23,11 @@ def _extracted(path):
 
 
 class Slave:
-    """One instance of an FMU with name-based access and captured log messages."""
+    """One instance of an FMU with name-based access and captured log messages.
+
+    ``init_status`` is the status ``fmi2ExitInitializationMode`` failed with (None if it
+    succeeded): a refused parameter fails it.
+    """
 
     def __init__(self, path, **start):
         md, unzipdir = _extracted(path)
@@ -43,7 +48,11 @@ class Slave:
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.enterInitializationMode()
         self.set(**start)
-        self.fmu.exitInitializationMode()
+        self.init_status = None
+        try:
+            self.fmu.exitInitializationMode()
+        except FMICallException as exc:
+            self.init_status = exc.status
         self.time = 0.0
 
     def set(self, **values):

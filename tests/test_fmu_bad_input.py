@@ -1,13 +1,15 @@
 """Bad input never crashes the host nor yields NaN: it is logged and the step discarded."""
 
 import math
+import subprocess
+import sys
 
 import pytest
 from fmpy import simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmu_runner import Slave
 
-DISCARD, ERROR, WARNING = 2, 3, 1
+DISCARD, ERROR, FATAL, WARNING = 2, 3, 4, 1
 NAN, INF = float("nan"), float("inf")
 
 
@@ -34,7 +36,6 @@ def test_bad_input_discards_step_and_keeps_state(pig_fmu, name, value, match):
         assert any(st == DISCARD and match in msg for st, msg in s.messages), s.messages
         assert s.get("position", "speed") == before
         assert s.all_reals_finite()
-        s.time -= 1.0
         s.step(1.0, fluid_velocity=2.8, bypass_diameter=0.3, inclination=0.0)  # recovers
         assert s.get("position") > before[0]
     finally:
@@ -56,6 +57,7 @@ def test_bad_input_discards_step_and_keeps_state(pig_fmu, name, value, match):
 def test_bad_parameter_refused_at_initialisation(pig_fmu, start, match):
     s = Slave(pig_fmu, **start)
     try:
+        assert s.init_status == FATAL  # pythonfmu's only non-OK answer there (fmu_support)
         assert any(st == ERROR and match in msg for st, msg in s.messages), s.messages
         with pytest.raises(FMICallException) as exc:
             s.step(1.0)
@@ -97,12 +99,46 @@ def test_leaving_the_map_is_logged_and_flagged(pig_fmu):
 
 def test_simulate_fmu_host_sees_the_refusal(pig_fmu):
     calls, messages = [], []
-    result = simulate_fmu(str(pig_fmu), stop_time=2.0, output_interval=1.0, start_values={"pig_mass": -1.0},
-                          debug_logging=True, fmi_call_logger=calls.append,
-                          logger=lambda c, inst, status, cat, msg: messages.append((status, msg.decode())))
-    steps = [c for c in calls if c.startswith("fmi2DoStep")]
-    assert steps and all(c.endswith("-> DISCARD") for c in steps)
+    with pytest.raises(FMICallException) as exc:
+        simulate_fmu(str(pig_fmu), stop_time=2.0, output_interval=1.0, start_values={"pig_mass": -1.0},
+                     debug_logging=True, fmi_call_logger=calls.append,
+                     logger=lambda c, inst, status, cat, msg: messages.append((status, msg.decode())))
+    assert exc.value.status == FATAL and "fmi2ExitInitializationMode" in str(exc.value)
+    assert not [c for c in calls if c.startswith("fmi2DoStep")]
     assert any(st == ERROR and "pig_mass = -1.0 kg" in m for st, m in messages), messages
-    assert all(math.isfinite(v) for v in result["speed"])
     result = simulate_fmu(str(pig_fmu), stop_time=2.0, output_interval=1.0)
     assert all(math.isfinite(v) for v in result["speed"]) and result["position"][-1] > 0
+
+
+@pytest.mark.parametrize(("fmu", "start", "reason"), [
+    ("PigTransit", ("pig_mass", "-1"), "pig_mass = -1.0 kg: must be finite and >= 0.0"),
+    ("PigTransit", ("force_map", "watr"), "force_map 'watr': not a bundled map"),
+    ("PipelineFlow", ("profile", "alps"), "profile 'alps': not a bundled profile"),
+])
+def test_fmpy_command_line_fails_with_the_reason(fmu_dir, fmu, start, reason):
+    """Issue 10: a refused parameter fails plain ``fmpy simulate`` (no --debug-logging) with the reason."""
+    cmd = [sys.executable, "-m", "fmpy", "simulate", str(fmu_dir / f"{fmu}.fmu"),
+           "--start-values", *start, "--stop-time", "2"]
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert run.returncode != 0
+    assert f"[ERROR] {fmu}: fmi2ExitInitializationMode refused: {reason}" in run.stderr, run.stderr
+
+
+def test_fmpy_command_line_shows_the_map_warning(pig_fmu):
+    """Issue 12: leaving the map is visible under plain ``fmpy simulate`` (logging off: on stderr)."""
+    cmd = [sys.executable, "-m", "fmpy", "simulate", str(pig_fmu),
+           "--start-values", "fluid_velocity", "8", "--stop-time", "2"]
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert "[WARNING] PigTransit: inputs left the force map" in run.stderr, run.stderr
+    assert "fluid_velocity = 8.0 m/s" in run.stderr
+
+
+def test_messages_not_repeated_on_stderr_when_the_host_logs(pig_fmu, capfd):
+    s = Slave(pig_fmu, fluid_velocity=8.0)
+    try:
+        s.step(1.0)
+        assert any(st == WARNING and "left the force map" in m for st, m in s.messages)
+        assert "left the force map" not in capfd.readouterr().err
+    finally:
+        s.close()

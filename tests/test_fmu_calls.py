@@ -1,0 +1,243 @@
+"""Illegal FMI calls are refused with a logged reason; the instance stays usable (issue 9).
+
+pythonfmu can answer an accessor only OK or Fatal (see ``fmu_support``): a refused
+accessor or lifecycle call is Fatal with an Error-level reason in the log, a refused
+step is Discard. Every test goes on using the instance after the refusal.
+"""
+
+import math
+
+import pytest
+from fmpy.fmi1 import FMICallException
+from fmu_runner import Slave
+
+DISCARD, ERROR, FATAL = 2, 3, 4
+NAN, INF = float("nan"), float("inf")
+
+
+@pytest.fixture
+def pig(pig_fmu):
+    s = Slave(pig_fmu)
+    yield s
+    s.close()
+
+
+def refused(slave, call, *args):
+    """Run ``call(*args)``; return (status, the last Error message) of its refusal."""
+    slave.messages.clear()
+    with pytest.raises(FMICallException) as exc:
+        call(*args)
+    errors = [m for st, m in slave.messages if st in (ERROR, DISCARD)]
+    return exc.value.status, errors[0] if errors else ""
+
+
+def vr(slave, name):
+    return slave.vars[name].valueReference
+
+
+@pytest.mark.parametrize(("call", "args", "reason"), [
+    ("getReal", ([9999],), "fmi2GetReal refused: no variable has value reference 9999"),
+    ("getReal", ([2**31 - 1],), "no variable has value reference 2147483647"),
+    ("setReal", ([9999], [1.0]), "fmi2SetReal refused: no variable has value reference 9999"),
+    ("getBoolean", ([0],), "fmi2GetBoolean refused: fluid_velocity (value reference 0) is a Real, not a Boolean"),
+    ("getInteger", ([0],), "fmi2GetInteger refused: fluid_velocity (value reference 0) is a Real, not a Integer"),
+    ("setBoolean", ([0], [True]), "fmi2SetBoolean refused"),
+    ("getString", ([0],), "fmi2GetString refused: fluid_velocity (value reference 0) is a Real, not a String"),
+])
+def test_bad_references_and_types_refused_50_times(pig, call, args, reason):
+    for _ in range(50):  # the third used to segfault the host
+        status, message = refused(pig, getattr(pig.fmu, call), *args)
+        assert status == FATAL and reason in message, message
+    pig.step(1.0)
+    assert pig.get("position") > 0 and pig.all_reals_finite()
+
+
+def test_outputs_and_fixed_parameters_cannot_be_set(pig):
+    status, message = refused(pig, pig.fmu.setReal, [vr(pig, "position")], [5.0])
+    assert status == FATAL and "fmi2SetReal refused: position is an output" in message
+    mass = pig.get("pig_mass")
+    status, message = refused(pig, pig.fmu.setReal, [vr(pig, "pig_mass")], [9.0])
+    assert status == FATAL
+    assert "pig_mass is a fixed parameter: set it before fmi2ExitInitializationMode" in message
+    assert pig.get("pig_mass") == mass  # still the value in use
+    status, message = refused(pig, pig.fmu.setString, [vr(pig, "force_map")], ["crude_oil"])
+    assert status == FATAL and "fmi2SetString refused: not allowed when the instance is stepping" in message
+    assert pig.fmu.getString([vr(pig, "force_map")]) == [b"water"]
+
+
+def test_line_outputs_cannot_be_set(line_fmu):
+    s = Slave(line_fmu)
+    try:
+        status, message = refused(s, s.fmu.setReal, [vr(s, "flow_rate")], [5.0])
+        assert status == FATAL and "flow_rate is an output" in message
+        s.step(1.0)
+        assert s.get("flow_rate") != 5.0 and s.all_reals_finite()
+    finally:
+        s.close()
+
+
+def test_calls_after_terminate_refused(pig_fmu):
+    s = Slave(pig_fmu)
+    s.step(1.0)
+    position = s.get("position")
+    s.fmu.terminate()
+    assert s.get("position") == position  # FMI 2.0 allows getters after terminate
+    assert refused(s, s.step, 1.0)[0] == DISCARD
+    assert refused(s, s.fmu.setReal, [vr(s, "fluid_velocity")], [1.0])[0] == FATAL
+    status, message = refused(s, s.fmu.terminate)
+    assert status == FATAL and "fmi2Terminate refused: not allowed when the instance is terminated" in message
+    assert refused(s, s.fmu.setFMUstate, s.fmu.getFMUstate())[0] == FATAL
+    s.fmu.freeInstance()
+
+
+@pytest.mark.parametrize(("t", "h", "reason"), [
+    (NAN, 1.0, "currentCommunicationPoint = nan s: must be finite"),
+    (INF, 1.0, "currentCommunicationPoint = inf s: must be finite"),
+    (1.0, NAN, "communicationStepSize = nan s: must be finite and > 0"),
+    (1.0, 0.0, "communicationStepSize = 0.0 s: must be finite and > 0"),
+    (1.0, -1.0, "communicationStepSize = -1.0 s"),
+    (1.0, INF, "communicationStepSize = inf s"),
+    (0.0, 1.0, "currentCommunicationPoint = 0.0 s does not continue the last step, which ended at 1.0 s"),
+    (5.0, 1.0, "currentCommunicationPoint = 5.0 s does not continue the last step, which ended at 1.0 s"),
+    (-3.0, 1.0, "currentCommunicationPoint = -3.0 s does not continue"),
+])
+def test_communication_points_checked(pig, t, h, reason):
+    pig.step(1.0)
+    before = pig.get("position", "speed", "arrival_time")
+    status, message = refused(pig, pig.fmu.doStep, t, h)
+    assert status == DISCARD and reason in message, message
+    assert pig.get("position", "speed", "arrival_time") == before
+    pig.step(1.0)  # continues from 1.0 s
+    assert pig.get("position") > before[0] and pig.all_reals_finite()
+
+
+def test_first_step_must_start_at_the_start_time(pig_fmu):
+    s = Slave(pig_fmu)
+    try:
+        status, message = refused(s, s.fmu.doStep, 7.0, 1.0)
+        assert status == DISCARD and "which ended at 0.0 s" in message
+    finally:
+        s.close()
+
+
+@pytest.mark.parametrize(("fmu", "name", "value", "reason"), [
+    ("PigTransit", "fluid_density", 1e40, "fluid_density = 1e+40 kg/m3: must be finite and >= 0.0 and <= 3000.0"),
+    ("PigTransit", "pig_mass", 1e300, "pig_mass = 1e+300 kg: must be finite and >= 0.0 and <= 100000.0"),
+    ("PigTransit", "pipe_length", 1e300, "pipe_length = 1e+300 m"),
+    ("PigTransit", "initial_speed", -1e300, "initial_speed = -1e+300 m/s: must be finite and >= -30.0"),
+    ("PigTransit", "fluid_velocity", 1e300, "fluid_velocity = 1e+300 m/s: must be finite and >= -30.0"),
+    ("PipelineFlow", "pig_pressure_drop", 1e150, "pig_pressure_drop = 1e+150 Pa: must be finite"),
+    ("PipelineFlow", "fluid_density", 1e40, "fluid_density = 1e+40 kg/m3"),
+])
+def test_out_of_bound_parameters_refused_at_initialisation(fmu_dir, fmu, name, value, reason):
+    s = Slave(fmu_dir / f"{fmu}.fmu", **{name: value})
+    try:
+        assert s.init_status == FATAL
+        assert any(st == ERROR and reason in m for st, m in s.messages), s.messages
+        assert refused(s, s.step, 1.0)[0] == DISCARD
+        assert s.all_reals_finite()
+    finally:
+        s.close()
+
+
+@pytest.mark.parametrize(("fmu", "name", "value", "reason"), [
+    ("PigTransit", "fluid_velocity", 1e300, "fluid_velocity = 1e+300 m/s: must be finite and >= -30.0 and <= 30.0"),
+    ("PigTransit", "fluid_velocity", -1e300, "fluid_velocity = -1e+300 m/s"),
+    ("PipelineFlow", "pig_pressure_drop", 1e150, "pig_pressure_drop = 1e+150 Pa: must be finite and "
+                                                 ">= -100000000.0 and <= 100000000.0"),
+    ("PipelineFlow", "pig_pressure_drop", 1e200, "pig_pressure_drop = 1e+200 Pa"),
+    ("PipelineFlow", "pig_position", -1e300, "pig_position = -1e+300 m"),
+])
+def test_out_of_bound_inputs_discard_the_step(fmu_dir, fmu, name, value, reason):
+    s = Slave(fmu_dir / f"{fmu}.fmu")
+    try:
+        s.step(1.0)
+        status, message = refused(s, lambda: s.step(1.0, **{name: value}))
+        assert status == DISCARD and reason in message, message
+        assert s.all_reals_finite()
+    finally:
+        s.close()
+
+
+def _state_after(slave, seconds):
+    for _ in range(round(seconds)):
+        slave.step(1.0)
+    return slave.fmu.getFMUstate()
+
+
+def test_state_from_other_parameters_refused(pig_fmu):
+    a, b = Slave(pig_fmu), Slave(pig_fmu, pig_mass=3000.0)
+    try:
+        state = _state_after(a, 3.0)
+        b.step(1.0)
+        before = b.get("position", "speed")
+        status, message = refused(b, b.fmu.setFMUstate, state)
+        assert status == FATAL
+        assert "fmi2SetFMUstate refused: the state has pig_mass = 1500.0, this instance 3000.0" in message
+        assert b.get("position", "speed") == before
+        b.step(1.0)
+    finally:
+        a.close()
+        b.close()
+
+
+def test_state_of_the_other_fmu_refused(pig_fmu, line_fmu):
+    pig, line = Slave(pig_fmu), Slave(line_fmu)
+    try:
+        status, message = refused(pig, pig.fmu.setFMUstate, _state_after(line, 2.0))
+        assert status == FATAL and "the state is a PipelineFlow state, this is PigTransit" in message
+        pig.step(1.0)
+    finally:
+        pig.close()
+        line.close()
+
+
+def test_uninitialised_state_refused_into_a_running_instance(pig_fmu):
+    fresh = Slave.__new__(Slave)  # an instance stopped before initialisation
+    s = Slave(pig_fmu)
+    try:
+        s.step(1.0)
+        fresh.__dict__.update(s.__dict__)
+        from fmpy.fmi2 import FMU2Slave
+        other = FMU2Slave(guid=s.md.guid, unzipDirectory=s.fmu.unzipDirectory,
+                          modelIdentifier=s.md.coSimulation.modelIdentifier, instanceName="fresh")
+        other.instantiate(loggingOn=True, callbacks=s._cb)
+        state = other.getFMUstate()
+        status, message = refused(s, s.fmu.setFMUstate, state)
+        assert status == FATAL
+        assert "the state was taken when its instance was instantiated, this instance is stepping" in message
+        s.step(1.0)
+        other.freeInstance()
+    finally:
+        s.close()
+
+
+def test_state_with_nan_refused(pig_fmu):
+    s = Slave(pig_fmu)
+    try:
+        state = _state_after(s, 2.0)
+        data = bytes(s.fmu.serializeFMUstate(state)).replace(b'"position": ', b'"position": NaN, "x": ')
+        status, message = refused(s, s.fmu.setFMUstate, s.fmu.deSerializeFMUstate(data))
+        assert status == FATAL and "the state holds NaN or infinite values" in message
+        garbage = s.fmu.deSerializeFMUstate(b"\x00\xff not json")
+        status, message = refused(s, s.fmu.setFMUstate, garbage)
+        assert status == FATAL and "the serialised state could not be read" in message
+        s.step(1.0)
+        assert math.isfinite(s.get("position"))
+    finally:
+        s.close()
+
+
+def test_own_state_restores_and_the_next_step_may_start_there(pig_fmu):
+    s = Slave(pig_fmu)
+    try:
+        state = _state_after(s, 2.0)
+        saved = s.get("position", "speed")
+        s.run(5.0, 1.0)
+        s.fmu.setFMUstate(state)
+        assert s.get("position", "speed") == saved
+        s.time = 2.0
+        s.step(1.0)
+        assert s.get("position") > saved[0]
+    finally:
+        s.close()
