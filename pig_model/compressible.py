@@ -1,0 +1,531 @@
+"""One-dimensional transient flow of a gas or a slightly compressible liquid in a full pipe, with a PIG.
+
+Equations
+---------
+Mass and momentum of a full pipe of bore ``D(x)``, area ``A(x)``, elevation
+``z(x)`` (Wylie and Streeter, *Fluid Transients in Systems*, 1993, Prentice
+Hall, ISBN 0-13-322173-9, ch. 2; Ghidaoui et al., Appl. Mech. Rev. 58(1),
+2005, doi:10.1115/1.1828050), for the mass flow ``G = rho u A`` [kg/s]::
+
+    d(rho A)/dt + dG/dx = 0
+    dG/dt + A dp/dx + rho A g dz/dx + f G|G| / (2 D rho A) = 0
+
+with the barotropic law ``p = p_ref + a^2 (rho - rho_ref)`` of
+:mod:`pig_model.barotropic` (isothermal ideal gas, or liquid with a wave
+speed). The convective term ``d(G u)/dx`` is left out: it is of order
+``(u/a)^2`` against the pressure gradient (below 1e-2 for u < 40 m/s in
+natural gas) and its omission is the usual one for gas-pipeline transients
+(Wylie and Streeter 1993). The Darcy factor ``f(Re, eps/D)`` is
+``fluids.friction.friction_factor`` (Clamond/Colebrook, laminar 64/Re), the
+same function as the rigid model of :mod:`pig_model.pipeline`, tabulated
+once per relative roughness in ``log Re`` and refreshed every few steps.
+
+Method
+------
+A staggered finite-volume grid (Patankar, *Numerical Heat Transfer and Fluid
+Flow*, 1980, Hemisphere, ISBN 0-89116-522-3, sec. 6.3): ``N`` equal cells
+carry the mass ``m_i``, the ``N + 1`` faces the mass flow ``G_j``. Each
+step is explicit "forward-backward" (symplectic Euler): the faces' momentum
+first, from the old pressures, with friction and the quadratic boundary
+losses (valve, pump curve) implicit in one factor ``G_new |G_old|`` so they
+cannot become unstable; then the cells' mass from the new face flows. The
+mass update is a telescoping sum of face flows: the line's mass changes by
+exactly the inflow minus outflow the scheme books. Stability needs the
+acoustic Courant number ``(a + |u|) dt / dx`` below one; the line
+sub-steps every communication step at :data:`COURANT`. Why this method: it
+is conservative by construction (the mass checks), explicit and vectorised
+(cost linear in the cells, no matrix), and handles sections of different
+bore and wave speed, elevation and an internal moving boundary without
+the interpolations that characteristics need on a fixed grid.
+
+The PIG
+-------
+A moving internal boundary at ``x_pig`` in one of two modes:
+
+* ``"pressure_drop"``: the pressure jump ``dp_pig`` (the PIG FMU's
+  output) acts on the face momentum, shared linearly between the two faces
+  around ``x_pig`` so that it moves smoothly. Fluid passes the PIG at the
+  bypass rate ``rho A (u - v_pig)`` the momentum balance gives.
+* ``"sealed"``: a PIG without bypass is a piston: the face at ``x_pig``
+  carries ``G = rho A v_pig``; ``dp_pig`` is ignored and the pressures on
+  either side are outputs for the PIG's force balance.
+
+The PIG's place is resolved to one cell; it is held one cell from either end.
+
+Not modelled: heat transfer (isothermal gas), real-gas compressibility
+factor, slack flow and column separation (a cell whose pressure would go
+negative stops the step with an error), the convective term.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from fluids.friction import friction_factor
+from fluids.numerics import brenth
+
+from .barotropic import IdealGas, Liquid
+from .checks import check_number
+from .forces import GRAVITY
+from .pipeline import Pump
+from .profile import PipelineProfile
+from .schedule import Schedule
+
+__all__ = ["Inlet", "Outlet", "CompressibleLine", "INLET_KINDS", "OUTLET_KINDS", "PIG_MODES"]
+
+COURANT = 0.7
+"""Acoustic Courant number ``(a + |u|) dt / dx`` [1] of the sub-steps (stable below 1/sqrt(2)... 1 with the
+half-cell boundary faces; 0.7 keeps a margin)."""
+FRICTION_REFRESH = 8
+"""Sub-steps [1] between re-evaluations of the Darcy factor from the Reynolds number."""
+RE_TABLE = np.linspace(0.0, 9.0, 9 * 24 + 1)
+"""log10(Re) nodes [1] of the friction table: 24 per decade keep the interpolation within 1e-4 of fluids."""
+STEADY_TOLERANCE = 1e-10
+"""Relative tolerance [1] on the mass flow of the steady initial state."""
+PIG_CELLS_PER_STEP = 1.0
+"""Cells [1] the PIG may cross in one communication step while its inputs are held (the step limit)."""
+
+INLET_KINDS = ("pressure", "flow", "mass_flow", "pump")
+OUTLET_KINDS = ("pressure", "valve")
+PIG_MODES = ("pressure_drop", "sealed")
+
+
+@dataclass(frozen=True)
+class Inlet:
+    """Inlet boundary.
+
+    Parameters
+    ----------
+    kind : str
+        ``"pressure"`` (schedule [Pa]), ``"flow"`` (volume flow at inlet
+        density, schedule [m3/s]), ``"mass_flow"`` (schedule [kg/s]) or
+        ``"pump"`` (head curve).
+    schedule : Schedule, optional
+        For every kind but ``"pump"``.
+    pump : Pump, optional
+        For ``"pump"``.
+    """
+
+    kind: str
+    schedule: Schedule | None = None
+    pump: Pump | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in INLET_KINDS:
+            raise ValueError(f"inlet_mode = {self.kind!r}: must be one of {', '.join(INLET_KINDS)}")
+        if (self.kind == "pump") != (self.pump is not None) or (self.kind == "pump") == (self.schedule is not None):
+            raise ValueError(f"inlet_mode = {self.kind!r}: needs a pump for 'pump', else a schedule")
+
+
+@dataclass(frozen=True)
+class Outlet:
+    """Outlet boundary.
+
+    Parameters
+    ----------
+    kind : str
+        ``"pressure"`` (fixed pressure) or ``"valve"`` (valve to a reservoir).
+    pressure : float
+        Outlet or reservoir pressure [Pa].
+    valve_area : float
+        Valve discharge coefficient times full-open area ``Cd A`` [m2], > 0 for a valve.
+    opening : Schedule, optional
+        Valve opening [1] in [0, 1] against time (default fully open).
+    """
+
+    kind: str
+    pressure: float
+    valve_area: float = 0.0
+    opening: Schedule | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in OUTLET_KINDS:
+            raise ValueError(f"outlet_mode = {self.kind!r}: must be one of {', '.join(OUTLET_KINDS)}")
+        check_number("outlet_pressure", self.pressure, "Pa")
+        if self.kind == "valve":
+            check_number("valve_area", self.valve_area, "m2", low=0.0, low_open=True)
+            if self.opening is not None and (self.opening.low != 0.0 or self.opening.high != 1.0):
+                raise ValueError("valve_opening schedule: must be bounded to [0, 1]")
+
+    def open_area(self, t: float) -> float:
+        """``Cd A`` times the opening at ``t`` [m2]."""
+        return self.valve_area * (1.0 if self.opening is None else self.opening.at(t))
+
+
+class CompressibleLine:
+    """State and time stepping of the compressible line (see the module docstring for the method).
+
+    Parameters
+    ----------
+    profile : PipelineProfile
+        Elevation and bore along the line (sections of different bore are its rows).
+    fluid : IdealGas or Liquid
+        The barotropic fluid.
+    inlet : Inlet
+        Inlet boundary.
+    outlet : Outlet
+        Outlet boundary.
+    cells : int
+        Number of equal cells, >= 4.
+    roughness : float
+        Wall roughness [m], >= 0.
+    wall_thickness : float or sequence of float, optional
+        Wall thickness [m], one value or one per profile station (linear
+        between); needed for a liquid whose wave speed is Korteweg's.
+    pig_mode : str
+        ``"pressure_drop"`` or ``"sealed"`` (see the module docstring).
+    """
+
+    def __init__(self, profile: PipelineProfile, fluid: IdealGas | Liquid, inlet: Inlet, outlet: Outlet,
+                 cells: int = 200, roughness: float = 4.5e-5, wall_thickness=None, pig_mode: str = "pressure_drop"):
+        if not isinstance(cells, int) or isinstance(cells, bool) or cells < 4:
+            raise ValueError(f"cells = {cells!r}: must be an integer >= 4")
+        if pig_mode not in PIG_MODES:
+            raise ValueError(f"pig_mode = {pig_mode!r}: must be one of {', '.join(PIG_MODES)}")
+        check_number("wall_roughness", roughness, "m", low=0.0)
+        self.profile, self.fluid, self.inlet, self.outlet = profile, fluid, inlet, outlet
+        self.pig_mode = pig_mode
+        self.N = n = cells
+        self.dx = dx = profile.length / n
+        xc = (np.arange(n) + 0.5) * dx
+        xf = np.arange(n + 1) * dx
+        dc = np.array([profile.bore(x) for x in xc])
+        self.bore_f = df = np.array([profile.bore(x) for x in xf])
+        self.area_f = af = 0.25 * math.pi * df * df
+        thickness = self._wall_thickness(wall_thickness, xc)
+        self.a2 = fluid.wave_speed_squared(dc, thickness)
+        self.a_max = float(np.sqrt(self.a2.max()))
+        self.volume = 0.25 * math.pi * dc * dc * dx
+        self.inv_volume = 1.0 / self.volume
+        self.offset = fluid.reference_pressure - self.a2 * fluid.reference_density  # p = a2 rho + offset
+        dxf = np.full(n + 1, dx)
+        dxf[0] = dxf[-1] = 0.5 * dx
+        self.coef = af / dxf
+        z = [profile.elevation_at(x) for x in (0.0, *xc, profile.length)]
+        self.gdz = GRAVITY * np.diff(z)
+        self._friction_setup(roughness, df, af)
+        self.m = self.volume * fluid.reference_density
+        self.G = np.zeros(n + 1)
+        self.time = self.mass_in = self.mass_out = 0.0
+        self._pig = (0.0, 0.0, 0.0)
+
+    def _wall_thickness(self, wall_thickness, xc):
+        if wall_thickness is None:
+            return np.full(self.N, np.nan)
+        e = np.atleast_1d(np.asarray(wall_thickness, dtype=float))
+        if e.size == 1:
+            return np.full(self.N, float(e[0]))
+        if e.size != len(self.profile.distance):
+            raise ValueError(f"wall_thickness: {e.size} values for {len(self.profile.distance)} profile stations")
+        return np.interp(xc, self.profile.distance, e)
+
+    # -- friction ------------------------------------------------------------------
+    def _friction_setup(self, roughness, df, af):
+        rel = np.round(roughness / df, 12)
+        self._groups = []
+        for ed in np.unique(rel):
+            idx = np.nonzero(rel == ed)[0]
+            table = np.array([friction_factor(10.0 ** r, float(ed)) for r in RE_TABLE])
+            self._groups.append((idx, table))
+        self.re_per_g = df / (af * self.fluid.viscosity)
+        self.half_over_da = 0.5 / (df * af)
+        self.fr = np.zeros(len(df))
+        self._since_refresh = FRICTION_REFRESH
+
+    def darcy(self, mass_flow: np.ndarray) -> np.ndarray:
+        """Darcy factor [1] per face at face mass flows ``mass_flow`` [kg/s] (tabulated fluids factor)."""
+        lre = np.log10(np.clip(np.abs(mass_flow) * self.re_per_g, 1.0, 1e9))
+        if len(self._groups) == 1:
+            return np.interp(lre, RE_TABLE, self._groups[0][1])
+        f = np.empty_like(lre)
+        for idx, table in self._groups:
+            f[idx] = np.interp(lre[idx], RE_TABLE, table)
+        return f
+
+    def _refresh_friction(self):
+        self.fr = self.darcy(self.G) * self.half_over_da  # f / (2 D A) [1/m3]
+        self._since_refresh = 0
+
+    # -- state ---------------------------------------------------------------------
+    def density(self) -> np.ndarray:
+        """Density per cell [kg/m3]."""
+        return self.m * self.inv_volume
+
+    def pressure(self) -> np.ndarray:
+        """Pressure per cell [Pa]."""
+        return self.a2 * (self.m * self.inv_volume) + self.offset
+
+    def cell_centres(self) -> np.ndarray:
+        """Cell centres [m]."""
+        return (np.arange(self.N) + 0.5) * self.dx
+
+    @property
+    def line_mass(self) -> float:
+        """Mass of fluid in the line [kg]."""
+        return float(self.m.sum())
+
+    def get_state(self) -> dict:
+        """The evolving state (arrays copied)."""
+        return {"m": self.m.copy(), "G": self.G.copy(), "fr": self.fr.copy(), "time": self.time,
+                "mass_in": self.mass_in, "mass_out": self.mass_out, "since": self._since_refresh,
+                "pig": self._pig}
+
+    def set_state(self, state: dict) -> None:
+        """Restore a state from :meth:`get_state`."""
+        self.m, self.G, self.fr = state["m"].copy(), state["G"].copy(), state["fr"].copy()
+        self.time, self.mass_in, self.mass_out = state["time"], state["mass_in"], state["mass_out"]
+        self._since_refresh, self._pig = state["since"], state["pig"]
+
+    def initialise_rest(self, pressure: float) -> None:
+        """At rest at the uniform ``pressure`` [Pa], > 0."""
+        check_number("initial_pressure", pressure, "Pa", low=0.0, low_open=True)
+        rho = (pressure - self.offset) / self.a2
+        self._check_density(rho, "initial_pressure", pressure)
+        self.m = rho * self.volume
+        self.G = np.zeros(self.N + 1)
+        self.time = self.mass_in = self.mass_out = 0.0
+        self._refresh_friction()
+
+    def _check_density(self, rho, what, value):
+        if np.any(rho <= 0.0):
+            raise ValueError(f"{what} = {value!r} Pa: gives a density <= 0 in the {self.fluid.name} "
+                             f"(reference pressure {self.fluid.reference_pressure!r} Pa)")
+
+    # -- the PIG -------------------------------------------------------------------
+    def pig_faces(self, x: float) -> tuple[int, float]:
+        """``(j, w)``: the PIG at ``x`` [m] lies between faces ``j`` and ``j + 1``, a fraction ``w`` past ``j``."""
+        s = min(max(x, self.dx), self.profile.length - self.dx) / self.dx
+        j = min(int(s), self.N - 1)
+        return j, s - j
+
+    def at_pig(self, x: float) -> dict:
+        """Flow state at the PIG at ``x`` [m]: velocity [m/s], density [kg/m3], pressures either side [Pa]."""
+        rho, p, G = self.density(), self.pressure(), self.G
+        rho_f = np.concatenate(([rho[0]], 0.5 * (rho[1:] + rho[:-1]), [rho[-1]]))
+        if self.pig_mode == "sealed":
+            j = self._sealed_face(x)
+            return {"velocity": self._pig[2], "density": float(rho_f[j]), "up": float(p[j - 1]),
+                    "down": float(p[j])}
+        j, w = self.pig_faces(x)
+        u = G / (rho_f * self.area_f)
+        k = min(j + 1, self.N - 1)  # the cell after face j + 1 (w = 0 when there is none)
+        return {"velocity": float((1 - w) * u[j] + w * u[j + 1]),
+                "density": float((1 - w) * rho_f[j] + w * rho_f[j + 1]),
+                "up": float((1 - w) * p[j - 1] + w * p[j]), "down": float((1 - w) * p[j] + w * p[k])}
+
+    def _sealed_face(self, x: float) -> int:
+        return min(max(round(x / self.dx), 1), self.N - 1)
+
+    # -- stepping ------------------------------------------------------------------
+    def step_limit(self, pig_speed: float) -> float:
+        """Longest communication step [s] with the PIG's inputs held: it crosses at most one cell."""
+        v = abs(pig_speed)
+        return math.inf if v == 0.0 else PIG_CELLS_PER_STEP * self.dx / v
+
+    def advance(self, step: float, pig_position: float = 0.0, pig_pressure_drop: float = 0.0,
+                pig_speed: float = 0.0) -> None:
+        """Integrate over ``step`` [s] with the PIG moving at ``pig_speed`` [m/s] from ``pig_position`` [m].
+
+        Raises
+        ------
+        ValueError
+            For a non-finite input, a step above :meth:`step_limit`, or a
+            pressure that would fall to zero (slack flow is not modelled);
+            the state is then unchanged.
+        """
+        check_number("communication step", step, "s", low=0.0, low_open=True)
+        x0 = check_number("pig_position", pig_position, "m")
+        dp = check_number("pig_pressure_drop", pig_pressure_drop, "Pa")
+        v = check_number("pig_speed", pig_speed, "m/s")
+        limit = self.step_limit(v)
+        if step > limit * (1.0 + 1e-12):
+            raise ValueError(f"communication step = {step!r} s: above the limit {limit:.6g} s, in which the PIG "
+                             f"at {v!r} m/s crosses one cell ({self.dx:.6g} m); use a shorter step")
+        u_max = float(np.max(np.abs(self.G) / (self._rho_faces() * self.area_f)))
+        n = max(1, math.ceil(step * (self.a_max + u_max) / (COURANT * self.dx)))
+        dt = step / n
+        saved = self.get_state()
+        try:
+            for k in range(n):
+                self._pig = (x0 + v * (k + 0.5) * dt, dp, v)
+                self._substep(dt, self.time + (k + 1) * dt)
+        except ValueError:
+            self.set_state(saved)
+            raise
+        self._pig = (x0 + v * step, dp, v)
+        self.time = saved["time"] + step
+
+    def _rho_faces(self) -> np.ndarray:
+        rho = self.m * self.inv_volume
+        return np.concatenate(([rho[0]], 0.5 * (rho[1:] + rho[:-1]), [rho[-1]]))
+
+    def _substep(self, dt: float, t_end: float) -> None:
+        if self._since_refresh >= FRICTION_REFRESH:
+            self._refresh_friction()
+        self._since_refresh += 1
+        m, G = self.m, self.G
+        rho = m * self.inv_volume
+        p = self.a2 * rho + self.offset
+        if p.min() <= 0.0:
+            i = int(np.argmin(p))
+            raise ValueError(f"pressure {p[i]:.6g} Pa at x = {(i + 0.5) * self.dx:.6g} m, t = {self.time:.6g} s: "
+                             "the line would empty (slack flow and column separation are not modelled)")
+        rho_f = np.empty(self.N + 1)
+        rho_f[1:-1] = 0.5 * (rho[1:] + rho[:-1])
+        rho_f[0], rho_f[-1] = rho[0], rho[-1]
+        drive = np.empty(self.N + 1)
+        np.subtract(p[:-1], p[1:], out=drive[1:-1])
+        resist = self.fr * np.abs(G) / rho_f
+        drive[0] = self._inlet_drive(t_end, p[0], rho[0], G[0], resist)
+        drive[-1] = self._outlet_drive(t_end, p[-1], rho[-1], G[-1], resist)
+        drive -= rho_f * self.gdz
+        x, dp, v = self._pig
+        sealed = self.pig_mode == "sealed"
+        if not sealed and dp != 0.0:
+            j, w = self.pig_faces(x)
+            drive[j] -= (1.0 - w) * dp
+            drive[j + 1] -= w * dp
+        G_new = (G + dt * self.coef * drive) / (1.0 + dt * resist)
+        kind = self.inlet.kind
+        if kind == "mass_flow":
+            G_new[0] = self.inlet.schedule.at(t_end)
+        elif kind == "flow":
+            G_new[0] = rho[0] * self.inlet.schedule.at(t_end)
+        if self.outlet.kind == "valve" and self.outlet.open_area(t_end) == 0.0:
+            G_new[-1] = 0.0
+        if sealed:
+            j = self._sealed_face(x)
+            G_new[j] = rho_f[j] * self.area_f[j] * v
+        m -= dt * (G_new[1:] - G_new[:-1])
+        self.G = G_new
+        self.mass_in += dt * G_new[0]
+        self.mass_out += dt * G_new[-1]
+
+    def _inlet_drive(self, t, p0, rho0, g0, resist) -> float:
+        """Pressure difference driving the inlet face [Pa]; adds the pump curve's loss to ``resist``."""
+        kind = self.inlet.kind
+        if kind == "pressure":
+            return self.inlet.schedule.at(t) - p0
+        if kind == "pump":
+            pump = self.inlet.pump
+            resist[0] += self.coef[0] * GRAVITY * pump.coefficient * abs(g0) / rho0
+            return pump.suction_pressure + rho0 * GRAVITY * pump.shutoff_head - p0
+        return 0.0
+
+    def _outlet_drive(self, t, p_last, rho_last, g_last, resist) -> float:
+        """Pressure difference driving the outlet face [Pa]; adds the valve's loss to ``resist``."""
+        out = self.outlet
+        if out.kind == "valve":
+            area = out.open_area(t)
+            if area > 0.0:
+                resist[-1] += self.coef[-1] * abs(g_last) / (2.0 * rho_last * area * area)
+        return p_last - out.pressure
+
+    # -- boundary outputs ----------------------------------------------------------
+    def inlet_pressure(self) -> float:
+        """Pressure at the inlet, ``x = 0`` [Pa]: the boundary's, or extrapolated from the first two cells."""
+        kind = self.inlet.kind
+        p = self.pressure()
+        if kind == "pressure":
+            return self.inlet.schedule.at(self.time)
+        if kind == "pump":
+            pump, rho0 = self.inlet.pump, self.m[0] * self.inv_volume[0]
+            return pump.suction_pressure + rho0 * GRAVITY * pump.head(self.G[0] / rho0)
+        return float(1.5 * p[0] - 0.5 * p[1])
+
+    def outlet_pressure(self) -> float:
+        """Pressure at the outlet, ``x = L`` [Pa]: the fixed one, or upstream of the valve (extrapolated)."""
+        if self.outlet.kind == "pressure":
+            return self.outlet.pressure
+        p = self.pressure()
+        return float(1.5 * p[-1] - 0.5 * p[-2])
+
+    def inlet_flow(self) -> float:
+        """Volume flow at the inlet at the first cell's density [m3/s]."""
+        return float(self.G[0] / (self.m[0] * self.inv_volume[0]))
+
+    # -- steady initial state ------------------------------------------------------
+    def initialise_steady(self, pig_position: float = 0.0, pig_pressure_drop: float = 0.0) -> None:
+        """The discrete steady flow of the boundaries at ``t = 0``, a ``"pressure_drop"`` PIG held at its place.
+
+        Raises
+        ------
+        ValueError
+            If no forward or reverse steady flow satisfies the boundaries.
+        """
+        if self.pig_mode == "sealed" and self.inlet.kind != "pressure":
+            raise ValueError("initial_state = 'steady': a sealed PIG blocks the line; start at rest")
+        dp = np.zeros(self.N + 1)
+        if self.pig_mode == "pressure_drop":
+            j, w = self.pig_faces(pig_position)
+            dp[j], dp[j + 1] = (1.0 - w) * pig_pressure_drop, w * pig_pressure_drop
+        self._pig = (pig_position, pig_pressure_drop, 0.0)
+        residual = self._steady_residual(dp)
+        if self.inlet.kind == "mass_flow":
+            g = self.inlet.schedule.at(0.0)
+        else:
+            g = self._bracketed_root(residual)
+        p = self._march(g, dp)
+        self.m = (p - self.offset) / self.a2 * self.volume
+        self.G = np.full(self.N + 1, g)
+        self.time = self.mass_in = self.mass_out = 0.0
+        self._refresh_friction()
+
+    def _bracketed_root(self, residual) -> float:
+        hi = 1e-3
+        while residual(hi) * residual(-hi) > 0.0:
+            hi *= 2.0
+            if hi > 1e9:
+                raise ValueError("initial_state = 'steady': no steady flow satisfies the inlet and outlet")
+        lo = 0.0
+        if residual(0.0) * residual(hi) > 0.0:
+            lo, hi = -hi, 0.0
+        return brenth(residual, lo, hi, xtol=1e-14, rtol=STEADY_TOLERANCE)
+
+    def _steady_residual(self, dp):
+        """``r(G)``: the inlet boundary's pressure (or flow) mismatch of the steady march at mass flow ``G``."""
+        inlet = self.inlet
+
+        def residual(g):
+            p = self._march(g, dp)
+            if not math.isfinite(p[0]):  # no steady state at this flow: far off the root
+                return float(-p[0] if inlet.kind == "flow" else p[0])
+            rho0 = (p[0] - self.offset[0]) / self.a2[0]
+            if inlet.kind == "flow":
+                return g - rho0 * inlet.schedule.at(0.0)
+            fr0 = float(self.darcy(np.array([g]))[0]) * self.half_over_da[0]
+            need = p[0] + rho0 * self.gdz[0] + fr0 * g * abs(g) / (rho0 * self.coef[0])
+            if inlet.kind == "pressure":
+                return need - inlet.schedule.at(0.0)
+            pump = inlet.pump
+            return need - pump.suction_pressure - rho0 * GRAVITY * pump.head(g / rho0)
+
+        return residual
+
+    def _march(self, g: float, dp: np.ndarray) -> np.ndarray:
+        """Cell pressures [Pa] of the discrete steady state at mass flow ``g`` [kg/s], from the outlet upstream."""
+        n = self.N
+        loss = (self.darcy(np.full(n + 1, g)) * self.half_over_da / self.coef * g * abs(g)).tolist()
+        gdz, a2, off = self.gdz.tolist(), self.a2.tolist(), self.offset.tolist()
+        p = [0.0] * n
+        out = self.outlet
+        extra = g * abs(g) / (2.0 * out.open_area(0.0) ** 2) if out.kind == "valve" else 0.0
+        if out.kind == "valve" and out.open_area(0.0) == 0.0 and g != 0.0:
+            return np.full(n, np.inf if g > 0 else -np.inf)
+        up = out.pressure
+        for j in range(n, 0, -1):  # face j: p[j-1] from the pressure downstream of it
+            rho_dn = None if j == n else (up - off[j]) / a2[j]
+            guess = up
+            for _ in range(60):
+                rho_up = (guess - off[j - 1]) / a2[j - 1]
+                rf = rho_up if rho_dn is None else 0.5 * (rho_up + rho_dn)
+                if rf <= 0.0:
+                    return np.full(n, -np.inf)
+                new = up + rf * gdz[j] + (loss[j] + (extra if j == n else 0.0)) / rf + dp[j]
+                if abs(new - guess) <= 1e-13 * abs(new):
+                    break
+                guess = new
+            p[j - 1] = up = new
+        return np.asarray(p)

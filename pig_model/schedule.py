@@ -1,0 +1,93 @@
+"""Boundary schedules of the compressible line: one value against time, linear between points.
+
+A schedule CSV has the columns ``time [s]`` and ``<name> [<unit>]`` (for
+example ``inlet_pressure [Pa]`` or ``valve_opening [1]``); ``#`` lines are
+comments. Before the first point the first value holds, after the last the
+last.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .checks import check_number
+from .tables import read_rows
+
+__all__ = ["Schedule", "load_value_schedule"]
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """A value against time, linear between points and held beyond them.
+
+    Parameters
+    ----------
+    name : str
+        The quantity, as the user knows it (``"valve_opening"``).
+    unit : str
+        Its unit (``"1"``, ``"Pa"``).
+    time : tuple of float
+        Times [s], strictly ascending.
+    value : tuple of float
+        Values at those times, within ``[low, high]``.
+    low, high : float, optional
+        Allowed range of the values.
+    """
+
+    name: str
+    unit: str
+    time: tuple
+    value: tuple
+    low: float | None = None
+    high: float | None = None
+
+    def __post_init__(self) -> None:
+        if len(self.time) < 1 or len(self.time) != len(self.value):
+            raise ValueError(f"{self.name} schedule: needs at least one (time, value) point, "
+                             f"got {len(self.time)} times and {len(self.value)} values")
+        for k, (t, v) in enumerate(zip(self.time, self.value, strict=True)):
+            check_number(f"{self.name} schedule point {k + 1}: time", t, "s")
+            check_number(f"{self.name} schedule point {k + 1}: {self.name}", v, self.unit, self.low, self.high)
+            if k and t <= self.time[k - 1]:
+                raise ValueError(f"{self.name} schedule point {k + 1}: time = {t!r} s does not exceed "
+                                 f"the previous {self.time[k - 1]!r} s")
+        object.__setattr__(self, "_t", np.asarray(self.time, dtype=float))
+        object.__setattr__(self, "_v", np.asarray(self.value, dtype=float))
+
+    @classmethod
+    def constant(cls, name: str, unit: str, value: float, low=None, high=None) -> Schedule:
+        """A schedule holding ``value`` at all times."""
+        return cls(name, unit, (0.0,), (float(value),), low, high)
+
+    def at(self, t: float) -> float:
+        """The value at time ``t`` [s]."""
+        return float(np.interp(t, self._t, self._v))
+
+
+def load_value_schedule(path: str | Path, name: str, unit: str, low=None, high=None) -> Schedule:
+    """Read a schedule CSV with the header ``time [s],<name> [<unit>]``.
+
+    Raises
+    ------
+    ValueError
+        Naming the file, the row and the value.
+    """
+    path = Path(path)
+    rows = read_rows(path, ValueError, f"{name} schedule")
+    header = f"time [s],{name} [{unit}]"
+    if not rows or ",".join(h.strip() for h in rows[0]) != header:
+        raise ValueError(f"{name} schedule file {path}: header must be '{header}'")
+    t, v = [], []
+    for k, row in enumerate(rows[1:], start=1):
+        try:
+            t.append(float(row[0]))
+            v.append(float(row[1]))
+        except (ValueError, IndexError):
+            raise ValueError(f"{name} schedule file {path}, data row {k}: {row!r} is not two numbers") from None
+    try:
+        return Schedule(name, unit, tuple(t), tuple(v), low, high)
+    except ValueError as exc:
+        raise ValueError(f"{name} schedule file {path}: {exc}") from None
