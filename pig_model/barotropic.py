@@ -8,7 +8,7 @@ Both are written as a linear pressure-density law per cell::
   isothermal sound speed), ``p_ref = rho_ref = 0``. Isothermal flow is the
   usual assumption for long buried gas lines, whose gas stays at the ground
   temperature (Wylie and Streeter, *Fluid Transients in Systems*, 1993,
-  Prentice Hall, ISBN 0-13-322173-9, on gas transients); heat transfer and real-gas
+  Prentice Hall, on gas transients); heat transfer and real-gas
   (compressibility factor) effects are not modelled.
 * **Slightly compressible liquid**: density ``rho_ref`` at ``p_ref`` and a
   pressure-wave speed ``a``, given directly or from Korteweg's formula for a
@@ -22,11 +22,11 @@ Both are written as a linear pressure-density law per cell::
   The ``rho`` of the law is then the mass per unit pipe volume, wall
   stretch included, so the mass of a cell is exact to first order in ``p``.
 
-Gas presets: molar masses from the IUPAC standard atomic weights (CIAAW,
-doi:10.1515/pac-2019-0603) with the molar gas constant of ``fluids.constants``;
-viscosities at 15 C and about 1 bar from the NIST Chemistry WebBook
-(doi:10.18434/T4D303). The "typical natural gas" is a lean gas of specific
-gravity 0.60 (molar mass 17.4 g/mol), viscosity 1.1e-5 Pa s.
+Gas presets: the molar masses and viscosities of :mod:`pig_model.parameters`
+(IUPAC standard atomic weights, doi 10.1515/pac-2019-0603; NIST Chemistry
+WebBook, doi 10.18434/T4D303) with the molar gas constant of
+``fluids.constants``; the "typical natural gas" is a lean gas of specific
+gravity 0.60.
 """
 
 from __future__ import annotations
@@ -36,13 +36,10 @@ from dataclasses import dataclass
 import numpy as np
 from fluids.constants import R as MOLAR_GAS_CONSTANT
 
+from . import parameters as par
 from .checks import check_number
 
 __all__ = ["IdealGas", "Liquid", "korteweg_wave_speed", "GASES", "get_gas"]
-
-STANDARD_TEMPERATURE = 288.15
-"""Gas-industry standard temperature, 15 C [K]."""
-
 
 @dataclass(frozen=True)
 class IdealGas:
@@ -62,8 +59,8 @@ class IdealGas:
 
     name: str
     gas_constant: float
-    temperature: float = STANDARD_TEMPERATURE
-    viscosity: float = 1.1e-5
+    temperature: float = par.GAS_TEMPERATURE
+    viscosity: float = par.METHANE_VISCOSITY
 
     reference_pressure = 0.0
     reference_density = 0.0
@@ -97,7 +94,7 @@ class Liquid:
     youngs_modulus : float, optional
         Pipe wall Young's modulus ``E`` [Pa], > 0.
     reference_pressure : float
-        Pressure at which the density is ``density`` [Pa].
+        Pressure at which the density is ``density`` [Pa] (default 1 bar, about atmospheric).
     """
 
     name: str
@@ -155,15 +152,15 @@ def korteweg_wave_speed(density, bulk_modulus, bore, wall_thickness, youngs_modu
 
 
 def _gas(name: str, molar_mass: float, viscosity: float) -> IdealGas:
-    return IdealGas(name, MOLAR_GAS_CONSTANT / molar_mass, STANDARD_TEMPERATURE, viscosity)
+    return IdealGas(name, MOLAR_GAS_CONSTANT / molar_mass, par.GAS_TEMPERATURE, viscosity)
 
 
 GASES = {g.name: g for g in (
-    _gas("nitrogen", 28.0134e-3, 1.76e-5),
-    _gas("methane", 16.0425e-3, 1.10e-5),
-    _gas("natural_gas", 17.4e-3, 1.10e-5),
+    _gas("nitrogen", par.NITROGEN_MOLAR_MASS, par.NITROGEN_VISCOSITY),
+    _gas("methane", par.METHANE_MOLAR_MASS, par.METHANE_VISCOSITY),
+    _gas("natural_gas", par.NATURAL_GAS_MOLAR_MASS, par.NATURAL_GAS_VISCOSITY),
 )}
-"""Gas presets at 15 C: molar mass [kg/mol] -> ``R`` [J/(kg K)], viscosity [Pa s] (sources above)."""
+"""Gas presets at ``GAS_TEMPERATURE``: ``R`` [J/(kg K)] from the molar mass [kg/mol], viscosity [Pa s]."""
 
 
 def get_gas(name: str, temperature: float | None = None) -> IdealGas:

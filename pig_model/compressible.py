@@ -4,7 +4,7 @@ Equations
 ---------
 Mass and momentum of a full pipe of bore ``D(x)``, area ``A(x)``, elevation
 ``z(x)`` (Wylie and Streeter, *Fluid Transients in Systems*, 1993, Prentice
-Hall, ISBN 0-13-322173-9, ch. 2; Ghidaoui et al., Appl. Mech. Rev. 58(1),
+Hall, ch. 2; Ghidaoui et al., Appl. Mech. Rev. 58(1),
 2005, doi:10.1115/1.1828050), for the mass flow ``G = rho u A`` [kg/s]::
 
     d(rho A)/dt + dG/dx = 0
@@ -23,7 +23,7 @@ once per relative roughness in ``log Re`` and refreshed every few steps.
 Method
 ------
 A staggered finite-volume grid (Patankar, *Numerical Heat Transfer and Fluid
-Flow*, 1980, Hemisphere, ISBN 0-89116-522-3, sec. 6.3): ``N`` equal cells
+Flow*, Hemisphere, 1980, sec. 6.3): ``N`` equal cells
 carry the mass ``m_i``, the ``N + 1`` faces the mass flow ``G_j``. Each
 step is explicit "forward-backward" (symplectic Euler): the faces' momentum
 first, from the old pressures, with friction and the quadratic boundary
@@ -68,7 +68,7 @@ from fluids.numerics import brenth
 
 from .barotropic import IdealGas, Liquid
 from .checks import check_number
-from .forces import GRAVITY
+from .parameters import GRAVITY, WALL_ROUGHNESS
 from .pipeline import Pump
 from .profile import PipelineProfile
 from .schedule import Schedule
@@ -76,8 +76,8 @@ from .schedule import Schedule
 __all__ = ["Inlet", "Outlet", "CompressibleLine", "INLET_KINDS", "OUTLET_KINDS", "PIG_MODES"]
 
 COURANT = 0.7
-"""Acoustic Courant number ``(a + |u|) dt / dx`` [1] of the sub-steps (stable below 1/sqrt(2)... 1 with the
-half-cell boundary faces; 0.7 keeps a margin)."""
+"""Acoustic Courant number ``(a + |u|) dt / dx`` [1] of the sub-steps: forward-backward stepping is stable
+below 1 on the interior and below about 1/sqrt(2) at the half-cell boundary faces."""
 FRICTION_REFRESH = 8
 """Sub-steps [1] between re-evaluations of the Darcy factor from the Reynolds number."""
 RE_TABLE = np.linspace(0.0, 9.0, 9 * 24 + 1)
@@ -179,7 +179,8 @@ class CompressibleLine:
     """
 
     def __init__(self, profile: PipelineProfile, fluid: IdealGas | Liquid, inlet: Inlet, outlet: Outlet,
-                 cells: int = 200, roughness: float = 4.5e-5, wall_thickness=None, pig_mode: str = "pressure_drop"):
+                 cells: int = 200, roughness: float = WALL_ROUGHNESS, wall_thickness=None,
+                 pig_mode: str = "pressure_drop"):
         if not isinstance(cells, int) or isinstance(cells, bool) or cells < 4:
             raise ValueError(f"cells = {cells!r}: must be an integer >= 4")
         if pig_mode not in PIG_MODES:

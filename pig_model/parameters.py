@@ -18,6 +18,8 @@ __all__ = [
     "CRUDE_DENSITY", "CRUDE_VISCOSITY", "RECEIVER_PRESSURE", "WALL_ROUGHNESS", "GRAVITY",
     "CONTROLLER_KP", "CONTROLLER_KI", "VALVE_D_MIN", "VALVE_D_MAX", "VALVE_D_INITIAL",
     "SPEED_WINDOW", "PUMP_HEAD", "PUMP_COEFFICIENT", "SUCTION_PRESSURE", "SOURCES", "STUDY",
+    "GAS_TEMPERATURE", "NITROGEN_MOLAR_MASS", "NITROGEN_VISCOSITY", "METHANE_MOLAR_MASS", "METHANE_VISCOSITY",
+    "NATURAL_GAS_MOLAR_MASS", "NATURAL_GAS_VISCOSITY",
 ]
 
 STUDY = "doi 10.1177/0020294020947123"
@@ -62,6 +64,15 @@ PUMP_HEAD = 1000.0
 PUMP_COEFFICIENT = 74.0
 SUCTION_PRESSURE = 3.0e5
 
+# -- the gases of the compressible line ------------------------------------------------
+GAS_TEMPERATURE = 288.15
+NITROGEN_MOLAR_MASS = 28.0134e-3
+NITROGEN_VISCOSITY = 1.76e-5
+METHANE_MOLAR_MASS = 16.0425e-3
+METHANE_VISCOSITY = 1.10e-5
+NATURAL_GAS_MOLAR_MASS = 17.4e-3
+NATURAL_GAS_VISCOSITY = 1.10e-5
+
 SOURCES: dict[str, tuple[str, str]] = {
     "PIPE_DIAMETER": ("m", f'{STUDY}, "Geometry": pipe inner diameter'),
     "SEALING_DISK_DIAMETER": ("m", f'{STUDY}, "Geometry": sealing-disk diameter'),
@@ -95,5 +106,12 @@ SOURCES: dict[str, tuple[str, str]] = {
     "PUMP_HEAD": ("m", "our assumption: a pump that drives the bundled crude line at about 2.8 m/s"),
     "PUMP_COEFFICIENT": ("s2/m5", "our assumption: with PUMP_HEAD, about 2.8 m/s in the crude line"),
     "SUCTION_PRESSURE": ("Pa", "our assumption: a boosted suction of 3 bar"),
+    "GAS_TEMPERATURE": ("K", "our assumption: 15 C, the gas industry's standard temperature, for a buried line"),
+    "NITROGEN_MOLAR_MASS": ("kg/mol", "IUPAC standard atomic weights (docs/references.md, [ciaaw]): N2"),
+    "NITROGEN_VISCOSITY": ("Pa s", "NIST Chemistry WebBook (docs/references.md, [nist]): N2 at 15 C, 1 bar"),
+    "METHANE_MOLAR_MASS": ("kg/mol", "IUPAC standard atomic weights (docs/references.md, [ciaaw]): CH4"),
+    "METHANE_VISCOSITY": ("Pa s", "NIST Chemistry WebBook (docs/references.md, [nist]): CH4 at 15 C, 1 bar"),
+    "NATURAL_GAS_MOLAR_MASS": ("kg/mol", "our assumption: a lean pipeline gas of specific gravity 0.60"),
+    "NATURAL_GAS_VISCOSITY": ("Pa s", "our assumption: that of methane, its main component"),
 }
 """Per default: ``(unit, source)``."""

@@ -168,7 +168,8 @@ def test_gas_pig_stuck_at_launch_breaks_out_at_the_closed_form_time():
 
 
 def test_korteweg_wave_speed_of_water_in_steel():
-    # K = 2.19 GPa, rho 998, D/e = 100, E = 207 GPa: a = sqrt(2.19e9/998 / (1 + 2.19e9*100/207e9)) = 1032.6 m/s (by hand)
+    # K 2.19 GPa, rho 998 kg/m3, D/e = 100, E 207 GPa, by hand:
+    # a = sqrt(2.19e9/998 / (1 + 2.19e9*100/207e9)) = 1032.6 m/s
     assert float(korteweg_wave_speed(998.0, 2.19e9, 0.5, 0.005, 207e9)) == pytest.approx(1032.6, abs=0.1)
 
 
