@@ -35,6 +35,7 @@ regime), and ``N1 ~ |dp|^p`` scales with ``r^p``, ``p`` being the map's
 
 from __future__ import annotations
 
+import itertools
 import math
 from bisect import bisect_right
 from dataclasses import dataclass
@@ -86,8 +87,8 @@ class MapMetadata:
     source: str = ""
 
 
-def _segment_laws(w_axis: np.ndarray, table: np.ndarray) -> tuple[list[float], list[float]]:
-    """Per cell, the power law ``ln|Q| = a + s ln|w|`` (flattened, row-major)."""
+def _segment_laws(w_axis: np.ndarray, table: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per cell, the power law ``ln|Q| = a + s ln|w|``: arrays ``(a, s)`` of shape ``(nd, nw - 1)``."""
     nd, nw = table.shape
     absw = np.abs(w_axis)
     with np.errstate(divide="ignore"):
@@ -113,7 +114,37 @@ def _segment_laws(w_axis: np.ndarray, table: np.ndarray) -> tuple[list[float], l
         sn = np.where(sn > 0.0, sn, 1.0)
         s[:, j] = sn
         a[:, j] = lq[:, k] - sn * lw[k]
-    return a.ravel().tolist(), s.ravel().tolist()
+    return a, s
+
+
+# -- the interpolation kernel: one cell look-up, one blend, one law, for floats and arrays ------------
+def _cell(nodes: list, x):
+    """Index ``i`` of the cell ``[nodes[i], nodes[i + 1]]`` holding ``x``, clamped to ``[0, len - 2]``.
+
+    ``x`` a float (bisection) or an array (vectorised); ``x`` on a node goes to the cell above it.
+    """
+    last = len(nodes) - 2
+    if isinstance(x, (float, int)):
+        return min(max(bisect_right(nodes, x) - 1, 0), last)
+    return np.clip(np.searchsorted(nodes, x, side="right") - 1, 0, last)
+
+
+def _blend(q0, q1, t):
+    """Linear blend ``q0 + t (q1 - q0)`` of the cell laws of two neighbouring diameters (``t`` in [0, 1])."""
+    return q0 + t * (q1 - q0)
+
+
+def _power(a, s, lw, exp):
+    """The cell's power law ``|Q| = exp(a + s ln|w|)``; ``exp`` is ``math.exp`` or ``np.exp``."""
+    return exp(a + s * lw)
+
+
+def _face(pipe_area: float, d):
+    """PIG face area ``A - pi d^2 / 4`` [m2] for bypass diameter ``d`` [m] (float or array)."""
+    return pipe_area - _QUARTER_PI * d * d
+
+
+_QUARTER_PI = math.pi / 4.0
 
 
 class ForceMap:
@@ -159,17 +190,18 @@ class ForceMap:
         self.w = w
         self.driving_force_table = F
         self.seal_force_table = N1
-        self._nw1 = len(w) - 1
         self._D = d.tolist()
         self._W = w.tolist()
-        self._LD = np.log(d).tolist()
-        self._INV = (1.0 / np.diff(np.log(d))).tolist()
-        self._SG = [1.0 if (w[j] + w[j + 1]) > 0 else -1.0 for j in range(len(w) - 1)]
-        self._aF, self._sF = _segment_laws(w, F)
-        self._aN, self._sN = _segment_laws(w, N1)
+        self._log_d = np.log(d).tolist()
+        self._inv_step = (1.0 / np.diff(np.log(d))).tolist()
+        self._sign = [1.0 if w0 + w1 > 0 else -1.0 for w0, w1 in itertools.pairwise(self._W)]
+        laws = _segment_laws(w, F) + _segment_laws(w, N1)  # a_F, s_F, a_N, s_N per (d, w) cell
+        self._laws = tuple(q.ravel() for q in laws)  # flat, row-major: cell (i, j) at i (nw - 1) + j
+        self._law_lists = tuple(q.tolist() for q in self._laws)  # the same, as floats for the scalar path
+        self._nw1 = len(w) - 1
         self._area = math.pi * metadata.pipe_diameter**2 / 4.0
-        self._i = 0
-        self._j = 0
+        self._i = self._j = 0
+        self._d_key = math.nan  # the diameter the cached blend (_at_diameter, _row) belongs to
         self.configure(density=density, friction_coefficient=friction_coefficient,
                        seal_contact_force=seal_contact_force)
 
@@ -203,6 +235,7 @@ class ForceMap:
         new = object.__new__(ForceMap)
         new.__dict__.update(self.__dict__)
         new._i = new._j = 0
+        new._d_key = math.nan
         cur = {"density": self.density, "friction_coefficient": self.friction_coefficient,
                "seal_contact_force": self.seal_contact_force}
         cur.update(conditions)
@@ -246,9 +279,11 @@ class ForceMap:
     def evaluate_slopes(self, d: float, w: float):
         """Forces and their slopes in ``w`` at one point: the ODE's hot path.
 
-        Pure Python, no numpy; remembers the last cell, so successive calls
-        at nearby points skip the search. Clamps to the map edge like
-        :meth:`evaluate`; the slopes are zero in a clamped direction ``w``.
+        Pure Python on the kernel above. While ``d`` is unchanged (the
+        integrator calls at one diameter) its cell, blend fraction and face
+        area are cached, and so is the blended law of each ``w`` cell used.
+        Clamps to the map edge like :meth:`evaluate`; the slopes are zero in
+        a clamped direction ``w``.
 
         Returns
         -------
@@ -260,56 +295,55 @@ class ForceMap:
         clamped : bool
             True if ``d`` or ``w`` was clamped.
         """
-        D = self._D
+        if d != self._d_key:
+            self._at_diameter(d)
         W = self._W
-        clamped = False
-        if d < D[0]:
-            d = D[0]
-            clamped = True
-        elif d > D[-1]:
-            d = D[-1]
-            clamped = True
-        wclamp = False
-        if w < W[0]:
-            w = W[0]
-            wclamp = True
-        elif w > W[-1]:
-            w = W[-1]
-            wclamp = True
-        i = self._i
-        if not (D[i] <= d <= D[i + 1]):
-            i = bisect_right(D, d) - 1
-            if i > len(D) - 2:
-                i = len(D) - 2
-            self._i = i
+        w_clamped = w < W[0] or w > W[-1]
+        if w_clamped:
+            w = W[0] if w < W[0] else W[-1]
+        clamped = w_clamped or self._d_clamped
         mu = self.friction_coefficient
         if w == 0.0:
-            return 0.0, mu * self.seal_contact_force, 0.0, 0.0, 0.0, clamped or wclamp
+            return 0.0, mu * self.seal_contact_force, 0.0, 0.0, 0.0, clamped
         j = self._j
         if not (W[j] <= w <= W[j + 1]):
-            j = bisect_right(W, w) - 1
-            if j > len(W) - 2:
-                j = len(W) - 2
-            self._j = j
-        t = (math.log(d) - self._LD[i]) * self._INV[i]
+            j = self._j = _cell(W, w)
+        law = self._row[j]
+        if law is None:
+            law = self._row[j] = self._blend_cell(j)
+        a_f, s_f, a_n, s_n, sign = law
         lw = math.log(w if w > 0.0 else -w)
-        k0 = i * self._nw1 + j
-        k1 = k0 + self._nw1
-        aF = self._aF
-        sF = self._sF
-        f0 = aF[k0] + sF[k0] * lw
-        F = self._SG[j] * self._kF * math.exp(f0 + t * (aF[k1] + sF[k1] * lw - f0))
-        aN = self._aN
-        sN = self._sN
-        n0 = aN[k0] + sN[k0] * lw
-        N1 = self._kN * math.exp(n0 + t * (aN[k1] + sN[k1] * lw - n0))
-        if wclamp:
+        F = sign * self._kF * _power(a_f, s_f, lw, math.exp)
+        N1 = self._kN * _power(a_n, s_n, lw, math.exp)
+        if w_clamped:
             dF = dN = 0.0
         else:
-            dF = F * (sF[k0] + t * (sF[k1] - sF[k0])) / w
-            dN = mu * N1 * (sN[k0] + t * (sN[k1] - sN[k0])) / w
-        face = self._area - 0.785398163397448310 * d * d
-        return F, mu * (N1 + self.seal_contact_force), F / face, dF, dN, clamped or wclamp
+            dF = F * s_f / w
+            dN = mu * N1 * s_n / w
+        return F, mu * (N1 + self.seal_contact_force), F / self._face_area, dF, dN, clamped
+
+    def _at_diameter(self, d: float) -> None:
+        """Cache, for diameter ``d`` [m] (clamped to the map), its cell, blend fraction and face area;
+        empty the row of blended ``w``-cell laws."""
+        D = self._D
+        dc = min(max(d, D[0]), D[-1])
+        i = self._i
+        if not (D[i] <= dc <= D[i + 1]):
+            i = self._i = _cell(D, dc)
+        self._t = (math.log(dc) - self._log_d[i]) * self._inv_step[i]
+        self._face_area = _face(self._area, dc)
+        self._d_clamped = d < D[0] or d > D[-1]
+        self._d_key = d
+        self._row = [None] * self._nw1
+
+    def _blend_cell(self, j: int) -> tuple:
+        """``(a_F, s_F, a_N, s_N, sign)`` of ``w`` cell ``j`` blended at the cached diameter."""
+        k0 = self._i * self._nw1 + j
+        k1 = k0 + self._nw1
+        t = self._t
+        a_f, s_f, a_n, s_n = self._law_lists
+        return (_blend(a_f[k0], a_f[k1], t), _blend(s_f[k0], s_f[k1], t), _blend(a_n[k0], a_n[k1], t),
+                _blend(s_n[k0], s_n[k1], t), self._sign[j])
 
     # -- vectorised analysis path ----------------------------------------
     def forces(self, d, w, out_of_range: str = "raise"):
@@ -345,25 +379,18 @@ class ForceMap:
                 f"is outside the {self.metadata.medium!r} map: d in [{self._D[0]}, {self._D[-1]}] m, "
                 f"w in [{self._W[0]}, {self._W[-1]}] m/s"
             )
-        i = np.clip(np.searchsorted(self.d, dc, side="right") - 1, 0, len(self._D) - 2)
-        j = np.clip(np.searchsorted(self.w, wc, side="right") - 1, 0, self._nw1 - 1)
-        t = (np.log(dc) - np.take(self._LD, i)) * np.take(self._INV, i)
+        i = _cell(self._D, dc)
+        j = _cell(self._W, wc)
+        t = (np.log(dc) - np.take(self._log_d, i)) * np.take(self._inv_step, i)
         zero = wc == 0.0
         lw = np.log(np.where(zero, 1.0, np.abs(wc)))
         k0 = i * self._nw1 + j
         k1 = k0 + self._nw1
-
-        def interp(a, s):
-            a = np.asarray(a)
-            s = np.asarray(s)
-            q0 = a[k0] + s[k0] * lw
-            return np.exp(q0 + t * (a[k1] + s[k1] * lw - q0))
-
-        F = np.where(zero, 0.0, np.take(self._SG, j) * self._kF * interp(self._aF, self._sF))
-        N1 = np.where(zero, 0.0, self._kN * interp(self._aN, self._sN))
+        a_f, s_f, a_n, s_n = (_blend(q[k0], q[k1], t) for q in self._laws)
+        F = np.where(zero, 0.0, np.take(self._sign, j) * self._kF * _power(a_f, s_f, lw, np.exp))
+        N1 = np.where(zero, 0.0, self._kN * _power(a_n, s_n, lw, np.exp))
         friction = self.friction_coefficient * (N1 + self.seal_contact_force)
-        dp = F / (self._area - np.pi * dc**2 / 4.0)
-        return F, friction, dp, clamped
+        return F, friction, F / _face(self._area, dc), clamped
 
 
 def _validate(d, w, F, N1, m: MapMetadata) -> None:

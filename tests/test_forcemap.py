@@ -215,3 +215,44 @@ def test_stays_between_neighbouring_nodes(i, j, a, b):
     assert corners_F.min() * (1 + math.copysign(tol, -corners_F.min())) <= F
     assert F <= corners_F.max() * (1 + math.copysign(tol, corners_F.max()))
     assert corners_f.min() * (1 - tol) <= f <= corners_f.max() * (1 + tol)
+
+
+# -- one kernel: the scalar hot path and the vector path agree; the diameter cache never goes stale --
+KERNEL_ROUND_OFF = 1e-13
+"""Relative difference [1] allowed between the scalar and vector paths: only the libm/numpy log and exp differ."""
+
+
+@settings(max_examples=300)
+@given(st.floats(0.05, 0.65), st.floats(-5.0, 5.0), st.sampled_from([None, 850.0, 1200.0]))
+def test_scalar_and_vector_paths_agree(d, w, density):
+    fmap = _fixed.copy(density=density or _fixed.metadata.reference_density)
+    F, f, dp, clamped = fmap.evaluate(d, w)
+    Fv, fv, dpv, cv = fmap.forces(d, w)
+    assert not clamped and not bool(cv)
+    assert F == pytest.approx(float(Fv), rel=KERNEL_ROUND_OFF, abs=0)
+    assert f == pytest.approx(float(fv), rel=KERNEL_ROUND_OFF, abs=0)
+    assert dp == pytest.approx(float(dpv), rel=KERNEL_ROUND_OFF, abs=0)
+
+
+def test_diameter_cache_follows_every_change():
+    """Interleaved diameters and copies give what a fresh map gives, to the bit."""
+    points = [(0.3, 1.2), (0.41, 1.2), (0.3, -0.7), (0.3, 1.25), (0.9, 1.2), (0.3, 1.2), (0.02, 2.0)]
+    shared = load_map("water")
+    for d, w in points:
+        assert shared.evaluate_slopes(d, w) == load_map("water").evaluate_slopes(d, w)
+    crude = shared.copy(density=850.0)  # shares the cache state of `shared`
+    F_water = shared.evaluate(0.3, 1.2)[0]
+    assert crude.evaluate(0.3, 1.2)[0] == pytest.approx(F_water * 850.0 / shared.metadata.reference_density,
+                                                        rel=1e-15)
+
+
+def test_map_lookup_bench_runs():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    bench = Path(__file__).resolve().parent.parent / "bench" / "map_lookup.py"
+    proc = subprocess.run([sys.executable, str(bench), "--calls", "200"], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().splitlines()[-1].startswith("map_lookup: ratio")
