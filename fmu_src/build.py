@@ -45,7 +45,7 @@ PHYSICS = Path(pig_model.__file__).resolve().parent
 """The ``pig_model`` package that travels inside each FMU."""
 FMU_PHYSICS_EXCLUDE = ("calibrate.py", "steady.py")
 """Offline analysis modules of ``pig_model`` that no FMU imports (``steady`` needs scipy)."""
-FMUS = ("PigTransit", "PipelineFlow")
+FMUS = ("PigTransit", "PipelineFlow", "SpeedController")
 LOADER_SOURCE = FMU_SRC / "loader" / "pig_fmu_loader.c"
 """The C forwarding library put in front of pythonfmu's library (no Python headers)."""
 LOADER_FLAGS = ("-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-U_FORTIFY_SOURCE", "-D_FORTIFY_SOURCE=0",

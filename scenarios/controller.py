@@ -1,71 +1,9 @@
-"""PI speed controller for an active bypass valve, run in the co-simulation master.
+"""The PI bypass controller, re-exported from the physics layer (:mod:`pig_model.control`).
 
-The controller is part of the master rather than a third FMU: it needs only
-the PIG's speed at each communication point and sets the PIG FMU's
-``bypass_diameter`` input, so an FMU boundary would add plumbing and nothing
-else. It is reverse-acting: a PIG slower than the set-point needs a smaller
-hole. Anti-windup by clamped integration: the integral stops where the
-valve reaches the limit the error pushes it into (a plain freeze of the
-whole step's integration would hold the valve short of the limit, with a
-lasting speed error, whenever one step's integral would cross it).
+Scenarios run it as the SpeedController FMU; this name stays for callers of
+``pig_transit.controller.PIController``.
 """
 
-from __future__ import annotations
-
-from dataclasses import dataclass
-
-from pig_model import parameters
+from pig_model.control import PIController
 
 __all__ = ["PIController"]
-
-
-@dataclass
-class PIController:
-    """``d = clamp(d_initial - kp e - I, d_min, d_max)``, ``dI/dt = ki e``, ``e = set_point - v``.
-
-    Parameters
-    ----------
-    set_point : float
-        Target PIG speed [m/s].
-    kp : float
-        Proportional gain [m per m/s].
-    ki : float
-        Integral gain [m per (m/s) s].
-    d_min, d_max : float
-        Valve limits on the bypass diameter [m].
-    d_initial : float
-        Valve opening before the first update [m].
-    """
-
-    set_point: float
-    kp: float = parameters.CONTROLLER_KP
-    ki: float = parameters.CONTROLLER_KI
-    d_min: float = parameters.VALVE_D_MIN
-    d_max: float = parameters.VALVE_D_MAX
-    d_initial: float = parameters.VALVE_D_INITIAL
-    integral: float = 0.0
-    output: float = 0.0
-
-    def __post_init__(self) -> None:
-        if not self.d_min <= self.d_initial <= self.d_max:
-            raise ValueError(f"d_initial = {self.d_initial!r} m: must lie in [d_min, d_max] = "
-                             f"[{self.d_min!r}, {self.d_max!r}] m")
-        self.output = self.d_initial
-
-    def update(self, speed: float, dt: float) -> float:
-        """New bypass diameter [m] after a step ``dt`` [s] for a measured ``speed`` [m/s].
-
-        Anti-windup: the integral moves with the error only as far as puts
-        the valve at the limit the error drives it towards, and is held
-        where the proportional part alone already saturates the valve.
-        """
-        e = self.set_point - speed
-        proportional = self.d_initial - self.kp * e
-        trial = self.integral + self.ki * e * dt
-        if e > 0 and proportional - trial < self.d_min:  # closing beyond d_min
-            trial = min(trial, max(self.integral, proportional - self.d_min))
-        elif e < 0 and proportional - trial > self.d_max:  # opening beyond d_max
-            trial = max(trial, min(self.integral, proportional - self.d_max))
-        self.integral = trial
-        self.output = min(max(proportional - trial, self.d_min), self.d_max)
-        return self.output

@@ -38,3 +38,9 @@ def pig_fmu(fmu_dir):
 def line_fmu(fmu_dir):
     """Path of the built PipelineFlow.fmu."""
     return fmu_dir / "PipelineFlow.fmu"
+
+
+@pytest.fixture(scope="session")
+def controller_fmu(fmu_dir):
+    """Path of the built SpeedController.fmu."""
+    return fmu_dir / "SpeedController.fmu"

@@ -7,6 +7,7 @@ loader must start the recorded Python itself, refuse a broken
 instance, no crash), and survive 20 load/unload rounds in one process.
 """
 
+import os
 import re
 import shutil
 import subprocess
@@ -85,6 +86,24 @@ def test_c_host_without_environment_loads_and_unloads_each_fmu_20_times(fmi_host
         values = [float(v) for v in re.findall(r"^value (\S+)$", proc.stdout, re.M)]
         assert len(values) == ROUNDS
         assert max(abs(v - expected[fmu.stem]) for v in values) < 1e-9
+
+
+ECOS_AGREEMENT = 1e-6
+"""Bound [m/s or m] on ecos against fmpy: ecos writes 6 decimals."""
+OUTPUTS = {"PigTransit": "speed", "PipelineFlow": "fluid_velocity_at_pig", "SpeedController": "bypass_diameter"}
+
+
+@pytest.mark.parametrize("model", OUTPUTS)
+def test_ecos_without_environment_agrees_with_fmpy(fmu_dir, model):
+    if hosts.ecos_binary() is None:
+        if os.environ.get("CI"):
+            pytest.fail("ecos host unavailable in CI (ecospy wheel or Debian's libtbb12 missing)")
+        pytest.skip("ecos binary or Debian's libtbb12 missing")
+    fmu = fmu_dir / f"{model}.fmu"
+    reference = hosts.with_fmu2slave(fmu, OUTPUTS[model], 12, 1.0)
+    ecos = hosts.with_ecos(fmu, OUTPUTS[model], 12, 1.0)
+    assert len(ecos) == 12
+    assert max(abs(a - b) for a, b in zip(ecos, reference, strict=True)) < ECOS_AGREEMENT
 
 
 def test_python_host_loads_and_unloads_the_fmus_20_times_and_exits_cleanly(pig_fmu, line_fmu, tmp_path):
