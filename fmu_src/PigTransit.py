@@ -84,7 +84,7 @@ class PigTransit(Fmi2Slave):
         self.initial_position = 0.0
         self.initial_speed = 0.0
         self._pig = Idle()  # outputs read from here: the PigDynamics once initialised
-        self._warned_map = False
+        self._warned_map = self._warned_launcher = False
 
         real(self, "fluid_velocity", IN, CONT, "bulk fluid velocity at the PIG [m/s]")
         real(self, "bypass_diameter", IN, CONT,
@@ -130,6 +130,10 @@ class PigTransit(Fmi2Slave):
                      f"fluid_velocity = {self.fluid_velocity!r} m/s, bypass_diameter = "
                      f"{self.bypass_diameter!r} m; forces are clamped to the map edge", Fmi2Status.warning)
         self._warned_map = dyn.clamped
+        if dyn.at_launcher and not self._warned_launcher:
+            note(self, f"reverse flow (fluid_velocity = {self.fluid_velocity!r} m/s) pushes the PIG back into the "
+                       "launcher: held there at position 0 m (stuck)", Fmi2Status.warning)
+        self._warned_launcher = dyn.at_launcher
 
     def _build(self):
         fmap = load_map(self.force_map, data_dir=fmu_support.data_dir(self), density=self.fluid_density or None)
@@ -158,8 +162,8 @@ class PigTransit(Fmi2Slave):
         self._warn_map()
 
     def _model_state(self):
-        return {"pig": self._pig.get_state(), "warned_map": self._warned_map}
+        return {"pig": self._pig.get_state(), "warned": (self._warned_map, self._warned_launcher)}
 
     def _restore(self, state):
         self._pig.set_state(state["pig"])
-        self._warned_map = state["warned_map"]
+        self._warned_map, self._warned_launcher = state["warned"]

@@ -28,7 +28,10 @@ to its new equilibrium speed with the distance of the relaxation integrated
 in ``v`` (:meth:`PigDynamics._relax`). At ``x = pipe_length`` (the receiver)
 the PIG stops and ``arrived`` becomes true; it is then in the receiver trap,
 out of the flow, so its forces and pressure drop are zero; later calls
-change nothing.
+change nothing. At ``x = 0`` (the launcher) a PIG that reverse flow pushes
+back is held by the launcher's closure: it stops there, counts as ``stuck``
+and ``at_launcher`` is true while the push lasts. ``clamped`` reports only
+states the integrator accepted (not its rejected trial steps).
 """
 
 from __future__ import annotations
@@ -139,7 +142,7 @@ class PigDynamics:
     """
 
     STATE = ("position", "speed", "acceleration", "driving_force", "friction_force", "pressure_drop",
-             "stuck", "arrived", "arrival_time", "clamped", "substep", "_key")
+             "stuck", "arrived", "arrival_time", "clamped", "at_launcher", "substep", "_key")
     SAME_INPUT = 1e-12
     """Relative change of an input [1] below which a step counts as having the same inputs."""
     STEADY = 1e-12
@@ -163,6 +166,8 @@ class PigDynamics:
         self.arrived = False
         self.arrival_time = math.nan
         self.clamped = False
+        self._trial_clamped = False
+        self.at_launcher = False
         self.substep = 1e-3
         self._key = None  # inputs (U, d, alpha) of the last full evaluation
 
@@ -187,7 +192,7 @@ class PigDynamics:
         def fun(v):
             F, f, _, dF, df, clamped = ev(d, u - v)
             if clamped:
-                self.clamped = True
+                self._trial_clamped = True  # counts only if the trial step is accepted
             return (F - direction * f - weight) * inv_m, (direction * df - dF) * inv_m
 
         return fun
@@ -254,6 +259,7 @@ class PigDynamics:
         self.clamped = self.clamped or clamped
         self.driving_force = F
         self.pressure_drop = dp
+        self.at_launcher = False
         if self.arrived:  # in the receiver trap, out of the flow path: no forces, no pressure drop
             self.driving_force = self.pressure_drop = 0.0
             self.acceleration = 0.0
@@ -261,10 +267,11 @@ class PigDynamics:
             self.stuck = False
         elif v == 0.0:
             P = F - weight
-            if abs(P) <= self._static_ratio * f:
+            self.at_launcher = P < 0.0 and self.position <= 0.0
+            if abs(P) <= self._static_ratio * f or self.at_launcher:
                 self.stuck = True
                 self.acceleration = 0.0
-                self.friction_force = abs(P)
+                self.friction_force = min(abs(P), self._static_ratio * f)  # the launcher holds the rest
             else:
                 self.stuck = False
                 self.friction_force = f
@@ -335,6 +342,7 @@ class PigDynamics:
                 fun = self._rhs(d, u, weight, direction)
                 a0, jac = fun(v)
             hs = min(h, left)
+            self._trial_clamped = False
             v_new, a_new, jac_new, err = ros23_step(fun, v, a0, jac, hs)
             tol = self.atol + self.rtol * max(abs(v), abs(v_new))
             if abs(err) > tol:
@@ -355,7 +363,11 @@ class PigDynamics:
                 v = 0.0
                 h = max(hs, 1e-6)
                 continue
+            self.clamped = self.clamped or self._trial_clamped
             x_new = x + 0.5 * hs * (v + v_new)
+            if x_new < 0.0:  # pushed back into the launcher: held there (its closure stops it)
+                x, v = 0.0, 0.0
+                break
             if x_new >= L:  # reaches the receiver inside this sub-step
                 theta = (L - x) / (x_new - x)
                 self.arrival_time = time + (step - left) + theta * hs

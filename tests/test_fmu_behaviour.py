@@ -121,3 +121,38 @@ def test_two_instances_stay_independent(slave):
     assert ta == [x for _, x in alone]
     assert a.get("speed") == pytest.approx(steady_speed(load_map("water"), 0.2, 2.8).speed, abs=1e-6)
     assert b.get("speed") == pytest.approx(steady_speed(load_map("crude_oil"), 0.4, 2.8).speed, abs=1e-6)
+
+
+@pytest.mark.parametrize("d", [0.55, 0.6, 0.65])
+@pytest.mark.parametrize("dt", [1.0, 10.0])
+def test_stall_inside_the_map_is_not_out_of_map(pig_fmu, d, dt):
+    """Issue 9: a PIG slowed to a stall by a wide bypass (inside the map) used to report out_of_map and keep it.
+
+    The flag came from the integrator's rejected trial steps; only accepted states count now.
+    """
+    s = Slave(pig_fmu)
+    try:
+        s.run(20.0, 1.0)
+        trace = s.run(20.0 + 10 * dt, dt, record=("speed", "stuck", "out_of_map"), bypass_diameter=d)
+        assert trace[-1][1:] == (0.0, True, False)
+        assert not any(row[3] for row in trace)
+        assert not [m for st, m in s.messages if "left the force map" in m]
+    finally:
+        s.close()
+
+
+def test_reverse_flow_holds_the_pig_at_the_launcher(pig_fmu):
+    """Issue 9: reverse flow drove the PIG to -221 m behind the launcher; the launcher now holds it at 0 m."""
+    s = Slave(pig_fmu)
+    try:
+        s.run(10.0, 1.0)
+        assert s.get("position") > 20.0
+        trace = s.run(130.0, 1.0, record=("position", "speed", "stuck"), fluid_velocity=-2.8)
+        assert min(row[1] for row in trace) == 0.0
+        assert trace[-1][1:] == (0.0, 0.0, True) and s.get("acceleration") == 0.0
+        warnings = [m for st, m in s.messages if st == 1 and "launcher" in m]
+        assert len(warnings) == 1 and "held there at position 0 m" in warnings[0]
+        s.run(200.0, 1.0, fluid_velocity=2.8)  # forward flow again: it leaves the launcher
+        assert s.get("position") > 100.0
+    finally:
+        s.close()
