@@ -45,7 +45,7 @@ PHYSICS = Path(pig_model.__file__).resolve().parent
 """The ``pig_model`` package that travels inside each FMU."""
 FMU_PHYSICS_EXCLUDE = ("calibrate.py", "steady.py")
 """Offline analysis modules of ``pig_model`` that no FMU imports (``steady`` needs scipy)."""
-FMUS = ("PigTransit", "PipelineFlow", "SpeedController")
+FMUS = ("PigTransit", "PipelineFlow", "SpeedController", "CompressibleLine")
 LOADER_SOURCE = FMU_SRC / "loader" / "pig_fmu_loader.c"
 """The C forwarding library put in front of pythonfmu's library (no Python headers)."""
 LOADER_FLAGS = ("-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-U_FORTIFY_SOURCE", "-D_FORTIFY_SOURCE=0",
@@ -54,7 +54,7 @@ LOADER_FLAGS = ("-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-U_FORTIFY_SO
 ZIG_TARGET = "x86_64-linux-gnu.2.17"
 """Target of the ``ziglang`` fallback compiler: the oldest glibc zig links against."""
 
-# unit: exponents of (kg, m, s, rad)
+# unit: exponents of (kg, m, s, K, rad)
 UNITS = {
     "1": {},
     "m": {"m": 1},
@@ -69,6 +69,10 @@ UNITS = {
     "s": {"s": 1},
     "Pa.s": {"kg": 1, "m": -1, "s": -1},
     "s2/m5": {"s": 2, "m": -5},
+    "kg/s": {"kg": 1, "s": -1},
+    "m2": {"m": 2},
+    "K": {"K": 1},
+    "J/(kg.K)": {"m": 2, "s": -2, "K": -1},
 }
 _UNIT_RE = re.compile(r"\[([^\]]+)\]\s*$")
 

@@ -302,7 +302,10 @@ class CompressibleLine:
         return j, s - j
 
     def at_pig(self, x: float) -> dict:
-        """Flow state at the PIG at ``x`` [m]: velocity [m/s], density [kg/m3], pressures either side [Pa]."""
+        """Flow state at the PIG at ``x`` [m]: velocity [m/s], density [kg/m3], pressures either side [Pa].
+
+        The pressures are those of the cells just outside the faces that carry the PIG's jump.
+        """
         rho, p, G = self.density(), self.pressure(), self.G
         rho_f = np.concatenate(([rho[0]], 0.5 * (rho[1:] + rho[:-1]), [rho[-1]]))
         if self.pig_mode == "sealed":
@@ -314,7 +317,7 @@ class CompressibleLine:
         k = min(j + 1, self.N - 1)  # the cell after face j + 1 (w = 0 when there is none)
         return {"velocity": float((1 - w) * u[j] + w * u[j + 1]),
                 "density": float((1 - w) * rho_f[j] + w * rho_f[j + 1]),
-                "up": float((1 - w) * p[j - 1] + w * p[j]), "down": float((1 - w) * p[j] + w * p[k])}
+                "up": float(p[j - 1]), "down": float(p[k] if w > 0.0 else p[j])}
 
     def _sealed_face(self, x: float) -> int:
         return min(max(round(x / self.dx), 1), self.N - 1)
