@@ -1,14 +1,18 @@
-"""Co-simulation master: PipelineFlow and PigTransit coupled both ways on fmpy's FMU2Slave API.
+"""Co-simulation master: PipelineFlow, PigTransit and SpeedController coupled on fmpy's FMU2Slave API.
 
-At every communication point (fixed step ``h``, Jacobi coupling: both FMUs
-see the other's outputs from the start of the step) the values move as the
+At every communication point (fixed step ``h``, Jacobi coupling: every FMU
+sees the others' outputs from the start of the step) the values move as the
 table :data:`COUPLINGS` says, by variable name:
 
 * the PIG gets ``fluid_velocity`` and ``inclination`` from the line's
   ``fluid_velocity_at_pig`` and ``inclination_at_pig``, and its
-  ``bypass_diameter`` from the master (fixed, sized for a target speed, or
-  from the PI controller of :mod:`pig_transit.controller`);
+  ``bypass_diameter`` from the master (fixed, or sized for a target speed)
+  or, for a scenario with a controller, from the SpeedController FMU's
+  output (:data:`CONTROLLER_COUPLINGS`), which gets the PIG's speed;
 * the line gets ``pig_position`` and ``pig_pressure_drop`` from the PIG.
+
+Every scenario is thus a pure FMU system (``pig-transit export-ssp`` writes it
+as an SSP archive).
 
 Each trace column is bound by name to an FMU variable or a master value in
 :data:`TRACE_BINDINGS`; the columns the FMUs do not output (pressures either
@@ -52,9 +56,9 @@ from pig_model.profile import load_profile
 from pig_model.steady import bypass_for_speed, steady_speed
 
 from .config import Scenario, ScenarioError
-from .controller import PIController
 
-__all__ = ["TransitResult", "run_scenario", "TRACE_COLUMNS", "TRACE_BINDINGS", "COUPLINGS", "SimulationError"]
+__all__ = ["TransitResult", "run_scenario", "TRACE_COLUMNS", "TRACE_BINDINGS", "COUPLINGS", "CONTROLLER_COUPLINGS",
+           "SimulationError"]
 
 COUPLINGS = (
     # (FMU input, source): "fmu.variable" names; "master.*" are the master's own values
@@ -65,6 +69,19 @@ COUPLINGS = (
     ("line.pig_pressure_drop", "pig.pressure_drop"),
 )
 """What each FMU input receives at every communication point."""
+
+CONTROLLER_COUPLINGS = (
+    ("pig.bypass_diameter", "ctrl.bypass_diameter"),
+    ("ctrl.speed", "pig.speed"),
+)
+"""With a controller: these replace the ``pig.bypass_diameter`` coupling of :data:`COUPLINGS`."""
+
+
+def couplings(with_controller: bool) -> tuple:
+    """The couplings of a scenario with or without the SpeedController FMU."""
+    if not with_controller:
+        return COUPLINGS
+    return tuple(c for c in COUPLINGS if c[0] != "pig.bypass_diameter") + CONTROLLER_COUPLINGS
 
 TRACE_BINDINGS = (
     # (column, unit, source); source None: derived after the run by _derived_columns
@@ -197,12 +214,12 @@ class _Wiring:
     couplings and assembling a trace row are loops over those pairs.
     """
 
-    def __init__(self, slaves: dict[str, _Slave]):
+    def __init__(self, slaves: dict[str, _Slave], links: tuple = COUPLINGS):
         self.master = [0.0, 0.0]  # time [s], bypass_diameter [m]
         where = {"master.time": (self.master, 0), "master.bypass_diameter": (self.master, 1)}
-        sources = {s for _, s in COUPLINGS} | {s for _, _, s in TRACE_BINDINGS if s}
+        sources = {s for _, s in links} | {s for _, _, s in TRACE_BINDINGS if s}
         sources |= {"pig.arrived", "pig.arrival_time"}
-        inputs = {dst for dst, _ in COUPLINGS}
+        inputs = {dst for dst, _ in links}
         self.outputs, self.inputs = [], []
         for fmu, slave in slaves.items():
             for kind in ("Real", "Boolean"):
@@ -214,7 +231,7 @@ class _Wiring:
                         ports.append(port)
                         where.update({f"{fmu}.{n}": (port.values, port.slot(n)) for n in names})
         self.where = where
-        self.copies = [(*where[dst], *where[src]) for dst, src in COUPLINGS]
+        self.copies = [(*where[dst], *where[src]) for dst, src in links]
         self.row_sources = [where[s] for _, _, s in TRACE_BINDINGS if s]
 
     def value(self, name: str) -> float:
@@ -267,18 +284,15 @@ def _line_values(scenario: Scenario, folder: Path) -> dict:
     return values
 
 
-def _launch(scenario: Scenario, u0: float, a0: float) -> tuple[float, float, PIController | None]:
-    """``(bypass diameter [m], launch speed [m/s], controller or None)`` at launch in flow ``u0`` [m/s]."""
+def _launch(scenario: Scenario, u0: float, a0: float) -> tuple[float, float]:
+    """``(bypass diameter [m], launch speed [m/s])`` at launch in flow ``u0`` [m/s]."""
     pl, pg = scenario.pipeline, scenario.pig
-    controller = None
     fmap = None
     if pg.target_speed is not None or pg.initial_speed == "steady":
         fmap = load_map(pg.map, density=pl.density, friction_coefficient=pg.friction_coefficient,
                         seal_contact_force=pg.seal_contact_force)
     if pg.controller is not None:
-        c = pg.controller
-        controller = PIController(c.set_point, c.kp, c.ki, c.d_min, c.d_max, c.d_initial)
-        d0 = c.d_initial
+        d0 = pg.controller.d_initial
     elif pg.target_speed is not None:
         d0 = bypass_for_speed(fmap, pg.target_speed, u0)
     else:
@@ -287,7 +301,14 @@ def _launch(scenario: Scenario, u0: float, a0: float) -> tuple[float, float, PIC
         v0 = steady_speed(fmap, d0, u0, inclination=a0, mass=pg.mass).speed
     else:
         v0 = float(pg.initial_speed)
-    return d0, v0, controller
+    return d0, v0
+
+
+def controller_values(scenario: Scenario, v0: float) -> dict:
+    """Start values of the SpeedController FMU (the scenario's ``[pig.controller]``)."""
+    c = scenario.pig.controller
+    return {"target_speed": c.set_point, "kp": c.kp, "ki": c.ki, "d_min": c.d_min, "d_max": c.d_max,
+            "d_initial": c.d_initial, "speed": v0}
 
 
 def _pig_values(scenario: Scenario, length: float, u0: float, a0: float, d0: float, v0: float) -> dict:
@@ -328,14 +349,13 @@ def _deferred_sigint():
 
 
 def _step_failure(t: float, slaves: dict[str, _Slave], what: str) -> SimulationError:
-    return SimulationError(f"step at t = {t} s: {what}; FMU log: PigTransit: {slaves['pig'].log(2)}; "
-                           f"PipelineFlow: {slaves['line'].log(2)}")
+    logs = "; ".join(f"{s.md.coSimulation.modelIdentifier}: {s.log(2)}" for s in slaves.values())
+    return SimulationError(f"step at t = {t} s: {what}; FMU log: {logs}")
 
 
-def _simulate(wiring: _Wiring, slaves, controller, h: float, t_stop: float, progress) -> tuple[list, bool]:
-    """The stepping loop: couple, step both FMUs, read, record; returns ``(rows, arrived)``."""
-    do_pig, do_line = (s.fmu.dll.fmi2DoStep for s in (slaves["pig"], slaves["line"]))
-    cp, cl = slaves["pig"].fmu.component, slaves["line"].fmu.component
+def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress) -> tuple[list, bool]:
+    """The stepping loop: couple, step every FMU, read, record; returns ``(rows, arrived)``."""
+    steppers = [(s.fmu.dll.fmi2DoStep, s.fmu.component) for s in slaves.values()]
     master = wiring.master
     n_steps = math.ceil(t_stop / h - 1e-9)
     wiring.couple()  # the inputs the first step will hold, for the launch row
@@ -346,7 +366,10 @@ def _simulate(wiring: _Wiring, slaves, controller, h: float, t_stop: float, prog
             t_next = k * h if k < n_steps else t_stop
             dt = t_next - t
             # statuses are 0 (ok) to 4 (fatal): their bitwise or exceeds 1 iff one exceeds 1
-            if (wiring.couple() | do_pig(cp, t, dt, 1) | do_line(cl, t, dt, 1)) > 1:
+            status = wiring.couple()
+            for do_step, component in steppers:
+                status |= do_step(component, t, dt, 1)
+            if status > 1:
                 if interrupted[0]:
                     break
                 raise _step_failure(t, slaves, "an FMU refused the inputs or discarded the step")
@@ -354,8 +377,6 @@ def _simulate(wiring: _Wiring, slaves, controller, h: float, t_stop: float, prog
                 raise _step_failure(t, slaves, "reading the outputs failed")
             t = master[0] = t_next
             rows.append(wiring.row())
-            if controller is not None:
-                master[1] = controller.update(wiring.value("pig.speed"), dt)
             if progress:
                 progress(t, wiring.value("pig.position"))
             if wiring.value("pig.arrived") or interrupted[0]:
@@ -434,7 +455,7 @@ def run_scenario(scenario: Scenario, *, step: float | None = None, stop_time: fl
     stop_time : float, optional
         Stop time [s], > 0; default (``None``) the scenario's (for shortened runs).
     fmu_dir : Path, optional
-        Folder with ``PigTransit.fmu`` and ``PipelineFlow.fmu``; default: built on
+        Folder with ``PigTransit.fmu``, ``PipelineFlow.fmu`` and ``SpeedController.fmu``; default: built on
         demand by :func:`pig_transit_fmu.build.ensure_built`.
     progress : callable, optional
         ``progress(time [s], position [m])``, called after every step (a
@@ -462,7 +483,7 @@ def run_scenario(scenario: Scenario, *, step: float | None = None, stop_time: fl
 
 
 def _cosimulate(scenario: Scenario, h: float, t_stop: float, fmu_dir: Path, tmp: Path, progress) -> TransitResult:
-    """Instantiate and start both FMUs (line first: the PIG needs its flow), run, free them."""
+    """Instantiate and start the FMUs (line first: the PIG needs its flow), run, free them."""
     messages: list = []
     slaves: dict[str, _Slave] = {}
     try:
@@ -470,14 +491,17 @@ def _cosimulate(scenario: Scenario, h: float, t_stop: float, fmu_dir: Path, tmp:
         line.start(_line_values(scenario, tmp), "PipelineFlow")
         names = ("fluid_velocity_at_pig", "inclination_at_pig", "line_length")
         u0, a0, length = line.fmu.getReal([line.vars[k].valueReference for k in names])
-        d0, v0, controller = _launch(scenario, u0, a0)
+        d0, v0 = _launch(scenario, u0, a0)
         slaves["pig"] = _Slave(fmu_dir / "PigTransit.fmu", "pig", messages, tmp / "pig")
         slaves["pig"].start(_pig_values(scenario, length, u0, a0, d0, v0), "PigTransit")
-        wiring = _Wiring(slaves)
+        if scenario.pig.controller is not None:
+            slaves["ctrl"] = _Slave(fmu_dir / "SpeedController.fmu", "ctrl", messages, tmp / "ctrl")
+            slaves["ctrl"].start(controller_values(scenario, v0), "SpeedController")
+        wiring = _Wiring(slaves, couplings(scenario.pig.controller is not None))
         wiring.master[1] = d0
         if wiring.read() > 1:
             raise SimulationError("reading the initial outputs failed")
-        rows, arrived = _simulate(wiring, slaves, controller, h, t_stop, progress)
+        rows, arrived = _simulate(wiring, slaves, h, t_stop, progress)
         arrival = wiring.value("pig.arrival_time") if arrived else math.nan
     finally:
         for slave in slaves.values():
