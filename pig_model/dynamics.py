@@ -43,15 +43,35 @@ from .checks import check_number
 from .forcemap import ForceMap
 from .forces import GRAVITY
 from .parameters import FRICTION_COEFFICIENT, PIG_MASS, PIPE_LENGTH, SEAL_CONTACT_FORCE, STATIC_FRICTION_COEFFICIENT
-from .solver import next_step_size, ros23_step
+from .relaxation import relax
+from .solver import MIN_STEP, IntegrationError, Segment, integrate
+from .state import Stateful
 
-__all__ = ["PigParameters", "PigDynamics", "STATIC_FRICTION_COEFFICIENT", "check_inputs"]
-
-
+__all__ = ["PigParameters", "PigDynamics", "STATIC_FRICTION_COEFFICIENT", "check_inputs", "motion_rhs",
+           "same_inputs"]
 
 _HALF_PI = math.pi / 2
-_GAUSS3 = ((-math.sqrt(0.6), 5.0 / 9.0), (0.0, 8.0 / 9.0), (math.sqrt(0.6), 5.0 / 9.0))
-"""3-point Gauss-Legendre nodes and weights on [-1, 1]."""
+
+SAME_INPUT = 1e-12
+"""Relative change of an input [1] below which a step counts as having the same inputs."""
+INPUT_SCALE_FLOOR = 1e-3
+"""Floor of the scale [m/s] or [rad] of ``fluid_velocity`` and ``inclination`` in the same-input test."""
+STEADY = 1e-12
+"""``|acceleration| * step`` [m/s] below which the PIG counts as at rest on its equilibrium."""
+STOP_SPEED = 1e-9
+"""``|v|`` [m/s] taken as zero when a decelerating PIG stops (the stop event's location tolerance)."""
+STOP_RESTART_STEP = 1e-6
+"""Smallest first sub-step [s] after a stop, for the break-out that may follow."""
+SUBSTEP_BOUNDS = (1e-9, 1e3)
+"""Range [s] of the sub-step remembered between calls as the next call's first trial step."""
+MAX_SEGMENTS = 1000
+"""Most stop/break-out segments in one call [1]: bounds a PIG chattering at ``v = 0``."""
+RTOL = 1e-8
+"""Default relative tolerance [1] on the speed per sub-step."""
+ATOL = 1e-8
+"""Default absolute tolerance [m/s] on the speed per sub-step."""
+
+
 
 
 @dataclass(frozen=True)
@@ -120,7 +140,32 @@ def check_inputs(fluid_velocity: float, bypass_diameter: float, inclination: flo
     check_number("inclination", inclination, "rad", low=-math.pi / 2, high=math.pi / 2)
 
 
-class PigDynamics:
+def motion_rhs(fmap: ForceMap, d: float, u: float, weight: float, direction: float, mass: float):
+    """The equation of motion for travel in ``direction`` (+1 or -1), as a pure function.
+
+    Returns ``fun(v) -> (dv/dt [m/s2], d(dv/dt)/dv [1/s], clamped)`` at bypass diameter
+    ``d`` [m], fluid velocity ``u`` [m/s] and weight component ``weight`` [N]; ``clamped``
+    says the map was left at that point.
+    """
+    ev = fmap.evaluate_slopes
+    inv_m = 1.0 / mass
+
+    def fun(v):
+        F, f, _, dF, df, clamped = ev(d, u - v)
+        return (F - direction * f - weight) * inv_m, (direction * df - dF) * inv_m, clamped
+
+    return fun
+
+
+def same_inputs(key, fluid_velocity: float, bypass_diameter: float, inclination: float) -> bool:
+    """True if the inputs equal ``key`` ``(U, d, alpha)`` within :data:`SAME_INPUT`."""
+    return (key is not None
+            and abs(fluid_velocity - key[0]) <= SAME_INPUT * (abs(key[0]) + INPUT_SCALE_FLOOR)
+            and abs(bypass_diameter - key[1]) <= SAME_INPUT * key[1]
+            and abs(inclination - key[2]) <= SAME_INPUT * (abs(key[2]) + INPUT_SCALE_FLOOR))
+
+
+class PigDynamics(Stateful):
     """State of one PIG and its time stepping.
 
     Parameters
@@ -143,12 +188,11 @@ class PigDynamics:
 
     STATE = ("position", "speed", "acceleration", "driving_force", "friction_force", "pressure_drop",
              "stuck", "arrived", "arrival_time", "clamped", "at_launcher", "substep", "_key")
-    SAME_INPUT = 1e-12
-    """Relative change of an input [1] below which a step counts as having the same inputs."""
-    STEADY = 1e-12
-    """``|acceleration| * step`` [m/s] below which the PIG counts as at rest on its equilibrium."""
+    FINITE = ("position", "speed", "substep")
+    SAME_INPUT = SAME_INPUT
+    STEADY = STEADY
 
-    def __init__(self, fmap: ForceMap, params: PigParameters, rtol: float = 1e-8, atol: float = 1e-8):
+    def __init__(self, fmap: ForceMap, params: PigParameters, rtol: float = RTOL, atol: float = ATOL):
         self.params = params
         self.map = fmap.copy(friction_coefficient=params.friction_coefficient,
                              seal_contact_force=params.seal_contact_force)
@@ -166,124 +210,136 @@ class PigDynamics:
         self.arrived = False
         self.arrival_time = math.nan
         self.clamped = False
-        self._trial_clamped = False
         self.at_launcher = False
         self.substep = 1e-3
         self._key = None  # inputs (U, d, alpha) of the last full evaluation
 
-    # -- state --------------------------------------------------------------
-    def get_state(self) -> dict:
-        """All the state that evolves, as a dict of plain floats and bools."""
-        return {k: getattr(self, k) for k in self.STATE}
-
-    def set_state(self, state: dict) -> None:
-        """Restore a state from :meth:`get_state`."""
-        for k in self.STATE:
-            setattr(self, k, state[k])
-        if self._key is not None:
-            self._key = tuple(self._key)  # a serialised state holds a list
-
     # -- physics --------------------------------------------------------------
-    def _rhs(self, d, u, weight, direction):
-        """``fun(v) -> (dv/dt, d(dv/dt)/dv)`` for motion in ``direction`` (+1 or -1)."""
-        ev = self.map.evaluate_slopes
-        inv_m = 1.0 / self._m
+    def breakout_direction(self, net_force: float, friction: float) -> float:
+        """The stick test at rest: 0 if static friction holds ``net_force`` [N], else its sign.
 
-        def fun(v):
-            F, f, _, dF, df, clamped = ev(d, u - v)
-            if clamped:
-                self._trial_clamped = True  # counts only if the trial step is accepted
-            return (F - direction * f - weight) * inv_m, (direction * df - dF) * inv_m
-
-        return fun
-
-    RELAX_DECAYS = 40.0
-    """Minimum ``step * |dA/dv|`` [1] for :meth:`_relax`: the transient decays by e^-40 within the step."""
-
-    def _relax(self, step, u, d, weight, inclination, x, v, L) -> bool:
-        """Advance a moving PIG by the exact relaxation to its equilibrium, if that is valid here.
-
-        For the scalar autonomous equation ``dv/dt = A(v)`` (inputs held), ``v`` moves
-        monotonically to the nearest root ``v*`` of ``A``; if the step is many time
-        constants long, ``v(t_end) = v*`` to round-off, and the distance covered is
-        ``v* h + int_0^inf (v - v*) dt = v* h + int_{v0}^{v*} (v - v*) / A(v) dv`` (since
-        ``dt = dv / A``), the last integral by 3-point Gauss-Legendre in ``v``. Used only
-        when ``v*`` is found by Newton within 6 iterations, the PIG keeps its direction,
-        the deviation is below 5 % of ``|v*|``, the equilibrium is stable with
-        ``step |A'| >= RELAX_DECAYS`` at both ends, and the receiver is not reached.
-        Returns False (nothing changed) otherwise; the adaptive integrator then runs.
+        ``friction`` is the kinetic friction [N]; the static limit is ``mu_s/mu_k`` times it.
         """
-        direction = 1.0 if v > 0.0 else -1.0
-        fun = self._rhs(d, u, weight, direction)
-        a0, j0 = fun(v)
-        if not (j0 < 0.0 and step * -j0 >= self.RELAX_DECAYS):
-            return False
-        vs, a, j = v, a0, j0
-        for _ in range(6):
-            vs = vs - a / j
-            a, j = fun(vs)
-            if not j < 0.0:
-                return False
-            if abs(a / j) <= 1e-13 * (abs(vs) + 1e-3):
-                break
-        else:
-            return False
-        dv = vs - v
-        if direction * vs <= 1e-3 or abs(dv) > 0.05 * abs(vs) or step * -j < self.RELAX_DECAYS:
-            return False
-        if a0 * dv < 0.0:  # A(v0) must point towards v*
-            return False
-        extra = 0.0
-        if dv != 0.0:
-            for node, weight_q in _GAUSS3:
-                vn = v + (0.5 + 0.5 * node) * dv
-                an = fun(vn)[0]
-                if an * dv <= 0.0:  # another root between v0 and v*: not a clean relaxation
-                    return False
-                extra += weight_q * (vn - vs) / an
-            extra *= 0.5 * dv
-        x_new = x + vs * step + extra
-        if not (0.0 <= x_new < L):
-            return False
-        self.position, self.speed = x_new, vs
-        self.update_outputs(u, d, inclination)
-        self._key = (u, d, inclination)
-        return True
+        if abs(net_force) <= self._static_ratio * friction:
+            return 0.0
+        return 1.0 if net_force > 0.0 else -1.0
+
+    def _rhs(self, d, u, weight, direction):
+        return motion_rhs(self.map, d, u, weight, direction, self._m)
 
     def update_outputs(self, fluid_velocity: float, bypass_diameter: float, inclination: float) -> None:
         """Forces, acceleration and the stick state at the current state and inputs."""
-        u, d = fluid_velocity, bypass_diameter
         weight = self._m * GRAVITY * math.sin(inclination)
         v = self.speed
-        F, f, dp, clamped = self.map.evaluate(d, u - v)
+        F, f, dp, clamped = self.map.evaluate(bypass_diameter, fluid_velocity - v)
         self.clamped = self.clamped or clamped
-        self.driving_force = F
-        self.pressure_drop = dp
-        self.at_launcher = False
+        self.driving_force, self.pressure_drop = F, dp
+        self.stuck = self.at_launcher = False
+        self.friction_force = f
         if self.arrived:  # in the receiver trap, out of the flow path: no forces, no pressure drop
-            self.driving_force = self.pressure_drop = 0.0
-            self.acceleration = 0.0
-            self.friction_force = 0.0
-            self.stuck = False
+            self.driving_force = self.pressure_drop = self.acceleration = self.friction_force = 0.0
         elif v == 0.0:
             P = F - weight
+            direction = self.breakout_direction(P, f)
             self.at_launcher = P < 0.0 and self.position <= 0.0
-            if abs(P) <= self._static_ratio * f or self.at_launcher:
-                self.stuck = True
-                self.acceleration = 0.0
-                self.friction_force = min(abs(P), self._static_ratio * f)  # the launcher holds the rest
+            self.stuck = direction == 0.0 or self.at_launcher
+            if self.stuck:  # the launcher holds what static friction does not
+                self.friction_force, self.acceleration = min(abs(P), self._static_ratio * f), 0.0
             else:
-                self.stuck = False
-                self.friction_force = f
-                self.acceleration = (P - math.copysign(f, P)) / self._m
+                self.acceleration = (P - direction * f) / self._m
         else:
-            self.stuck = False
-            self.friction_force = f
             self.acceleration = (F - math.copysign(f, v) - weight) / self._m
+
+    # -- the steps of advance ----------------------------------------------------
+    def hold(self, step: float, fluid_velocity: float, bypass_diameter: float, inclination: float) -> bool:
+        """Same inputs as the last full step and on the equilibrium (or held): only the position moves.
+
+        The integrator would return the same speed. Returns False (nothing changed) otherwise.
+        """
+        if not same_inputs(self._key, fluid_velocity, bypass_diameter, inclination):
+            return False
+        if self.stuck:
+            return True
+        if abs(self.acceleration) * step <= STEADY:
+            x_new = self.position + self.speed * step
+            if 0.0 <= x_new < self.params.pipe_length:
+                self.position = x_new
+                return True
+        return False
+
+    def relax(self, step: float, u: float, d: float, weight: float) -> bool:
+        """A moving PIG jumps to its equilibrium by :func:`pig_model.relaxation.relax`, if valid here.
+
+        Returns False (nothing changed) if the relaxation does not apply or the receiver is reached.
+        """
+        v = self.speed
+        direction = 1.0 if v > 0.0 else -1.0
+        fun = self._rhs(d, u, weight, direction)
+        a0, j0, _ = fun(v)
+        done = relax(fun, step, v, a0, j0, direction)
+        if done is None:
+            return False
+        vs, distance, _ = done  # clamping is judged at the end state, by update_outputs
+        x_new = self.position + distance
+        if not (0.0 <= x_new < self.params.pipe_length):
+            return False
+        self.position, self.speed = x_new, vs
+        return True
+
+    def integrate(self, time: float, step: float, u: float, d: float, weight: float) -> None:
+        """Adaptive integration over the step, segment by segment between stops and break-outs.
+
+        Each segment is one :func:`pig_model.solver.integrate` call in one direction of
+        travel; :meth:`events` applies how it ended. The position is its trapezoidal quadrature.
+        """
+        left, h = step, self.substep
+        for _ in range(MAX_SEGMENTS):
+            v = self.speed
+            if v == 0.0:
+                F, f, _, clamped = self.map.evaluate(d, u)
+                self.clamped = self.clamped or clamped
+                direction = self.breakout_direction(F - weight, f)
+                if direction == 0.0:
+                    break  # held by static friction for the rest of the step
+            else:
+                direction = 1.0 if v > 0.0 else -1.0
+            seg = integrate(self._rhs(d, u, weight, direction), v, left, h, self.rtol, self.atol,
+                            direction=direction, zero_tol=STOP_SPEED,
+                            limits=(-self.position, self.params.pipe_length - self.position))
+            h = self.events(seg, time + step - left)
+            left -= seg.elapsed
+            if seg.event in (None, "stall", "low", "high") or left <= MIN_STEP:
+                break
+        else:
+            raise IntegrationError(f"more than {MAX_SEGMENTS} stops and break-outs in one step of {step!r} s")
+        self.substep = max(min(h, SUBSTEP_BOUNDS[1]), SUBSTEP_BOUNDS[0])
+
+    def events(self, seg: Segment, start: float) -> float:
+        """Apply the end of a segment that began at time ``start`` [s]; returns the next trial step [s].
+
+        "high" is the arrival at the receiver (``x = pipe_length``, at rest, ``arrived``);
+        "low" a PIG pushed back into the launcher (held at ``x = 0`` for the rest of the step);
+        a "stop" leaves the PIG at ``v = 0`` for the stick test of the next segment.
+        """
+        self.clamped = self.clamped or seg.flag
+        self.position += seg.quadrature
+        self.speed = seg.y
+        if seg.event == "high":
+            self.arrival_time = start + seg.elapsed
+            self.position, self.speed = self.params.pipe_length, 0.0
+            self.arrived = True
+        elif seg.event == "low":
+            self.position, self.speed = 0.0, 0.0
+        elif seg.event == "stop":
+            return max(seg.h, STOP_RESTART_STEP)
+        return seg.h
 
     def advance(self, time: float, step: float, fluid_velocity: float, bypass_diameter: float,
                 inclination: float) -> None:
         """Integrate from ``time`` [s] over ``step`` [s] with the inputs held constant.
+
+        In order: :meth:`hold` (same inputs, on the equilibrium), :meth:`relax` (exact
+        relaxation of a moving PIG), else :meth:`integrate` (adaptive, with :meth:`events`).
 
         Parameters
         ----------
@@ -297,88 +353,27 @@ class PigDynamics:
             ``d`` [m].
         inclination : float
             ``alpha`` [rad], positive uphill.
+
+        Raises
+        ------
+        ValueError
+            If the state is not finite (a corrupt restored state).
+        IntegrationError
+            If the integration cannot progress (inputs far outside the physical range).
         """
+        x, v = self.position, self.speed
+        if not (x - x == 0.0 and v - v == 0.0):
+            self.check_state()
         if self.arrived:
             self.clamped = False
             self.update_outputs(fluid_velocity, bypass_diameter, inclination)
             return
-        key = self._key
-        if (key is not None and abs(fluid_velocity - key[0]) <= self.SAME_INPUT * (abs(key[0]) + 1e-3)
-                and abs(bypass_diameter - key[1]) <= self.SAME_INPUT * key[1]
-                and abs(inclination - key[2]) <= self.SAME_INPUT * (abs(key[2]) + 1e-3)):
-            # Same inputs as the last full step and already on the equilibrium (or held): the
-            # integrator would return the same speed, so only the position moves.
-            if self.stuck:
-                return
-            if abs(self.acceleration) * step <= self.STEADY:
-                x_new = self.position + self.speed * step
-                if 0.0 <= x_new < self.params.pipe_length:
-                    self.position = x_new
-                    return
+        if self.hold(step, fluid_velocity, bypass_diameter, inclination):
+            return
         self.clamped = False
         u, d = fluid_velocity, bypass_diameter
         weight = self._m * GRAVITY * math.sin(inclination)
-        L = self.params.pipe_length
-        x, v = self.position, self.speed
-        if v != 0.0 and self._relax(step, u, d, weight, inclination, x, v, L):
-            return
-        left = step
-        h = self.substep
-        fun = None
-        direction = 0.0
-        vtol = 1e-9  # |v| [m/s] taken as zero when a decelerating PIG stops
-        while left > 0.0:
-            if v == 0.0:
-                F, f, _, clamped = self.map.evaluate(d, u)
-                self.clamped = self.clamped or clamped
-                P = F - weight
-                if abs(P) <= self._static_ratio * f:
-                    break  # held by static friction for the rest of the step
-                direction = 1.0 if P > 0.0 else -1.0
-                fun = self._rhs(d, u, weight, direction)
-                a0, jac = fun(0.0)
-            elif fun is None or direction * v < 0.0:
-                direction = 1.0 if v > 0.0 else -1.0
-                fun = self._rhs(d, u, weight, direction)
-                a0, jac = fun(v)
-            hs = min(h, left)
-            self._trial_clamped = False
-            v_new, a_new, jac_new, err = ros23_step(fun, v, a0, jac, hs)
-            tol = self.atol + self.rtol * max(abs(v), abs(v_new))
-            if abs(err) > tol:
-                h = next_step_size(hs, err, tol)
-                continue
-            if v == 0.0:
-                if direction * v_new <= 0.0:  # break-out step too long to stay monotone
-                    h = 0.5 * hs
-                    if h < 1e-12:
-                        break
-                    continue
-            elif direction * v_new < -vtol:  # crossed v = 0: shorten to the secant estimate
-                h = hs * v / (v - v_new)
-                continue
-            elif direction * v_new <= vtol and direction * a_new < 0.0:  # stops here
-                x += 0.5 * hs * (v + v_new)
-                left -= hs
-                v = 0.0
-                h = max(hs, 1e-6)
-                continue
-            self.clamped = self.clamped or self._trial_clamped
-            x_new = x + 0.5 * hs * (v + v_new)
-            if x_new < 0.0:  # pushed back into the launcher: held there (its closure stops it)
-                x, v = 0.0, 0.0
-                break
-            if x_new >= L:  # reaches the receiver inside this sub-step
-                theta = (L - x) / (x_new - x)
-                self.arrival_time = time + (step - left) + theta * hs
-                x, v = L, 0.0
-                self.arrived = True
-                break
-            x, v = x_new, v_new
-            a0, jac = a_new, jac_new
-            left -= hs
-            h = next_step_size(hs, err, tol)
-        self.position, self.speed = x, v
-        self.substep = max(min(h, 1e3), 1e-9)
+        if not (v != 0.0 and self.relax(step, u, d, weight)):
+            self.integrate(time, step, u, d, weight)
         self.update_outputs(u, d, inclination)
         self._key = (u, d, inclination)

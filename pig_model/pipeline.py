@@ -31,10 +31,27 @@ from fluids.numerics import brenth
 from .checks import check_number
 from .forces import GRAVITY
 from .profile import PipelineProfile
-from .solver import next_step_size, ros23_step
+from .solver import integrate
+from .state import Stateful
 from .tables import read_rows
 
 __all__ = ["Pump", "FlowSchedule", "PipelineFlow", "load_schedule", "ScheduleError"]
+
+
+SAME_INPUT = 1e-12
+"""Relative change of ``dp_pig`` [1] below which a step counts as having the same input."""
+PRESSURE_SCALE_FLOOR = 1.0
+"""Floor of the scale [Pa] of ``dp_pig`` in the same-input test."""
+STEADY = 1e-12
+"""``|dQ/dt| * step`` relative to ``|Q| + FLOW_SCALE_FLOOR`` [1] below which the flow is at its operating point."""
+FLOW_SCALE_FLOOR = 1e-3
+"""Floor of the flow scale [m3/s] in the steady test."""
+RTOL = 1e-9
+"""Relative tolerance [1] on the flow per sub-step."""
+ATOL = 1e-9
+"""Absolute tolerance [m3/s] on the flow per sub-step."""
+SUBSTEP_BOUNDS = (1e-6, 1e4)
+"""Range [s] of the sub-step remembered between calls as the next call's first trial step."""
 
 
 class ScheduleError(ValueError):
@@ -135,7 +152,7 @@ def load_schedule(path: str | Path) -> FlowSchedule:
         raise ScheduleError(f"flow_schedule file {path}: {exc}") from None
 
 
-class PipelineFlow:
+class PipelineFlow(Stateful):
     """State and time stepping of the line flow.
 
     Parameters
@@ -157,8 +174,8 @@ class PipelineFlow:
     """
 
     STATE = ("flow_rate", "inlet_pressure", "substep", "time", "_key", "_rate")
-    SAME_INPUT = 1e-12
-    """Relative change of ``dp_pig`` [1] below which a step counts as having the same input."""
+    FINITE = ("flow_rate", "substep")
+    SAME_INPUT = SAME_INPUT
 
     def __init__(self, profile: PipelineProfile, density: float, viscosity: float, roughness: float,
                  receiver_pressure: float, pump: Pump | None = None, schedule: FlowSchedule | None = None):
@@ -246,17 +263,16 @@ class PipelineFlow:
             self.flow_rate = q
             self.inlet_pressure = self.inlet_pressure_for(q, dq, pig_pressure_drop)
 
-    def get_state(self) -> dict:
-        """The evolving state as plain floats."""
-        return {k: getattr(self, k) for k in self.STATE}
-
-    def set_state(self, state: dict) -> None:
-        """Restore a state from :meth:`get_state`."""
-        for k in self.STATE:
-            setattr(self, k, state[k])
-
     def advance(self, time: float, step: float, pig_pressure_drop: float) -> None:
-        """Integrate from ``time`` over ``step`` [s] with ``dp_pig`` [Pa] held constant."""
+        """Integrate from ``time`` over ``step`` [s] with ``dp_pig`` [Pa] held constant.
+
+        Raises
+        ------
+        ValueError
+            If the state is not finite (a corrupt restored state).
+        IntegrationError
+            If the integration cannot progress (a load far outside the physical range).
+        """
         end = time + step
         if self.schedule is not None:
             q, dq = self.schedule.at(end)
@@ -265,10 +281,23 @@ class PipelineFlow:
             self.time = end
             return
         key = self._key
-        if (key is not None and abs(pig_pressure_drop - key) <= self.SAME_INPUT * (abs(key) + 1.0)
-                and abs(self._rate) * step <= 1e-12 * (abs(self.flow_rate) + 1e-3)):
+        if (key is not None and abs(pig_pressure_drop - key) <= SAME_INPUT * (abs(key) + PRESSURE_SCALE_FLOOR)
+                and abs(self._rate) * step <= STEADY * (abs(self.flow_rate) + FLOW_SCALE_FLOOR)):
             self.time = end  # same load, already at the operating point: nothing changes
             return
+        q = self.flow_rate
+        if not (q - q == 0.0 and self.substep > 0.0):
+            self.check_state()
+        seg = integrate(self._rhs(pig_pressure_drop), q, step, self.substep, RTOL, ATOL)
+        q = seg.y
+        self.flow_rate = q
+        self.substep = min(max(seg.h, SUBSTEP_BOUNDS[0]), SUBSTEP_BOUNDS[1])
+        self.inlet_pressure = self.pump.suction_pressure + self.rho * GRAVITY * self.pump.head(q)
+        self.time = end
+        self._key, self._rate = pig_pressure_drop, seg.a
+
+    def _rhs(self, pig_pressure_drop: float):
+        """``fun(Q) -> (dQ/dt [m3/s2], d(dQ/dt)/dQ [1/s], False)`` of the pump mode, a pure function."""
         inv_i = 1.0 / self.inertance
         g_rho = self.rho * GRAVITY
         pump = self.pump
@@ -276,23 +305,6 @@ class PipelineFlow:
         def fun(q):
             a = (self.driving_pressure(q) - self.friction_loss(q) - pig_pressure_drop) * inv_i
             jac = (g_rho * pump.head_slope(q) - self._friction_slope(q)) * inv_i
-            return a, jac
+            return a, jac, False
 
-        q = self.flow_rate
-        a0, jac = fun(q)
-        left, h = step, self.substep
-        while left > 0.0:
-            hs = min(h, left)
-            q_new, a_new, jac_new, err = ros23_step(fun, q, a0, jac, hs)
-            tol = 1e-9 + 1e-9 * abs(q_new)
-            if abs(err) > tol:
-                h = next_step_size(hs, err, tol)
-                continue
-            q, a0, jac = q_new, a_new, jac_new
-            left -= hs
-            h = next_step_size(hs, err, tol)
-        self.flow_rate = q
-        self.substep = min(max(h, 1e-6), 1e4)
-        self.inlet_pressure = pump.suction_pressure + g_rho * pump.head(q)
-        self.time = end
-        self._key, self._rate = pig_pressure_drop, a0
+        return fun

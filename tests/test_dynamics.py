@@ -119,3 +119,98 @@ def test_slopes_match_finite_differences():
         Fm, fm, _, _ = m.evaluate(d, w - h)
         assert dF == pytest.approx((Fp - Fm) / (2 * h), rel=1e-5)
         assert df == pytest.approx((fp - fm) / (2 * h), rel=1e-5)
+
+
+# -- the named steps of advance -----------------------------------------------------
+
+def _cruising(water, **kw):
+    p = _pig(water, **kw)
+    for k in range(30):
+        p.advance(float(k), 1.0, 2.8, 0.3, 0.0)
+    return p
+
+
+def test_hold_moves_only_the_position(water):
+    p = _cruising(water)
+    x, v = p.position, p.speed
+    assert p.hold(2.0, 2.8, 0.3, 0.0)
+    assert p.speed == v and p.position == pytest.approx(x + 2.0 * v, rel=1e-15)
+    assert not p.hold(1.0, 2.9, 0.3, 0.0)  # changed inputs: not held
+    assert p.position == pytest.approx(x + 2.0 * v, rel=1e-15)
+
+
+def test_relax_matches_the_adaptive_integration(water):
+    """The exact relaxation and the integrator give the same state after a small flow change."""
+    a, b = _cruising(water), _cruising(water)
+    weight = 0.0
+    assert a.relax(10.0, 2.82, 0.3, weight)
+    b.integrate(30.0, 10.0, 2.82, 0.3, weight)
+    assert a.speed == pytest.approx(b.speed, abs=1e-8)
+    assert a.position == pytest.approx(b.position, abs=1e-6)
+
+
+def test_relax_refuses_to_pass_the_receiver(water):
+    p = _cruising(water, pipe_length=80.0)
+    x = p.position
+    assert not p.relax(20.0, 2.82, 0.3, 0.0)
+    assert p.position == x
+    p.advance(30.0, 20.0, 2.82, 0.3, 0.0)
+    assert p.arrived and p.position == 80.0
+
+
+def test_integrate_and_events_stop_then_arrive(water):
+    """A PIG that stops (flow cut) and one that reaches the receiver, located by the events."""
+    p = _cruising(water)
+    p.integrate(30.0, 20.0, 0.2, 0.3, 0.0)
+    assert p.speed == 0.0 and not p.arrived
+    q = _cruising(water, pipe_length=100.0)
+    q.integrate(30.0, 50.0, 2.8, 0.3, 0.0)
+    assert q.arrived and q.position == 100.0 and q.speed == 0.0
+    assert 30.0 < q.arrival_time < 80.0
+
+
+def test_breakout_direction_is_the_stick_test(water):
+    p = _pig(water)
+    assert p.breakout_direction(1.19, 1.0) == 0.0  # within mu_s / mu_k = 1.2
+    assert p.breakout_direction(1.21, 1.0) == 1.0
+    assert p.breakout_direction(-1.21, 1.0) == -1.0
+
+
+def test_motion_rhs_is_pure(water):
+    """Evaluating the right-hand side far outside the map changes nothing on the PIG."""
+    p = _pig(water)
+    fun = p._rhs(0.3, 2.8, 0.0, 1.0)
+    before = p.get_state()
+    _, j, clamped = fun(-50.0)  # w = 52.8 m/s, off the map
+    assert clamped and p.get_state() == before
+    assert j <= 0.0
+
+
+# -- no hang: every adaptive loop is bounded (issue 9) ----------------------------------
+
+def test_absurd_density_is_refused_not_looped():
+    p = PigDynamics(load_map("water", density=1e40), PigParameters())
+    p.update_outputs(2.8, 0.3, 0.0)
+    with pytest.raises(RuntimeError, match=r"adaptive integration stalled"):
+        p.advance(0.0, 1.0, 2.8, 0.3, 0.0)
+
+
+def test_nan_restored_position_is_refused(water):
+    p = _cruising(water)
+    state = p.get_state()
+    state["position"] = math.nan
+    p.set_state(state)
+    with pytest.raises(ValueError, match=r"state position = nan: not a finite number"):
+        p.advance(30.0, 1.0, 2.8, 0.3, 0.0)
+
+
+def test_state_round_trip_through_lists(water):
+    p = _cruising(water)
+    state = {k: list(v) if isinstance(v, tuple) else v for k, v in p.get_state().items()}
+    q = _pig(water)
+    q.set_state(state)
+    p.advance(30.0, 1.0, 2.9, 0.3, 0.0)
+    q.advance(30.0, 1.0, 2.9, 0.3, 0.0)
+    assert q.get_state() == p.get_state()
+    with pytest.raises(KeyError, match=r"state lacks 'position'"):
+        q.set_state({})

@@ -118,3 +118,20 @@ def test_schedule_file_and_errors(tmp_path):
         load_schedule(p)
     with pytest.raises(ScheduleError, match=r"point 2: time \[s\] = 0.0 does not exceed"):
         FlowSchedule((0.0, 0.0), (1.0, 1.0))
+
+
+def test_absurd_pig_load_is_refused_not_looped():
+    line = _line(pump=Pump(1000.0, 74.0, 3.0e5))
+    line.initialise()
+    with pytest.raises(RuntimeError, match=r"adaptive integration stalled"):
+        line.advance(0.0, 1.0, 1e200)
+
+
+def test_nan_restored_flow_is_refused():
+    line = _line(pump=Pump(1000.0, 74.0, 3.0e5))
+    line.initialise()
+    state = line.get_state()
+    state["flow_rate"] = math.nan
+    line.set_state(state)
+    with pytest.raises(ValueError, match=r"state flow_rate = nan: not a finite number"):
+        line.advance(0.0, 1.0, 5.0e5)
