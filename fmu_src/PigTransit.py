@@ -136,7 +136,8 @@ class PigTransit(Fmi2Slave):
         self._warned_launcher = dyn.at_launcher
 
     def _build(self):
-        fmap = load_map(self.force_map, data_dir=fmu_support.data_dir(self), density=self.fluid_density or None)
+        fmap = load_map(fmu_support.data_file(self, self.force_map), data_dir=fmu_support.data_dir(self),
+                        density=self.fluid_density or None)
         params = PigParameters(
             mass=self.pig_mass, friction_coefficient=self.friction_coefficient,
             static_friction_coefficient=self.static_friction_coefficient,

@@ -109,8 +109,8 @@ class PipelineFlow(Fmi2Slave):
         else:
             if not self.flow_schedule:
                 raise ValueError("flow_schedule = '': inlet_mode 'schedule' needs a schedule CSV path")
-            schedule = load_schedule(self.flow_schedule)
-        profile = load_profile(self.profile, fmu_support.data_dir(self))
+            schedule = load_schedule(fmu_support.data_file(self, self.flow_schedule))
+        profile = load_profile(fmu_support.data_file(self, self.profile), fmu_support.data_dir(self))
         line = LineFlow(profile, self.fluid_density, self.fluid_viscosity, self.wall_roughness,
                         self.receiver_pressure, pump=pump, schedule=schedule)
         line.initialise(self.pig_pressure_drop)

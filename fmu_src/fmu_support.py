@@ -98,6 +98,21 @@ def data_dir(slave) -> Path:
     return Path(slave.resources) / "pig_model" / "data"
 
 
+def data_file(slave, value: str) -> str:
+    """A file-naming parameter ``value``, relative to this FMU's ``resources/`` when it names a file there.
+
+    An FMU inside an SSP archive carries the scenario's files in its own
+    resources (``pig-transit export-ssp``) and names them relative to it; any
+    other value (a bundled name, an absolute or working-directory path) is
+    returned unchanged.
+    """
+    if value and not os.path.isabs(value):
+        inside = Path(slave.resources) / value
+        if inside.is_file():
+            return str(inside)
+    return value
+
+
 class Idle:
     """Stands in for the model object before initialisation: every output reads 0 / false."""
 

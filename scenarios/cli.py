@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -98,13 +99,23 @@ def _run(args) -> int:
     from .master import run_scenario
     from .report import format_summary, summarise, write_summary, write_trace
 
-    scenario = load_scenario(args.scenario)
+    is_ssp = str(args.scenario).endswith(".ssp")
+    if is_ssp:
+        from .ssp import run_ssp
+
+        with zipfile.ZipFile(args.scenario) as z:  # the scenario file the archive carries, for the report
+            scenario = load_scenario(_scenario_copy(z, args))
+    else:
+        scenario = load_scenario(args.scenario)
     bar = None
     if not args.quiet and sys.stderr.isatty():
         prof = load_profile(scenario.pipeline.profile)
         bar = _Progress(args.stop_time or scenario.run.stop_time, prof.length)
     try:
-        result = run_scenario(scenario, step=args.step, stop_time=args.stop_time, progress=bar)
+        if is_ssp:
+            result = run_ssp(Path(args.scenario), step=args.step, stop_time=args.stop_time, progress=bar)
+        else:
+            result = run_scenario(scenario, step=args.step, stop_time=args.stop_time, progress=bar)
     finally:
         if bar is not None:
             bar.close()
@@ -130,6 +141,25 @@ def _run(args) -> int:
         ]
     print(format_summary(summary))
     print("wrote " + ", ".join(str(p) for p in written))
+    return 0
+
+
+def _scenario_copy(archive: zipfile.ZipFile, args) -> Path:
+    """Extract an SSP archive's ``resources/scenario.toml`` next to the output folder's parent, for its name."""
+    import tempfile
+
+    folder = Path(tempfile.mkdtemp(prefix="pig-transit-ssp-"))
+    target = folder / f"{Path(args.scenario).stem}.toml"
+    target.write_bytes(archive.read("resources/scenario.toml"))
+    return target
+
+
+def _export_ssp(args) -> int:
+    from .config import load_scenario
+    from .ssp import export_ssp
+
+    path = export_ssp(load_scenario(args.scenario), Path(args.out), step=args.step, stop_time=args.stop_time)
+    print(f"wrote {path}")
     return 0
 
 
@@ -163,6 +193,12 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--no-plots", action="store_true", help="write trace.csv and summary.json only")
     rn.add_argument("--quiet", action="store_true", help="no progress bar")
     rn.set_defaults(func=_run)
+    ex = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (FMUs, connections, values)")
+    ex.add_argument("scenario", help="bundled scenario name or path to a scenario TOML file")
+    ex.add_argument("--out", required=True, help="the .ssp file to write")
+    ex.add_argument("--step", type=float, help="communication step [s] (default: the scenario's)")
+    ex.add_argument("--stop-time", type=float, help="stop time [s] (default: the scenario's)")
+    ex.set_defaults(func=_export_ssp)
     fe = sub.add_parser("fmu-env", help="print the FMU loader's override variables for a relocated install")
     fe.set_defaults(func=_fmu_env)
     return ap

@@ -1,0 +1,237 @@
+"""A transit scenario as an SSP 1.0 archive (System Structure and Parameterization), and back.
+
+``export_ssp`` writes ``FILE.ssp``, a zip holding
+
+* ``SystemStructure.ssd``: one ``ssd:Component`` per FMU (``line``, ``pig``
+  and, with a controller, ``ctrl``), every coupling of
+  :func:`pig_transit.master.couplings` as an ``ssd:Connection``, the start
+  values the master would set as inline ``ssv:ParameterSet`` bindings, and a
+  ``DefaultExperiment`` with the stop time and, in OSP's annotation
+  (``com.opensimulationplatform``), the fixed step;
+* ``resources/<model>.fmu``: the FMUs, each self-sufficient (its loader);
+* ``resources/ssp/<file>``: the profile, schedule and map files the
+  parameters name (a scenario's inline schedule written as CSV). The same
+  files travel inside the FMU that reads them, as ``resources/ssp/<file>``,
+  and the parameter names them relative to it (``ssp/<file>``), so any host
+  finds them without a working directory;
+* ``resources/scenario.toml``: the scenario file, for the report of
+  ``pig-transit run FILE.ssp`` (name, speed window, derived columns).
+
+``run_ssp`` runs such an archive in the master: FMUs, start values and
+couplings all come from the SSD.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+import time as _time
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+from . import master
+from .config import Scenario, ScenarioError, load_scenario
+
+__all__ = ["export_ssp", "run_ssp", "read_ssd", "SSD_NAME", "NS"]
+
+SSD_NAME = "SystemStructure.ssd"
+NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+      "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+      "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+      "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations"}
+"""XML namespaces; libcosim reads the prefixes literally (``ssd:``, ``ssv:``, ``osp:``)."""
+MODELS = {"line": "PipelineFlow", "pig": "PigTransit", "ctrl": "SpeedController"}
+"""SSD component (the master's instance name): FMU model."""
+PARAMETER_SET = "initialValues"
+"""Name of every component's inline parameter set: ecos applies a set by name (``--parameterSet``) across components."""
+FILE_PARAMETERS = {"line": ("profile", "flow_schedule"), "pig": ("force_map",)}
+"""String parameters that may name a file (a bundled name is left as it is)."""
+
+for _prefix, _uri in NS.items():
+    ET.register_namespace(_prefix, _uri)
+
+
+def _q(tag: str) -> str:
+    prefix, name = tag.split(":")
+    return f"{{{NS[prefix]}}}{name}"
+
+
+def system_values(scenario: Scenario, fmu_dir: Path, tmp: Path) -> dict[str, dict]:
+    """The start values of every FMU of ``scenario``, as the master sets them (the line is run to get its flow)."""
+    messages: list = []
+    line = master._Slave(fmu_dir / "PipelineFlow.fmu", "line", messages, tmp / "line")
+    try:
+        values = {"line": master._line_values(scenario, tmp)}
+        line.start(values["line"], "PipelineFlow")
+        names = ("fluid_velocity_at_pig", "inclination_at_pig", "line_length")
+        u0, a0, length = line.fmu.getReal([line.vars[k].valueReference for k in names])
+    finally:
+        line.close()
+    d0, v0 = master._launch(scenario, u0, a0)
+    values["pig"] = master._pig_values(scenario, length, u0, a0, d0, v0)
+    if scenario.pig.controller is not None:
+        values["ctrl"] = master.controller_values(scenario, v0)
+    return values
+
+
+def _bundle_files(values: dict[str, dict]) -> dict[str, Path]:
+    """Replace file paths among the parameters by ``ssp/<name>``; returns ``{archive name: file}``."""
+    files = {}
+    for inst, keys in FILE_PARAMETERS.items():
+        for key in keys:
+            value = values.get(inst, {}).get(key)
+            if value and Path(value).is_file():
+                name = f"ssp/{Path(value).name}"
+                files[name] = Path(value)
+                values[inst][key] = name
+    return files
+
+
+def _component(system_elements, inst: str, values: dict, links: tuple) -> None:
+    comp = ET.SubElement(system_elements, _q("ssd:Component"), name=inst, source=f"resources/{MODELS[inst]}.fmu",
+                         type="application/x-fmu-sharedlibrary")
+    connectors = ET.SubElement(comp, _q("ssd:Connectors"))
+    for dst, src in links:
+        for end, kind in ((dst, "input"), (src, "output")):
+            owner, var = end.split(".")
+            if owner == inst:
+                ET.SubElement(ET.SubElement(connectors, _q("ssd:Connector"), name=var, kind=kind), _q("ssc:Real"))
+    binding = ET.SubElement(ET.SubElement(comp, _q("ssd:ParameterBindings")), _q("ssd:ParameterBinding"))
+    pset = ET.SubElement(ET.SubElement(binding, _q("ssd:ParameterValues")), _q("ssv:ParameterSet"),
+                         version="1.0", name=PARAMETER_SET)
+    params = ET.SubElement(pset, _q("ssv:Parameters"))
+    for key, value in values.items():
+        p = ET.SubElement(params, _q("ssv:Parameter"), name=key)
+        if isinstance(value, str):
+            ET.SubElement(p, _q("ssv:String"), value=value)
+        else:
+            ET.SubElement(p, _q("ssv:Real"), value=repr(float(value)))
+
+
+def system_structure(scenario: Scenario, values: dict[str, dict], step: float, stop_time: float) -> bytes:
+    """The ``SystemStructure.ssd`` of a scenario with start ``values`` per component."""
+    links = tuple(c for c in master.couplings("ctrl" in values) if not c[1].startswith("master."))
+    root = ET.Element(_q("ssd:SystemStructureDescription"), version="1.0", name=scenario.name,
+                      generationTool="pig-transit export-ssp")
+    system = ET.SubElement(root, _q("ssd:System"), name=scenario.name, description=scenario.description or "")
+    elements = ET.SubElement(system, _q("ssd:Elements"))
+    for inst in values:
+        _component(elements, inst, values[inst], links)
+    connections = ET.SubElement(system, _q("ssd:Connections"))
+    for dst, src in links:
+        (se, sc), (ee, ec) = src.split("."), dst.split(".")
+        ET.SubElement(connections, _q("ssd:Connection"), startElement=se, startConnector=sc, endElement=ee,
+                      endConnector=ec)
+    exp = ET.SubElement(root, _q("ssd:DefaultExperiment"), startTime="0.0", stopTime=repr(float(stop_time)))
+    note = ET.SubElement(ET.SubElement(exp, _q("ssd:Annotations")), _q("ssc:Annotation"),
+                         type="com.opensimulationplatform")
+    ET.SubElement(ET.SubElement(note, _q("osp:Algorithm")), _q("osp:FixedStepAlgorithm"),
+                  baseStepSize=repr(float(step)))
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def _write_fmu(src: Path, dst: zipfile.ZipFile, name: str, files: dict[str, Path]) -> None:
+    """Copy the FMU ``src`` into the archive as ``name``, adding ``files`` to its resources."""
+    with tempfile.TemporaryDirectory() as tmp:
+        copy = Path(tmp) / src.name
+        shutil.copy(src, copy)
+        if files:
+            with zipfile.ZipFile(copy, "a", zipfile.ZIP_DEFLATED) as z:
+                for arc, path in files.items():
+                    z.write(path, f"resources/{arc}")
+        dst.write(copy, name)
+
+
+def export_ssp(scenario: Scenario, out: Path, *, fmu_dir: Path | None = None, step: float | None = None,
+               stop_time: float | None = None) -> Path:
+    """Write ``scenario`` as the SSP archive ``out`` (written atomically) and return its path."""
+    h, t_stop = master._checked_times(scenario, step, stop_time)
+    if fmu_dir is None:
+        from pig_transit_fmu.build import ensure_built
+
+        fmu_dir = ensure_built()
+    out = Path(out)
+    with tempfile.TemporaryDirectory(prefix="pig-transit-ssp-") as tmp:
+        tmp = Path(tmp)
+        values = system_values(scenario, Path(fmu_dir), tmp)
+        files = _bundle_files(values)
+        partial = tmp / out.name
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr(SSD_NAME, system_structure(scenario, values, h, t_stop))
+            for inst in values:
+                mine = {a: p for a, p in files.items() if a in values[inst].values()}
+                _write_fmu(Path(fmu_dir) / f"{MODELS[inst]}.fmu", z, f"resources/{MODELS[inst]}.fmu", mine)
+            for arc, path in files.items():
+                z.write(path, f"resources/{arc}")
+            z.write(scenario.path, "resources/scenario.toml")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        shutil.move(partial, out.with_suffix(".ssp.partial"))
+        out.with_suffix(".ssp.partial").replace(out)
+    return out
+
+
+def read_ssd(text: bytes) -> tuple[dict, tuple, float, float]:
+    """``({component: (source, start values)}, couplings, step [s], stop time [s])`` of an SSD.
+
+    Raises
+    ------
+    ScenarioError
+        If the SSD lacks a component, the fixed step or the stop time.
+    """
+    root = ET.fromstring(text)
+    comps = {}
+    for c in root.iterfind("ssd:System/ssd:Elements/ssd:Component", NS):
+        values = {}
+        for p in c.iterfind(".//ssv:Parameter", NS):
+            real, string = p.find("ssv:Real", NS), p.find("ssv:String", NS)
+            values[p.get("name")] = float(real.get("value")) if real is not None else string.get("value")
+        comps[c.get("name")] = (c.get("source"), values)
+    links = tuple((f"{c.get('endElement')}.{c.get('endConnector')}",
+                   f"{c.get('startElement')}.{c.get('startConnector')}")
+                  for c in root.iterfind("ssd:System/ssd:Connections/ssd:Connection", NS))
+    exp = root.find("ssd:DefaultExperiment", NS)
+    algo = root.find(".//osp:FixedStepAlgorithm", NS)
+    if set(comps) - set(MODELS) or not {"line", "pig"} <= set(comps) or exp is None or algo is None:
+        raise ScenarioError(f"{SSD_NAME}: needs components line and pig (and optionally ctrl), a DefaultExperiment "
+                            f"stopTime and an osp:FixedStepAlgorithm baseStepSize; got components {sorted(comps)}")
+    return comps, links, float(algo.get("baseStepSize")), float(exp.get("stopTime"))
+
+
+def run_ssp(path: Path, *, step: float | None = None, stop_time: float | None = None,
+            progress=None) -> master.TransitResult:
+    """Run the SSP archive ``path`` in the master (its FMUs, start values and couplings)."""
+    wall0 = _time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="pig-transit-ssp-run-") as tmp:
+        tmp = Path(tmp)
+        with zipfile.ZipFile(path) as z:
+            z.extractall(tmp / "ssp")
+        comps, links, h, t_stop = read_ssd((tmp / "ssp" / SSD_NAME).read_bytes())
+        scenario = load_scenario(tmp / "ssp" / "resources" / "scenario.toml")
+        h, t_stop = master._checked_times(scenario, step or h, stop_time or t_stop)
+        result = _cosimulate(scenario, comps, links, h, t_stop, tmp, progress)
+    result.wall_time = _time.perf_counter() - wall0
+    return result
+
+
+def _cosimulate(scenario, comps, links, h, t_stop, tmp: Path, progress) -> master.TransitResult:
+    messages: list = []
+    slaves: dict = {}
+    try:
+        for inst, (source, values) in comps.items():
+            slaves[inst] = master._Slave(tmp / "ssp" / source, inst, messages, tmp / inst)
+            slaves[inst].start(values, MODELS[inst])
+        wiring = master._Wiring(slaves, links)
+        wiring.master[1] = comps["pig"][1]["bypass_diameter"]
+        if wiring.read() > 1:
+            raise master.SimulationError("reading the initial outputs failed")
+        rows, arrived = master._simulate(wiring, slaves, h, t_stop, progress)
+        arrival = wiring.value("pig.arrival_time") if arrived else math.nan
+    finally:
+        for slave in slaves.values():
+            slave.close()
+    pig = comps["pig"][1]
+    return master.TransitResult(scenario, master._trace(rows, scenario), pig["pipe_length"], arrived, arrival,
+                                pig["bypass_diameter"], math.nan, h, messages, pig["initial_speed"])
