@@ -74,12 +74,17 @@ class CompressibleLine(Fmi2Slave):
         "pig_speed": (-GAS_SPEED_LIMIT, GAS_SPEED_LIMIT),
         "cells": (4.0, MAX_CELLS),
         "wall_roughness": (0.0, 0.01),  # as PipelineFlow
-        "gas_temperature": (0.0, None), "gas_constant": (0.0, None), "fluid_viscosity": (0.0, 100.0),
-        "liquid_density": (0.0, fmu_support.DENSITY_LIMIT), "wave_speed": (0.0, None),
-        "bulk_modulus": (0.0, None), "youngs_modulus": (0.0, None), "wall_thickness": (0.0, None),
+        # upper limits, our assumptions (tests/test_fmu_hostile.py found 1e300 accepted): 1000 K above any
+        # line gas; R of hydrogen 4124 J/(kg.K); wave speeds below steel's 5000 m/s; K, E and e far above
+        # water (2.2e9 Pa), steel (2.1e11 Pa) and line-pipe walls (< 0.05 m); flows ~60 times the largest
+        # crude lines (1.6 m3/s); a valve of 10 m2
+        "gas_temperature": (0.0, 1000.0), "gas_constant": (0.0, 5000.0), "fluid_viscosity": (0.0, 100.0),
+        "liquid_density": (0.0, fmu_support.DENSITY_LIMIT), "wave_speed": (0.0, 5000.0),
+        "bulk_modulus": (0.0, 1.0e11), "youngs_modulus": (0.0, 1.0e12), "wall_thickness": (0.0, 0.5),
+        "inlet_set_flow": (-100.0, 100.0), "inlet_set_mass_flow": (-1.0e5, 1.0e5),
         "inlet_set_pressure": (0.0, fmu_support.PRESSURE_LIMIT),
         "outlet_set_pressure": (0.0, fmu_support.PRESSURE_LIMIT),
-        "initial_pressure": (0.0, fmu_support.PRESSURE_LIMIT), "valve_area": (0.0, None),
+        "initial_pressure": (0.0, fmu_support.PRESSURE_LIMIT), "valve_area": (0.0, 10.0),
         "pump_head": (0.0, 1.0e4), "pump_coefficient": (0.0, 1.0e12),
         "suction_pressure": (0.0, fmu_support.PRESSURE_LIMIT),
         "inclination_at_pig": (-math.pi / 2, math.pi / 2), "line_length": (0.0, fmu_support.LENGTH_LIMIT),
