@@ -263,27 +263,72 @@ def source_digest() -> str:
     return h.hexdigest()[:16]
 
 
+STALE_BUILD_AGE = 3600.0
+"""Age [s] after which a ``building-*`` folder counts as abandoned even if its process id is alive
+again (reused): a build of every FMU takes seconds."""
+
+
+def _process_alive(pid: int) -> bool:
+    import os
+
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists, another user's
+        return True
+    return True
+
+
+def clean_stale_builds(root: Path) -> list[Path]:
+    """Remove the ``building-<pid>-*`` folders of interrupted builds under ``root``; return them.
+
+    A folder counts as abandoned when its process is gone or it is older than
+    ``STALE_BUILD_AGE``; a build still running in another process is left alone.
+    """
+    import time
+
+    removed = []
+    for folder in root.glob("building-*"):
+        pid = folder.name.split("-")[1]
+        try:
+            age = time.time() - folder.stat().st_mtime
+        except OSError:
+            continue
+        if not pid.isdigit() or not _process_alive(int(pid)) or age > STALE_BUILD_AGE:
+            shutil.rmtree(folder, ignore_errors=True)
+            removed.append(folder)
+    return removed
+
+
 def ensure_built(cache: Path | None = None) -> Path:
     """Directory holding up-to-date FMUs, building them if the sources changed.
 
     Default cache: ``$PIG_TRANSIT_CACHE`` or ``~/.cache/pig-transit``, one
-    folder per source digest.
+    folder per source digest. A build goes to ``building-<pid>-*`` and is renamed
+    into place when complete; interrupted ones are removed by the next call
+    (:func:`clean_stale_builds`).
     """
     import os
 
     root = Path(cache or os.environ.get("PIG_TRANSIT_CACHE") or Path.home() / ".cache" / "pig-transit")
     folder = root / f"fmus-{source_digest()}"
+    if root.is_dir():
+        clean_stale_builds(root)
     if not all((folder / f"{name}.fmu").is_file() for name in FMUS):
         root.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix="building-", dir=root))  # same file system: rename is atomic
-        for name in FMUS:
-            build(name, tmp)
+        tmp = Path(tempfile.mkdtemp(prefix=f"building-{os.getpid()}-", dir=root))  # same file system: atomic
         try:
+            for name in FMUS:
+                build(name, tmp)
             tmp.rename(folder)
         except OSError:  # another process finished the same build first
             shutil.rmtree(tmp, ignore_errors=True)
             if not all((folder / f"{name}.fmu").is_file() for name in FMUS):
                 raise
+        except BaseException:  # interrupted or failed: leave nothing behind
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
     return folder
 
 

@@ -104,3 +104,35 @@ def test_ensure_built_caches_by_source_digest(tmp_path):
     assert ensure_built(tmp_path / "new" / "cache") == folder
     assert {n: (folder / f"{n}.fmu").stat().st_mtime_ns for n in FMUS} == stamps  # not rebuilt
     assert not list(folder.parent.glob("building-*"))
+
+
+def test_interrupted_builds_leave_nothing_behind(tmp_path):
+    """Issue 9: an interrupted first build left cache/building-* for good."""
+    import os
+    import subprocess
+    import sys
+    import time
+
+    from pig_transit_fmu.build import FMUS, STALE_BUILD_AGE, clean_stale_builds, ensure_built, source_digest
+
+    cache = tmp_path / "cache"
+    script = ("import os, signal, sys\nfrom pathlib import Path\nfrom pig_transit_fmu import build\n"
+              "def stop(name, out):\n"
+              "    os.kill(os.getpid(), signal.SIGKILL if sys.argv[2] == 'kill' else signal.SIGINT)\n"
+              "build.build = stop\nbuild.ensure_built(Path(sys.argv[1]))\n")
+    for how in ("interrupt", "kill"):  # Ctrl-C cleans up at once; a killed build is cleaned by the next call
+        subprocess.run([sys.executable, "-c", script, str(cache), how], capture_output=True, timeout=120)
+    assert [p.name.split("-")[1].isdigit() for p in cache.glob("building-*")] == [True]
+    running = cache / f"building-{os.getpid()}-live"  # a build in a live process: kept
+    old = cache / f"building-{os.getpid()}-old"  # live (reused) pid but hours old: removed
+    running.mkdir()
+    old.mkdir()
+    os.utime(old, (time.time() - 2 * STALE_BUILD_AGE,) * 2)
+    assert clean_stale_builds(cache) and [p.name for p in cache.glob("building-*")] == [running.name]
+    running.rmdir()
+    subprocess.run([sys.executable, "-c", script, str(cache), "kill"], capture_output=True, timeout=120)
+    done = cache / f"fmus-{source_digest()}"  # as if another process had finished the build since
+    done.mkdir()
+    for name in FMUS:
+        (done / f"{name}.fmu").touch()
+    assert ensure_built(cache) == done and not list(cache.glob("building-*"))
