@@ -28,7 +28,6 @@ The published slopes are not used in the fit; the tests compare them.
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import sys
 from dataclasses import dataclass
@@ -43,6 +42,7 @@ from .geometry import REFERENCE_GEOMETRY, PigGeometry
 from .mapio import bundled_map_path, format_map
 from .media import CRUDE_OIL, WATER, Medium
 from .parameters import FLOW_VELOCITY  # of the published points [m/s]
+from .tables import parse_label, read_rows
 
 __all__ = ["PublishedPoint", "read_published_points", "fit_laws", "CalibratedLaws", "build_map",
            "MAP_D_GRID", "MAP_W_GRID", "main"]
@@ -76,17 +76,13 @@ class PublishedPoint:
 
 
 def read_published_points(path: str | Path | None = None) -> list[PublishedPoint]:
-    """Read the published water points (default: the bundled file)."""
+    """Read the published water points (default: the bundled file); an empty field is NaN."""
     if path is None:
-        path = resources.files("pig_model") / "data" / "published_points.csv"
-    text = Path(str(path)).read_text(encoding="utf-8")
-    rows = list(csv.reader(ln for ln in text.splitlines() if ln and not ln.startswith("#")))
-    names = [h.split("[")[0].strip() for h in rows[0]]
-    out = []
-    for row in rows[1:]:
-        vals = {n: (float(v) if v.strip() else math.nan) for n, v in zip(names, row, strict=True)}
-        out.append(PublishedPoint(**vals))
-    return out
+        path = Path(str(resources.files("pig_model") / "data" / "published_points.csv"))
+    rows = read_rows(path, ValueError, "published points file")
+    names = [(parse_label(h) or (h.strip(), None))[0] for h in rows[0]]
+    return [PublishedPoint(**{n: (float(v) if v.strip() else math.nan) for n, v in zip(names, row, strict=True)})
+            for row in rows[1:]]
 
 
 @dataclass(frozen=True)

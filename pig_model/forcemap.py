@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from array import array
 from bisect import bisect_right
 from dataclasses import dataclass
 
@@ -197,7 +198,7 @@ class ForceMap:
         self._sign = [1.0 if w0 + w1 > 0 else -1.0 for w0, w1 in itertools.pairwise(self._W)]
         laws = _segment_laws(w, F) + _segment_laws(w, N1)  # a_F, s_F, a_N, s_N per (d, w) cell
         self._laws = tuple(q.ravel() for q in laws)  # flat, row-major: cell (i, j) at i (nw - 1) + j
-        self._law_lists = tuple(q.tolist() for q in self._laws)  # the same, as floats for the scalar path
+        self._law_lists = tuple(array("d", q) for q in self._laws)  # the same, indexed as floats by the scalar path
         self._nw1 = len(w) - 1
         self._area = math.pi * metadata.pipe_diameter**2 / 4.0
         self._i = self._j = 0
@@ -395,12 +396,11 @@ class ForceMap:
 
 def _validate(d, w, F, N1, m: MapMetadata) -> None:
     """Raise :class:`MapFormatError` unless the map is well formed and physical."""
-    if not (math.isfinite(m.reference_density) and m.reference_density > 0):
-        raise MapFormatError(f"reference_density = {m.reference_density!r} kg/m3: must be > 0")
-    if not (math.isfinite(m.pipe_diameter) and m.pipe_diameter > 0):
-        raise MapFormatError(f"pipe_diameter = {m.pipe_diameter!r} m: must be > 0")
-    if not (math.isfinite(m.seal_force_exponent) and m.seal_force_exponent > 0):
-        raise MapFormatError(f"seal_force_exponent = {m.seal_force_exponent!r}: must be > 0")
+    for name, unit in (("reference_density", "kg/m3"), ("pipe_diameter", "m"), ("seal_force_exponent", "1")):
+        try:
+            check_number(name, getattr(m, name), unit, low=0.0, low_open=True)
+        except ValueError as exc:
+            raise MapFormatError(str(exc)) from None
     for name, axis, unit in (("bypass_diameter", d, "m"), ("slip_velocity", w, "m/s")):
         if axis.ndim != 1 or axis.size < 2:
             raise MapFormatError(f"{name} [{unit}] axis needs at least 2 nodes, got {axis.size}")

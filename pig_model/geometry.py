@@ -83,12 +83,9 @@ class PigGeometry:
 
     def check_bypass_diameter(self, d: float) -> float:
         """Return ``d`` [m] or raise ``ValueError`` unless ``0 < d < D``."""
-        d = float(d)
-        if not (math.isfinite(d) and 0.0 < d < self.pipe_diameter):
-            raise ValueError(
-                f"bypass_diameter = {d!r} m: must be > 0 and below the pipe "
-                f"diameter {self.pipe_diameter} m"
-            )
+        d = check_number("bypass_diameter", d, "m", low=0.0, low_open=True)
+        if d >= self.pipe_diameter:
+            raise ValueError(f"bypass_diameter = {d!r} m: must be below the pipe diameter {self.pipe_diameter!r} m")
         return d
 
     @property

@@ -27,15 +27,14 @@ lets a user rebuild ``f`` for another ``N2`` or ``mu``.
 
 from __future__ import annotations
 
-import csv
-import math
-import re
+from array import array
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
 from .forcemap import ForceMap, MapFormatError, MapMetadata
+from .tables import parse_label, read_header, read_number, split_fields, table_lines
 
 __all__ = ["read_map", "write_map", "format_map", "load_map", "BUNDLED_MAPS", "bundled_map_path",
            "COLUMNS"]
@@ -58,7 +57,6 @@ META = {  # key: (unit, type, required)
     "source": ("", str, False),
 }
 BUNDLED_MAPS = ("water", "crude_oil")
-_NAME_UNIT = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[([^\]]*)\])?\s*$")
 
 
 def bundled_map_path(name: str, data_dir: str | Path | None = None) -> Path:
@@ -100,141 +98,136 @@ def load_map(name_or_path: str | Path, data_dir: str | Path | None = None, **con
     return read_map(path, **conditions)
 
 
-def _split(label: str, where: str) -> tuple[str, str | None]:
-    m = _NAME_UNIT.match(label)
-    if not m:
-        raise MapFormatError(f"{where}: cannot read name [unit] from {label!r}")
-    return m.group(1), m.group(2)
+FRICTION_COLUMN_TOLERANCE = 1e-6
+"""Largest relative difference [1] between a map's ``friction_force`` column and ``mu (N1 + N2)`` from its
+other columns and metadata; the column is written with 10 significant digits."""
 
 
 def read_map(path: str | Path, **conditions) -> ForceMap:
     """Read a force-map CSV file (format above) into a :class:`ForceMap`.
 
+    The file is streamed through :func:`pig_model.tables.table_lines` (a
+    regular file of at most ``MAX_FILE_BYTES``) and its values kept in flat
+    arrays, so memory grows in proportion to the map, not to the text.
+
     Raises
     ------
     MapFormatError
-        Naming the file and the offending key, column, row or value.
+        Naming the file and the offending key, column, line or value.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MapFormatError(f"map file {path}: cannot be read ({exc})") from None
     meta: dict = {}
-    body = []
-    for lineno, line in enumerate(text.splitlines(), 1):
-        if line.startswith("#"):
-            if ":" in line:
-                label, value = line[1:].split(":", 1)
-                m = _NAME_UNIT.match(label)
-                if m and m.group(1) in META:
-                    _read_meta(path, lineno, m.group(1), m.group(2), value.strip(), meta)
-            continue
-        if line.strip():
-            body.append((lineno, line))
-    for key, (_, _, required) in META.items():
+    grid = _Grid(path)
+    cols: dict[str, int] | None = None
+    for lineno, text in table_lines(path, MapFormatError, "map file"):
+        if text.startswith("#"):
+            _read_meta(path, lineno, text, meta)
+        elif cols is None:
+            header = split_fields(text)
+            cols = read_header(header, COLUMNS, REQUIRED, MapFormatError, f"map file {path}, line {lineno}")
+            values = {name: array("d") for name in cols}
+        else:
+            fields = split_fields(text)
+            where = f"map file {path}, line {lineno}"
+            if len(fields) != len(header):
+                raise MapFormatError(f"{where}: {len(fields)} fields, header has {len(header)}")
+            for name, k in cols.items():
+                values[name].append(read_number(fields[k], name, COLUMNS[name], MapFormatError, where))
+            grid.add(lineno, values["bypass_diameter"][-1], values["slip_velocity"][-1])
+    for key, (unit, _, required) in META.items():
         if required and key not in meta:
             raise MapFormatError(f"map file {path}: missing metadata line '# {key}"
-                                 f"{' [' + META[key][0] + ']' if META[key][0] else ''}: ...'")
-    if not body:
+                                 f"{' [' + unit + ']' if unit else ''}: ...'")
+    if cols is None:
         raise MapFormatError(f"map file {path}: no header row and no data")
-    rows = list(csv.reader([ln for _, ln in body]))
-    header = rows[0]
-    cols: dict[str, int] = {}
-    for k, label in enumerate(header):
-        name, unit = _split(label, f"map file {path}, header")
-        if name not in COLUMNS:
-            raise MapFormatError(f"map file {path}: unknown column {label.strip()!r}; "
-                                 f"known: {', '.join(f'{c} [{u}]' for c, u in COLUMNS.items())}")
-        if unit != COLUMNS[name]:
-            raise MapFormatError(f"map file {path}: column {label.strip()!r} has unit {unit!r}; "
-                                 f"expected '{name} [{COLUMNS[name]}]'")
-        cols[name] = k
-    for name in REQUIRED:
-        if name not in cols:
-            raise MapFormatError(f"map file {path}: missing column '{name} [{COLUMNS[name]}]'")
-    data = []
-    for (lineno, _), row in zip(body[1:], rows[1:], strict=True):
-        if len(row) != len(header):
-            raise MapFormatError(f"map file {path}, line {lineno}: {len(row)} fields, "
-                                 f"header has {len(header)}")
-        vals = {}
-        for name, k in cols.items():
-            try:
-                vals[name] = float(row[k])
-            except ValueError:
-                raise MapFormatError(f"map file {path}, line {lineno}: {name} [{COLUMNS[name]}] = "
-                                     f"{row[k]!r} is not a number") from None
-            if not math.isfinite(vals[name]):
-                raise MapFormatError(f"map file {path}, line {lineno}: {name} [{COLUMNS[name]}] = "
-                                     f"{row[k]!r}; NaN and inf are not allowed")
-        data.append((lineno, vals))
-    d_axis, w_axis = _grid(path, data)
-    nd, nw = len(d_axis), len(w_axis)
-    F = np.array([v["driving_force"] for _, v in data]).reshape(nd, nw)
-    N1 = np.array([v["seal_pressure_force"] for _, v in data]).reshape(nd, nw)
+    d_axis, w_axis = grid.axes()
+    shape = (len(d_axis), len(w_axis))
+    F = np.frombuffer(values["driving_force"]).reshape(shape)
+    N1 = np.frombuffer(values["seal_pressure_force"]).reshape(shape)
     metadata = MapMetadata(**meta)
     try:
         fmap = ForceMap(d_axis, w_axis, F, N1, metadata)
     except MapFormatError as exc:
         raise MapFormatError(f"map file {path}: {exc}") from None
-    if "friction_force" in cols:
-        mu, n2 = metadata.friction_coefficient, metadata.seal_contact_force
-        for lineno, v in data:
-            expect = mu * (v["seal_pressure_force"] + n2)
-            if abs(v["friction_force"] - expect) > 1e-6 * expect:
-                raise MapFormatError(
-                    f"map file {path}, line {lineno}: friction_force [N] = {v['friction_force']!r} "
-                    f"differs from friction_coefficient * (seal_pressure_force + "
-                    f"seal_contact_force) = {expect!r}"
-                )
+    if "friction_force" in values:
+        _check_friction(path, np.frombuffer(values["friction_force"]), N1.ravel(), metadata, grid.lines)
     return fmap.configure(**conditions) if conditions else fmap
 
 
-def _read_meta(path, lineno, key, unit, value, meta) -> None:
+def _check_friction(path, friction, N1, m: MapMetadata, lines) -> None:
+    """Raise unless the ``friction_force`` column is ``mu (N1 + N2)`` within :data:`FRICTION_COLUMN_TOLERANCE`."""
+    expect = m.friction_coefficient * (N1 + m.seal_contact_force)
+    bad = np.flatnonzero(np.abs(friction - expect) > FRICTION_COLUMN_TOLERANCE * expect)
+    if bad.size:
+        k = int(bad[0])
+        raise MapFormatError(
+            f"map file {path}, line {lines[k]}: friction_force [N] = {float(friction[k])!r} differs from "
+            f"friction_coefficient * (seal_pressure_force + seal_contact_force) = {float(expect[k])!r}"
+        )
+
+
+def _read_meta(path, lineno, text, meta) -> None:
+    """Read a ``# key [unit]: value`` metadata line into ``meta``; other comments are ignored."""
+    label, colon, value = text[1:].partition(":")
+    parsed = parse_label(label) if colon else None
+    if parsed is None or parsed[0] not in META:
+        return
+    key, unit = parsed
     want_unit, typ, _ = META[key]
+    where = f"map file {path}, line {lineno}"
     if want_unit and unit != want_unit:
-        raise MapFormatError(f"map file {path}, line {lineno}: metadata {key} has unit {unit!r}; "
-                             f"expected '# {key} [{want_unit}]: ...'")
-    if typ is float:
-        try:
-            meta[key] = float(value)
-        except ValueError:
-            raise MapFormatError(f"map file {path}, line {lineno}: metadata {key} = {value!r} "
-                                 "is not a number") from None
-    else:
-        meta[key] = value
+        raise MapFormatError(f"{where}: metadata {key} has unit {unit!r}; expected '# {key} [{want_unit}]: ...'")
+    value = value.strip()
+    meta[key] = read_number(value, f"metadata {key}", want_unit, MapFormatError, where) if typ is float else value
 
 
-def _grid(path, data):
-    """Check row order and completeness; return the d and w axes."""
-    if len(data) < 4:
-        raise MapFormatError(f"map file {path}: {len(data)} data rows; a grid needs at least 2 x 2")
-    d_axis: list[float] = []
-    blocks: list[list[float]] = []
-    prev = None
-    for lineno, v in data:
-        d, w = v["bypass_diameter"], v["slip_velocity"]
-        if prev is not None:
-            if (d, w) == prev:
-                raise MapFormatError(f"map file {path}, line {lineno}: duplicate node "
-                                     f"bypass_diameter={d!r} m, slip_velocity={w!r} m/s")
-            if d < prev[0] or (d == prev[0] and w < prev[1]):
-                raise MapFormatError(
-                    f"map file {path}, line {lineno}: rows not sorted ascending by "
-                    f"bypass_diameter [m], then slip_velocity [m/s]: ({d!r}, {w!r}) follows {prev!r}"
-                )
-        if not d_axis or d != d_axis[-1]:
-            d_axis.append(d)
-            blocks.append([])
-        blocks[-1].append(w)
-        prev = (d, w)
-    for d, ws in zip(d_axis, blocks, strict=True):
-        if ws != blocks[0]:
-            raise MapFormatError(f"map file {path}: not a rectilinear grid: the slip_velocity "
-                                 f"nodes at bypass_diameter={d!r} m differ from those at "
-                                 f"{d_axis[0]!r} m")
-    return np.array(d_axis), np.array(blocks[0])
+class _Grid:
+    """Row order and completeness of a map's nodes, checked as the rows stream in."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self.d_axis = array("d")
+        self.w_axis = array("d")
+        self.lines = array("q")  # line number of each node
+        self.k = 0  # nodes so far at the current diameter
+        self.prev: tuple[float, float] | None = None
+
+    def add(self, lineno: int, d: float, w: float) -> None:
+        """Take the node ``(d [m], w [m/s])`` of line ``lineno``."""
+        where = f"map file {self.path}, line {lineno}"
+        prev = self.prev
+        if prev is not None and (d, w) == prev:
+            raise MapFormatError(f"{where}: duplicate node bypass_diameter={d!r} m, slip_velocity={w!r} m/s")
+        if prev is not None and (d < prev[0] or (d == prev[0] and w < prev[1])):
+            raise MapFormatError(f"{where}: rows not sorted ascending by bypass_diameter [m], then "
+                                 f"slip_velocity [m/s]: ({d!r}, {w!r}) follows {prev!r}")
+        if prev is None or d != prev[0]:
+            self._block_done(where)
+            self.d_axis.append(d)
+            self.k = 0
+        if len(self.d_axis) == 1:
+            self.w_axis.append(w)
+        elif self.k >= len(self.w_axis) or self.w_axis[self.k] != w:
+            self._not_rectilinear(where, d)
+        self.k += 1
+        self.lines.append(lineno)
+        self.prev = (d, w)
+
+    def _block_done(self, where: str) -> None:
+        if self.d_axis and self.k != len(self.w_axis):
+            self._not_rectilinear(where, self.d_axis[-1])
+
+    def _not_rectilinear(self, where: str, d: float):
+        raise MapFormatError(f"{where}: not a rectilinear grid: the slip_velocity nodes at bypass_diameter="
+                             f"{d!r} m differ from those at {self.d_axis[0]!r} m")
+
+    def axes(self) -> tuple[np.ndarray, np.ndarray]:
+        """The ``d`` and ``w`` axes, once every row is in."""
+        n = len(self.lines)
+        if n < 4:
+            raise MapFormatError(f"map file {self.path}: {n} data rows; a grid needs at least 2 x 2")
+        self._block_done(f"map file {self.path}, line {self.lines[-1]}")
+        return np.array(self.d_axis), np.array(self.w_axis)
 
 
 def format_map(fmap: ForceMap, comments: tuple[str, ...] = ()) -> str:

@@ -7,9 +7,9 @@ crude oil, 850 kg/m3 and 0.02 Pa s ("use ... as documented, adjustable").
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
+from .checks import check_number
 from .parameters import CRUDE_DENSITY, CRUDE_VISCOSITY, WATER_DENSITY, WATER_VISCOSITY
 
 __all__ = ["Medium", "WATER", "CRUDE_OIL", "MEDIA", "get_medium"]
@@ -35,9 +35,7 @@ class Medium:
 
     def __post_init__(self) -> None:
         for field, unit in (("density", "kg/m3"), ("viscosity", "Pa s")):
-            value = getattr(self, field)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"medium {self.name!r}: {field} = {value!r} {unit}: must be > 0")
+            check_number(f"medium {self.name!r}: {field}", getattr(self, field), unit, low=0.0, low_open=True)
 
 
 WATER = Medium("water", density=WATER_DENSITY, viscosity=WATER_VISCOSITY)

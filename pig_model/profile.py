@@ -23,7 +23,7 @@ from importlib import resources
 from pathlib import Path
 
 from .geometry import REFERENCE_GEOMETRY
-from .tables import read_rows
+from .tables import read_header, read_number, split_fields, table_lines
 
 __all__ = ["PipelineProfile", "ProfileError", "load_profile", "BUNDLED_PROFILES"]
 
@@ -144,31 +144,22 @@ def load_profile(name_or_path: str | Path, data_dir: str | Path | None = None) -
         if not path.is_file():
             raise ProfileError(f"profile {key!r}: not a bundled profile ({', '.join(BUNDLED_PROFILES)}) "
                                "and no such file")
-    rows = read_rows(path, ProfileError, "profile file")
-    if not rows:
-        raise ProfileError(f"profile file {path}: empty")
-    cols = {}
-    for k, label in enumerate(rows[0]):
-        label = label.strip()
-        name, _, unit = label.partition(" [")
-        unit = unit.rstrip("]")
-        if name not in _COLUMNS:
-            raise ProfileError(f"profile file {path}: unknown column {label!r}; known: "
-                               + ", ".join(f"{c} [{u}]" for c, u in _COLUMNS.items()))
-        if unit != _COLUMNS[name]:
-            raise ProfileError(f"profile file {path}: column {label!r} must be '{name} [{_COLUMNS[name]}]'")
-        cols[name] = k
-    for need in ("distance", "elevation"):
-        if need not in cols:
-            raise ProfileError(f"profile file {path}: missing column '{need} [m]'")
-    data = {c: [] for c in _COLUMNS}
-    for lineno, row in enumerate(rows[1:], start=2):
+    data: dict[str, list[float]] = {c: [] for c in _COLUMNS}
+    cols = None
+    for lineno, text in table_lines(path, ProfileError, "profile file"):
+        if text.startswith("#"):
+            continue
+        fields = split_fields(text)
+        where = f"profile file {path}, line {lineno}"
+        if cols is None:
+            cols = read_header(fields, _COLUMNS, ("distance", "elevation"), ProfileError, where)
+            continue
         for c, k in cols.items():
-            try:
-                data[c].append(float(row[k]))
-            except (ValueError, IndexError):
-                raise ProfileError(f"profile file {path}, data row {lineno - 1}: {c} [m] = "
-                                   f"{row[k] if k < len(row) else ''!r} is not a number") from None
+            if k >= len(fields):
+                raise ProfileError(f"{where}: {len(fields)} fields, no {c} [m]")
+            data[c].append(read_number(fields[k], c, "m", ProfileError, where))
+    if cols is None:
+        raise ProfileError(f"profile file {path}: empty")
     if "inner_diameter" not in cols:
         data["inner_diameter"] = [REFERENCE_GEOMETRY.pipe_diameter] * len(data["distance"])
     return PipelineProfile(tuple(data["distance"]), tuple(data["elevation"]), tuple(data["inner_diameter"]),

@@ -1,24 +1,149 @@
-"""Reading the small CSV tables of the project (profiles, schedules): comments out, rows in."""
+"""The one reader of the project's CSV tables (force maps, profiles, schedules, published points).
+
+A table is UTF-8 text: ``#`` lines are comments (a map keeps its metadata
+in them), blank lines are skipped, then a header row of ``name [unit]``
+labels and one row of fields per line.
+
+Every file is checked before a byte is read: it must be a regular file (not
+a directory, device or FIFO, which could hang or never end) of at most
+:data:`MAX_FILE_BYTES`. Lines are streamed, so a reader holds only what it
+keeps. Error messages name the file, the line and the offending field, and
+quote a field only when it is a value or a label of the ``name [unit]``
+form, so they never echo a line of a file that is not a table.
+"""
 
 from __future__ import annotations
 
 import csv
+import os
+import re
+import stat
+from collections.abc import Iterator
 from pathlib import Path
 
-__all__ = ["read_rows"]
+from .checks import check_number
+
+__all__ = ["MAX_FILE_BYTES", "table_lines", "split_fields", "parse_label", "read_header", "read_number",
+           "read_rows"]
+
+MAX_FILE_BYTES = 50 * 1024 * 1024
+"""Size cap of every data file [bytes]: 50 MiB, about 500,000 map nodes or a profile point every 0.2 m
+over 1,000 km. A larger file is refused before it is read."""
+
+_LABEL = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[([^\]]*)\])?\s*$")
+_SHOWN = 32
+"""Longest field [characters] a message quotes."""
 
 
-def read_rows(path: str | Path, error: type[Exception], what: str) -> list[list[str]]:
-    """The CSV rows of ``path`` without blank and ``#`` comment lines.
+def _open_checked(path: Path, error: type[Exception], what: str):
+    """Open ``path`` for reading if it is a regular file within the cap, without blocking on a FIFO."""
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except OSError as exc:
+        raise error(f"{what} {path}: cannot be read ({exc.strerror})") from None
+    info = os.fstat(fd)
+    if not stat.S_ISREG(info.st_mode):
+        os.close(fd)
+        raise error(f"{what} {path}: not a regular file (a directory, device or pipe is refused)")
+    if info.st_size > MAX_FILE_BYTES:
+        os.close(fd)
+        raise error(f"{what} {path}: {info.st_size} bytes; data files are capped at {MAX_FILE_BYTES} "
+                    "bytes (pig_model.tables.MAX_FILE_BYTES)")
+    return os.fdopen(fd, encoding="utf-8", newline="")
+
+
+def table_lines(path: str | Path, error: type[Exception], what: str) -> Iterator[tuple[int, str]]:
+    """``(line number, text)`` of every non-blank line of ``path``, comments included, streamed.
 
     Raises
     ------
     error
-        ``what`` and the path, if the file cannot be read as UTF-8 text.
+        ``what`` and the path, if the file is not a regular file, exceeds the
+        cap, or cannot be read as UTF-8 text.
+    """
+    path = Path(path)
+    with _open_checked(path, error, what) as f:
+        size = 0
+        lineno = 0
+        try:
+            for lineno, line in enumerate(f, 1):
+                size += len(line)
+                if size > MAX_FILE_BYTES:
+                    raise error(f"{what} {path}: grew beyond the cap of {MAX_FILE_BYTES} bytes while read")
+                text = line.rstrip("\r\n")
+                if text.strip():
+                    yield lineno, text
+        except UnicodeDecodeError:
+            raise error(f"{what} {path}: cannot be read as UTF-8 text (after line {lineno})") from None
+
+
+def split_fields(text: str) -> list[str]:
+    """The CSV fields of one line (quoted fields allowed)."""
+    return text.split(",") if '"' not in text else next(csv.reader([text]))
+
+
+def parse_label(label: str) -> tuple[str, str | None] | None:
+    """``(name, unit)`` of a ``name [unit]`` label (unit ``None`` without brackets), or ``None``."""
+    m = _LABEL.match(label)
+    return (m.group(1), m.group(2)) if m else None
+
+
+def _shown(field: str) -> str:
+    """``field`` quoted for a message, cut to :data:`_SHOWN` characters."""
+    return repr(field) if len(field) <= _SHOWN else repr(field[:_SHOWN]) + "..."
+
+
+def read_header(fields: list[str], columns: dict[str, str], required, error: type[Exception],
+                where: str) -> dict[str, int]:
+    """Map each column name of a header row to its field index, checking names and units.
+
+    Parameters
+    ----------
+    fields : list of str
+        The header row.
+    columns : dict
+        Known column names and their units.
+    required : iterable of str
+        Names that must be present.
+    error : exception class
+        Raised, with ``where`` (file and line) and the offending field.
+    """
+    known = ", ".join(f"{c} [{u}]" for c, u in columns.items())
+    cols: dict[str, int] = {}
+    for k, label in enumerate(fields):
+        parsed = parse_label(label)
+        if parsed is None or parsed[0] not in columns:
+            shown = f" {label.strip()!r}" if parsed and parsed[1] is not None and len(label) <= _SHOWN else ""
+            raise error(f"{where}: unknown column{shown} (field {k + 1}); known: {known}")
+        name, unit = parsed
+        if unit != columns[name]:
+            raise error(f"{where}: column {label.strip()!r} must be '{name} [{columns[name]}]' (it has unit "
+                        f"{unit!r})")
+        cols[name] = k
+    for name in required:
+        if name not in cols:
+            raise error(f"{where}: missing column '{name} [{columns[name]}]'")
+    return cols
+
+
+def read_number(field: str, name: str, unit: str, error: type[Exception], where: str, **bounds) -> float:
+    """``field`` as a float, checked by :func:`pig_model.checks.check_number` (``bounds``: low, high, low_open).
+
+    Raises
+    ------
+    error
+        ``"<where>: <name> [<unit>] = '<field>' is not a number"`` or the range message.
     """
     try:
-        lines = [ln for ln in Path(path).read_text(encoding="utf-8").splitlines()
-                 if ln.strip() and not ln.startswith("#")]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise error(f"{what} {str(path)!r}: cannot be read ({exc})") from None
-    return list(csv.reader(lines))
+        value = float(field)
+    except ValueError:
+        raise error(f"{where}: {name} [{unit}] = {_shown(field.strip())} is not a number") from None
+    try:
+        return check_number(name, value, unit, **bounds)
+    except ValueError as exc:
+        raise error(f"{where}: {exc}") from None
+
+
+def read_rows(path: str | Path, error: type[Exception], what: str) -> list[list[str]]:
+    """The CSV rows of ``path`` without blank and ``#`` comment lines (see :func:`table_lines`)."""
+    return [split_fields(text) for _, text in table_lines(path, error, what) if not text.startswith("#")]

@@ -62,7 +62,7 @@ def test_duplicate_node(tmp_path):
 def test_nan_value(tmp_path):
     rows = _rows()
     rows[2] = "0.1,1.0,nan,1.0"
-    with pytest.raises(MapFormatError, match=r"line 7: driving_force \[N\] = 'nan'; NaN and inf"):
+    with pytest.raises(MapFormatError, match=r"line 7: driving_force = nan N: must be finite"):
         read_map(_write(tmp_path, rows))
 
 
@@ -75,8 +75,8 @@ def test_missing_column(tmp_path):
 
 def test_wrong_unit(tmp_path):
     header = HEADER.replace("driving_force [N]", "driving_force [kN]")
-    with pytest.raises(MapFormatError, match=r"column 'driving_force \[kN\]' has unit 'kN'; expected "
-                                             r"'driving_force \[N\]'"):
+    with pytest.raises(MapFormatError, match=r"line 4: column 'driving_force \[kN\]' must be "
+                                             r"'driving_force \[N\]' \(it has unit 'kN'\)"):
         read_map(_write(tmp_path, _rows(), header=header))
 
 
