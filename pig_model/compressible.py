@@ -211,6 +211,7 @@ class CompressibleLine:
         self.G = np.zeros(n + 1)
         self.time = self.mass_in = self.mass_out = 0.0
         self._pig = (0.0, 0.0, 0.0)
+        self.substeps = 0  # sub-steps taken [1], for benchmarks (not part of the state)
 
     def _wall_thickness(self, wall_thickness, xc):
         if wall_thickness is None:
@@ -360,6 +361,7 @@ class CompressibleLine:
             raise
         self._pig = (x0 + v * step, dp, v)
         self.time = saved["time"] + step
+        self.substeps += n
 
     def _rho_faces(self) -> np.ndarray:
         rho = self.m * self.inv_volume
