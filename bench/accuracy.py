@@ -35,8 +35,8 @@ def main(argv=None) -> int:
     rows = []
     for h in args.steps:
         s = summarise(run_scenario(sc, step=h, fmu_dir=fmu_dir, progress=False))
-        rows.append((h, s["arrival_time_s"], s["mean_speed_m_s"], s["wall_time_s"], s["steps"]))
-        print(f"{h:9g} {s['arrival_time_s']:14.3f} {s['mean_speed_m_s']:17.6f} {s['wall_time_s']:9.2f} "
+        rows.append((h, s["arrival_time [s]"], s["mean_speed [m/s]"], s["wall_time [s]"], s["steps"]))
+        print(f"{h:9g} {rows[-1][1]:14.3f} {rows[-1][2]:17.6f} {rows[-1][3]:9.2f} "
               f"{s['steps']:9d}", flush=True)
     arr = [r[1] for r in rows]
     spd = [r[2] for r in rows]

@@ -1,13 +1,24 @@
 """The ``pig-transit`` command line.
 
+``pig-transit run``: co-simulate a transit scenario or an SSP archive
+(``--list`` names the bundled scenarios) and write ``trace.csv``,
+``summary.json`` and plots. ``pig-transit export-ssp``: a scenario as an SSP
+1.0 archive.
 ``pig-transit steady``: steady speed against bypass diameter, stall diameter,
-design chart and force-balance chart. ``pig-transit fmu-env``: the FMU loader's
-override variables, for FMUs whose Python install has moved.
+bypass sizing (``--target-speed``), design chart and force-balance chart.
+``pig-transit fmu-env``: the FMU loader's override variables, for FMUs whose
+Python install has moved.
+
+Every numeric argument is range-checked (the message names the argument,
+the value and what is allowed); nothing is replaced by a default. Exit
+status: 0 done, 2 bad input or a refusal, 130 interrupted (Ctrl-C).
+Each subcommand is one ``_add_*`` function registered in :func:`build_parser`.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 import zipfile
@@ -16,58 +27,31 @@ from pathlib import Path
 import numpy as np
 
 from pig_model import parameters
+from pig_model.checks import check_number
 from pig_model.forcemap import MapFormatError, MapRangeError
 from pig_model.mapio import BUNDLED_MAPS, load_map
-from pig_model.steady import stall_diameter, steady_speed
+from pig_model.steady import bypass_for_speed, stall_diameter, steady_speed
 
-__all__ = ["main"]
+from .outputs import OutputFolderError, atomic_file, output_folder
 
-TABLE_D = np.round(0.05 + 0.05 * np.arange(13), 10)
-"""Bypass diameters of the printed table, 0.05 to 0.65 m [m]."""
+__all__ = ["main", "build_parser"]
+
+TABLE_ROWS = 13
+"""Rows of the printed steady table, spread evenly over the map's bypass-diameter range."""
+CHART_POINTS = 61
+"""Points of the design chart's curve over the map's bypass-diameter range."""
 
 
-def _steady(args) -> int:
-    main_map = load_map(args.map, density=args.density) if args.map else \
-        load_map(args.medium, density=args.density)
-    label = args.map or args.medium
-    u = args.flow_velocity
-    d_stall = stall_diameter(main_map, u)
-    print(f"Steady speed of a bypass PIG, {label}, density {main_map.density} kg/m3, "
-          f"U = {u} m/s")
-    print(f"{'bypass_diameter [m]':>20} {'speed [m/s]':>12} {'friction [N]':>14}  state")
-    for d in TABLE_D:
-        if not main_map.d_range[0] <= d <= main_map.d_range[1]:
-            continue
-        r = steady_speed(main_map, d, u)
-        state = "stalled" if r.stalled else "moving"
-        print(f"{d:20.2f} {r.speed:12.4f} {r.friction_force:14.4g}  {state}")
-    if d_stall is None:
-        print("stall diameter: none inside the map")
-    else:
-        print(f"stall diameter: {d_stall:.4f} m (the PIG does not move for larger d)")
-    if args.no_plots:
-        return 0
-    from . import plotting
+def _number(option: str, unit: str, low: float | None = 0.0, low_open: bool = True, high: float | None = None):
+    """An argparse ``type`` refusing a value that is not finite or out of range, naming option, value and range."""
+    def parse(text: str) -> float:
+        try:
+            return check_number(option, float(text), unit, low=low, high=high, low_open=low_open)
+        except ValueError as exc:
+            msg = str(exc) if "must" in str(exc) else f"{option} = {text!r}: not a number [{unit}]"
+            raise argparse.ArgumentTypeError(msg) from exc
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    curves = {}
-    grid = np.linspace(0.05, 0.65, 61)
-    maps = {label: main_map} if args.map else {name: load_map(name) for name in BUNDLED_MAPS}
-    for name, m in maps.items():
-        v = np.array([steady_speed(m, d, u).speed for d in grid])
-        curves[name] = (grid, v, stall_diameter(m, u))
-    p1 = plotting.design_chart(curves, u, out / "design_chart.png")
-    speeds = np.linspace(0.0, u, 141)
-    forces, steady = {}, {}
-    for d in (0.2, 0.3, 0.4, 0.5):
-        F, f, _, _ = main_map.forces(d, u - speeds)
-        forces[d] = (F, f)
-        r = steady_speed(main_map, d, u)
-        steady[d] = (r.speed, r.friction_force)
-    p2 = plotting.force_balance_chart(speeds, forces, steady, label, out / "force_balance.png")
-    print(f"wrote {p1}\nwrote {p2}")
-    return 0
+    return parse
 
 
 class _Progress:
@@ -77,9 +61,9 @@ class _Progress:
         self.stream = stream or sys.stderr
         self.total, self.length, self.last = total_time, length, 0.0
 
-    def __call__(self, t: float, x: float, force: bool = False) -> None:
+    def __call__(self, t: float, x: float) -> None:
         now = time.perf_counter()
-        if not force and now - self.last < 0.2:
+        if now - self.last < 0.2:
             return
         self.last = now
         frac = min(max(x / self.length, t / self.total), 1.0)
@@ -92,56 +76,90 @@ class _Progress:
         self.stream.flush()
 
 
-def _run(args) -> int:
-    from pig_model.profile import load_profile
+# -- steady ------------------------------------------------------------------------------------------------------
+def _steady_table(fmap, label: str, u: float) -> None:
+    lo, hi = fmap.d_range
+    print(f"Steady speed of a bypass PIG, {label}, density {fmap.density} kg/m3, U = {u} m/s")
+    print(f"{'bypass_diameter [m]':>20} {'speed [m/s]':>12} {'friction [N]':>14}  state")
+    for d in np.linspace(lo, hi, TABLE_ROWS):
+        r = steady_speed(fmap, d, u)
+        print(f"{d:20.4f} {r.speed:12.4f} {r.friction_force:14.4g}  {'stalled' if r.stalled else 'moving'}")
 
-    from .config import load_scenario
-    from .master import run_scenario
-    from .report import format_summary, summarise, write_summary, write_trace
 
-    is_ssp = str(args.scenario).endswith(".ssp")
-    if is_ssp:
-        from .ssp import run_ssp
+def _steady_charts(fmap, label: str, u: float, d_stall, sized, out: Path) -> list[Path]:
+    from . import plotting
 
-        with zipfile.ZipFile(args.scenario) as z:  # the scenario file the archive carries, for the report
-            scenario = load_scenario(_scenario_copy(z, args))
-    else:
-        scenario = load_scenario(args.scenario)
-    bar = None
-    if not args.quiet and sys.stderr.isatty():
-        prof = load_profile(scenario.pipeline.profile)
-        bar = _Progress(args.stop_time or scenario.run.stop_time, prof.length)
-    try:
-        if is_ssp:
-            result = run_ssp(Path(args.scenario), step=args.step, stop_time=args.stop_time, progress=bar)
-        else:
-            result = run_scenario(scenario, step=args.step, stop_time=args.stop_time, progress=bar)
-    finally:
-        if bar is not None:
-            bar.close()
-    summary = summarise(result)
-    out = Path(args.out or Path("results") / scenario.name)
-    out.mkdir(parents=True, exist_ok=True)
-    write_trace(result, out / "trace.csv")
-    write_summary(summary, out / "summary.json")
-    written = [out / "trace.csv", out / "summary.json"]
+    lo, hi = fmap.d_range
+    grid = np.linspace(lo, hi, CHART_POINTS)
+    v = np.array([steady_speed(fmap, d, u).speed for d in grid])
+    with output_folder(out) as (folder, written):
+        written.append(plotting.design_chart(label, grid, v, d_stall, u, folder / "design_chart.png", sized))
+        speeds = np.linspace(0.0, u, 141)
+        forces, steady = {}, {}
+        for d in np.round(np.linspace(lo, hi, 6)[1:-1], 3):
+            F, f, _, _ = fmap.forces(d, np.clip(u - speeds, *fmap.w_range))
+            forces[d] = (F, f)
+            r = steady_speed(fmap, d, u)
+            steady[d] = (r.speed, r.friction_force)
+        written.append(plotting.force_balance_chart(speeds, forces, steady, label, folder / "force_balance.png"))
+        return list(written)
+
+
+def _steady(args) -> int:
+    label = args.map or args.medium
+    fmap = load_map(label, density=args.density)
+    u = args.flow_velocity
+    _steady_table(fmap, label, u)
+    d_stall = stall_diameter(fmap, u)
+    print("stall diameter: none inside the map" if d_stall is None
+          else f"stall diameter: {d_stall:.4f} m (the PIG does not move for larger d)")
+    sized = None
+    if args.target_speed is not None:
+        d = bypass_for_speed(fmap, args.target_speed, u)
+        sized = (args.target_speed, d)
+        print(f"bypass sizing: d = {d:.4f} m gives a steady {args.target_speed} m/s in U = {u} m/s "
+              f"(check: {steady_speed(fmap, d, u).speed:.4f} m/s)")
     if not args.no_plots:
-        from . import plotting
-
-        tr = result.trace
-        prof = load_profile(scenario.pipeline.profile)
-        title = f"{scenario.name}: {scenario.description}" if scenario.description else scenario.name
-        written += [
-            plotting.speed_profile_chart(tr["position"], tr["speed"], scenario.run.speed_window, prof.distance,
-                                         prof.elevation, summary["stall_events"], title, out / "speed_profile.png"),
-            plotting.position_chart(tr["time"], tr["position"], result.line_length, summary["arrival_time_s"],
-                                    title, out / "position.png"),
-            plotting.hydraulics_chart(tr["time"], tr["inlet_pressure"], tr["pressure_drop"], tr["flow_rate"],
-                                      title, out / "hydraulics.png"),
-        ]
-    print(format_summary(summary))
-    print("wrote " + ", ".join(str(p) for p in written))
+        print("wrote " + ", ".join(str(p) for p in _steady_charts(fmap, label, u, d_stall, sized, Path(args.out))))
     return 0
+
+
+def _add_steady(sub) -> None:
+    st = sub.add_parser("steady", help="steady speed against bypass diameter, bypass sizing, charts")
+    st.add_argument("--medium", choices=BUNDLED_MAPS, default="water", help="bundled force map (default water)")
+    st.add_argument("--map", help="path of a force-map CSV file instead of --medium")
+    st.add_argument("--density", type=_number("--density", "kg/m3"), help="fluid density [kg/m3] (default: the map's)")
+    st.add_argument("--flow-velocity", type=_number("--flow-velocity", "m/s"), default=parameters.FLOW_VELOCITY,
+                    help=f"bulk fluid velocity U [m/s], > 0 and inside the map (default {parameters.FLOW_VELOCITY})")
+    st.add_argument("--target-speed", type=_number("--target-speed", "m/s"),
+                    help="size the bypass for this steady PIG speed [m/s]")
+    st.add_argument("--out", default="results/steady", help="directory for the PNG charts")
+    st.add_argument("--no-plots", action="store_true", help="print the table only")
+    st.set_defaults(func=_steady)
+
+
+# -- run ---------------------------------------------------------------------------------------------------------
+def _list_scenarios() -> int:
+    from .config import DEFAULT_SCENARIO, SCENARIO_DESCRIPTIONS, load_scenario
+
+    print("bundled scenarios (pig-transit run NAME); each launches from rest unless pig.initial_speed says otherwise:")
+    for name, what in SCENARIO_DESCRIPTIONS.items():
+        sc = load_scenario(name)
+        mark = " (default)" if name == DEFAULT_SCENARIO else ""
+        print(f"  {name:<16} {what}{mark}\n  {'':<16} step {sc.run.step:g} s, stop time {sc.run.stop_time:g} s")
+    return 0
+
+
+def _fmus() -> Path:
+    """The built FMUs; on first use (nothing in the cache for these sources) say that they are being built, where."""
+    from pig_transit_fmu import build
+
+    root = Path(os.environ.get("PIG_TRANSIT_CACHE") or Path.home() / ".cache" / "pig-transit")
+    target = root / f"fmus-{build.source_digest()}"
+    if not all((target / f"{name}.fmu").is_file() for name in build.FMUS):
+        print(f"pig-transit: building the FMUs ({', '.join(build.FMUS)}) into {target} (first use of these "
+              "sources; set PIG_TRANSIT_CACHE to build elsewhere)", file=sys.stderr, flush=True)
+    return build.ensure_built()
 
 
 def _scenario_copy(archive: zipfile.ZipFile, args) -> Path:
@@ -154,6 +172,121 @@ def _scenario_copy(archive: zipfile.ZipFile, args) -> Path:
     return target
 
 
+def _load(args):
+    """The scenario to report on: the named one, or the one an SSP archive carries."""
+    from .config import load_scenario
+
+    if str(args.scenario).endswith(".ssp"):
+        with zipfile.ZipFile(args.scenario) as z:  # the scenario file the archive carries, for the report
+            return load_scenario(_scenario_copy(z, args))
+    return load_scenario(args.scenario)
+
+
+def _simulate(scenario, args, fmu_dir):
+    from pig_model.profile import load_profile
+
+    from .master import run_scenario
+
+    bar = None
+    if not args.quiet and sys.stderr.isatty():
+        t_stop = scenario.run.stop_time if args.stop_time is None else args.stop_time
+        bar = _Progress(t_stop, load_profile(scenario.pipeline.profile).length)
+    try:
+        if str(args.scenario).endswith(".ssp"):
+            from .ssp import run_ssp
+
+            return run_ssp(Path(args.scenario), step=args.step, stop_time=args.stop_time, progress=bar)
+        return run_scenario(scenario, step=args.step, stop_time=args.stop_time, fmu_dir=fmu_dir, progress=bar)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _step_check(scenario, result, args, fmu_dir) -> dict:
+    from .config import BUNDLED_SCENARIOS, scenario_path
+    from .stepcheck import check_step
+
+    own_step = args.step is None or args.step == scenario.run.step
+    if scenario.name in BUNDLED_SCENARIOS and scenario.path == scenario_path(scenario.name) and own_step:
+        return {"checked": False, "reason": "a bundled scenario at its own step, verified by tests/test_stepcheck.py"}
+    if args.no_step_check:
+        print(f"pig-transit run: step {result.step} s not checked (--no-step-check)", file=sys.stderr)
+        return {"checked": False, "reason": "--no-step-check"}
+    print(f"pig-transit run: checking the step: the same run at {result.step / 2} s", file=sys.stderr, flush=True)
+    return check_step(scenario, result, fmu_dir, stop_time=args.stop_time)
+
+
+def _plots(scenario, result, summary, folder: Path) -> list[Path]:
+    from pig_model.profile import load_profile
+
+    from . import plotting
+    from .report import launch_end
+
+    tr = result.trace
+    prof = load_profile(scenario.pipeline.profile)
+    title = f"{scenario.name}: {scenario.description}" if scenario.description else scenario.name
+    stalls, window = summary["stalls"], scenario.run.speed_window
+    k_launch, t_launch = launch_end(result)
+    paths = [
+        plotting.speed_profile_chart(tr["position"], tr["speed"], window, prof.distance, prof.elevation, stalls,
+                                     title, folder / "speed_profile.png"),
+        plotting.speed_time_chart(tr["time"], tr["speed"], window, stalls, t_launch, title, folder / "speed_time.png"),
+        plotting.position_chart(tr["time"], tr["position"], result.line_length, summary["arrival_time [s]"], title,
+                                folder / "position.png"),
+        plotting.hydraulics_chart(tr, k_launch, title, folder / "hydraulics.png"),
+    ]
+    c = scenario.pig.controller
+    if c is not None:
+        paths.append(plotting.bypass_chart(tr["time"], tr["bypass_diameter"], tr["speed"], c.set_point,
+                                           (c.d_min, c.d_max), title, folder / "bypass.png"))
+    return paths
+
+
+def _run(args) -> int:
+    from .report import format_summary, summarise, summary_json, write_trace
+
+    if args.list:
+        return _list_scenarios()
+    scenario = _load(args)
+    out = Path(args.out) if args.out else Path("results") / scenario.name
+    with output_folder(out) as (folder, written):
+        fmu_dir = None if str(args.scenario).endswith(".ssp") else _fmus()  # an archive carries its FMUs
+        result = _simulate(scenario, args, fmu_dir)
+        step_check = _step_check(scenario, result, args, fmu_dir)
+        summary = summarise(result) | {"step_check": step_check}
+        with atomic_file(folder / "trace.csv") as fh:
+            write_trace(result, fh)
+        written.append(folder / "trace.csv")
+        if not args.no_plots:
+            written.extend(_plots(scenario, result, summary, folder))
+        summary["complete"] = True  # written last: the folder holds every output of this run
+        with atomic_file(folder / "summary.json") as fh:
+            fh.write(summary_json(summary))
+        written.append(folder / "summary.json")
+    print(summary_json(summary) if args.json else format_summary(summary), end="\n" if not args.json else "")
+    print("wrote " + ", ".join(str(p) for p in written), file=sys.stderr if args.json else sys.stdout)
+    return 0
+
+
+def _add_run(sub) -> None:
+    rn = sub.add_parser("run", help="co-simulate a transit scenario (default crude_trunkline; --list names them)")
+    rn.add_argument("scenario", nargs="?", default="crude_trunkline",
+                    help="bundled scenario name, path to a scenario TOML file, or an SSP archive (.ssp)")
+    rn.add_argument("--list", action="store_true", help="name the bundled scenarios and what each shows")
+    rn.add_argument("--out", help="output directory (default results/SCENARIO)")
+    rn.add_argument("--step", type=_number("--step", "s"),
+                    help="communication step [s], > 0 (default: the scenario's)")
+    rn.add_argument("--stop-time", type=_number("--stop-time", "s"),
+                    help="stop time [s], > 0 (default: the scenario's)")
+    rn.add_argument("--no-step-check", action="store_true",
+                    help="skip the step-halving check of a step other than a bundled scenario's own")
+    rn.add_argument("--no-plots", action="store_true", help="write trace.csv and summary.json only")
+    rn.add_argument("--json", action="store_true", help="print summary.json to stdout instead of the summary text")
+    rn.add_argument("--quiet", action="store_true", help="no progress bar")
+    rn.set_defaults(func=_run)
+
+
+# -- export-ssp ------------------------------------------------------------------------------------------------
 def _export_ssp(args) -> int:
     from .config import load_scenario
     from .ssp import export_ssp
@@ -163,6 +296,16 @@ def _export_ssp(args) -> int:
     return 0
 
 
+def _add_export_ssp(sub) -> None:
+    ex = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (FMUs, connections, values)")
+    ex.add_argument("scenario", help="bundled scenario name or path to a scenario TOML file")
+    ex.add_argument("--out", required=True, help="the .ssp file to write")
+    ex.add_argument("--step", type=_number("--step", "s"), help="communication step [s] (default: the scenario's)")
+    ex.add_argument("--stop-time", type=_number("--stop-time", "s"), help="stop time [s] (default: the scenario's)")
+    ex.set_defaults(func=_export_ssp)
+
+
+# -- fmu-env -----------------------------------------------------------------------------------------------------
 def _fmu_env(args) -> int:
     from pig_transit_fmu.hostenv import fmu_host_environment, format_environment
 
@@ -170,46 +313,30 @@ def _fmu_env(args) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``pig-transit``."""
-    ap = argparse.ArgumentParser(prog="pig-transit", description="Bypass PIG transit simulator")
-    sub = ap.add_subparsers(dest="command", required=True)
-    st = sub.add_parser("steady", help="steady speed against bypass diameter, with charts")
-    st.add_argument("--medium", choices=BUNDLED_MAPS, default="water",
-                    help="bundled force map (default water)")
-    st.add_argument("--map", help="path of a force-map CSV file instead of --medium")
-    st.add_argument("--density", type=float, help="fluid density [kg/m3] (default: the map's)")
-    st.add_argument("--flow-velocity", type=float, default=parameters.FLOW_VELOCITY,
-                    help=f"bulk fluid velocity U [m/s] (default {parameters.FLOW_VELOCITY})")
-    st.add_argument("--out", default="results/steady", help="directory for the PNG charts")
-    st.add_argument("--no-plots", action="store_true", help="print the table only")
-    st.set_defaults(func=_steady)
-    rn = sub.add_parser("run", help="co-simulate a transit scenario (default crude_trunkline)")
-    rn.add_argument("scenario", nargs="?", default="crude_trunkline",
-                    help="bundled scenario name or path to a scenario TOML file")
-    rn.add_argument("--out", help="output directory (default results/SCENARIO)")
-    rn.add_argument("--step", type=float, help="communication step [s] (default: the scenario's)")
-    rn.add_argument("--stop-time", type=float, help="stop time [s] (default: the scenario's)")
-    rn.add_argument("--no-plots", action="store_true", help="write trace.csv and summary.json only")
-    rn.add_argument("--quiet", action="store_true", help="no progress bar")
-    rn.set_defaults(func=_run)
-    ex = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (FMUs, connections, values)")
-    ex.add_argument("scenario", help="bundled scenario name or path to a scenario TOML file")
-    ex.add_argument("--out", required=True, help="the .ssp file to write")
-    ex.add_argument("--step", type=float, help="communication step [s] (default: the scenario's)")
-    ex.add_argument("--stop-time", type=float, help="stop time [s] (default: the scenario's)")
-    ex.set_defaults(func=_export_ssp)
+def _add_fmu_env(sub) -> None:
     fe = sub.add_parser("fmu-env", help="print the FMU loader's override variables for a relocated install")
     fe.set_defaults(func=_fmu_env)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``pig-transit``: one ``_add_*`` call per subcommand."""
+    ap = argparse.ArgumentParser(prog="pig-transit", description="Bypass PIG transit simulator")
+    sub = ap.add_subparsers(dest="command", required=True)
+    for add in (_add_run, _add_steady, _add_export_ssp, _add_fmu_env):
+        add(sub)
     return ap
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit status (2 for bad input, with a message on stderr)."""
+    """Entry point; returns the exit status (2 bad input or a refusal, 130 interrupted)."""
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ValueError, MapFormatError, MapRangeError, FileNotFoundError, RuntimeError) as exc:
+    except KeyboardInterrupt:
+        where = f"; {args.out or 'the output folder'} is marked INCOMPLETE" if args.command == "run" else ""
+        print(f"\npig-transit {args.command}: interrupted{where}", file=sys.stderr)
+        return 130
+    except (ValueError, MapFormatError, MapRangeError, FileNotFoundError, RuntimeError, OutputFolderError) as exc:
         print(f"pig-transit {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

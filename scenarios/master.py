@@ -50,6 +50,7 @@ from fmpy.fmi2 import (
     fmi2ValueReference,
 )
 
+from pig_model.forcemap import MapRangeError
 from pig_model.forces import GRAVITY
 from pig_model.mapio import load_map
 from pig_model.profile import load_profile
@@ -58,7 +59,7 @@ from pig_model.steady import bypass_for_speed, steady_speed
 from .config import Scenario, ScenarioError
 
 __all__ = ["TransitResult", "run_scenario", "TRACE_COLUMNS", "TRACE_BINDINGS", "COUPLINGS", "CONTROLLER_COUPLINGS",
-           "SimulationError"]
+           "SimulationError", "LAUNCH_FRACTION", "LAUNCH_SUBSTEPS"]
 
 COUPLINGS = (
     # (FMU input, source): "fmu.variable" names; "master.*" are the master's own values
@@ -109,6 +110,11 @@ TRACE_BINDINGS = (
 TRACE_COLUMNS = tuple((name, unit) for name, unit, _ in TRACE_BINDINGS)
 """``(name, unit)`` of every trace column, in order."""
 
+LAUNCH_SUBSTEPS = 1000
+"""The first communication step is split into this many sub-steps while the PIG is launching, so the launch
+(time to 95 % of the steady speed) is resolved to ``h / 1000`` [s]."""
+LAUNCH_FRACTION = 0.95
+"""The launch ends when the PIG first reaches this fraction [1] of its steady speed at the launch conditions."""
 UNIFORM_BORE = 1e-12
 """Relative bore spread [1] below which a line counts as one bore (pressures either side of the PIG exact)."""
 
@@ -119,7 +125,11 @@ class SimulationError(RuntimeError):
 
 @dataclass
 class TransitResult:
-    """A finished transit: the trace (one array per column of ``TRACE_COLUMNS``) and facts."""
+    """A finished transit: the trace (one array per column of ``TRACE_COLUMNS``) and facts.
+
+    Times [s], lengths [m], speeds [m/s]; ``launch_steady_speed`` is the local equilibrium speed at the
+    launch conditions (NaN if the map does not reach it).
+    """
 
     scenario: Scenario
     trace: dict
@@ -131,7 +141,7 @@ class TransitResult:
     step: float
     messages: list = field(default_factory=list)
     initial_speed: float = 0.0
-    interrupted: bool = False
+    launch_steady_speed: float = math.nan
 
 
 class _Slave:
@@ -284,11 +294,23 @@ def _line_values(scenario: Scenario, folder: Path) -> dict:
     return values
 
 
+def launch_steady_speed(scenario: Scenario, u0: float, a0: float, d0: float) -> float:
+    """The PIG's local equilibrium speed [m/s] at launch: flow ``u0`` [m/s], inclination ``a0`` [rad], bypass
+    ``d0`` [m]; NaN if the map does not reach it."""
+    pl, pg = scenario.pipeline, scenario.pig
+    fmap = load_map(pg.map, density=pl.density, friction_coefficient=pg.friction_coefficient,
+                    seal_contact_force=pg.seal_contact_force)
+    try:
+        return steady_speed(fmap, d0, u0, inclination=a0, mass=pg.mass).speed
+    except (MapRangeError, ValueError):
+        return math.nan
+
+
 def _launch(scenario: Scenario, u0: float, a0: float) -> tuple[float, float]:
-    """``(bypass diameter [m], launch speed [m/s])`` at launch in flow ``u0`` [m/s]."""
+    """``(bypass diameter [m], launch speed [m/s])`` at launch in flow ``u0`` [m/s], inclination ``a0`` [rad]."""
     pl, pg = scenario.pipeline, scenario.pig
     fmap = None
-    if pg.target_speed is not None or pg.initial_speed == "steady":
+    if pg.target_speed is not None:
         fmap = load_map(pg.map, density=pl.density, friction_coefficient=pg.friction_coefficient,
                         seal_contact_force=pg.seal_contact_force)
     if pg.controller is not None:
@@ -297,10 +319,12 @@ def _launch(scenario: Scenario, u0: float, a0: float) -> tuple[float, float]:
         d0 = bypass_for_speed(fmap, pg.target_speed, u0)
     else:
         d0 = pg.bypass_diameter
-    if pg.initial_speed == "steady":
-        v0 = steady_speed(fmap, d0, u0, inclination=a0, mass=pg.mass).speed
-    else:
-        v0 = float(pg.initial_speed)
+    if pg.initial_speed != "steady":
+        return d0, float(pg.initial_speed)
+    v0 = launch_steady_speed(scenario, u0, a0, d0)
+    if not math.isfinite(v0):
+        raise ScenarioError(f"{scenario.path}: pig.initial_speed = 'steady': the force map has no steady speed "
+                            f"for d = {d0!r} m in U = {u0!r} m/s")
     return d0, v0
 
 
@@ -353,17 +377,28 @@ def _step_failure(t: float, slaves: dict[str, _Slave], what: str) -> SimulationE
     return SimulationError(f"step at t = {t} s: {what}; FMU log: {logs}")
 
 
-def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress) -> tuple[list, bool]:
-    """The stepping loop: couple, step every FMU, read, record; returns ``(rows, arrived)``."""
+def _next_time(t: float, h: float, t_stop: float, launching: bool) -> float:
+    """The next communication point [s]: the grid ``k h``, or a launch sub-step inside the first step."""
+    if launching:
+        return min(t + h / LAUNCH_SUBSTEPS, h, t_stop)
+    return min((math.floor(t / h + 1e-9) + 1) * h, t_stop)
+
+
+def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress,
+              v_launch: float = -math.inf) -> tuple[list, bool]:
+    """The stepping loop: couple, step every FMU, read, record; returns ``(rows, arrived)``.
+
+    Inside the first step, while the PIG is below ``v_launch`` [m/s], the steps are
+    ``h / LAUNCH_SUBSTEPS`` long, so the launch transient is resolved whatever ``h``.
+    """
     steppers = [(s.fmu.dll.fmi2DoStep, s.fmu.component) for s in slaves.values()]
     master = wiring.master
-    n_steps = math.ceil(t_stop / h - 1e-9)
     wiring.couple()  # the inputs the first step will hold, for the launch row
     rows = [wiring.row()]
     t = 0.0
     with _deferred_sigint() as interrupted:
-        for k in range(1, n_steps + 1):
-            t_next = k * h if k < n_steps else t_stop
+        while t < t_stop and not interrupted[0]:
+            t_next = _next_time(t, h, t_stop, t < h and wiring.value("pig.speed") < v_launch)
             dt = t_next - t
             # statuses are 0 (ok) to 4 (fatal): their bitwise or exceeds 1 iff one exceeds 1
             status = wiring.couple()
@@ -379,7 +414,7 @@ def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress) -> tup
             rows.append(wiring.row())
             if progress:
                 progress(t, wiring.value("pig.position"))
-            if wiring.value("pig.arrived") or interrupted[0]:
+            if wiring.value("pig.arrived"):
                 break
     return rows, bool(wiring.value("pig.arrived"))
 
@@ -492,6 +527,7 @@ def _cosimulate(scenario: Scenario, h: float, t_stop: float, fmu_dir: Path, tmp:
         names = ("fluid_velocity_at_pig", "inclination_at_pig", "line_length")
         u0, a0, length = line.fmu.getReal([line.vars[k].valueReference for k in names])
         d0, v0 = _launch(scenario, u0, a0)
+        v_steady = launch_steady_speed(scenario, u0, a0, d0)
         slaves["pig"] = _Slave(fmu_dir / "PigTransit.fmu", "pig", messages, tmp / "pig")
         slaves["pig"].start(_pig_values(scenario, length, u0, a0, d0, v0), "PigTransit")
         if scenario.pig.controller is not None:
@@ -501,9 +537,11 @@ def _cosimulate(scenario: Scenario, h: float, t_stop: float, fmu_dir: Path, tmp:
         wiring.master[1] = d0
         if wiring.read() > 1:
             raise SimulationError("reading the initial outputs failed")
-        rows, arrived = _simulate(wiring, slaves, h, t_stop, progress)
+        v_launch = LAUNCH_FRACTION * v_steady if math.isfinite(v_steady) else -math.inf
+        rows, arrived = _simulate(wiring, slaves, h, t_stop, progress, v_launch)
         arrival = wiring.value("pig.arrival_time") if arrived else math.nan
     finally:
         for slave in slaves.values():
             slave.close()
-    return TransitResult(scenario, _trace(rows, scenario), length, arrived, arrival, d0, math.nan, h, messages, v0)
+    return TransitResult(scenario, _trace(rows, scenario), length, arrived, arrival, d0, math.nan, h, messages, v0,
+                         v_steady)

@@ -1,7 +1,7 @@
-"""Charts of the steady analysis. The only module that imports matplotlib.
+"""Charts of the steady analysis and of a transit. The only module that imports matplotlib.
 
-Each function writes one PNG and returns its path; the Agg backend is used so
-no display is needed.
+Each function writes one PNG (atomically: a temporary name renamed into
+place) and returns its path; the Agg backend is used so no display is needed.
 """
 
 from __future__ import annotations
@@ -10,7 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["design_chart", "force_balance_chart", "speed_profile_chart", "position_chart", "hydraulics_chart"]
+from .outputs import atomic_file
+
+__all__ = ["design_chart", "force_balance_chart", "speed_profile_chart", "speed_time_chart", "position_chart",
+           "hydraulics_chart", "bypass_chart"]
 
 
 def _pyplot():
@@ -25,39 +28,49 @@ def _pyplot():
 def _save(plt, fig, path) -> Path:
     fig.tight_layout()
     path = Path(path)
-    fig.savefig(path)
+    with atomic_file(path, "wb") as fh:
+        fig.savefig(fh, format="png")
     plt.close(fig)
     return path
 
 
-def design_chart(curves: dict[str, tuple[np.ndarray, np.ndarray, float | None]],
-                 flow_velocity: float, path: str | Path) -> Path:
-    """Steady speed against bypass diameter, one curve per medium.
+def design_chart(medium: str, d: np.ndarray, v: np.ndarray, d_stall: float | None, flow_velocity: float,
+                 path: str | Path, sized: tuple[float, float] | None = None) -> Path:
+    """Steady speed against bypass diameter for one medium or map.
 
     Parameters
     ----------
-    curves : dict
-        ``medium -> (d [m], v [m/s], stall diameter [m] or None)``.
+    medium : str
+        Medium or map name, for the legend and title.
+    d, v : ndarray
+        Bypass diameters [m] and steady speeds [m/s].
+    d_stall : float or None
+        Stall diameter [m], drawn as a line labelled at the top of the axes.
     flow_velocity : float
         Bulk fluid velocity ``U`` [m/s], drawn as a reference line.
     path : str or Path
         PNG file to write.
+    sized : (float, float), optional
+        ``(target speed [m/s], bypass diameter [m])`` of a sizing, marked.
     """
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.5), dpi=120)
-    for name, (d, v, d_stall) in curves.items():
-        (line,) = ax.plot(d, v, marker="o", ms=3, label=name.replace("_", " "))
-        if d_stall is not None:
-            ax.axvline(d_stall, color=line.get_color(), ls=":", lw=1)
-            ax.annotate(f"stall {d_stall:.3f} m", (d_stall, 0.05 * flow_velocity),
-                        rotation=90, ha="right", va="bottom", color=line.get_color(), fontsize=8)
+    ax.plot(d, v, marker="o", ms=3, label=f"{medium.replace('_', ' ')}: steady speed")
     ax.axhline(flow_velocity, color="grey", ls="--", lw=1, label=f"fluid U = {flow_velocity} m/s")
+    ax.set_ylim(0, max(flow_velocity, float(np.max(v))) * 1.15)
+    if d_stall is not None:
+        ax.axvline(d_stall, color="tab:red", ls=":", lw=1.2, label=f"stall diameter {d_stall:.3f} m")
+        ax.annotate(f"stalls for d > {d_stall:.3f} m", (d_stall, 0.5 * flow_velocity), xytext=(-6, 0),
+                    textcoords="offset points", rotation=90, ha="right", va="center", color="tab:red", fontsize=8,
+                    bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.8})
+    if sized is not None:
+        ax.plot([sized[1]], [sized[0]], "s", color="tab:green", mec="k", ms=7,
+                label=f"sized: d = {sized[1]:.4f} m for {sized[0]} m/s")
     ax.set_xlabel("bypass diameter d [m]")
     ax.set_ylabel("steady PIG speed v [m/s]")
-    ax.set_title("Design chart: steady speed of a bypass PIG")
-    ax.set_ylim(bottom=0)
+    ax.set_title(f"Design chart ({medium.replace('_', ' ')}, U = {flow_velocity} m/s)")
     ax.grid(True, alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize=8, loc="lower left")
     return _save(plt, fig, path)
 
 
@@ -96,23 +109,21 @@ def force_balance_chart(v: np.ndarray, forces: dict[float, tuple[np.ndarray, np.
     return _save(plt, fig, path)
 
 
-def speed_profile_chart(position, speed, window, profile_x, profile_z, stalls, title, path) -> Path:
-    """PIG speed against distance, speed window shaded, elevation profile beneath.
+def _mark_stalls(ax, stalls, key_start, key_restart, scale):
+    """Stall onsets (red triangles) and restarts (green triangles) at ``event[key] / scale`` on the x axis."""
+    starts = [e[key_start] / scale for e in stalls]
+    restarts = [e[key_restart] / scale for e in stalls if e[key_restart] is not None]
+    if starts:
+        ax.plot(starts, [0.0] * len(starts), "v", color="tab:red", ms=8, label="stall", zorder=5)
+    if restarts:
+        ax.plot(restarts, [0.0] * len(restarts), "^", color="tab:green", ms=8, label="restart", zorder=5)
 
-    Parameters
-    ----------
-    position, speed : ndarray
-        Trace [m], [m/s].
-    window : tuple
-        Tool speed window ``(low, high)`` [m/s].
-    profile_x, profile_z : sequence
-        Profile stations and elevations [m].
-    stalls : list of dict
-        Stall events with ``position_m``.
-    title : str
-        Chart title.
-    path : str or Path
-        PNG file to write.
+
+def speed_profile_chart(position, speed, window, profile_x, profile_z, stalls, title, path) -> Path:
+    """PIG speed against distance, speed window shaded, stalls and restarts marked, elevation beneath.
+
+    ``position``, ``speed``: trace [m], [m/s]; ``window``: ``(low, high)`` [m/s]; ``profile_x``,
+    ``profile_z``: stations and elevations [m]; ``stalls``: the summary's stall events.
     """
     plt = _pyplot()
     fig, (ax, az) = plt.subplots(2, 1, figsize=(9, 6), dpi=120, sharex=True,
@@ -121,12 +132,11 @@ def speed_profile_chart(position, speed, window, profile_x, profile_z, stalls, t
     ax.axhspan(window[0], window[1], color="tab:green", alpha=0.12, label=f"speed window {window[0]}-{window[1]} m/s")
     ax.plot(km, speed, color="tab:blue", lw=1.2, label="PIG speed")
     for e in stalls:
-        ax.axvline(e["position_m"] / 1000.0, color="tab:red", ls=":", lw=1)
-    if stalls:
-        ax.plot([e["position_m"] / 1000.0 for e in stalls], [0.0] * len(stalls), "v", color="tab:red",
-                label="stall")
+        ax.annotate(f"stalled {e['duration [s]']:.0f} s", (e["position [m]"] / 1000.0, 0.0), xytext=(4, 14),
+                    textcoords="offset points", fontsize=8, color="tab:red")
+    _mark_stalls(ax, stalls, "position [m]", "restart_position [m]", 1000.0)
     ax.set_ylabel("speed [m/s]")
-    ax.set_ylim(min(0.0, float(np.min(speed))) - 0.05, max(window[1], float(np.max(speed))) * 1.08)
+    ax.set_ylim(min(0.0, float(np.min(speed))) - 0.1, max(window[1], float(np.max(speed))) * 1.08)
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="lower right", fontsize=8)
@@ -135,6 +145,31 @@ def speed_profile_chart(position, speed, window, profile_x, profile_z, stalls, t
     az.set_ylabel("elevation [m]")
     az.set_xlabel("distance along the line [km]")
     az.grid(True, alpha=0.3)
+    return _save(plt, fig, path)
+
+
+def speed_time_chart(time, speed, window, stalls, launch_end, title, path) -> Path:
+    """PIG speed against time, speed window shaded, stalls and restarts marked, the launch's end drawn.
+
+    ``time``, ``speed``: trace [s], [m/s]; ``launch_end``: time [s] the launch ended, or None.
+    """
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(9, 4.5), dpi=120)
+    hours = np.asarray(time) / 3600.0
+    ax.axhspan(window[0], window[1], color="tab:green", alpha=0.12, label=f"speed window {window[0]}-{window[1]} m/s")
+    ax.plot(hours, speed, color="tab:blue", lw=1.2, label="PIG speed")
+    for e in stalls:
+        end = e["restart_time [s]"] if e["restart_time [s]"] is not None else float(time[-1])
+        ax.axvspan(e["start_time [s]"] / 3600.0, end / 3600.0, color="tab:red", alpha=0.15)
+    _mark_stalls(ax, stalls, "start_time [s]", "restart_time [s]", 3600.0)
+    if launch_end:
+        ax.axvline(launch_end / 3600.0, color="grey", ls=":", lw=1, label=f"launch ends {launch_end:.2f} s")
+    ax.set_ylim(min(0.0, float(np.min(speed))) - 0.1, max(window[1], float(np.max(speed))) * 1.08)
+    ax.set_xlabel("time [h]")
+    ax.set_ylabel("speed [m/s]")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
     return _save(plt, fig, path)
 
 
@@ -156,22 +191,66 @@ def position_chart(time, position, line_length, arrival_time, title, path) -> Pa
     return _save(plt, fig, path)
 
 
-def hydraulics_chart(time, inlet_pressure, pressure_drop, flow_rate, title, path) -> Path:
-    """Inlet pressure and PIG pressure drop, and flow rate, against time ([s], [Pa], [m3/s])."""
+def _scale_after_launch(ax, y, launch_index: int, what: str, unit: str) -> None:
+    """Scale the axis of ``y`` to the samples after the launch (at least 1 % of their size either side);
+    state a launch peak that falls off that scale."""
+    after = y[launch_index + 1:] if len(y) > launch_index + 1 else y
+    lo, hi = float(np.min(after)), float(np.max(after))
+    pad = max(0.1 * (hi - lo), 0.01 * max(abs(lo), abs(hi)), 1e-9)
+    ax.set_ylim(lo - pad, hi + pad)
+    peak = float(np.max(y[: launch_index + 1]))
+    if peak > hi + pad:
+        ax.set_title(f"{what} at launch {peak:.4g} {unit}, off scale", loc="right", fontsize=8)
+
+
+def hydraulics_chart(trace: dict, launch_index: int, title: str, path) -> Path:
+    """Four panels against time: inlet pressure; pressures either side of the PIG and at the receiver;
+    the PIG pressure drop; flow rate. Inlet pressure and drop are scaled to the run after the launch.
+
+    ``trace``: the run's trace ([s], [Pa], [m3/s]); ``launch_index``: last sample of the launch.
+    """
     plt = _pyplot()
-    fig, (ap, aq) = plt.subplots(2, 1, figsize=(8, 6), dpi=120, sharex=True)
+    fig, (a_in, a_p, a_dp, a_q) = plt.subplots(4, 1, figsize=(8, 9.5), dpi=120, sharex=True)
+    hours = trace["time"] / 3600.0
+    fig.suptitle(title, fontsize=11)
+    p_in = trace["inlet_pressure"] / 1e6
+    a_in.plot(hours, p_in, color="tab:purple")
+    _scale_after_launch(a_in, p_in, launch_index, "inlet pressure", "MPa")
+    a_in.set_ylabel("inlet [MPa]")
+    a_p.plot(hours, trace["pressure_upstream"] / 1e6, color="tab:red", lw=1, label="behind the PIG (upstream)")
+    a_p.plot(hours, trace["pressure_downstream"] / 1e6, color="tab:blue", lw=1, label="ahead of the PIG (downstream)")
+    a_p.plot(hours, trace["receiver_pressure"] / 1e6, color="grey", ls="--", lw=1, label="receiver")
+    a_p.set_ylabel("pressure [MPa]")
+    a_p.legend(fontsize=7, loc="best")
+    dp = trace["pressure_drop"] / 1e3
+    a_dp.plot(hours, dp, color="tab:orange", lw=1)
+    _scale_after_launch(a_dp, dp, launch_index, "drop", "kPa")
+    a_dp.set_ylabel("PIG drop [kPa]")
+    a_q.plot(hours, trace["flow_rate"], color="tab:cyan")
+    a_q.set_ylabel("flow [m3/s]")
+    a_q.set_xlabel("time [h]")
+    for ax in (a_in, a_p, a_dp, a_q):
+        ax.grid(True, alpha=0.3)
+        ax.ticklabel_format(axis="y", useOffset=False)
+    return _save(plt, fig, path)
+
+
+def bypass_chart(time, bypass_diameter, speed, set_point, limits, title, path) -> Path:
+    """The speed-control valve: bypass diameter with its limits, and PIG speed with the set-point, against time."""
+    plt = _pyplot()
+    fig, (ad, av) = plt.subplots(2, 1, figsize=(8, 6), dpi=120, sharex=True)
     hours = np.asarray(time) / 3600.0
-    ap.plot(hours, np.asarray(inlet_pressure) / 1e6, color="tab:purple", label="inlet pressure")
-    ap.set_ylabel("inlet pressure [MPa]")
-    ap2 = ap.twinx()
-    ap2.plot(hours, np.asarray(pressure_drop) / 1e3, color="tab:orange", lw=1, label="pressure drop across PIG")
-    ap2.set_ylabel("PIG pressure drop [kPa]")
-    lines = ap.get_lines() + ap2.get_lines()
-    ap.legend(lines, [ln.get_label() for ln in lines], fontsize=8, loc="best")
-    ap.set_title(title)
-    ap.grid(True, alpha=0.3)
-    aq.plot(hours, flow_rate, color="tab:cyan")
-    aq.set_ylabel("flow rate [m3/s]")
-    aq.set_xlabel("time [h]")
-    aq.grid(True, alpha=0.3)
+    ad.plot(hours, bypass_diameter, color="tab:brown", label="bypass diameter")
+    for lim in limits:
+        ad.axhline(lim, color="grey", ls="--", lw=1)
+    ad.set_ylabel("bypass diameter [m]")
+    ad.set_title(title)
+    ad.legend(fontsize=8)
+    av.plot(hours, speed, color="tab:blue", lw=1, label="PIG speed")
+    av.axhline(set_point, color="tab:green", ls="--", lw=1, label=f"set-point {set_point} m/s")
+    av.set_ylabel("speed [m/s]")
+    av.set_xlabel("time [h]")
+    av.legend(fontsize=8)
+    for ax in (ad, av):
+        ax.grid(True, alpha=0.3)
     return _save(plt, fig, path)

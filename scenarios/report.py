@@ -1,99 +1,213 @@
-"""Outputs of a transit run: ``trace.csv``, ``summary.json`` and the printed summary."""
+"""Outputs of a transit run: the summary figures, ``trace.csv``, ``summary.json`` and the printed summary.
+
+The summary (:func:`summarise`) is a JSON-serialisable dict whose keys carry
+their units like the trace's CSV headers (``"arrival_time [s]"``), with
+``"schema"`` and ``"schema_version"`` first. It separates the launch from
+the run:
+
+* **launch**: from t = 0 until the PIG first reaches
+  :data:`LAUNCH_FRACTION` of the steady speed at the launch conditions; its
+  peak acceleration and peak pressure drop are reported there, never as
+  the run's maxima (a PIG launched from rest into full flow meets the whole
+  flow at once: that spike is the scenario's assumption, not the transit);
+* **run after launch**: every ``min``/``max`` figure and the share of time
+  in the speed window are over the samples after the launch, up to arrival;
+* **stalls**: each time the PIG becomes stuck after having moved, with its
+  start, position, duration, restart time and position, and the pressures
+  behind it and across it when it restarts.
+"""
 
 from __future__ import annotations
 
 import csv
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 
-from .master import TRACE_COLUMNS, TransitResult
+from .master import LAUNCH_FRACTION, TRACE_COLUMNS, TransitResult
 
-__all__ = ["summarise", "write_trace", "write_summary", "format_summary"]
+__all__ = ["summarise", "write_trace", "write_summary", "format_summary", "SCHEMA", "SCHEMA_VERSION",
+           "LAUNCH_FRACTION", "launch_end", "stall_events"]
+
+SCHEMA = "pig-transit transit summary"
+SCHEMA_VERSION = 2
+"""2: units in the keys (``"arrival_time [s]"``), launch and stalls reported apart. 1 had ``arrival_time_s``."""
+
+
+def launch_end(result: TransitResult) -> tuple[int, float | None]:
+    """``(index, time [s])`` of the end of the launch; time ``None`` if the PIG never reaches the speed.
+
+    The time is interpolated linearly between the samples either side of
+    :data:`LAUNCH_FRACTION` times the steady speed; the index is the first
+    sample at or past it (0 when the steady speed is unknown or not reached).
+    """
+    t, v = result.trace["time"], result.trace["speed"]
+    target = LAUNCH_FRACTION * result.launch_steady_speed
+    if not math.isfinite(target):
+        return 0, None
+    if v[0] >= target:
+        return 0, 0.0
+    reached = np.flatnonzero(v >= target)
+    if len(reached) == 0:
+        return 0, None
+    k = int(reached[0])
+    t95 = t[k - 1] + (target - v[k - 1]) / (v[k] - v[k - 1]) * (t[k] - t[k - 1])
+    return k, float(t95)
+
+
+def stall_events(result: TransitResult) -> list[dict]:
+    """Every stall: the PIG stuck after having moved, until it moves again (or the run ends).
+
+    Start: the first sample stuck; restart: the first sample moving again (the break-out lies in the
+    step before it), at the position it was held at; the pressures are those of the restart sample.
+    """
+    tr = result.trace
+    t, x, v, stuck = tr["time"], tr["position"], tr["speed"], tr["stuck"] != 0.0
+    moved = np.maximum.accumulate((v != 0.0) | (x != x[0]))
+    starts = np.flatnonzero(stuck[1:] & ~stuck[:-1] & moved[:-1]) + 1
+    events = []
+    for k in starts:
+        after = np.flatnonzero(~stuck[k:])
+        event = {"start_time [s]": float(t[k]), "position [m]": float(x[k])}
+        if len(after):
+            r = int(k + after[0])
+            event.update({"duration [s]": float(t[r] - t[k]), "restart_time [s]": float(t[r]),
+                          "restart_position [m]": float(x[r - 1]),
+                          "pressure_behind_pig_at_restart [Pa]": float(tr["pressure_upstream"][r]),
+                          "pressure_drop_at_restart [Pa]": float(tr["pressure_drop"][r])})
+        else:
+            event.update({"duration [s]": float(t[-1] - t[k]), "restart_time [s]": None,
+                          "restart_position [m]": None, "pressure_behind_pig_at_restart [Pa]": None,
+                          "pressure_drop_at_restart [Pa]": None})
+        events.append(event)
+    return events
+
+
+def _launch_figures(result: TransitResult, k_end: int, t95: float | None) -> dict:
+    tr = result.trace
+    phase = slice(0, k_end + 1)
+    return {"initial_speed [m/s]": float(result.initial_speed),
+            "steady_speed [m/s]": _finite(result.launch_steady_speed),
+            "time_to_95_percent_of_steady_speed [s]": t95,
+            "peak_acceleration [m/s2]": float(np.max(np.abs(tr["acceleration"][phase]))),
+            "peak_pressure_drop [Pa]": float(np.max(tr["pressure_drop"][phase]))}
+
+
+def _finite(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
+
+
+def _after_launch(result: TransitResult, k_end: int) -> dict:
+    """Speed, window and pressure figures over the samples after the launch, up to arrival."""
+    tr = result.trace
+    t, v = tr["time"], tr["speed"]
+    end = len(v) - 1 if result.arrived else len(v)  # the arrival sample is at rest in the receiver
+    run = np.arange(k_end + 1, end)
+    if len(run) == 0:  # arrived or stopped right after the launch: its last sample
+        run = np.array([min(max(k_end, 1), len(v) - 1)])
+    lo, hi = result.scenario.run.speed_window
+    dt = t[run] - t[run - 1]  # each sample stands for the step before it
+    inside = (v[run] >= lo) & (v[run] <= hi)
+    return {"min_speed [m/s]": float(np.min(v[run])), "max_speed [m/s]": float(np.max(v[run])),
+            "speed_window [m/s]": [lo, hi],
+            "fraction_in_speed_window [1]": float(np.sum(dt * inside) / np.sum(dt)) if np.sum(dt) > 0 else None,
+            "max_pressure_drop [Pa]": float(np.max(tr["pressure_drop"][run])),
+            "max_inlet_pressure [Pa]": float(np.max(tr["inlet_pressure"][run])),
+            "max_acceleration [m/s2]": float(np.max(np.abs(tr["acceleration"][run])))}
 
 
 def summarise(result: TransitResult) -> dict:
-    """The run's figures (SI units, in the key names).
+    """The run's figures as a JSON-serialisable dict (units in the keys; see the module docstring).
 
-    ``mean_speed_m_s`` is distance over elapsed time; ``min``/``max`` speeds
-    and ``fraction_in_speed_window`` are over the samples after launch up to
-    arrival; a stall event is each time the PIG becomes stuck after having
-    moved, with its time and position.
+    ``mean_speed [m/s]`` is distance over elapsed time; ``None`` stands for
+    a figure that does not exist (no arrival, no restart).
     """
     tr = result.trace
-    t, x, v, stuck = tr["time"], tr["position"], tr["speed"], tr["stuck"]
+    t, x = tr["time"], tr["position"]
     t_end = result.arrival_time if result.arrived else float(t[-1])
-    end = len(v) - 1 if result.arrived else len(v)  # the arrival sample is at rest in the receiver
-    moving = v[1:end] if end > 1 else v[:1]
-    lo, hi = result.scenario.run.speed_window
-    # time-weighted share of samples inside the window (each sample stands for the step before it)
-    dt = np.diff(t)[:len(moving)]
-    inside = (moving >= lo) & (moving <= hi)
-    fraction = float(np.sum(dt * inside) / np.sum(dt)) if len(dt) else float("nan")
-    events = []
-    has_moved = False
-    for k in range(1, len(t)):
-        if v[k - 1] != 0.0 or x[k] != x[0]:
-            has_moved = True
-        if has_moved and stuck[k] and not stuck[k - 1]:
-            events.append({"time_s": float(t[k]), "position_m": float(x[k])})
+    k_end, t95 = launch_end(result)
     distance = float(x[-1] - x[0])
+    stalls = stall_events(result)
     return {
+        "schema": SCHEMA, "schema_version": SCHEMA_VERSION,
         "scenario": result.scenario.name,
         "arrived": bool(result.arrived),
-        "arrival_time_s": float(result.arrival_time) if result.arrived else None,
-        "distance_m": distance,
-        "line_length_m": float(result.line_length),
-        "elapsed_time_s": float(t_end),
-        "mean_speed_m_s": distance / t_end if t_end > 0 else 0.0,
-        "min_speed_m_s": float(np.min(moving)),
-        "max_speed_m_s": float(np.max(moving)),
-        "speed_window_m_s": [lo, hi],
-        "fraction_in_speed_window": fraction,
-        "stall_events": events,
-        "max_pressure_drop_pa": float(np.max(tr["pressure_drop"])),
-        "initial_bypass_diameter_m": float(result.initial_bypass_diameter),
-        "communication_step_s": result.step,
+        "arrival_time [s]": float(result.arrival_time) if result.arrived else None,
+        "distance [m]": distance,
+        "line_length [m]": float(result.line_length),
+        "elapsed_time [s]": float(t_end),
+        "mean_speed [m/s]": distance / t_end if t_end > 0 else 0.0,
+        **_after_launch(result, k_end),
+        "launch": _launch_figures(result, k_end, t95),
+        "stalls": stalls,
+        "total_stall_time [s]": float(sum(e["duration [s]"] for e in stalls)),
+        "out_of_map_time [s]": float(np.sum(np.diff(t) * (tr["out_of_map"][1:] != 0.0))),
+        "initial_bypass_diameter [m]": float(result.initial_bypass_diameter),
+        "communication_step [s]": result.step,
         "steps": len(t) - 1,
-        "wall_time_s": float(result.wall_time),
+        "wall_time [s]": float(result.wall_time),
     }
 
 
-def write_trace(result: TransitResult, path: str | Path) -> Path:
-    """Write the trace as CSV with ``name [unit]`` headers."""
-    path = Path(path)
-    names = [n for n, _ in TRACE_COLUMNS]
-    cols = [result.trace[n] for n in names]
-    with path.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow([f"{n} [{u}]" for n, u in TRACE_COLUMNS])
-        for row in zip(*cols, strict=True):
-            w.writerow([f"{v:.10g}" for v in row])
-    return path
+def write_trace(result: TransitResult, fh) -> None:
+    """Write the trace as CSV with ``name [unit]`` headers to the open text file ``fh``."""
+    cols = [result.trace[n] for n, _ in TRACE_COLUMNS]
+    w = csv.writer(fh, lineterminator="\n")
+    w.writerow([f"{n} [{u}]" for n, u in TRACE_COLUMNS])
+    for row in zip(*cols, strict=True):
+        w.writerow([f"{v:.10g}" for v in row])
 
 
-def write_summary(summary: dict, path: str | Path) -> Path:
-    """Write the summary as JSON (no NaN: missing values are null)."""
-    path = Path(path)
-    clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in summary.items()}
-    path.write_text(json.dumps(clean, indent=2) + "\n", encoding="utf-8")
-    return path
+def summary_json(summary: dict) -> str:
+    """The summary as JSON text (no NaN: a missing value is null)."""
+    def clean(v):
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [clean(x) for x in v]
+        return v
+
+    return json.dumps(clean(summary), indent=2, allow_nan=False) + "\n"
+
+
+def write_summary(summary: dict, fh) -> None:
+    """Write the summary as JSON to the open text file ``fh``."""
+    fh.write(summary_json(summary))
+
+
+def _stall_line(e: dict) -> str:
+    restart = (f"restarted at t = {e['restart_time [s]']:.0f} s after {e['duration [s]']:.0f} s, "
+               f"{e['pressure_behind_pig_at_restart [Pa]'] / 1e6:.3f} MPa behind it"
+               if e["restart_time [s]"] is not None else f"still stuck after {e['duration [s]']:.0f} s")
+    return f"    stall at t = {e['start_time [s]']:.0f} s, x = {e['position [m]']:.0f} m: {restart}"
 
 
 def format_summary(s: dict) -> str:
     """A short human-readable summary."""
+    la = s["launch"]
+    t95 = la["time_to_95_percent_of_steady_speed [s]"]
     lines = [f"scenario {s['scenario']}: "
-             + (f"arrived after {s['arrival_time_s']:.0f} s ({s['arrival_time_s'] / 3600:.2f} h)"
-                if s["arrived"] else f"not arrived by {s['elapsed_time_s']:.0f} s")
-             + f", {s['distance_m'] / 1000:.3f} of {s['line_length_m'] / 1000:.3f} km",
-             f"  bypass diameter {s['initial_bypass_diameter_m']:.4f} m (at launch)",
-             f"  speed: mean {s['mean_speed_m_s']:.3f}, min {s['min_speed_m_s']:.3f}, "
-             f"max {s['max_speed_m_s']:.3f} m/s; {100 * s['fraction_in_speed_window']:.1f} % of the time "
-             f"in the window {s['speed_window_m_s'][0]}-{s['speed_window_m_s'][1]} m/s",
-             f"  stalls: {len(s['stall_events'])}"
-             + "".join(f"; at t = {e['time_s']:.0f} s, x = {e['position_m']:.0f} m" for e in s["stall_events"][:5]),
-             f"  max pressure drop across the PIG {s['max_pressure_drop_pa'] / 1e3:.1f} kPa",
-             f"  {s['steps']} steps of {s['communication_step_s']} s in {s['wall_time_s']:.2f} s wall time"]
+             + (f"arrived after {s['arrival_time [s]']:.0f} s ({s['arrival_time [s]'] / 3600:.2f} h)"
+                if s["arrived"] else f"not arrived by {s['elapsed_time [s]']:.0f} s")
+             + f", {s['distance [m]'] / 1000:.3f} of {s['line_length [m]'] / 1000:.3f} km",
+             f"  bypass diameter {s['initial_bypass_diameter [m]']:.4f} m (at launch)",
+             f"  launch from {la['initial_speed [m/s]']:.3f} m/s: "
+             + (f"95 % of the steady {la['steady_speed [m/s]']:.3f} m/s after {t95:.3g} s"
+                if t95 is not None else "never reached 95 % of the steady speed")
+             + f"; peak acceleration {la['peak_acceleration [m/s2]']:.3g} m/s2, peak pressure drop "
+             f"{la['peak_pressure_drop [Pa]'] / 1e3:.1f} kPa",
+             f"  after launch: speed mean {s['mean_speed [m/s]']:.3f}, min {s['min_speed [m/s]']:.3f}, "
+             f"max {s['max_speed [m/s]']:.3f} m/s; "
+             + (f"{100 * s['fraction_in_speed_window [1]']:.1f} % of the time"
+                if s["fraction_in_speed_window [1]"] is not None else "no time")
+             + f" in the window {s['speed_window [m/s]'][0]}-{s['speed_window [m/s]'][1]} m/s; max pressure "
+             f"drop across the PIG {s['max_pressure_drop [Pa]'] / 1e3:.1f} kPa",
+             f"  stalls: {len(s['stalls'])}" + (f", {s['total_stall_time [s]']:.0f} s in all" if s["stalls"] else "")]
+    lines += [_stall_line(e) for e in s["stalls"][:10]]
+    if s["out_of_map_time [s]"] > 0:
+        lines.append(f"  outside the force map (forces clamped) for {s['out_of_map_time [s]']:.0f} s")
+    lines.append(f"  {s['steps']} steps of {s['communication_step [s]']} s in {s['wall_time [s]']:.2f} s wall time")
     return "\n".join(lines)

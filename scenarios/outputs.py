@@ -1,0 +1,105 @@
+"""The output folder of a command: created with a clear error, locked, marked until complete; atomic files.
+
+* :func:`output_folder` creates the folder (a path naming a file is refused
+  with a message), takes an exclusive ``fcntl`` lock on ``.pig-transit.lock``
+  inside it, so a second run into the same folder is refused instead of
+  mixing its files with the first's, and writes an ``INCOMPLETE`` marker
+  that is removed only when every output has been written.
+* :func:`atomic_file` writes to a temporary name beside the target and
+  renames it into place, so an interrupted write never leaves a truncated
+  file under the real name.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import os
+from pathlib import Path
+
+__all__ = ["OutputFolderError", "output_folder", "atomic_file", "MARKER", "LOCK"]
+
+MARKER = "INCOMPLETE"
+LOCK = ".pig-transit.lock"
+
+
+class OutputFolderError(ValueError):
+    """The output folder cannot be used (a file, not writable, or locked by another run)."""
+
+
+@contextlib.contextmanager
+def atomic_file(path: str | Path, mode: str = "w"):
+    """Open a temporary file beside ``path`` (text ``"w"`` or binary ``"wb"``); rename it onto ``path`` on success.
+
+    On an exception (Ctrl-C included) the temporary file is removed and ``path`` is untouched.
+    """
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.part-{os.getpid()}")
+    try:
+        with open(tmp, mode, **({} if "b" in mode else {"encoding": "utf-8", "newline": ""})) as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _make_folder(path: Path, option: str) -> None:
+    if path.exists() and not path.is_dir():
+        raise OutputFolderError(f"{option} {path}: is a file, not a folder; name a folder for the outputs")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError) as exc:
+        raise OutputFolderError(f"{option} {path}: a part of the path is a file, not a folder") from exc
+    except PermissionError as exc:
+        raise OutputFolderError(f"{option} {path}: cannot create the folder (permission denied)") from exc
+
+
+@contextlib.contextmanager
+def output_folder(path: str | Path, option: str = "--out"):
+    """Create, lock and mark the output folder for one run; yields its path.
+
+    The ``INCOMPLETE`` marker is removed when the block completes. It stays
+    when the block is interrupted (Ctrl-C) or fails after writing a file,
+    saying the folder may hold a partial run. A refusal before any output
+    was written (``written`` stays empty) removes the marker again.
+
+    Raises
+    ------
+    OutputFolderError
+        For a path naming a file, a folder that cannot be created, or a
+        folder another run holds locked.
+    """
+    path = Path(path)
+    _make_folder(path, option)
+    try:
+        lock = open(path / LOCK, "a+", encoding="utf-8")  # held for the whole block
+    except OSError as exc:
+        raise OutputFolderError(f"{option} {path}: cannot write there ({exc.strerror})") from exc
+    with lock:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError as exc:
+            lock.seek(0)
+            raise OutputFolderError(f"{option} {path}: another pig-transit run ({lock.read().strip() or 'pid ?'}) "
+                                    "is writing to this folder; wait for it or choose another --out") from exc
+        lock.seek(0)
+        lock.truncate()
+        lock.write(f"pid {os.getpid()}\n")
+        lock.flush()
+        marker = path / MARKER
+        with atomic_file(marker) as fh:
+            fh.write("a pig-transit run started writing here and has not finished; the files may be partial "
+                     "or from an earlier run\n")
+        written: list[Path] = []
+        try:
+            yield path, written
+        except KeyboardInterrupt:
+            raise
+        except BaseException:
+            if not written:
+                marker.unlink(missing_ok=True)
+            raise
+        marker.unlink(missing_ok=True)
