@@ -186,6 +186,9 @@ class ForceMap:
         F = np.asarray(driving_force, dtype=float)
         N1 = np.asarray(seal_pressure_force, dtype=float)
         _validate(d, w, F, N1, metadata)
+        d, w, F, N1 = (np.array(a) for a in (d, w, F, N1))  # own, read-only copies: maps share them
+        for a in (d, w, F, N1):
+            a.flags.writeable = False
         self.metadata = metadata
         self.d = d
         self.w = w

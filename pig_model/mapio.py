@@ -87,7 +87,7 @@ def load_map(name_or_path: str | Path, data_dir: str | Path | None = None, **con
     """
     key = str(name_or_path)
     if key in BUNDLED_MAPS:
-        path = bundled_map_path(key, data_dir)
+        return _bundled(bundled_map_path(key, data_dir)).copy(**conditions)
     else:
         path = Path(key)
         if not path.is_file():
@@ -98,9 +98,29 @@ def load_map(name_or_path: str | Path, data_dir: str | Path | None = None, **con
     return read_map(path, **conditions)
 
 
+_PARSED: dict[tuple, ForceMap] = {}
+"""Bundled maps parsed in this process, by (path, size, modification time): a sweep parses each once."""
+
+
+def _bundled(path: Path) -> ForceMap:
+    """The parsed bundled map at ``path``, read once per process (and again if the file changes).
+
+    Callers get :meth:`ForceMap.copy` of it: their own conditions and caches on tables that are
+    read-only, so no caller can change another's map.
+    """
+    try:
+        info = path.stat()
+    except OSError:
+        return read_map(path)  # let the reader name the problem
+    key = (str(path), info.st_size, info.st_mtime_ns)
+    if key not in _PARSED:
+        _PARSED[key] = read_map(path)
+    return _PARSED[key]
+
+
 FRICTION_COLUMN_TOLERANCE = 1e-6
 """Largest relative difference [1] between a map's ``friction_force`` column and ``mu (N1 + N2)`` from its
-other columns and metadata; the column is written with 10 significant digits."""
+other columns and metadata (a hand-written map may round it)."""
 
 
 def read_map(path: str | Path, **conditions) -> ForceMap:
@@ -231,7 +251,11 @@ class _Grid:
 
 
 def format_map(fmap: ForceMap, comments: tuple[str, ...] = ()) -> str:
-    """The CSV text of ``fmap`` at its reference conditions, deterministic to the byte."""
+    """The CSV text of ``fmap`` at its reference conditions, deterministic to the byte.
+
+    Every number is written as the shortest text that reads back as the same
+    double (``repr``), so :func:`read_map` of the text gives the map exactly.
+    """
     m = fmap.metadata
     lines = [f"# {c}" for c in comments]
     lines += [
@@ -246,11 +270,11 @@ def format_map(fmap: ForceMap, comments: tuple[str, ...] = ()) -> str:
         ",".join(f"{c} [{u}]" for c, u in COLUMNS.items()),
     ]
     mu, n2 = m.friction_coefficient, m.seal_contact_force
-    for i, d in enumerate(fmap.d):
-        for j, w in enumerate(fmap.w):
-            F = fmap.driving_force_table[i, j]
-            N1 = fmap.seal_force_table[i, j]
-            lines.append(f"{d:.4f},{w:.4f},{F:.9e},{N1:.9e},{mu * (N1 + n2):.9e}")
+    w_axis = fmap.w.tolist()
+    for d, F_row, N1_row in zip(fmap.d.tolist(), fmap.driving_force_table.tolist(),
+                                fmap.seal_force_table.tolist(), strict=True):
+        for w, F, N1 in zip(w_axis, F_row, N1_row, strict=True):
+            lines.append(f"{d!r},{w!r},{F!r},{N1!r},{mu * (N1 + n2)!r}")
     return "\n".join(lines) + "\n"
 
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from scipy.optimize import brentq
+from fluids.numerics import brenth  # pure Python Brent: importing scipy.optimize costs 0.5 s
 
 from .forcemap import ForceMap, MapRangeError
 from .forces import GRAVITY
@@ -104,7 +104,7 @@ def steady_speed(fmap: ForceMap, bypass_diameter: float, flow_velocity: float, *
     if _net(fmap, d, u, v_hi, weight) > 0.0:
         raise MapRangeError(f"steady speed for d={d} m, U={u} m/s lies beyond the map "
                             f"(slip below {fmap.w_range[0]} m/s)")
-    v = brentq(lambda s: _net(fmap, d, u, s, weight), 0.0, v_hi, xtol=xtol, rtol=1e-15)
+    v = brenth(lambda s: _net(fmap, d, u, s, weight), 0.0, v_hi, xtol=xtol, rtol=1e-15)
     F, f, _, _ = fmap.forces(d, u - v)
     return SteadyResult(v, False, float(F), float(f), u - v)
 
@@ -128,7 +128,7 @@ def stall_diameter(fmap: ForceMap, flow_velocity: float, *, inclination: float =
         return None
     if g(lo) <= 0.0:
         return lo
-    return brentq(g, lo, hi, xtol=1e-10)
+    return brenth(g, lo, hi, xtol=1e-10)
 
 
 def bypass_for_speed(fmap: ForceMap, target_speed: float, flow_velocity: float, *,
@@ -161,4 +161,4 @@ def bypass_for_speed(fmap: ForceMap, target_speed: float, flow_velocity: float, 
             f"target_speed = {target_speed!r} m/s: reachable steady speeds at U = {u} m/s with "
             f"d in [{lo}, {fmap.d_range[1]}] m are ({v_min:.4g}, {v_max:.4g}) m/s"
         )
-    return brentq(lambda d: speed(d) - target, lo, hi, xtol=1e-9)
+    return brenth(lambda d: speed(d) - target, lo, hi, xtol=1e-9)

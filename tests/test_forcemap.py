@@ -256,3 +256,40 @@ def test_map_lookup_bench_runs():
                           timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip().splitlines()[-1].startswith("map_lookup: ratio")
+
+
+def test_a_finer_map_round_trips_exactly(tmp_path):
+    """Nodes 0.0005 m and 0.00025 m/s apart (4 decimals would merge them) and every value, to the bit."""
+    d = 0.3 + 0.0005 * np.arange(5)
+    w = 1.0 + 0.00025 * np.arange(7)
+    fmap = build_map(fit_laws(), WATER, d, w)
+    again = read_map(write_map(fmap, tmp_path / "fine.csv"))
+    for a, b in ((again.d, fmap.d), (again.w, fmap.w), (again.driving_force_table, fmap.driving_force_table),
+                 (again.seal_force_table, fmap.seal_force_table)):
+        np.testing.assert_array_equal(a, b)
+    assert again.metadata == fmap.metadata
+
+
+def test_bundled_maps_are_parsed_once_and_handed_out_as_independent_copies(monkeypatch):
+    import pig_model.mapio as mapio
+
+    load_map("water")  # parsed (at the latest) here
+    calls = []
+    monkeypatch.setattr(mapio, "read_map", lambda *a, **k: calls.append(a))
+    a = load_map("water")
+    b = load_map("water", density=850.0)
+    assert calls == []
+    assert a is not b and a.density == a.metadata.reference_density and b.density == 850.0
+    a.configure(density=1000.0)
+    assert b.density == 850.0
+    with pytest.raises(ValueError, match="read-only"):
+        a.driving_force_table[0, 0] = 1.0
+
+
+def test_steady_analysis_does_not_import_scipy():
+    import subprocess
+    import sys
+
+    code = "import sys, pig_model.steady; print(sorted(m for m in sys.modules if m.split('.')[0] == 'scipy'))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
+    assert out.stdout.strip() == "[]"
