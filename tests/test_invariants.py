@@ -18,10 +18,30 @@ def fmap(request, water, crude):
     return water if request.param == "water" else crude
 
 
-def test_drive_zero_at_zero_slip(fmap):
-    F, f, dp, _ = fmap.forces(D, 0.0)
-    assert np.all(F == 0.0) and np.all(dp == 0.0)
-    assert np.allclose(f, FRICTION_COEFFICIENT * SEAL_CONTACT_FORCE)
+PUBLISHED_FRICTION_FLOOR = 2.4e4
+"""``mu N2`` [N]: "f never falls below mu * N2 = 2.4e4 N, reached when the PIG moves with the fluid"
+(doi 10.1177/0020294020947123, "Friction"), as printed, not from the code's constants."""
+LAW_ROUND_OFF = 1e-9
+"""Relative difference [1] allowed between the map near ``w = 0`` and the closed-form power law."""
+SMALL_SLIPS = np.array([1e-6, 1e-4, 1e-2, 0.05, 0.1])
+"""Slip velocities [m/s] inside the bundled map's cell next to ``w = 0`` (0 to 0.1 m/s)."""
+
+
+@pytest.mark.parametrize("d", [0.05, 0.3, 0.47, 0.65])
+def test_drive_vanishes_at_zero_slip_as_the_calibrated_power_law(fmap, d):
+    """No flow through the bypass, no drive (doi 10.1177/0020294020947123, "Driving force"): towards
+    ``w = 0`` the drive and pressure drop follow ``|w|^n`` of the calibrated law continuously to zero, from
+    both sides, on the scalar and the vector path."""
+    n = fit_laws().exponent
+    ref = fmap.evaluate(d, 0.1)
+    for sign in (1.0, -1.0):
+        F, _, dp, _ = fmap.forces(d, sign * SMALL_SLIPS)
+        expect = sign * (SMALL_SLIPS / 0.1) ** n
+        np.testing.assert_allclose(F / ref[0], expect, rtol=LAW_ROUND_OFF)
+        np.testing.assert_allclose(dp / ref[2], expect, rtol=LAW_ROUND_OFF)
+        scalar = [fmap.evaluate(d, sign * w)[0] / ref[0] for w in SMALL_SLIPS]
+        np.testing.assert_allclose(scalar, expect, rtol=LAW_ROUND_OFF)
+    assert fmap.evaluate(d, 0.0)[0] == 0.0 and fmap.evaluate(d, 1e-300)[0] < 1e-200
 
 
 def test_antisymmetric_drive_symmetric_friction(fmap):
@@ -38,9 +58,19 @@ def test_drive_rises_with_slip_and_falls_with_diameter(fmap):
     assert np.all(np.diff(F[:, pos], axis=0) < 0)
 
 
-def test_friction_floor(fmap):
+def test_friction_falls_to_the_published_floor_as_the_slip_vanishes(fmap):
+    """``f`` never falls below the published 2.4e4 N and reaches it at ``w = 0``; above it, ``f - mu N2 =
+    mu N1`` with ``N1 ~ |dp|^p ~ |w|^(n p)`` (the calibrated laws) all the way down to ``w = 0``."""
     _, f, _, _ = fmap.forces(DD, WW)
-    assert np.all(f >= FRICTION_COEFFICIENT * SEAL_CONTACT_FORCE)
+    assert f.min() == pytest.approx(PUBLISHED_FRICTION_FLOOR, rel=1e-12)
+    assert np.all(f[WW != 0] > PUBLISHED_FRICTION_FLOOR)
+    laws = fit_laws()
+    for d in (0.05, 0.3, 0.65):
+        w = SMALL_SLIPS[1:]  # at 1e-6 m/s, mu N1 is 1e-8 of the floor: the subtraction loses it to round-off
+        excess = fmap.forces(d, w)[1] - PUBLISHED_FRICTION_FLOOR
+        np.testing.assert_allclose(excess / excess[-1], (w / 0.1) ** (laws.exponent * laws.pressure_exponent),
+                                   rtol=1e-6)
+        assert fmap.evaluate(d, 0.0)[1] == PUBLISHED_FRICTION_FLOOR
 
 
 def test_friction_changes_less_than_drive(water):
