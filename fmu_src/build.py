@@ -43,7 +43,7 @@ FMU_SRC = Path(__file__).resolve().parent
 """The slave scripts and ``fmu_support.py`` (the ``fmu_src/`` folder, installed as ``pig_transit_fmu``)."""
 PHYSICS = Path(pig_model.__file__).resolve().parent
 """The ``pig_model`` package that travels inside each FMU."""
-FMU_PHYSICS_EXCLUDE = ("calibrate.py", "steady.py")
+FMU_PHYSICS_EXCLUDE = ("calibrate.py", "steady.py", "orifice.py")
 """Offline analysis modules of ``pig_model`` that no FMU imports (``steady`` needs scipy)."""
 FMUS = ("PigTransit", "PipelineFlow", "SpeedController", "CompressibleLine")
 LOADER_SOURCE = FMU_SRC / "loader" / "pig_fmu_loader.c"

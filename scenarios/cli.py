@@ -29,7 +29,8 @@ import numpy as np
 from pig_model import parameters
 from pig_model.checks import check_number
 from pig_model.forcemap import MapFormatError, MapRangeError
-from pig_model.mapio import BUNDLED_MAPS, load_map
+from pig_model.mapio import BUNDLED_MAPS, format_map, load_map
+from pig_model.orifice import MAX_SLIP, orifice_map
 from pig_model.steady import bypass_for_speed, stall_diameter, steady_speed
 
 from .outputs import OutputFolderError, atomic_file, output_folder
@@ -318,11 +319,38 @@ def _add_fmu_env(sub) -> None:
     fe.set_defaults(func=_fmu_env)
 
 
+def _map_orifice(args) -> int:
+    """``pig-transit map orifice``: write the orifice-law map (atomically)."""
+    fmap = orifice_map(args.holes, args.hole_diameter, args.loss_coefficient, args.pipe_diameter, args.density,
+                       args.medium, args.max_slip)
+    with atomic_file(args.out) as fh:
+        fh.write(format_map(fmap))
+    print(f"wrote {args.out}: d = {fmap.d[0]:.4f} to {fmap.d[-1]:.4f} m, slip {fmap.w_range[0]:g} to "
+          f"{fmap.w_range[1]:g} m/s")
+    return 0
+
+
+def _add_map(sub) -> None:
+    mp = sub.add_parser("map", help="write a force map from a law")
+    laws = mp.add_subparsers(dest="law", required=True)
+    orf = laws.add_parser("orifice", help="orifice law dp = K (rho/2) (Q_bypass/A_holes)^2 (pig_model/orifice.py)")
+    orf.add_argument("--holes", type=int, required=True, help="number of bypass holes")
+    orf.add_argument("--hole-diameter", type=float, required=True, help="diameter of each hole [m]")
+    orf.add_argument("--loss-coefficient", type=float, required=True, help="orifice loss coefficient K [1]")
+    orf.add_argument("--pipe-diameter", type=float, required=True, help="pipe bore [m]")
+    orf.add_argument("--density", type=float, required=True, help="reference density of the map [kg/m3]")
+    orf.add_argument("--medium", default="gas", help="medium name written into the map (default gas)")
+    orf.add_argument("--max-slip", type=float, default=MAX_SLIP,
+                     help=f"largest slip velocity [m/s] (default {MAX_SLIP:g})")
+    orf.add_argument("--out", required=True, help="the map CSV to write")
+    orf.set_defaults(func=_map_orifice)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``pig-transit``: one ``_add_*`` call per subcommand."""
     ap = argparse.ArgumentParser(prog="pig-transit", description="Bypass PIG transit simulator")
     sub = ap.add_subparsers(dest="command", required=True)
-    for add in (_add_run, _add_steady, _add_export_ssp, _add_fmu_env):
+    for add in (_add_run, _add_steady, _add_export_ssp, _add_map, _add_fmu_env):
         add(sub)
     return ap
 
