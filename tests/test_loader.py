@@ -171,3 +171,23 @@ def test_a_relocated_install_runs_with_the_override_variables(fmi_host, pig_fmu,
     proc = _run_host(fmi_host, folder, env={var: runtime[key] for key, var in OVERRIDES.items()})
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "instance NULL" not in proc.stdout and "value " in proc.stdout
+
+
+def test_without_a_system_compiler_the_build_uses_zig(fmi_host, pig_fmu, tmp_path, monkeypatch):
+    """The ziglang fallback: chosen when neither $CC nor cc exists; its loader runs the FMU the same."""
+    pytest.importorskip("ziglang")
+    objdump = shutil.which("objdump")
+    monkeypatch.delenv("CC", raising=False)
+    monkeypatch.setattr(build.shutil, "which", lambda name: None)
+    zig = build.c_compiler()
+    assert zig == [sys.executable, "-m", "ziglang", "cc", "-target", build.ZIG_TARGET]
+    folder = _extract(pig_fmu, tmp_path / "fmu")
+    loader = build.compile_loader(tmp_path / "zig_loader.so", zig)
+    shutil.copy(loader, folder / "binaries" / "linux64" / "PigTransit.so")
+    proc = _run_host(fmi_host, folder)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    expected = hosts.with_fmu2slave(pig_fmu, "speed", 5, 1.0)[-1]
+    assert float(re.search(r"^value (\S+)$", proc.stdout, re.M).group(1)) == pytest.approx(expected, abs=1e-9)
+    monkeypatch.undo()
+    if objdump:
+        assert max(_glibc_versions(loader)) <= GLIBC_FLOOR

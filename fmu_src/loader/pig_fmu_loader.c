@@ -230,8 +230,10 @@ static const char *start_checks(int ok, ptr_str import, void_void print, void_pt
 }
 
 /* Start the interpreter of libpython `py` with home and path set for the start only, and numpy's
- * OpenBLAS on one thread unless the host chose: its thread pool corrupts the heap at the exit of a
- * C host that never finalises Python (free(): corrupted unsorted chunks). */
+ * OpenBLAS on one thread unless the host chose: with its worker threads a C host that never
+ * finalises Python aborted at exit (free(): corrupted unsorted chunks) in 6 of 6 runs on a loaded
+ * machine, and in none of 3 with one thread; later, unloaded, neither variant aborted in 20 runs.
+ * The FMUs do no linear algebra large enough for the threads to matter. */
 static int start_python(void *py, const struct config *c, const fmi2CallbackFunctions *f, fmi2String inst)
 {
     str_void version = (str_void)dlsym(py, "Py_GetVersion");
