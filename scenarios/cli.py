@@ -214,7 +214,12 @@ def _step_check(scenario, result, args, fmu_dir) -> dict:
         print(f"pig-transit run: step {result.step} s not checked (--no-step-check)", file=sys.stderr)
         return {"checked": False, "reason": "--no-step-check"}
     print(f"pig-transit run: checking the step: the same run at {result.step / 2} s", file=sys.stderr, flush=True)
-    return check_step(scenario, result, fmu_dir, stop_time=args.stop_time)
+    stop_time = args.stop_time
+    if stop_time is None and str(args.scenario).endswith(".ssp"):
+        from .ssp import experiment
+
+        stop_time = experiment(Path(args.scenario))[1]  # the archive's stop time, not its scenario file's
+    return check_step(scenario, result, fmu_dir, stop_time=stop_time)
 
 
 def _plots(scenario, result, summary, folder: Path) -> list[Path]:

@@ -34,7 +34,7 @@ from xml.etree import ElementTree as ET
 from . import master
 from .config import Scenario, ScenarioError, load_scenario
 
-__all__ = ["export_ssp", "run_ssp", "read_ssd", "SSD_NAME", "NS"]
+__all__ = ["export_ssp", "run_ssp", "read_ssd", "experiment", "SSD_NAME", "NS"]
 
 SSD_NAME = "SystemStructure.ssd"
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -198,6 +198,12 @@ def read_ssd(text: bytes) -> tuple[dict, tuple, float, float]:
         raise ScenarioError(f"{SSD_NAME}: needs components line and pig (and optionally ctrl), a DefaultExperiment "
                             f"stopTime and an osp:FixedStepAlgorithm baseStepSize; got components {sorted(comps)}")
     return comps, links, float(algo.get("baseStepSize")), float(exp.get("stopTime"))
+
+
+def experiment(path: Path) -> tuple[float, float]:
+    """``(step [s], stop time [s])`` of the SSP archive ``path``."""
+    with zipfile.ZipFile(path) as z:
+        return read_ssd(z.read(SSD_NAME))[2:]
 
 
 def run_ssp(path: Path, *, step: float | None = None, stop_time: float | None = None,
