@@ -25,7 +25,7 @@ HOST_SOURCE = Path(__file__).parent / "data" / "fmi_host.c"
 GLIBC_FLOOR = (2, 17)
 """Newest glibc symbol version the loader may need (the manylinux2014 floor; it needs 2.2.5 today)."""
 LOADER_MAX_BYTES = 64 * 1024
-"""Upper bound on the loader's size [bytes] (about 27 KiB stripped today)."""
+"""Upper bound on the loader's size [bytes] (about 30 KiB stripped today)."""
 ROUNDS = 20
 SPEED_VR = "speed"
 
@@ -33,7 +33,7 @@ SPEED_VR = "speed"
 @pytest.fixture(scope="module")
 def fmi_host(tmp_path_factory):
     exe = tmp_path_factory.mktemp("host") / "fmi_host"
-    proc = subprocess.run([*build.c_compiler(), "-O1", "-o", str(exe), str(HOST_SOURCE), "-ldl"],
+    proc = subprocess.run([*build.c_compiler(), "-O1", "-pthread", "-o", str(exe), str(HOST_SOURCE), "-ldl"],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     return exe
@@ -50,11 +50,26 @@ def _vr(folder: Path, name: str) -> int:
     return int(re.search(rf'name="{name}" valueReference="(\d+)"', xml).group(1))
 
 
-def _run_host(exe, folder: Path, rounds=1, steps=5, variable=SPEED_VR, env=None):
+def _fmu_args(folder: Path, variable: str) -> list[str]:
     model = next((folder / "binaries" / "linux64").glob("*_py.so")).name.removesuffix("_py.so")
     lib = folder / "binaries" / "linux64" / f"{model}.so"
-    args = [str(exe), str(lib), (folder / "resources").as_uri(), str(rounds), str(steps), str(_vr(folder, variable))]
+    return [str(lib), (folder / "resources").as_uri(), str(_vr(folder, variable))]
+
+
+def _run_host(exe, folder: Path, rounds=1, steps=5, variable=SPEED_VR, env=None, threaded=False, more=()):
+    """Run the C host on the FMU extracted in ``folder`` (and the ``(folder, variable)`` pairs of ``more``)."""
+    args = [str(exe), str(rounds), str(steps), str(int(threaded)), *_fmu_args(folder, variable)]
+    for f, v in more:
+        args += _fmu_args(f, v)
     return subprocess.run(args, env={**hosts.CLEAN_ENV, **(env or {})}, capture_output=True, text=True, timeout=300)
+
+
+def test_two_fmus_instantiated_at_once_from_two_threads_start_python_once(fmi_host, pig_fmu, line_fmu, tmp_path):
+    """A host that instantiates from several threads: the loaders of two FMUs race to start Python."""
+    pig, line = _extract(pig_fmu, tmp_path / "pig"), _extract(line_fmu, tmp_path / "line")
+    proc = _run_host(fmi_host, pig, rounds=3, threaded=True, more=[(line, "fluid_velocity_at_pig")])
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert len(re.findall(r"^value ", proc.stdout, re.M)) == 6 and "instance NULL" not in proc.stdout
 
 
 def _glibc_versions(lib: Path) -> set[tuple[int, ...]]:

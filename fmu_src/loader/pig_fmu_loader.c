@@ -10,7 +10,8 @@
  *     PYTHONHOME and PYTHONPATH set only for the start (the host's values are restored), checks
  *     that numpy and pythonfmu import, and releases the GIL;
  *   - then dlopens <model>_py.so and forwards every fmi2* call to it.
- * The interpreter it starts is never finalised and <model>_py.so is never unloaded
+ * Starting Python is serialised (an flock on the libpython file), so hosts may instantiate FMUs
+ * from several threads. The interpreter it starts is never finalised and <model>_py.so is never unloaded
  * (RTLD_NODELETE): the host's process exit does not run Python's or pythonfmu's teardown.
  *
  * Overrides for a relocated install (each replaces the recorded value):
@@ -25,11 +26,14 @@
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#include <fcntl.h>
+#include <sched.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #if defined(__x86_64__) && !defined(PIG_NO_SYMVER)
@@ -74,6 +78,7 @@ struct config {
 };
 
 static void *real_lib; /* <model>_py.so, loaded once, never unloaded */
+static volatile int start_lock; /* held while one thread starts Python and loads real_lib */
 
 static void report(const fmi2CallbackFunctions *f, fmi2String instance, const char *fmt, ...)
 {
@@ -294,12 +299,22 @@ static int ensure_python(const char *self, const fmi2CallbackFunctions *f, fmi2S
     override(c.path, "PIG_TRANSIT_PYTHONPATH");
     if (!check_config(&c, cfg, f, inst))
         return 0;
-    void *py = dlopen(c.libpython, RTLD_NOW | RTLD_GLOBAL);
-    if (!py) {
-        report(f, inst, "cannot load libpython %s: %s. %s", c.libpython, dlerror(), fix_hint());
-        return 0;
+    /* one start per process, also across the loaders of different FMUs: an flock on libpython */
+    int fd = open(c.libpython, O_RDONLY | O_CLOEXEC);
+    if (fd >= 0)
+        flock(fd, LOCK_EX);
+    running = (int_void)dlsym(RTLD_DEFAULT, "Py_IsInitialized");
+    int ok = running && running();
+    if (!ok) {
+        void *py = dlopen(c.libpython, RTLD_NOW | RTLD_GLOBAL);
+        if (py)
+            ok = start_python(py, &c, f, inst);
+        else
+            report(f, inst, "cannot load libpython %s: %s. %s", c.libpython, dlerror(), fix_hint());
     }
-    return start_python(py, &c, f, inst);
+    if (fd >= 0)
+        close(fd); /* releases the lock */
+    return ok;
 }
 
 /* dlopen <model>_py.so next to this library; 0 after reporting why not. */
@@ -332,7 +347,11 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, 
         report(functions, instanceName, "the loader cannot find its own file (dladdr failed)");
         return NULL;
     }
-    if (!ensure_python(self, functions, instanceName) || !load_real(self, functions, instanceName))
+    while (__sync_lock_test_and_set(&start_lock, 1)) /* hosts may instantiate from several threads */
+        sched_yield();
+    int ready = ensure_python(self, functions, instanceName) && load_real(self, functions, instanceName);
+    __sync_lock_release(&start_lock);
+    if (!ready)
         return NULL;
     instantiate_t real = (instantiate_t)dlsym(real_lib, "fmi2Instantiate");
     if (!real) {

@@ -1,12 +1,14 @@
 /* A minimal FMI 2.0 co-simulation host for tests/test_loader.py (no FMI headers).
  *
- * fmi_host LIBRARY RESOURCES_URI ROUNDS STEPS VR
- * Each round dlopens LIBRARY, instantiates, initialises with defaults, does STEPS steps of 1 s,
- * prints "value <real VR>", frees the instance and dlcloses. A NULL instance prints "instance NULL"
- * and ends the round. Logger messages are printed as "log <status> <message>". Exit 0 unless a
- * function is missing or a status is Error or worse.
+ * fmi_host ROUNDS STEPS THREADED LIBRARY RESOURCES_URI VR [LIBRARY RESOURCES_URI VR ...]
+ * Each round, for each FMU (one after the other, or each in its own thread started at once when
+ * THREADED is 1): dlopen LIBRARY, instantiate, initialise with defaults, do STEPS steps of 1 s,
+ * print "value <real VR>", free the instance and dlclose. A NULL instance prints "instance NULL"
+ * and ends that FMU's round. Logger messages are printed as "log <status> <message>". Exit 0
+ * unless a function is missing or a status is Error or worse.
  */
 #include <dlfcn.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -58,13 +60,40 @@ static int round_trip(const char *path, const char *uri, int steps, unsigned vr)
     return st >= 3 ? 3 : 0; /* fmi2Error or fmi2Fatal */
 }
 
+struct job {
+    const char *lib, *uri;
+    int steps;
+    unsigned vr;
+    int rc;
+};
+
+static void *run_job(void *arg)
+{
+    struct job *j = arg;
+    j->rc = round_trip(j->lib, j->uri, j->steps, j->vr);
+    return NULL;
+}
+
 int main(int argc, char **argv)
 {
-    if (argc != 6) { fprintf(stderr, "usage: fmi_host LIBRARY URI ROUNDS STEPS VR\n"); return 2; }
-    int rounds = atoi(argv[3]);
+    if (argc < 7 || (argc - 4) % 3 != 0) {
+        fprintf(stderr, "usage: fmi_host ROUNDS STEPS THREADED LIBRARY URI VR [LIBRARY URI VR ...]\n");
+        return 2;
+    }
+    int rounds = atoi(argv[1]), steps = atoi(argv[2]), threaded = atoi(argv[3]), n = (argc - 4) / 3;
+    struct job jobs[16];
+    pthread_t threads[16];
+    if (n > 16) return 2;
     for (int r = 0; r < rounds; ++r) {
-        int rc = round_trip(argv[1], argv[2], atoi(argv[4]), (unsigned)atoi(argv[5]));
-        if (rc) return rc;
+        for (int k = 0; k < n; ++k) {
+            jobs[k] = (struct job){argv[4 + 3 * k], argv[5 + 3 * k], steps, (unsigned)atoi(argv[6 + 3 * k]), 0};
+            if (threaded) pthread_create(&threads[k], NULL, run_job, &jobs[k]);
+            else run_job(&jobs[k]);
+        }
+        for (int k = 0; k < n; ++k) {
+            if (threaded) pthread_join(threads[k], NULL);
+            if (jobs[k].rc) return jobs[k].rc;
+        }
     }
     return 0;
 }
