@@ -1,6 +1,7 @@
 """pig-transit physics: bypass-PIG force maps, friction and steady-state analysis.
 
-Pure Python on numpy/scipy; no FMI imports. SI units throughout.
+Pure Python on numpy and fluids (no scipy); no FMI imports. SI units throughout. Defaults with their
+sources: :mod:`pig_model.parameters`; references: docs/references.md.
 """
 
 from .forcemap import ForceMap, MapFormatError, MapRangeError
