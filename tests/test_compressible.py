@@ -200,3 +200,37 @@ def test_failed_step_keeps_the_state():
         line.advance(1.0, 500.0, 5e6, 0.0)
     after = line.get_state()
     assert np.array_equal(before["m"], after["m"]) and np.array_equal(before["G"], after["G"])
+
+
+COUPLING_TOL = 0.01
+"""Bound on the PIG's speed variation and on the mean mismatch of the line's jump against the PIG's pressure drop."""
+
+
+def test_moving_bypass_pig_coupled_in_gas_runs_steady_and_consistent():
+    """PigDynamics with an orifice map in a natural-gas line, Jacobi-coupled at 0.5 s steps."""
+    from pig_model.dynamics import PigDynamics, PigParameters
+    from pig_model.orifice import orifice_map
+
+    bore, launch = 0.6, 500.0
+    line = CompressibleLine(flat(10000.0, bore), get_gas("natural_gas"),
+                            Inlet("mass_flow", Schedule.constant("inlet_mass_flow", "kg/s", 60.0)),
+                            Outlet("pressure", 40e5), cells=200)
+    line.initialise_steady()
+    fmap = orifice_map(8, 0.04, 1.5, bore, line.at_pig(launch)["density"])
+    pig = PigDynamics(fmap, PigParameters(mass=800.0, pipe_length=10000.0, initial_position=launch,
+                                          seal_contact_force=2e4))
+    d, t, step, speeds, mismatch = 0.04 * math.sqrt(8), 0.0, 0.5, [], []
+    pig.update_outputs(line.at_pig(launch)["velocity"], d, 0.0)
+    while t < 300.0:
+        u = line.at_pig(pig.position)["velocity"]
+        line.advance(step, pig.position, pig.pressure_drop, pig.speed)
+        pig.advance(t, step, u, d, 0.0)
+        t += step
+        if t > 200.0:
+            j, _ = line.pig_faces(pig.position)
+            p, s = line.pressure(), line.at_pig(pig.position)
+            friction = 2.0 * (p[j - 3] - p[j - 2])  # the wall friction over the two cells that carry the jump
+            mismatch.append((s["up"] - s["down"] - friction) / pig.pressure_drop - 1.0)
+            speeds.append(pig.speed)
+    assert np.std(speeds) < COUPLING_TOL * np.mean(speeds) and np.mean(speeds) > 1.0
+    assert abs(np.mean(mismatch)) < COUPLING_TOL
