@@ -44,3 +44,27 @@ def line_fmu(fmu_dir):
 def controller_fmu(fmu_dir):
     """Path of the built SpeedController.fmu."""
     return fmu_dir / "SpeedController.fmu"
+
+
+_EXIT_STATUS = [0]
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _EXIT_STATUS[0] = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    """Leave with pytest's status, skipping the interpreter's teardown.
+
+    Every co-simulation extracts its FMUs afresh, so one test session loads many distinct pythonfmu
+    libraries; pythonfmu's native teardown can then corrupt the heap at exit ("corrupted double-linked
+    list", PythonFMU issue #228, open upstream; bench/common.finish does the same). The results are
+    reported by then; tests/test_loader.py checks the normal teardown of a host that loads them 20 times.
+    """
+    import os
+    import sys
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(_EXIT_STATUS[0])
