@@ -8,7 +8,7 @@ from fluids.compressible import isothermal_gas
 
 from pig_model.barotropic import IdealGas, Liquid, get_gas, korteweg_wave_speed
 from pig_model.compressible import CompressibleLine, Inlet, Outlet
-from pig_model.pipeline import FlowSchedule, PipelineFlow
+from pig_model.pipeline import FlowSchedule, PipelineFlow, Pump
 from pig_model.profile import PipelineProfile, ProfileError
 from pig_model.schedule import Schedule
 
@@ -234,3 +234,25 @@ def test_moving_bypass_pig_coupled_in_gas_runs_steady_and_consistent():
             speeds.append(pig.speed)
     assert np.std(speeds) < COUPLING_TOL * np.mean(speeds) and np.mean(speeds) > 1.0
     assert abs(np.mean(mismatch)) < COUPLING_TOL
+
+
+STEADY_TOL = 1e-9
+"""Bound on the relative drift of the mass flow and pressures of the steady start over 20 s of stepping."""
+
+
+@pytest.mark.parametrize("inlet", ["pump", "pressure", "flow"])
+def test_steady_start_is_a_fixed_point_of_the_stepping(inlet):
+    """Two sections (0.5 m, 0.4 m bore, walls 8 and 6 mm), a ridge, Korteweg's wave speed, a valve outlet."""
+    profile = PipelineProfile((0.0, 2000.0, 2000.001, 5000.0), (0.0, 40.0, 40.0, 5.0), (0.5, 0.5, 0.4, 0.4))
+    oil = Liquid("oil", 850.0, 0.01, bulk_modulus=1.5e9, youngs_modulus=2.07e11)
+    boundary = {"pump": Inlet("pump", pump=Pump(300.0, 2000.0, 2e5)), "pressure": pressure_inlet(25e5),
+                "flow": Inlet("flow", Schedule.constant("inlet_flow", "m3/s", 0.3))}[inlet]
+    line = CompressibleLine(profile, oil, boundary, Outlet("valve", 2e5, valve_area=0.05), cells=60,
+                            wall_thickness=(0.008, 0.008, 0.006, 0.006))
+    line.initialise_steady(1000.0, 1e5)
+    g0, p0 = line.G.copy(), line.pressure()
+    for _ in range(20):
+        line.advance(1.0, 1000.0, 1e5, 0.0)
+    assert np.max(np.abs(line.G - g0)) < STEADY_TOL * g0.mean() and g0.mean() > 0.0
+    assert np.max(np.abs(line.pressure() - p0)) < STEADY_TOL * p0.max()
+    assert line.a2.min() < line.a2.max()  # the thinner wall of the smaller bore: a different wave speed
