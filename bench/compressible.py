@@ -11,6 +11,9 @@
   (the same pressure, gravity, friction and flux-divergence formulas written
   inline, without boundaries, PIG, checks or bookkeeping), interleaved,
   median of 5 rounds. Target: 3x or less.
+* the same run through ``CompressibleLine.fmu`` (fmpy FMU2Slave, one setReal
+  of the PIG's position, pressure drop and speed, doStep, getReal per step),
+  with ``--fmu``.
 * cost per cell-step against the cell count (500, 1000, 4000) and the wall
   time against the communication step (0.2 to 10 s), each over ``--sweep-end`` s.
 """
@@ -18,6 +21,7 @@
 import argparse
 import statistics
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -25,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import numpy as np
-from common import machine
+from common import Instance, finish, machine
 
 from pig_model.barotropic import get_gas
 from pig_model.compressible import COURANT, CompressibleLine, Inlet, Outlet
@@ -54,6 +58,30 @@ def run(line: CompressibleLine, end: float, step: float) -> tuple[float, float, 
         line.advance(h, x, PIG_DP, v)
         x, t = min(x + v * h, LENGTH), line.time
     return time.perf_counter() - start, x, line.substeps - substeps
+
+
+def run_fmu(cells: int, end: float) -> tuple[float, float]:
+    """Wall time [s] and PIG position [m] of the main run through CompressibleLine.fmu, 1 s steps."""
+    from pig_transit_fmu.build import build
+
+    with tempfile.TemporaryDirectory() as tmp:
+        profile = Path(tmp) / "gas30.csv"
+        profile.write_text(f"distance [m],elevation [m],inner_diameter [m]\n0,0,{BORE}\n{LENGTH},0,{BORE}\n")
+        fmu = Instance(build("CompressibleLine", Path(tmp)), ("pig_position", "pig_pressure_drop", "pig_speed"),
+                       ("fluid_velocity_at_pig", "line_mass"),
+                       {"profile": str(profile), "cells": float(cells), "fluid": "natural_gas",
+                        "inlet_set_mass_flow": MASS_FLOW, "outlet_set_pressure": OUTLET})
+        f, x, v = fmu.fmu, 0.0, 0.0
+        start = time.perf_counter()
+        for k in range(int(end)):
+            fmu.in_buf[:] = (x, PIG_DP, v)
+            f.fmi2SetReal(f.component, fmu.in_vr, 3, fmu.in_buf)
+            f.fmi2DoStep(f.component, float(k), 1.0, 1)
+            f.fmi2GetReal(f.component, fmu.out_vr, 2, fmu.out_buf)
+            x, v = x + v, fmu.out_buf[0]
+        wall = time.perf_counter() - start
+        fmu.close()
+    return wall, x
 
 
 def bare_update(line: CompressibleLine, n: int, dt: float) -> float:
@@ -97,12 +125,17 @@ def main(argv=None) -> int:
     ap.add_argument("--end", type=float, default=1600.0, help="simulated time of the main run [s] (default 1600)")
     ap.add_argument("--sweep-end", type=float, default=100.0, help="simulated time per sweep point [s]")
     ap.add_argument("--sweep-cells", type=int, nargs="+", default=[500, 1000, 4000])
+    ap.add_argument("--fmu", action="store_true", help="also run the main case through CompressibleLine.fmu")
     args = ap.parse_args(argv)
     print(f"machine: {machine()} (shared: absolute times are distorted by other load; ratios less so)")
     wall, x, sub = run(gas_line(args.cells), args.end, 1.0)
     print(f"main run: {LENGTH / 1e3:.0f} km, {args.cells} cells, {args.end:.0f} s simulated in {wall:.2f} s wall "
           f"({sub} sub-steps, {wall / sub * 1e6:.1f} us each), PIG at {x:.0f} m: "
           f"{'meets' if wall <= 10.0 else 'misses'} the 10 s target")
+    if args.fmu:
+        wall_fmu, x_fmu = run_fmu(args.cells, args.end)
+        print(f"through CompressibleLine.fmu: {wall_fmu:.2f} s wall ({wall_fmu / wall:.2f}x the physics alone), "
+              f"PIG at {x_fmu:.0f} m")
     print("cells  us per cell-step  ratio to bare numpy")
     ratios = []
     for n in args.sweep_cells:
@@ -120,4 +153,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    finish(main())

@@ -29,7 +29,7 @@ def bench_cache(tmp_path_factory):
     ("memory.py", ["--steps", "2000"], "memory: largest growth"),
     ("hosts.py", ["--steps", "12"], "hosts: largest cross-host speed difference"),
     ("fmu_steps.py", ["--steps", "0.5", "5", "--end", "10"], "fmu_steps: worst speed difference"),
-    ("compressible.py", ["--cells", "40", "--end", "20", "--sweep-end", "5", "--sweep-cells", "20", "40"],
+    ("compressible.py", ["--cells", "40", "--end", "20", "--sweep-end", "5", "--sweep-cells", "20", "40", "--fmu"],
      "compressible: wall"),
 ])
 def test_bench_script_runs(script, args, summary, bench_cache):
