@@ -37,6 +37,7 @@ states the integrator accepted (not its rejected trial steps).
 from __future__ import annotations
 
 import math
+from bisect import bisect_left, bisect_right
 from dataclasses import dataclass
 
 from .checks import check_number
@@ -58,6 +59,9 @@ INPUT_SCALE_FLOOR = 1e-3
 """Floor of the scale [m/s] or [rad] of ``fluid_velocity`` and ``inclination`` in the same-input test."""
 STEADY = 1e-12
 """``|acceleration| * step`` [m/s] below which the PIG counts as at rest on its equilibrium."""
+OUTPUT_LINEAR_SPEED = 1e-6
+"""Largest speed difference [m/s] over which the outputs are carried linearly from the last
+evaluation (relative error ``~ (dv / w)^2``, 1e-12 at a slip of 1 m/s); beyond it they are evaluated."""
 STOP_SPEED = 1e-9
 """``|v|`` [m/s] taken as zero when a decelerating PIG stops (the stop event's location tolerance)."""
 STOP_RESTART_STEP = 1e-6
@@ -143,16 +147,18 @@ def check_inputs(fluid_velocity: float, bypass_diameter: float, inclination: flo
 def motion_rhs(fmap: ForceMap, d: float, u: float, weight: float, direction: float, mass: float):
     """The equation of motion for travel in ``direction`` (+1 or -1), as a pure function.
 
-    Returns ``fun(v) -> (dv/dt [m/s2], d(dv/dt)/dv [1/s], clamped)`` at bypass diameter
-    ``d`` [m], fluid velocity ``u`` [m/s] and weight component ``weight`` [N]; ``clamped``
-    says the map was left at that point.
+    Returns ``fun(v) -> (dv/dt [m/s2], d(dv/dt)/dv [1/s], clamped, forces)`` at bypass
+    diameter ``d`` [m], fluid velocity ``u`` [m/s] and weight component ``weight`` [N];
+    ``clamped`` says the map was left at that point, ``forces`` is ``(F_drive [N], friction
+    [N], dp [Pa], dF_drive/dw, dfriction/dw [N s/m])`` there.
     """
     ev = fmap.evaluate_slopes
     inv_m = 1.0 / mass
 
     def fun(v):
-        F, f, _, dF, df, clamped = ev(d, u - v)
-        return (F - direction * f - weight) * inv_m, (direction * df - dF) * inv_m, clamped
+        F, f, dp, dF, df, clamped = ev(d, u - v)
+        return ((F - direction * f - weight) * inv_m, (direction * df - dF) * inv_m, clamped,
+                (F, f, dp, dF, df))
 
     return fun
 
@@ -187,7 +193,7 @@ class PigDynamics(Stateful):
     """
 
     STATE = ("position", "speed", "acceleration", "driving_force", "friction_force", "pressure_drop",
-             "stuck", "arrived", "arrival_time", "clamped", "at_launcher", "substep", "_key")
+             "stuck", "arrived", "arrival_time", "clamped", "at_launcher", "substep", "_key", "_equilibrium")
     FINITE = ("position", "speed", "substep")
     SAME_INPUT = SAME_INPUT
     STEADY = STEADY
@@ -213,6 +219,8 @@ class PigDynamics(Stateful):
         self.at_launcher = False
         self.substep = 1e-3
         self._key = None  # inputs (U, d, alpha) of the last full evaluation
+        self._equilibrium = None  # (d, direction, weight, slip w*, fun(v*)) of the last relaxation
+        self._w_nodes = self.map.w.tolist()
 
     # -- physics --------------------------------------------------------------
     def breakout_direction(self, net_force: float, friction: float) -> float:
@@ -267,32 +275,65 @@ class PigDynamics(Stateful):
                 return True
         return False
 
-    def relax(self, step: float, u: float, d: float, weight: float) -> bool:
-        """A moving PIG jumps to its equilibrium by :func:`pig_model.relaxation.relax`, if valid here.
+    def relax(self, step: float, u: float, d: float, weight: float, ev0: tuple | None = None) -> bool:
+        """A moving PIG takes the exact relaxation of :func:`pig_model.relaxation.relax`, if valid here.
 
-        Returns False (nothing changed) if the relaxation does not apply or the receiver is reached.
+        Newton starts from the equilibrium slip of the last relaxation (exact while ``d``
+        and the inclination are unchanged: ``v* = U - w*``, no evaluation). ``ev0`` is the
+        right-hand side at the current speed if known. Sets the state and the outputs and
+        returns True; returns False (nothing changed) if the relaxation does not apply or
+        the receiver is reached.
         """
         v = self.speed
         direction = 1.0 if v > 0.0 else -1.0
         fun = self._rhs(d, u, weight, direction)
-        a0, j0, _ = fun(v)
-        done = relax(fun, step, v, a0, j0, direction)
-        if done is None:
+        ev0 = ev0 or fun(v)
+        guess = None
+        eq = self._equilibrium
+        if eq is not None and eq[0] == d and eq[1] == direction:
+            e = eq[4]  # A depends on u - v and, additively, on the weight
+            guess = (u - eq[3], ((e[0] * self._m + eq[2] - weight) / self._m, e[1], e[2], e[3]))
+        done = relax(fun, step, v, ev0, direction, self.atol + self.rtol * abs(v), guess,
+                     lambda lo, hi: self._kinks(u, lo, hi))
+        if done is None or not (0.0 <= self.position + done[1] < self.params.pipe_length):
             return False
-        vs, distance, _ = done  # clamping is judged at the end state, by update_outputs
-        x_new = self.position + distance
-        if not (0.0 <= x_new < self.params.pipe_length):
-            return False
-        self.position, self.speed = x_new, vs
+        v_end, distance, v_eval, ev = done
+        self._equilibrium = (d, direction, weight, u - v_eval, ev)
+        self.position += distance
+        self.speed = v_end
+        if abs(v_end - v_eval) > OUTPUT_LINEAR_SPEED:
+            v_eval, ev = v_end, fun(v_end)
+        self._moving_outputs(v_end - v_eval, ev)
         return True
 
-    def integrate(self, time: float, step: float, u: float, d: float, weight: float) -> None:
+    def _kinks(self, u: float, lo: float, hi: float) -> list[float]:
+        """Speeds in ``(lo, hi)`` [m/s] where the slip ``u - v`` is on an edge of the map's cells."""
+        w = self._w_nodes  # ascending slips; lo < u - w < hi
+        return [u - w[k] for k in range(bisect_right(w, u - hi), bisect_left(w, u - lo))]
+
+    def _moving_outputs(self, dv: float, ev: tuple) -> None:
+        """Outputs of a moving PIG from an evaluation ``ev`` at ``speed - dv`` (linear in ``dv``).
+
+        ``|dv| <= OUTPUT_LINEAR_SPEED``: the neglected term is ``~ (dv / w)^2`` relative.
+        """
+        a, j, clamped, (F, f, dp, dF, df) = ev
+        F_end = F - dF * dv  # w = U - v
+        self.driving_force = F_end
+        self.friction_force = f - df * dv
+        self.pressure_drop = dp * (F_end / F) if F != 0.0 else dp  # dp = F / face at fixed d
+        self.acceleration = a + j * dv
+        self.clamped = self.clamped or clamped
+        self.stuck = self.at_launcher = False
+
+    def integrate(self, time: float, step: float, u: float, d: float, weight: float, start=None) -> None:
         """Adaptive integration over the step, segment by segment between stops and break-outs.
 
         Each segment is one :func:`pig_model.solver.integrate` call in one direction of
         travel; :meth:`events` applies how it ended. The position is its trapezoidal quadrature.
+        ``start`` is ``(A, dA/dv)`` at the current speed if known (a refused relaxation's).
         """
         left, h = step, self.substep
+        a0, jac = start or (None, None)
         for _ in range(MAX_SEGMENTS):
             v = self.speed
             if v == 0.0:
@@ -305,7 +346,8 @@ class PigDynamics(Stateful):
                 direction = 1.0 if v > 0.0 else -1.0
             seg = integrate(self._rhs(d, u, weight, direction), v, left, h, self.rtol, self.atol,
                             direction=direction, zero_tol=STOP_SPEED,
-                            limits=(-self.position, self.params.pipe_length - self.position))
+                            limits=(-self.position, self.params.pipe_length - self.position), a0=a0, jac=jac)
+            a0 = jac = None
             h = self.events(seg, time + step - left)
             left -= seg.elapsed
             if seg.event in (None, "stall", "low", "high") or left <= MIN_STEP:
@@ -373,7 +415,11 @@ class PigDynamics(Stateful):
         self.clamped = False
         u, d = fluid_velocity, bypass_diameter
         weight = self._m * GRAVITY * math.sin(inclination)
-        if not (v != 0.0 and self.relax(step, u, d, weight)):
-            self.integrate(time, step, u, d, weight)
-        self.update_outputs(u, d, inclination)
         self._key = (u, d, inclination)
+        start = None
+        if v != 0.0:
+            start = self._rhs(d, u, weight, 1.0 if v > 0.0 else -1.0)(v)
+            if self.relax(step, u, d, weight, start):
+                return
+        self.integrate(time, step, u, d, weight, start and start[:2])
+        self.update_outputs(u, d, inclination)

@@ -25,7 +25,7 @@ from bisect import bisect_right
 from dataclasses import dataclass
 from pathlib import Path
 
-from fluids.friction import friction_factor
+from fluids.friction import LAMINAR_TRANSITION_PIPE, friction_factor
 from fluids.numerics import brenth
 
 from .checks import check_number
@@ -37,6 +37,8 @@ from .tables import read_rows
 
 __all__ = ["Pump", "FlowSchedule", "PipelineFlow", "load_schedule", "ScheduleError"]
 
+
+_LN10 = math.log(10.0)
 
 SAME_INPUT = 1e-12
 """Relative change of ``dp_pig`` [1] below which a step counts as having the same input."""
@@ -218,9 +220,32 @@ class PipelineFlow(Stateful):
             total += friction_factor(re_per_q * aq, ed) * factor
         return total * q * aq
 
-    def _friction_slope(self, q: float) -> float:
-        h = max(1e-6, 1e-6 * abs(q))
-        return (self.friction_loss(q + h) - self.friction_loss(q - h)) / (2.0 * h)
+    def friction_loss_and_slope(self, q: float) -> tuple[float, float]:
+        """:meth:`friction_loss` [Pa] and its slope ``d/dQ`` [Pa s/m3], one friction factor per bore.
+
+        Per bore, ``dp = c f(Re) Q|Q|`` with ``Re ~ |Q|``, so ``d dp/dQ = c |Q| (2 f + Re df/dRe)``.
+        Laminar (``f = 64/Re``): ``2 f + Re f' = f``. Turbulent, Colebrook's
+        ``1/sqrt(f) = -2 log10(eps/(3.7 D) + 2.51/(Re sqrt(f)))`` (Colebrook 1939, J. ICE 11(4),
+        doi:10.1680/ijoti.1939.13150), which Clamond's algorithm solves to round-off
+        (Clamond 2009, Ind. Eng. Chem. Res. 48(7), doi:10.1021/ie801626g), differentiated
+        implicitly: ``2 f + Re f' = 2 f Re / (Re + K)`` with ``K = 2 * 2.51 / (ln 10 * g)`` and
+        ``g = eps/(3.7 D) + 2.51/(Re sqrt(f))``.
+        """
+        aq = abs(q)
+        if aq == 0.0:
+            return 0.0, 0.0
+        total = slope = 0.0
+        for re_per_q, ed, factor in self._groups:
+            re = re_per_q * aq
+            f = friction_factor(re, ed)
+            if re < LAMINAR_TRANSITION_PIPE:
+                s = f
+            else:
+                k = 2.0 * 2.51 / (_LN10 * (ed / 3.7 + 2.51 / (re * math.sqrt(f))))
+                s = 2.0 * f * re / (re + k)
+            total += f * factor
+            slope += s * factor
+        return total * q * aq, slope * aq
 
     def driving_pressure(self, q: float) -> float:
         """``p_in - p_out - rho g dz`` [Pa] with the pump at flow ``q`` [m3/s]."""
@@ -297,14 +322,15 @@ class PipelineFlow(Stateful):
         self._key, self._rate = pig_pressure_drop, seg.a
 
     def _rhs(self, pig_pressure_drop: float):
-        """``fun(Q) -> (dQ/dt [m3/s2], d(dQ/dt)/dQ [1/s], False)`` of the pump mode, a pure function."""
+        """``fun(Q) -> (dQ/dt [m3/s2], d(dQ/dt)/dQ [1/s], False, None)`` of the pump mode, a pure function."""
         inv_i = 1.0 / self.inertance
         g_rho = self.rho * GRAVITY
         pump = self.pump
 
         def fun(q):
-            a = (self.driving_pressure(q) - self.friction_loss(q) - pig_pressure_drop) * inv_i
-            jac = (g_rho * pump.head_slope(q) - self._friction_slope(q)) * inv_i
-            return a, jac, False
+            loss, slope = self.friction_loss_and_slope(q)
+            a = (self.driving_pressure(q) - loss - pig_pressure_drop) * inv_i
+            jac = (g_rho * pump.head_slope(q) - slope) * inv_i
+            return a, jac, False, None
 
         return fun

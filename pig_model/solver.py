@@ -52,8 +52,9 @@ def ros23_step(fun, v: float, a0: float, jac: float, h: float):
     Parameters
     ----------
     fun : callable
-        ``fun(v) -> (a(v), da/dv, flag)``, the right-hand side [units of v per s],
-        its derivative [1/s] and a boolean the caller wants OR-ed over the evaluations.
+        ``fun(v) -> (a(v), da/dv, flag, info)``, the right-hand side [units of v per s],
+        its derivative [1/s], a boolean the caller wants OR-ed over the evaluations and
+        anything else the caller wants back from an evaluation (ignored here).
     v : float
         State at the start of the step.
     a0 : float
@@ -76,10 +77,10 @@ def ros23_step(fun, v: float, a0: float, jac: float, h: float):
     """
     w = 1.0 - h * _D * jac
     k1 = a0 / w
-    f1, _, flag1 = fun(v + 0.5 * h * k1)
+    f1, _, flag1, _ = fun(v + 0.5 * h * k1)
     k2 = (f1 - k1) / w + k1
     v_new = v + h * k2
-    a_new, jac_new, flag2 = fun(v_new)
+    a_new, jac_new, flag2, _ = fun(v_new)
     k3 = (a_new - _E32 * (k2 - f1) - 2.0 * (k1 - a0)) / w
     err = h / 6.0 * (k1 - 2.0 * k2 + k3)
     return v_new, a_new, jac_new, err, flag1 or flag2
@@ -153,7 +154,7 @@ def integrate(fun, y: float, span: float, h: float, rtol: float, atol: float, *,
               limits: tuple[float, float] = (-math.inf, math.inf)) -> Segment:
     """Integrate ``dy/dt = a(y)`` over ``span`` [s] from ``y`` with the adaptive Rosenbrock pair.
 
-    ``fun(y) -> (a, da/dy, flag)`` is pure; ``h`` the first trial step [s]; ``rtol``, ``atol``
+    ``fun(y) -> (a, da/dy, flag, info)`` is pure; ``h`` the first trial step [s]; ``rtol``, ``atol``
     the tolerance per sub-step (units of ``y``); ``a0``, ``jac`` = ``fun(y)`` if known.
     ``direction`` 0: no sign events; +1 or -1: ``y`` moves that way and stops at zero. A
     step crossing zero by more than ``zero_tol`` is shortened (secant), one ending within
@@ -169,7 +170,7 @@ def integrate(fun, y: float, span: float, h: float, rtol: float, atol: float, *,
     """
     flag = False
     if a0 is None:
-        a0, jac, _ = fun(y)
+        a0, jac, _, _ = fun(y)
     left, q, attempts = span, 0.0, 0
     while left > 0.0:
         attempts += 1

@@ -181,7 +181,7 @@ def test_motion_rhs_is_pure(water):
     p = _pig(water)
     fun = p._rhs(0.3, 2.8, 0.0, 1.0)
     before = p.get_state()
-    _, j, clamped = fun(-50.0)  # w = 52.8 m/s, off the map
+    _, j, clamped, _ = fun(-50.0)  # w = 52.8 m/s, off the map
     assert clamped and p.get_state() == before
     assert j <= 0.0
 

@@ -135,3 +135,13 @@ def test_nan_restored_flow_is_refused():
     line.set_state(state)
     with pytest.raises(ValueError, match=r"state flow_rate = nan: not a finite number"):
         line.advance(0.0, 1.0, 5.0e5)
+
+
+@pytest.mark.parametrize("q", [1e-4, 0.05, 1.9, -1.9, 4.0])
+def test_friction_slope_is_the_derivative_of_the_loss(q):
+    """The implicit Colebrook slope against a central difference of the loss (laminar and turbulent)."""
+    line = _line(pump=Pump(1000.0, 74.0))
+    loss, slope = line.friction_loss_and_slope(q)
+    h = 1e-6 * max(abs(q), 1e-3)
+    assert loss == line.friction_loss(q)
+    assert slope == pytest.approx((line.friction_loss(q + h) - line.friction_loss(q - h)) / (2 * h), rel=1e-6)

@@ -1,21 +1,19 @@
-"""pig_model.relaxation: the exact relaxation and each of its refusals (then the integrator runs)."""
+"""pig_model.relaxation: the closed form, the composite quadrature, and each refusal (then the integrator runs)."""
 
 import math
 
 import pytest
 
-from pig_model.relaxation import equilibrium, relax
+from pig_model.relaxation import SPEED_FLOOR, bernoulli, equilibrium, relax
 from pig_model.solver import integrate, ros23_step
 
-
-def _linear(k, root):
-    return lambda v: (-k * (v - root), -k, False)
+TOL = 1e-9
 
 
 def _fine(fun, v, t, n=20000):
-    """Reference: ``n`` fixed ros23 steps, and the trapezoidal distance."""
+    """Reference: ``n`` fixed ros23 steps and the trapezoidal distance."""
     h = t / n
-    a, j, _ = fun(v)
+    a, j, _, _ = fun(v)
     x = 0.0
     for _ in range(n):
         v_new, a, j, _, _ = ros23_step(fun, v, a, j, h)
@@ -24,55 +22,106 @@ def _fine(fun, v, t, n=20000):
     return v, x
 
 
-def test_linear_relaxation_is_exact():
-    """v' = -k (v - v*): distance v* h + (v0 - v*) / k once the transient is over."""
-    fun = _linear(50.0, 2.0)
-    v0 = 1.95
-    vs, dist, _ = relax(fun, 10.0, v0, *fun(v0)[:2], 1.0)
-    assert vs == pytest.approx(2.0, abs=1e-14)
-    assert dist == pytest.approx(2.0 * 10.0 + (v0 - 2.0) / 50.0, rel=1e-14)
+def _linear(k, root):
+    return lambda v: (-k * (v - root), -k, False, None)
 
 
-def test_nonlinear_relaxation_matches_fine_integration():
-    fun = lambda v: (-30.0 * (v - 2.0) * (1.0 + 0.5 * (v - 2.0)), -30.0 * (1.0 + (v - 2.0)), False)  # noqa: E731
-    v0 = 1.92
-    vs, dist, _ = relax(fun, 5.0, v0, *fun(v0)[:2], 1.0)
-    v_ref, x_ref = _fine(fun, v0, 5.0)
-    assert vs == pytest.approx(v_ref, abs=1e-9)
-    assert dist == pytest.approx(x_ref, abs=1e-6)
+def _quadratic(k, root, c):
+    """``A = -k d (1 + c d)``, ``d = v - root``."""
+    return lambda v: (-k * (v - root) * (1.0 + c * (v - root)), -k * (1.0 + 2.0 * c * (v - root)), False, None)
+
+
+def _power(root, n=1.8, k=5.3e4, w=0.8):
+    """A PIG-like ``A = k (w + root - v)^n / m - k w^n / m``: slip to the power n, root at ``v = root``."""
+    def fun(v):
+        slip = w + root - v
+        return k * (slip**n - w**n) / 4000.0, -k * n * slip ** (n - 1) / 4000.0, False, None
+    return fun
+
+
+def _relax(fun, step, v0, **kw):
+    return relax(fun, step, v0, fun(v0), 1.0, TOL, **kw)
+
+
+def test_bernoulli_closed_form():
+    """delta' = J delta + k delta^2 against its solution by fine integration; k = 0 is the exponential."""
+    d, x = bernoulli(0.1, -20.0, -20.0, 0.05)
+    assert d == pytest.approx(0.1 * math.exp(-1.0), rel=1e-15)
+    assert x == pytest.approx(0.1 * math.expm1(-1.0) / -20.0, rel=1e-15)
+    J, k, d0 = -20.0, -50.0, 0.1  # s0 = J + k d0 = -25
+    fun = lambda v: (J * v + k * v * v, J + 2.0 * k * v, False, None)  # noqa: E731
+    d_ref, x_ref = _fine(fun, d0, 0.07)
+    d, x = bernoulli(d0, J + k * d0, J, 0.07)
+    assert d == pytest.approx(d_ref, rel=1e-9)
+    assert x == pytest.approx(x_ref, rel=1e-8)
+
+
+@pytest.mark.parametrize(("step", "v0"), [(0.01, 2.001), (0.2, 1.999), (5.0, 2.0004)])
+def test_small_jump_closed_form_matches_fine_integration(step, v0):
+    fun = _power(2.0)
+    v_end, dist, _, _ = _relax(fun, step, v0)
+    v_ref, x_ref = _fine(fun, v0, step)
+    assert v_end == pytest.approx(v_ref, abs=TOL)
+    assert dist == pytest.approx(x_ref, abs=1e-9)
+
+
+def _kinked(root, w=0.85, n=1.8, k=5.3e4, cell=0.1):
+    """Like :func:`_power` but ``slip^n`` linear between nodes every ``cell`` m/s: kinks as a map's cells."""
+    def g(slip):
+        i = math.floor(slip / cell)
+        a, b = i * cell, (i + 1) * cell
+        return a**n + (slip - a) * (b**n - a**n) / cell, (b**n - a**n) / cell
+
+    def fun(v):
+        val, slope = g(w + root - v)
+        return k * (val - g(w)[0]) / 4000.0, -k * slope / 4000.0, False, None
+
+    def breaks(lo, hi):
+        return [w + root - cell * i for i in range(100) if lo < w + root - cell * i < hi]
+
+    return fun, breaks
+
+
+@pytest.mark.parametrize("v0", [1.5, 1.0, 2.9])
+def test_large_jump_composite_quadrature_matches_fine_integration(v0):
+    """Jumps of 0.5 to 1 m/s across kinks every 0.1 m/s over a 1 s step (h |J| ~ 20)."""
+    fun, breaks = _kinked(2.5)
+    v_end, dist, _, _ = relax(fun, 1.0, v0, fun(v0), 1.0, TOL, breaks=breaks)
+    v_ref, x_ref = _fine(fun, v0, 1.0, n=200000)
+    assert v_end == pytest.approx(v_ref, abs=TOL)
+    assert dist == pytest.approx(x_ref, abs=1e-7)
+
+
+def test_equilibrium_newton_from_a_guess():
+    fun = _quadratic(3.0, 1.5, 0.2)
+    vs, v_eval, ev = equilibrium(fun, 1.0, fun(1.0))
+    assert vs == pytest.approx(1.5, abs=1e-15) and abs(vs - v_eval) <= 1e-9
+    assert ev == fun(v_eval)
 
 
 def _with_bump(k, root, height, centre, width):
     """``-k (v - root)`` plus a narrow Gaussian bump: a second root the sampling can miss."""
     def fun(v):
         g = height * math.exp(-(((v - centre) / width) ** 2))
-        return -k * (v - root) + g, -k - 2.0 * (v - centre) / width**2 * g, False
+        return -k * (v - root) + g, -k - 2.0 * (v - centre) / width**2 * g, False, None
     return fun
 
 
-CUBIC = lambda v: (-((v - 2.0) ** 3), -3.0 * (v - 2.0) ** 2, False)  # noqa: E731
+CUBIC = lambda v: (-((v - 2.0) ** 3), -3.0 * (v - 2.0) ** 2, False, None)  # noqa: E731
 
 
 @pytest.mark.parametrize(("name", "fun", "v0", "step"), [
-    ("step too short for the transient to decay", _linear(5.0, 2.0), 1.95, 1.0),
-    ("unstable: dA/dv > 0", lambda v: (0.1 * (v - 2.0), 0.1, False), 1.95, 10.0),
-    ("Newton meets dA/dv >= 0", lambda v: (-math.sin(v), -math.cos(v), False), 1.4, 400.0),
+    ("unstable: dA/dv > 0", lambda v: (0.1 * (v - 2.0), 0.1, False, None), 1.95, 10.0),
+    ("Newton meets dA/dv >= 0", lambda v: (-math.sin(v), -math.cos(v), False, None), 1.4, 400.0),
     ("Newton does not converge (triple root)", CUBIC, 2.5, 200.0),
-    ("jump above MAX_JUMP", _linear(50.0, 2.0), 1.5, 10.0),
-    ("equilibrium at rest (below SPEED_FLOOR)", _linear(50.0, 0.0005), 0.0006, 10.0),
+    ("equilibrium at rest (below SPEED_FLOOR)", _linear(50.0, 0.5 * SPEED_FLOOR), 2 * SPEED_FLOOR, 10.0),
     ("A(v0) points away from the Newton root", _with_bump(50.0, 2.0, 3.0, 2.05, 0.003), 2.05, 10.0),
-    ("another root between v0 and v*", _with_bump(50.0, 2.0, -5.0, 1.975, 0.002), 1.95, 10.0),
+    ("another root inside a large jump", _with_bump(20.0, 2.0, -20.0, 1.4, 0.15), 1.0, 10.0),
+    ("the step ends inside a large jump's nonlinear part", _power(2.0), 1.0, 0.02),
 ])
 def test_refusals_then_the_integrator_is_right(name, fun, v0, step):
-    a0, j0, _ = fun(v0)
-    assert relax(fun, step, v0, a0, j0, 1.0) is None, name
-    seg = integrate(fun, v0, step, 1e-3, 1e-9, 1e-9)
+    assert _relax(fun, step, v0) is None, name
+    seg = integrate(fun, v0, step, 1e-3, 1e-10, 1e-10)
     v_ref, x_ref = _fine(fun, v0, step, n=200000)
     assert seg.y == pytest.approx(v_ref, rel=1e-7, abs=1e-6), name
     assert seg.quadrature == pytest.approx(x_ref, rel=1e-6, abs=1e-6), name
-
-
-def test_equilibrium_newton():
-    fun = _linear(3.0, 1.5)
-    vs, a, j, _ = equilibrium(fun, 1.0, *fun(1.0)[:2])
-    assert vs == 1.5 and a == 0.0 and j == -3.0
