@@ -69,6 +69,7 @@ def _refused(argv, capsys, *fragments):
     (["steady", "--density", "0"], "argument --density: --density = 0.0 kg/m3: must be finite and > 0"),
     (["steady", "--flow-velocity", "0"], "argument --flow-velocity: --flow-velocity = 0.0 m/s: must be finite"),
     (["steady", "--target-speed", "-2"], "argument --target-speed: --target-speed = -2.0 m/s: must be finite"),
+    (["export-ssp", "paper_water", "--out", "x.ssp", "--step", "0"], "argument --step: --step = 0.0 s: must be"),
 ])
 def test_every_numeric_argument_is_range_checked(argv, fragment, capsys):
     _refused(argv, capsys, fragment)
