@@ -280,3 +280,11 @@ def test_pressures_either_side_of_the_pig(runs):
     expect = tr["receiver_pressure"][k] + rho * GRAVITY * (prof.elevation[-1] - tr["elevation"][k])
     assert tr["pressure_downstream"][k] == pytest.approx(expect, abs=1.0)
     assert tr["elevation"][0] == prof.elevation[0]
+
+
+def test_progress_is_a_callback_after_every_step(fmu_dir):
+    calls = []
+    res = run_scenario(load_scenario("paper_water"), fmu_dir=fmu_dir, progress=lambda t, x: calls.append((t, x)))
+    tr = res.trace
+    assert len(calls) == len(tr["time"]) - 1  # every step, none for the launch row
+    assert calls[-1] == (tr["time"][-1], tr["position"][-1])
