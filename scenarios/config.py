@@ -69,7 +69,8 @@ from pig_model import parameters
 
 __all__ = ["ScenarioError", "Scenario", "PipelineConfig", "PigConfig", "ControllerConfig", "RunConfig",
            "load_scenario", "BUNDLED_SCENARIOS", "SCENARIO_DESCRIPTIONS", "scenario_path", "DEFAULT_SCENARIO",
-           "MAX_SCENARIO_BYTES", "MAX_KEY_DEPTH", "TABLE_KEYS"]
+           "MAX_SCENARIO_BYTES", "MAX_KEY_DEPTH", "TABLE_KEYS", "EXCLUSIVE_KEYS", "read_scenario_data",
+           "scenario_from_data"]
 
 HERE = Path(__file__).resolve().parent
 SCENARIO_DESCRIPTIONS = {
@@ -100,6 +101,8 @@ TABLE_KEYS = {
     "run": ("stop_time", "step", "speed_window"),
 }
 """Every key each table allows (``""``: the top level)."""
+EXCLUSIVE_KEYS = {"pig": ("bypass_diameter", "target_speed", "controller"), "pipeline": ("pump", "flow_schedule")}
+"""Keys of a table of which a scenario gives exactly one (a key or a sub-table)."""
 
 
 class ScenarioError(ValueError):
@@ -386,7 +389,7 @@ def _pig(path: Path, data, fluid: str) -> PigConfig:
     n2 = pg.number("seal_contact_force", parameters.SEAL_CONTACT_FORCE, low=0.0, unit="N")
     x0 = pg.number("initial_position", 0.0, low=0.0, unit="m")
     v0 = _initial_speed(pg)
-    choices = [k for k in ("bypass_diameter", "target_speed", "controller") if pg.has(k)]
+    choices = [k for k in EXCLUSIVE_KEYS["pig"] if pg.has(k)]
     if len(choices) != 1:
         raise ScenarioError(f"{path}: [pig] needs exactly one of bypass_diameter, target_speed and "
                             f"[pig.controller], got {choices or 'none'}")
@@ -424,8 +427,20 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     ScenarioError
         Naming the file, the key, the value and what is allowed.
     """
+    return scenario_from_data(*read_scenario_data(name_or_path))
+
+
+def read_scenario_data(name_or_path: str | Path) -> tuple[Path, dict]:
+    """The file of a scenario and its parsed, not yet validated, TOML tables."""
     path = scenario_path(name_or_path)
-    data = _read_toml(path)
+    return path, _read_toml(path)
+
+
+def scenario_from_data(path: Path, data: dict) -> Scenario:
+    """Validate parsed scenario tables (from :func:`read_scenario_data`, possibly edited) of the file ``path``.
+
+    Relative paths in ``data`` are relative to ``path``; errors name ``path``.
+    """
     for key in data:
         if key not in TABLE_KEYS[""]:
             raise ScenarioError(f"{path}: unknown table [{key}]; allowed: "

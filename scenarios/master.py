@@ -59,7 +59,7 @@ from pig_model.steady import bypass_for_speed, steady_speed
 from .config import Scenario, ScenarioError
 
 __all__ = ["TransitResult", "run_scenario", "TRACE_COLUMNS", "TRACE_BINDINGS", "COUPLINGS", "CONTROLLER_COUPLINGS",
-           "SimulationError", "LAUNCH_FRACTION", "LAUNCH_SUBSTEPS"]
+           "SimulationError", "LAUNCH_FRACTION", "LAUNCH_SUBSTEPS", "extract_fmus"]
 
 COUPLINGS = (
     # (FMU input, source): "fmu.variable" names; "master.*" are the master's own values
@@ -148,7 +148,11 @@ class _Slave:
     """One FMU instance: its model description, log and fmpy handle."""
 
     def __init__(self, path: Path, name: str, messages: list, unzipdir: Path):
-        self.md = read_model_description(str(path))
+        if Path(path).is_dir():  # extracted before (extract_fmus): instantiated in place
+            unzipdir = path
+        else:
+            extract(str(path), unzipdir=str(unzipdir))
+        self.md = read_model_description(str(unzipdir))
         self.name = name
         self.messages = messages
         self.vars = {v.name: v for v in self.md.modelVariables}
@@ -158,7 +162,6 @@ class _Slave:
 
         self._cb = fmi2CallbackFunctions()
         self._cb.logger = fmi2CallbackLoggerTYPE(logger)
-        extract(str(path), unzipdir=str(unzipdir))
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=str(unzipdir),
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
         self.fmu.instantiate(loggingOn=True, callbacks=self._cb)
@@ -476,6 +479,17 @@ def _checked_times(scenario: Scenario, step, stop_time) -> tuple[float, float]:
     return h, t_stop
 
 
+def extract_fmus(fmu_dir: Path, folder: Path) -> Path:
+    """Extract every FMU ``fmu_dir/<name>.fmu`` into the folder ``folder/<name>.fmu/``; returns ``folder``.
+
+    ``run_scenario(..., fmu_dir=folder)`` then makes fresh instances from these folders instead of
+    extracting the FMUs for each run.
+    """
+    for fmu in sorted(Path(fmu_dir).glob("*.fmu")):
+        extract(str(fmu), unzipdir=str(Path(folder) / fmu.name))
+    return Path(folder)
+
+
 def run_scenario(scenario: Scenario, *, step: float | None = None, stop_time: float | None = None,
                  fmu_dir: Path | None = None, progress: Callable[[float, float], None] | None = None
                  ) -> TransitResult:
@@ -491,7 +505,8 @@ def run_scenario(scenario: Scenario, *, step: float | None = None, stop_time: fl
         Stop time [s], > 0; default (``None``) the scenario's (for shortened runs).
     fmu_dir : Path, optional
         Folder with ``PigTransit.fmu``, ``PipelineFlow.fmu`` and ``SpeedController.fmu``; default: built on
-        demand by :func:`pig_transit_fmu.build.ensure_built`.
+        demand by :func:`pig_transit_fmu.build.ensure_built`. Or a folder from :func:`extract_fmus`, with
+        each FMU extracted once: fresh instances are made from it, nothing is extracted for the run.
     progress : callable, optional
         ``progress(time [s], position [m])``, called after every step (a
         false value: none).
