@@ -34,6 +34,7 @@ from pig_model.orifice import MAX_SLIP, orifice_map
 from pig_model.steady import bypass_for_speed, stall_diameter, steady_speed
 
 from .outputs import OutputFolderError, atomic_file, output_folder
+from .sweep_cli import add_sweep_parser
 
 __all__ = ["main", "build_parser"]
 
@@ -355,7 +356,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``pig-transit``: one ``_add_*`` call per subcommand."""
     ap = argparse.ArgumentParser(prog="pig-transit", description="Bypass PIG transit simulator")
     sub = ap.add_subparsers(dest="command", required=True)
-    for add in (_add_run, _add_steady, _add_export_ssp, _add_map, _add_fmu_env):
+    for add in (_add_run, _add_steady, _add_export_ssp, _add_map, _add_fmu_env, add_sweep_parser):
         add(sub)
     return ap
 

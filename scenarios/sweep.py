@@ -1,0 +1,328 @@
+"""Design sweeps and Monte-Carlo studies: many transits of one base scenario.
+
+A sweep file names a base scenario and the scenario keys that vary::
+
+    [sweep]
+    base = "crude_trunkline"        # bundled scenario or path (relative to this file)
+    samples = 8                     # random draws (default 1), repeated at every grid point
+    seed = 1                        # default 0
+    sampling = "latin_hypercube"    # or "monte_carlo"
+    stop_time = 20000.0             # optional: shortens every run [s]
+    step = 1.0                      # optional communication step [s]
+    timeout = 600.0                 # wall-time limit of one run [s], default 600
+
+    [grid]                          # every combination of these values (first key slowest)
+    pig.bypass_diameter = {values = [0.2, 0.3, 0.4]}
+    pipeline.pump.head = {start = 400.0, stop = 2000.0, num = 5}
+
+    [random]                        # drawn per sample
+    pig.friction_coefficient = {dist = "uniform", low = 0.35, high = 0.65}
+    pig.seal_contact_force = {dist = "normal", mean = 4.8e4, sd = 5.0e3}
+    pig.mass = {dist = "lognormal", median = 4000.0, sigma = 0.1}   # sigma of ln(value) [1]
+
+Each run is the base scenario's TOML tables with the run's values set
+(:func:`set_key`) and validated by :func:`pig_transit.config.scenario_from_data`:
+a value the schema refuses fails that run only. Setting one of a table's
+alternatives (``EXCLUSIVE_KEYS``: ``pig.bypass_diameter``, ``pig.target_speed``,
+``pig.controller``; ``pipeline.pump``, ``pipeline.flow_schedule``) drops the
+others. The random draws are the same at every grid point (common random
+numbers), so grid cells differ by their grid values only.
+
+The runs execute on Dask (:mod:`pig_transit.sweep_run`); results and plots
+are in :mod:`pig_transit.sweep_report`.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .config import EXCLUSIVE_KEYS, TABLE_KEYS, ScenarioError, read_scenario_data, scenario_from_data
+
+__all__ = ["SweepError", "Sweep", "load_sweep", "design", "set_key", "scenario_for", "flatten_summary"]
+
+SWEEP_KEYS = ("base", "samples", "seed", "sampling", "stop_time", "step", "timeout")
+SAMPLINGS = ("latin_hypercube", "monte_carlo")
+DISTRIBUTIONS = {"normal": ("mean", "sd"), "uniform": ("low", "high"), "lognormal": ("median", "sigma")}
+GRID_FORMS = (("values",), ("start", "stop", "num"))
+DEFAULT_TIMEOUT = 600.0
+"""Wall-time limit of one run unless the sweep file sets one [s]."""
+
+
+class SweepError(ValueError):
+    """A sweep file or an output folder is unusable."""
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep: base scenario tables, grid and random factors, run options."""
+
+    path: Path
+    base_path: Path
+    base_data: dict
+    grid: tuple  # ((key, (value, ...)), ...)
+    random: tuple  # ((key, dist, {param: value}), ...)
+    samples: int = 1
+    seed: int = 0
+    sampling: str = "latin_hypercube"
+    stop_time: float | None = None
+    step: float | None = None
+    timeout: float = DEFAULT_TIMEOUT
+
+    @property
+    def keys(self) -> list[str]:
+        """Every varied scenario key, grid keys first."""
+        return [k for k, _ in self.grid] + [k for k, _, _ in self.random]
+
+
+def _flat_factors(path: Path, table: str, data, forms: set, prefix: str = "") -> dict:
+    """``{dotted key: spec table}`` from a [grid] or [random] table (dotted or quoted keys)."""
+    if not isinstance(data, dict):
+        raise SweepError(f"{path}: [{table}] must be a table of scenario keys, got {data!r}")
+    out = {}
+    for key, value in data.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict) and not forms & set(value):
+            out.update(_flat_factors(path, table, value, forms, name + "."))
+        elif isinstance(value, dict):
+            out[name] = value
+        else:
+            raise SweepError(f"{path}: {table}.{name} = {value!r}: must be a table with "
+                             + " or ".join("{" + ", ".join(f) + "}" for f in _forms(table)))
+    return out
+
+
+def _forms(table: str) -> list[tuple]:
+    if table == "grid":
+        return list(GRID_FORMS)
+    return [("dist", *params) for params in DISTRIBUTIONS.values()]
+
+
+def _number(path: Path, where: str, value, *, integer=False, low=None, low_open=False) -> float:
+    """``value`` checked as a finite number (an integer if asked) above ``low``; errors name file and key."""
+    kinds = (int,) if integer else (int, float)
+    ok = isinstance(value, kinds) and not isinstance(value, bool) and math.isfinite(value)
+    if ok and low is not None:
+        ok = value > low if low_open else value >= low
+    if not ok:
+        bound = "" if low is None else f" {'>' if low_open else '>='} {low:g}"
+        raise SweepError(f"{path}: {where} = {value!r}: must be a finite {'integer' if integer else 'number'}{bound}")
+    return value
+
+
+def _grid_values(path: Path, key: str, spec: dict) -> tuple:
+    where = f"grid.{key}"
+    form = next((f for f in GRID_FORMS if set(spec) == set(f)), None)
+    if form is None:
+        raise SweepError(f"{path}: {where} has keys {sorted(spec)}: allowed {{values}} or {{start, stop, num}}")
+    if form == ("values",):
+        values = spec["values"]
+        if not (isinstance(values, list) and values and all(isinstance(v, (int, float, str)) for v in values)):
+            raise SweepError(f"{path}: {where}.values = {values!r}: must be a non-empty list of numbers or strings")
+        return tuple(float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in values)
+    start = _number(path, f"{where}.start", spec["start"])
+    stop = _number(path, f"{where}.stop", spec["stop"])
+    num = _number(path, f"{where}.num", spec["num"], integer=True, low=1)
+    return tuple(float(v) for v in np.linspace(start, stop, num))
+
+
+def _distribution(path: Path, key: str, spec: dict) -> tuple:
+    where = f"random.{key}"
+    dist = spec.get("dist")
+    if dist not in DISTRIBUTIONS:
+        raise SweepError(f"{path}: {where}.dist = {dist!r}: must be one of {', '.join(DISTRIBUTIONS)}")
+    params = DISTRIBUTIONS[dist]
+    if set(spec) != {"dist", *params}:
+        raise SweepError(f"{path}: {where} has keys {sorted(spec)}: a {dist} factor takes dist, "
+                         + ", ".join(params))
+    values = {p: float(_number(path, f"{where}.{p}", spec[p])) for p in params}
+    spread = {"normal": "sd", "lognormal": "sigma"}.get(dist)
+    if spread:
+        _number(path, f"{where}.{spread}", values[spread], low=0.0, low_open=True)
+    if dist == "uniform" and not values["low"] < values["high"]:
+        raise SweepError(f"{path}: {where}: low = {values['low']!r} must be < high = {values['high']!r}")
+    if dist == "lognormal":
+        _number(path, f"{where}.median", values["median"], low=0.0, low_open=True)
+    return key, dist, values
+
+
+def _base_path(path: Path, base) -> Path:
+    from .config import BUNDLED_SCENARIOS
+
+    if not isinstance(base, str):
+        raise SweepError(f"{path}: sweep.base = {base!r}: must be a bundled scenario name "
+                         f"({', '.join(BUNDLED_SCENARIOS)}) or a path")
+    if base in BUNDLED_SCENARIOS or Path(base).is_absolute():
+        return Path(base)
+    return path.parent / base
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and check a sweep file (see the module docstring for the schema).
+
+    Raises
+    ------
+    SweepError
+        Naming the file, the key, the value and what is allowed.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise SweepError(f"sweep file {path}: no such file")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise SweepError(f"{path}: not valid TOML ({exc})") from None
+    for table in data:
+        if table not in ("sweep", "grid", "random"):
+            raise SweepError(f"{path}: unknown table [{table}]; allowed: [sweep], [grid], [random]")
+    sw = data.get("sweep")
+    if not isinstance(sw, dict):
+        raise SweepError(f"{path}: table [sweep] is missing: it names the base scenario")
+    for key in sw:
+        if key not in SWEEP_KEYS:
+            raise SweepError(f"{path}: unknown key sweep.{key}; allowed in [sweep]: {', '.join(SWEEP_KEYS)}")
+    if "base" not in sw:
+        raise SweepError(f"{path}: sweep.base is missing: a bundled scenario name or a path")
+    try:
+        base_path, base_data = read_scenario_data(_base_path(path, sw["base"]))
+    except ScenarioError as exc:
+        raise SweepError(f"{path}: sweep.base: {exc}") from None
+    grid = tuple((k, _grid_values(path, k, spec))
+                 for k, spec in _flat_factors(path, "grid", data.get("grid", {}), {"values", "start"}).items())
+    random = tuple(_distribution(path, k, spec)
+                   for k, spec in _flat_factors(path, "random", data.get("random", {}), {"dist"}).items())
+    both = {k for k, _ in grid} & {k for k, _, _ in random}
+    if both:
+        raise SweepError(f"{path}: {sorted(both)[0]} is both in [grid] and in [random]: vary a key one way")
+    if not grid and not random:
+        raise SweepError(f"{path}: nothing varies: give scenario keys in [grid] or [random]")
+    optional = {k: float(_number(path, f"sweep.{k}", sw[k], low=0.0, low_open=True))
+                for k in ("stop_time", "step", "timeout") if k in sw}
+    samples = _number(path, "sweep.samples", sw.get("samples", 1), integer=True, low=1)
+    if samples > 1 and not random:
+        raise SweepError(f"{path}: sweep.samples = {samples}: without [random] factors every sample is the same run")
+    sampling = sw.get("sampling", "latin_hypercube")
+    if sampling not in SAMPLINGS:
+        raise SweepError(f"{path}: sweep.sampling = {sampling!r}: must be one of {', '.join(SAMPLINGS)}")
+    sweep = Sweep(path=path, base_path=base_path, base_data=base_data, grid=grid, random=random, samples=samples,
+                  seed=_number(path, "sweep.seed", sw.get("seed", 0), integer=True, low=0), sampling=sampling,
+                  **optional)
+    _check_keys(sweep)
+    try:
+        scenario_from_data(base_path, base_data)
+    except ScenarioError as exc:
+        raise SweepError(f"{path}: sweep.base: {exc}") from None
+    return sweep
+
+
+def _check_keys(sweep: Sweep) -> None:
+    """Refuse a factor that is not a key of the scenario schema (``TABLE_KEYS``), or names a table."""
+    tables = {k: "grid" for k, _ in sweep.grid} | {k: "random" for k, _, _ in sweep.random}
+    for key, table in tables.items():
+        parent, _, leaf = key.rpartition(".")
+        where = f"{sweep.path}: {table}.{key}: not a scenario key"
+        if parent not in TABLE_KEYS:
+            raise SweepError(f"{where}; scenario tables: " + ", ".join(f"[{t}]" for t in TABLE_KEYS if t))
+        if leaf not in TABLE_KEYS[parent]:
+            raise SweepError(f"{where}; allowed in [{parent or 'top level'}]: {', '.join(TABLE_KEYS[parent])}")
+        if key in TABLE_KEYS:
+            raise SweepError(f"{sweep.path}: {table}.{key} is a table: vary the keys inside it "
+                             f"({', '.join(TABLE_KEYS[key])})")
+
+
+def set_key(data: dict, key: str, value) -> dict:
+    """Set the dotted scenario ``key`` in the parsed tables ``data`` (in place; returns ``data``).
+
+    Missing tables on the way are created; setting one of a table's ``EXCLUSIVE_KEYS`` drops the others.
+    """
+    parts = key.split(".")
+    node = data
+    for i, name in enumerate(parts):
+        table = ".".join(parts[:i])
+        for other in EXCLUSIVE_KEYS.get(table, ()) if name in EXCLUSIVE_KEYS.get(table, ()) else ():
+            if other != name:
+                node.pop(other, None)
+        if i < len(parts) - 1:
+            node = node.setdefault(name, {})
+    node[parts[-1]] = value
+    return data
+
+
+def scenario_for(base_path: Path, base_data: dict, inputs: dict):
+    """The validated scenario of one run: the base tables with ``inputs`` (dotted key -> value) set."""
+    data = copy.deepcopy(base_data)
+    for key, value in inputs.items():
+        set_key(data, key, value)
+    return scenario_from_data(Path(base_path), data)
+
+
+def _ppf(dist: str, p: dict, u: np.ndarray) -> np.ndarray:
+    """Values of a distribution at the probabilities ``u`` in (0, 1)."""
+    from scipy.stats import norm
+
+    if dist == "normal":
+        return norm.ppf(u, loc=p["mean"], scale=p["sd"])
+    if dist == "uniform":
+        return p["low"] + (p["high"] - p["low"]) * u
+    return p["median"] * np.exp(p["sigma"] * norm.ppf(u))
+
+
+def _draws(sweep: Sweep) -> np.ndarray:
+    """``samples x len(random)`` values of the random factors, seeded."""
+    n = len(sweep.random)
+    rng = np.random.default_rng(sweep.seed)
+    if n == 0:
+        return np.empty((sweep.samples, 0))
+    if sweep.sampling == "latin_hypercube":
+        from scipy.stats import qmc
+
+        u = qmc.LatinHypercube(d=n, rng=rng).random(sweep.samples)
+    else:
+        u = rng.random((sweep.samples, n))
+    return np.column_stack([_ppf(d, p, u[:, j]) for j, (_, d, p) in enumerate(sweep.random)])
+
+
+def design(sweep: Sweep) -> list[dict]:
+    """The inputs of every run, in run order: grid points (first key slowest), the samples at each."""
+    draws = _draws(sweep)
+    keys = [k for k, _ in sweep.grid]
+    rkeys = [k for k, _, _ in sweep.random]
+    runs = []
+    for point in itertools.product(*(values for _, values in sweep.grid)):
+        for s in range(sweep.samples):
+            inputs = dict(zip(keys, point, strict=True))
+            inputs.update({k: float(v) for k, v in zip(rkeys, draws[s], strict=True)})
+            runs.append(inputs)
+    return runs
+
+
+def flatten_summary(summary: dict, prefix: str = "") -> dict:
+    """The numbers of a run summary as one flat ``{name: value}``, whatever its keys are called.
+
+    Numbers and booleans are kept, ``None`` becomes NaN, nested tables join
+    their keys with ``.``, lists of numbers become ``name[i]``, other lists
+    ``name.count``; strings are dropped.
+    """
+    out = {}
+    for key, value in summary.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, bool):
+            out[name] = value
+        elif isinstance(value, (int, float)):
+            out[name] = float(value)
+        elif value is None:
+            out[name] = math.nan
+        elif isinstance(value, dict):
+            out.update(flatten_summary(value, name + "."))
+        elif isinstance(value, (list, tuple)):
+            if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+                out.update({f"{name}[{i}]": float(v) for i, v in enumerate(value)})
+            else:
+                out[f"{name}.count"] = float(len(value))
+    return out

@@ -1,0 +1,203 @@
+"""A sweep's results from its output folder: the results table, the statistics, the plots, the answer.
+
+Works on ``sweep.json`` and ``runs.jsonl`` only (:class:`~pig_transit.sweep_run.RunStore`), so
+``pig-transit sweep --report DIR`` redraws everything without running. The
+summary figures are found by the start of their names (``arrival_time``,
+``max_speed``, ``fraction_in_speed_window``, ``stall_events``), so a unit
+written differently in a summary key does not break the report.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import tempfile
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from .sweep_run import FAILED_STATUSES, RunStore, write_atomic
+
+__all__ = ["results_table", "write_results", "redraw", "answer", "find_column", "IN_WINDOW"]
+
+IN_WINDOW = 0.99
+"""Share of its time in the speed window [1] from which a run counts as kept in the window."""
+TARGETS = (("max_speed", "peak speed"), ("arrival_time", "arrival time"))
+"""Summary figures of the sensitivity chart: (start of the summary key, label)."""
+
+
+def find_column(columns, start: str) -> str | None:
+    """The first column whose name starts with ``start`` (summary keys may carry their unit in any form)."""
+    return next((c for c in columns if c.startswith(start)), None)
+
+
+def _records(folder: Path) -> tuple[dict, list[dict]]:
+    store = RunStore(folder)
+    meta = store.meta()
+    return meta, [r for _, r in sorted(store.records().items())]
+
+
+def results_table(meta: dict, records: list[dict]) -> dict[str, list]:
+    """One row per run: run, status, reason, every varied input, every summary figure, run wall time, worker."""
+    inputs = list(meta["plan"][0]) if meta["plan"] else []
+    summary = []
+    for r in records:
+        summary += [k for k in r["summary"] if k not in summary]
+    cols = {"run": [r["run"] for r in records], "status": [r["status"] for r in records],
+            "reason": [r["reason"] for r in records]}
+    cols |= {k: [r["inputs"].get(k) for r in records] for k in inputs}
+    cols |= {k: [r["summary"].get(k) for r in records] for k in summary}
+    cols |= {"run_wall_s": [r.get("run_wall_s") for r in records], "worker": [r.get("worker") for r in records]}
+    return cols
+
+
+def write_results(folder: Path, table: dict[str, list]) -> Path:
+    """``results.parquet`` (pyarrow) or ``results.csv`` (without it), written atomically."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        buf = io.StringIO()
+        w = csv.writer(buf)
+        w.writerow(list(table))
+        w.writerows(zip(*table.values(), strict=True))
+        return write_atomic(folder / "results.csv", buf.getvalue())
+    path = folder / "results.parquet"
+    fd, tmp = tempfile.mkstemp(prefix=".results.", dir=folder)
+    os.close(fd)
+    pq.write_table(pa.table(table), tmp)
+    os.replace(tmp, path)
+    return path
+
+
+def _numbers(table: dict, key: str | None) -> np.ndarray:
+    if key is None:
+        return np.full(len(table["run"]), math.nan)
+    return np.array([math.nan if v is None else float(v) for v in table[key]])
+
+
+def _run_facts(table: dict) -> dict[str, np.ndarray]:
+    """Per run: share in window, stalled at all, arrival time [s], peak speed [m/s] (NaN for a failed run)."""
+    status = np.array(table["status"])
+    done = np.isin(status, ("ok", "not_arrived", "stalled"))
+    stalls = _numbers(table, find_column(table, "stall_events"))
+    stalled = (status == "stalled") | (np.nan_to_num(stalls) > 0)
+    return {"fraction": np.where(done, _numbers(table, find_column(table, "fraction_in_speed_window")), math.nan),
+            "stalled": np.where(done, stalled.astype(float), math.nan),
+            "arrival_time": _numbers(table, find_column(table, "arrival_time")),
+            "max_speed": _numbers(table, find_column(table, "max_speed")), "done": done}
+
+
+def _grid_maps(meta: dict, table: dict, facts: dict):
+    """Share kept in the window and stall probability over the first two grid factors (None if fewer)."""
+    if len(meta["grid"]) < 2:
+        return None
+    (xk, xv), (yk, yv) = meta["grid"][:2]
+    x, y = np.array(table[xk], dtype=object), np.array(table[yk], dtype=object)
+    kept, stall = np.full((len(yv), len(xv)), math.nan), np.full((len(yv), len(xv)), math.nan)
+    for j, b in enumerate(yv):
+        for i, a in enumerate(xv):
+            cell = (x == a) & (y == b) & facts["done"]
+            if cell.any():
+                kept[j, i] = np.mean(facts["fraction"][cell] >= IN_WINDOW)
+                stall[j, i] = np.mean(facts["stalled"][cell])
+    return xk, xv, yk, yv, kept, stall
+
+
+def _sensitivity(meta: dict, table: dict, facts: dict):
+    """Spearman rank correlation of each varied factor with the peak speed and the arrival time."""
+    from scipy.stats import spearmanr
+
+    factors = [k for k, v in meta["grid"] if len(v) > 1] + [r[0] for r in meta["random"]]
+    rho = np.full((len(factors), len(TARGETS)), math.nan)
+    for i, key in enumerate(factors):
+        x = _numbers(table, key)
+        for j, (name, _) in enumerate(TARGETS):
+            y = facts[name]
+            ok = np.isfinite(x) & np.isfinite(y)
+            if ok.sum() > 2 and np.ptp(x[ok]) > 0 and np.ptp(y[ok]) > 0:
+                rho[i, j] = spearmanr(x[ok], y[ok]).statistic
+    return factors, rho
+
+
+def _envelope(meta: dict, records: list[dict]):
+    rows = [r["envelope"] for r in records if r.get("envelope")]
+    env = np.array([[math.nan if v is None else v for v in row] for row in rows], dtype=float)
+    if not len(env):
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a station no run reached stays NaN
+        p5, p50, p95 = np.nanpercentile(env, [5, 50, 95], axis=0)
+    return np.array(meta["stations"]), p5, p50, p95, len(rows)
+
+
+def answer(meta: dict, table: dict) -> str:
+    """The sweep's answer in words: per value of the first grid factor, the runs kept in the window and stalls."""
+    facts = _run_facts(table)
+    status = np.array(table["status"])
+    lines = [f"{len(status)} runs of {len(meta['plan'])}: " + ", ".join(
+        f"{n} {s}" for s, n in zip(*np.unique(status, return_counts=True), strict=True))]
+    if not meta["grid"]:
+        return "\n".join(lines)
+    key, values = meta["grid"][0]
+    column = np.array(table[key], dtype=object)
+    lines.append(f"kept in the window = at least {100 * IN_WINDOW:g} % of the transit time inside "
+                 f"{meta['speed_window'][0]}-{meta['speed_window'][1]} m/s; over every other factor:")
+    good = []
+    for v in values:
+        rows = (column == v)
+        done = rows & facts["done"]
+        kept = int(np.sum(facts["fraction"][done] >= IN_WINDOW))
+        stalls = int(np.nansum(facts["stalled"][done]))
+        failed = int(np.sum(rows & np.isin(status, FAILED_STATUSES) & ~done))
+        planned = sum(p[key] == v for p in meta["plan"])
+        worst = f"{100 * np.nanmin(facts['fraction'][done]):.1f} %" if done.any() else "-"
+        lines.append(f"  {key} = {v:g}: {kept}/{planned} runs kept in the window, {stalls} stalled, "
+                     f"{failed} failed; worst {worst} of the time in the window")
+        if kept == planned:
+            good.append(f"{v:g}")
+    lines.append(f"{key} keeping every run in the window: " + (", ".join(good) if good else "none"))
+    return "\n".join(lines)
+
+
+def redraw(folder: str | Path, *, plots: bool = True) -> list[Path]:
+    """Write the results table, ``answer.txt`` and (with ``plots``) the charts of the sweep in ``folder``."""
+    from .sweep import SweepError
+
+    folder = Path(folder)
+    meta, records = _records(folder)
+    if not records:
+        raise SweepError(f"{folder}: no runs recorded yet")
+    table = results_table(meta, records)
+    written = [write_results(folder, table), write_atomic(folder / "answer.txt", answer(meta, table) + "\n")]
+    if plots:
+        written += _charts(folder, meta, records, table)
+    return written
+
+
+def _charts(folder: Path, meta: dict, records: list[dict], table: dict) -> list[Path]:
+    from . import sweep_plotting as sp
+
+    facts = _run_facts(table)
+    title = f"sweep {Path(meta['sweep']).stem} of {Path(meta['base_path']).stem}"
+    out = []
+    env = _envelope(meta, records)
+    if env is not None:
+        prof = meta["profile"]
+        out.append(sp.envelope_chart(*env[:4], meta["speed_window"], prof["distance"], prof["elevation"], env[4],
+                                     title, folder / "speed_envelope.png"))
+    t = facts["arrival_time"]
+    out.append(sp.arrival_chart(t[np.isfinite(t)], int(np.sum(~np.isfinite(t))), title,
+                                folder / "arrival_times.png"))
+    maps = _grid_maps(meta, table, facts)
+    if maps is not None:
+        out.append(sp.grid_map_chart(*maps, f"{title} (kept = >= {100 * IN_WINDOW:g} % of the time in the window)",
+                                     folder / "grid_map.png"))
+    factors, rho = _sensitivity(meta, table, facts)
+    if factors:
+        out.append(sp.sensitivity_chart(factors, rho, [label for _, label in TARGETS], title,
+                                        folder / "sensitivity.png"))
+    return out

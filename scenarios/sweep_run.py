@@ -1,0 +1,395 @@
+"""Running a sweep on Dask, one transit at a time per worker process, with resumable results.
+
+* **Where:** a ``dask.distributed.LocalCluster`` of one single-threaded worker
+  process per core (default), or an existing cluster by scheduler address.
+* **Each worker** builds or finds the FMUs once (``ensure_built``), extracts
+  them once into ``<fmu folder>/extracted/`` and makes fresh instances from
+  there for each run; with one thread per worker a process never holds two
+  transits at once.
+* **A failed run** (a value the scenario schema refuses, an FMU refusal or
+  failed step, a stall that never restarts, a run over its wall-time limit) is
+  recorded with its status and reason; the sweep goes on.
+* **Results** are appended per task (a chunk of runs) to ``runs.jsonl``, one
+  JSON line per run, with a single write and an fsync; a line cut by a crash
+  is dropped on the next start. ``sweep.json`` holds the run plan and a digest:
+  a rerun into the same folder does only the runs missing from ``runs.jsonl``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import logging
+import math
+import os
+import shutil
+import socket
+import sys
+import tempfile
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+from .config import ScenarioError
+from .master import FMU_NAMES, TRACE_COLUMNS, extract_fmus, run_scenario
+from .report import summarise, write_trace
+from .sweep import Sweep, SweepError, design, flatten_summary, scenario_for
+
+__all__ = ["run_sweep", "run_chunk", "RunStore", "SweepInterruptedError", "RunTimeoutError", "FAILED_STATUSES",
+           "write_atomic"]
+
+STATIONS = 200
+"""Stations along the line at which each run's speed is kept for the envelope."""
+TRACE_POINTS = 500
+"""At most this many samples of a run's trace are kept with ``traces`` (every n-th and the last)."""
+FAILED_STATUSES = ("refused", "error", "stalled", "timeout")
+"""Run statuses counted as failed; the others are ``ok`` (arrived) and ``not_arrived`` (moving at the stop)."""
+TASKS_PER_WORKER = 8
+"""The default chunk size aims at this many tasks per worker: an even load and frequent saves."""
+MAX_CHUNK = 8
+"""Most runs in one task by default (results are saved and progress shown per task)."""
+
+_WORKER: dict = {}
+"""Per worker process: FMU folder -> its extracted copy."""
+
+
+class SweepInterruptedError(KeyboardInterrupt):
+    """A sweep stopped by the user; the runs done are kept."""
+
+
+class RunTimeoutError(RuntimeError):
+    """A run went over its wall-time limit."""
+
+
+def _deadline(seconds: float):
+    """A ``run_scenario`` progress callback raising :class:`RunTimeoutError` after ``seconds`` of wall time."""
+    t0 = time.perf_counter()
+
+    def check(t, x):
+        if time.perf_counter() - t0 > seconds:
+            raise RunTimeoutError(f"timed out at t = {t:g} s, x = {x:.0f} m: over {seconds:g} s wall time")
+
+    return check
+
+
+def write_atomic(path: Path, text: str) -> Path:
+    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
+    return path
+
+
+# ---------------------------------------------------------------- worker side
+
+def _extracted(fmu_dir: str | None) -> Path:
+    """This process's extracted FMUs: built or found once, extracted once (shared by the processes of a host)."""
+    if fmu_dir not in _WORKER:
+        from pig_transit_fmu.build import ensure_built
+
+        src = Path(fmu_dir) if fmu_dir else ensure_built()
+        folder = src / "extracted"
+        if not all((folder / name / "modelDescription.xml").is_file() for name in FMU_NAMES):
+            tmp = Path(tempfile.mkdtemp(prefix="extracting-", dir=src))
+            extract_fmus(src, tmp)
+            try:
+                tmp.rename(folder)
+            except OSError:  # another worker of this host extracted them first
+                shutil.rmtree(tmp, ignore_errors=True)
+        _WORKER[fmu_dir] = folder
+    return _WORKER[fmu_dir]
+
+
+def _rss() -> int:
+    """Resident memory of this process [B]."""
+    import psutil
+
+    return int(psutil.Process().memory_info().rss)
+
+
+def _envelope(trace: dict, stations: np.ndarray) -> list:
+    """Speed [m/s] when the PIG first reaches each station [m]; NaN (None) where it never did."""
+    reach = np.maximum.accumulate(trace["position"])
+    k = np.searchsorted(reach, stations, side="left")
+    v = np.full(len(stations), math.nan)
+    ok = k < len(reach)
+    v[ok] = trace["speed"][k[ok]]
+    return [None if math.isnan(x) else float(x) for x in v]
+
+
+def _thinned(trace: dict) -> dict:
+    n = len(trace["time"])
+    keep = np.unique(np.r_[np.arange(0, n, max(1, math.ceil(n / TRACE_POINTS))), n - 1])
+    return {name: [float(x) for x in trace[name][keep]] for name, _ in TRACE_COLUMNS}
+
+
+def _outcome(result, job: dict) -> dict:
+    """Status, reason, flat summary, envelope (and trace) of a finished transit."""
+    tr = result.trace
+    out = {"summary": flatten_summary(summarise(result)),
+           "envelope": _envelope(tr, np.asarray(job["stations"])), "status": "ok", "reason": ""}
+    if not result.arrived:
+        stuck = tr["stuck"] > 0.5
+        if stuck[-1]:
+            moving = np.flatnonzero(~stuck)
+            since = tr["time"][moving[-1] + 1] if len(moving) else 0.0
+            out["status"] = "stalled"
+            out["reason"] = (f"stuck at x = {tr['position'][-1]:.0f} m from t = {since:.0f} s "
+                             f"to the stop time {tr['time'][-1]:.0f} s")
+        else:
+            out["status"] = "not_arrived"
+            out["reason"] = f"moving at x = {tr['position'][-1]:.0f} m at the stop time {tr['time'][-1]:.0f} s"
+    if job["traces"]:
+        out["trace"] = _thinned(tr)
+    return out
+
+
+def _run_one(job: dict, folder: Path, index: int, inputs: dict) -> dict:
+    t0 = time.perf_counter()
+    record = {"run": index, "inputs": inputs, "status": "ok", "reason": "", "summary": {}, "envelope": None}
+    try:
+        scenario = scenario_for(Path(job["base_path"]), job["base_data"], inputs)
+        result = run_scenario(scenario, step=job["step"], stop_time=job["stop_time"], extracted=folder,
+                              progress=_deadline(job["timeout"]))
+    except ScenarioError as exc:
+        record.update(status="refused", reason=str(exc))
+    except RunTimeoutError as exc:
+        record.update(status="timeout", reason=str(exc))
+    except Exception as exc:  # a failed run is recorded, never stops the sweep
+        record.update(status="error", reason=f"{type(exc).__name__}: {exc}")
+    else:
+        record.update(_outcome(result, job))
+    record.update(worker=f"{socket.gethostname()}:{os.getpid()}", worker_rss_bytes=_rss(),
+                  run_wall_s=time.perf_counter() - t0)
+    return record
+
+
+def run_chunk(job: dict, runs: list) -> list[dict]:
+    """Run ``[(index, inputs), ...]`` of a sweep in this process; one record per run (a Dask task)."""
+    folder = _extracted(job["fmu_dir"])
+    return [_run_one(job, folder, index, inputs) for index, inputs in runs]
+
+
+# ---------------------------------------------------------------- results on disk
+
+def _clean(value):
+    """``value`` with NaN as None (plain JSON)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_clean(v) for v in value]
+    return value
+
+
+class RunStore:
+    """A sweep's output folder: ``sweep.json`` (plan, digest) and the append-only ``runs.jsonl``."""
+
+    def __init__(self, folder: str | Path):
+        self.folder = Path(folder)
+        self.meta_path = self.folder / "sweep.json"
+        self.runs_path = self.folder / "runs.jsonl"
+
+    def begin(self, meta: dict) -> None:
+        """Start or resume: refuse a folder holding another sweep; drop a line cut by a crash."""
+        self.folder.mkdir(parents=True, exist_ok=True)
+        if self.meta_path.is_file():
+            old = json.loads(self.meta_path.read_text(encoding="utf-8"))
+            if old.get("digest") != meta["digest"]:
+                raise SweepError(f"{self.folder}: holds the results of another sweep ({old.get('sweep')}, "
+                                 f"digest {old.get('digest')}; this one {meta['digest']}): give another output "
+                                 "folder or remove it")
+        else:
+            write_atomic(self.meta_path, json.dumps(_clean(meta), indent=1) + "\n")
+        if self.runs_path.is_file():
+            data = self.runs_path.read_bytes()
+            if data and not data.endswith(b"\n"):
+                with self.runs_path.open("r+b") as fh:
+                    fh.truncate(data.rfind(b"\n") + 1)
+
+    def meta(self) -> dict:
+        if not self.meta_path.is_file():
+            raise SweepError(f"{self.folder}: no sweep.json: not the output folder of a sweep")
+        return json.loads(self.meta_path.read_text(encoding="utf-8"))
+
+    def records(self) -> dict[int, dict]:
+        """The runs done, by run index (complete lines only)."""
+        out = {}
+        if self.runs_path.is_file():
+            for line in self.runs_path.read_text(encoding="utf-8").splitlines():
+                with contextlib.suppress(json.JSONDecodeError):
+                    rec = json.loads(line)
+                    out[rec["run"]] = rec
+        return out
+
+    def append(self, records: list[dict]) -> None:
+        """Append records with one write and an fsync; traces go to ``traces/run-NNNNNN.csv``."""
+        for rec in records:
+            trace = rec.pop("trace", None)
+            if trace is not None:
+                folder = self.folder / "traces"
+                folder.mkdir(exist_ok=True)
+                path = folder / f"run-{rec['run']:06d}.csv"
+                tmp = write_trace(SimpleNamespace(trace={k: np.asarray(v) for k, v in trace.items()}),
+                                  folder / f".{path.name}.tmp")
+                os.replace(tmp, path)
+        text = "".join(json.dumps(_clean(r)) + "\n" for r in records)
+        with self.runs_path.open("a", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+
+
+def sweep_meta(sweep: Sweep, plan: list[dict]) -> dict:
+    """What ``sweep.json`` holds: the plan, the stations and profile for the plots, and a digest of the runs."""
+    from pig_model.profile import load_profile
+
+    base = scenario_for(sweep.base_path, sweep.base_data, {})
+    prof = load_profile(base.pipeline.profile)
+    x0, length = base.pig.initial_position, float(prof.distance[-1])
+    edges = np.linspace(x0, length, STATIONS + 1)
+    defining = {"base_path": str(sweep.base_path), "base_data": sweep.base_data, "plan": plan,
+                "stop_time": sweep.stop_time, "step": sweep.step}
+    digest = hashlib.sha256(json.dumps(_clean(defining), sort_keys=True).encode()).hexdigest()[:16]
+    return {"sweep": str(sweep.path), "digest": digest, **defining,
+            "grid": [[k, list(v)] for k, v in sweep.grid], "random": [list(r) for r in sweep.random],
+            "samples": sweep.samples, "seed": sweep.seed, "sampling": sweep.sampling,
+            "speed_window": list(base.run.speed_window), "stations": list(0.5 * (edges[1:] + edges[:-1])),
+            "profile": {"distance": list(prof.distance), "elevation": list(prof.elevation)}}
+
+
+# ---------------------------------------------------------------- driver side
+
+class _Bar:
+    """Runs done, failed and time left, on stderr: one rewritten line on a terminal, else a line per tenth."""
+
+    def __init__(self, total: int, before: int, enabled: bool | None, stream=None):
+        self.stream = stream or sys.stderr
+        self.enabled = self.stream.isatty() if enabled is None else enabled
+        self.tty = self.stream.isatty()
+        self.total, self.before, self.t0, self.shown = total, before, time.perf_counter(), -1
+
+    def update(self, done: int, failed: int) -> None:
+        if not self.enabled:
+            return
+        ran = done - self.before
+        elapsed = time.perf_counter() - self.t0
+        left = (self.total - done) * elapsed / ran if ran else math.nan
+        eta = "?" if math.isnan(left) else time.strftime("%H:%M:%S", time.gmtime(left))
+        frac = done / self.total if self.total else 1.0
+        text = (f"[{'#' * int(30 * frac):<30}] {done}/{self.total} runs, {failed} failed, "
+                f"{60 * ran / elapsed if elapsed > 0 else 0:.1f} runs/min, ETA {eta}")
+        tenth = int(10 * frac)
+        if self.tty:
+            self.stream.write("\r" + text)
+        elif tenth > self.shown or done == self.total:
+            self.stream.write(text + "\n")
+        self.shown = tenth
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.enabled and self.tty:
+            self.stream.write("\n")
+
+
+@contextlib.contextmanager
+def _client(scheduler: str | None, workers: int | None):
+    """A Dask client: of the cluster at ``scheduler``, or of a new local cluster of ``workers`` processes."""
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        with Client(scheduler, timeout="30s") as client:
+            yield client
+        return
+    n = workers or os.cpu_count() or 1
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+        yield client
+
+
+def _lost(chunk: list, plan: list, exc: BaseException) -> list[dict]:
+    """Records for a chunk whose task failed as a whole (a worker died, ...)."""
+    return [{"run": i, "inputs": plan[i], "status": "error", "reason": f"task lost: {type(exc).__name__}: {exc}",
+             "summary": {}, "envelope": None} for i in chunk]
+
+
+def _execute(client, job: dict, plan: list, chunks: list, store: RunStore, bar: _Bar, counts: dict) -> None:
+    from dask.distributed import as_completed
+
+    bar.t0 = time.perf_counter()  # the rate and time left count from here, after the cluster started
+    futures = {client.submit(run_chunk, job, [(i, plan[i]) for i in chunk], pure=False): chunk for chunk in chunks}
+    try:
+        for fut in as_completed(futures):
+            try:
+                records = fut.result()
+            except Exception as exc:  # the task itself failed: record its runs as failed, go on
+                records = _lost(futures[fut], plan, exc)
+            store.append(records)
+            counts["ran"] += len(records)
+            counts["failed"] += sum(r["status"] in FAILED_STATUSES for r in records)
+            bar.update(counts["before"] + counts["ran"], counts["failed"])
+    except KeyboardInterrupt:
+        client.cancel(list(futures))
+        raise SweepInterruptedError(f"interrupted: {counts['before'] + counts['ran']} of {counts['total']} runs "
+                                    f"kept in {store.folder}; run the same command again to do the rest") from None
+
+
+def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None, scheduler: str | None = None,
+              traces: bool = False, limit: int | None = None, chunk: int | None = None,
+              fmu_dir: str | Path | None = None, progress: bool | None = None) -> dict:
+    """Run the runs of ``sweep`` missing from the output folder ``out``.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Worker processes of the local cluster; default one per core. Ignored with ``scheduler``.
+    scheduler : str, optional
+        Address of an existing ``dask.distributed`` scheduler to run on instead.
+    traces : bool
+        Keep a thinned trace of every run in ``out/traces/``.
+    limit : int, optional
+        Do at most this many runs now (the rest on a later call).
+    chunk : int, optional
+        Runs per Dask task; default a few tasks per worker, at most ``MAX_CHUNK`` runs.
+    fmu_dir : path, optional
+        Folder with the built FMUs, seen by every worker; default: ``ensure_built`` (on each worker).
+    progress : bool, optional
+        Progress bar on stderr; default when stderr is a terminal.
+
+    Returns
+    -------
+    dict
+        ``total``, ``before`` (runs found done), ``ran`` (now), ``failed`` (now) counts.
+    """
+    plan = design(sweep)
+    store = RunStore(out)
+    meta = sweep_meta(sweep, plan)
+    store.begin(meta)
+    done = store.records()
+    todo = [i for i in range(len(plan)) if i not in done][:limit]
+    counts = {"total": len(plan), "before": len(done), "ran": 0, "failed": 0}
+    if not todo:
+        return counts
+    if scheduler is None and fmu_dir is None:  # build once here rather than in every local worker at once
+        from pig_transit_fmu.build import ensure_built
+
+        fmu_dir = ensure_built()
+    job = {"base_path": str(sweep.base_path), "base_data": sweep.base_data, "stop_time": sweep.stop_time,
+           "step": sweep.step, "timeout": sweep.timeout, "stations": meta["stations"],
+           "traces": traces, "fmu_dir": str(fmu_dir) if fmu_dir else None}
+    bar = _Bar(len(plan), len(done), progress)
+    try:
+        with _client(scheduler, workers) as client:
+            n = len(client.scheduler_info()["workers"]) or 1
+            size = chunk or max(1, min(MAX_CHUNK, math.ceil(len(todo) / (TASKS_PER_WORKER * n))))
+            chunks = [todo[k:k + size] for k in range(0, len(todo), size)]
+            _execute(client, job, plan, chunks, store, bar, counts)
+    finally:
+        bar.close()
+    return counts

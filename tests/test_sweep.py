@@ -1,0 +1,200 @@
+"""Sweeps: the sweep file, the design, runs on Dask (local pool and a scheduler), failures, resume, report.
+
+Short paper_water runs (a few hundred steps each) on a two-worker LocalCluster started once here.
+"""
+
+import dataclasses
+import json
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from pig_transit.config import load_scenario
+from pig_transit.master import run_scenario
+from pig_transit.report import summarise
+from pig_transit.sweep import SweepError, design, flatten_summary, load_sweep, scenario_for
+from pig_transit.sweep_report import redraw
+from pig_transit.sweep_run import RunStore, run_sweep
+
+STOP = 120.0  # shortened paper_water runs [s]
+GRID = f"""
+[sweep]
+base = "paper_water"
+stop_time = {STOP}
+
+[grid]
+pig.bypass_diameter = {{values = [0.2, 0.3]}}
+pig.friction_coefficient = {{start = 0.4, stop = 0.5, num = 2}}
+"""
+MONTE_CARLO = f"""
+[sweep]
+base = "paper_water"
+stop_time = {STOP}
+samples = 4
+seed = 7
+sampling = "SAMPLING"
+
+[random]
+pig.friction_coefficient = {{dist = "uniform", low = 0.35, high = 0.65}}
+pig.mass = {{dist = "lognormal", median = 1500.0, sigma = 0.2}}
+"""
+
+
+def _write(tmp_path, text, name="sweep.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def _steady(summary):
+    """A summary without its wall time, NaN as None (as stored)."""
+    return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in summary.items()
+            if not k.startswith("wall_time")}
+
+
+def _results(folder):
+    return {i: (r["status"], r["inputs"], _steady(r["summary"])) for i, r in RunStore(folder).records().items()}
+
+
+@pytest.fixture(scope="module")
+def scheduler():
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        yield cluster.scheduler_address
+
+
+def test_grid_gives_the_summaries_of_single_runs(tmp_path, fmu_dir, scheduler):
+    sweep = load_sweep(_write(tmp_path, GRID))
+    counts = run_sweep(sweep, tmp_path / "out", scheduler=scheduler, fmu_dir=fmu_dir, progress=False)
+    assert counts == {"total": 4, "before": 0, "ran": 4, "failed": 0}
+    got = _results(tmp_path / "out")
+    for i, (d, mu) in enumerate([(0.2, 0.4), (0.2, 0.5), (0.3, 0.4), (0.3, 0.5)]):
+        sc = load_scenario("paper_water")
+        sc = dataclasses.replace(sc, pig=dataclasses.replace(sc.pig, bypass_diameter=d, friction_coefficient=mu))
+        alone = _steady(flatten_summary(summarise(run_scenario(sc, stop_time=STOP, fmu_dir=fmu_dir,
+                                                               progress=False))))
+        assert got[i] == ("not_arrived", {"pig.bypass_diameter": d, "pig.friction_coefficient": mu}, alone)
+
+
+@pytest.mark.parametrize("sampling", ["latin_hypercube", "monte_carlo"])
+def test_seeded_design_is_reproducible_and_latin_hypercube_stratified(tmp_path, sampling):
+    sweep = load_sweep(_write(tmp_path, MONTE_CARLO.replace("SAMPLING", sampling)))
+    first, again = design(sweep), design(load_sweep(sweep.path))
+    assert first == again
+    other = design(load_sweep(_write(tmp_path, MONTE_CARLO.replace("SAMPLING", sampling).replace("7", "8"), "o.toml")))
+    assert first != other
+    strata = sorted(int((r["pig.friction_coefficient"] - 0.35) / 0.3 * 4) for r in first)
+    if sampling == "latin_hypercube":  # one sample in each quarter of the range
+        assert strata == [0, 1, 2, 3]
+
+
+def test_seeded_monte_carlo_sweep_reproducible_bit_for_bit(tmp_path, fmu_dir, scheduler):
+    path = _write(tmp_path, MONTE_CARLO.replace("SAMPLING", "monte_carlo"))
+    for out in ("a", "b"):
+        run_sweep(load_sweep(path), tmp_path / out, scheduler=scheduler, fmu_dir=fmu_dir, progress=False)
+    a, b = _results(tmp_path / "a"), _results(tmp_path / "b")
+    assert len(a) == 4 and a == b
+    assert len({json.dumps(v[2], sort_keys=True) for v in a.values()}) == 4  # the samples differ
+
+
+def test_failed_runs_are_recorded_and_the_others_complete(tmp_path, fmu_dir, scheduler):
+    text = GRID.replace("pig.friction_coefficient = {start = 0.4, stop = 0.5, num = 2}",
+                        "pig.seal_contact_force = {values = [4.8e4, -1.0, 5.0e6]}")
+    text = text.replace("{values = [0.2, 0.3]}", "{values = [0.3]}")
+    counts = run_sweep(load_sweep(_write(tmp_path, text)), tmp_path / "out", scheduler=scheduler,
+                       fmu_dir=fmu_dir, progress=False)
+    assert counts["ran"] == 3 and counts["failed"] == 2
+    rec = RunStore(tmp_path / "out").records()
+    assert [rec[i]["status"] for i in range(3)] == ["not_arrived", "refused", "stalled"]
+    assert "pig.seal_contact_force = -1.0: must be finite and >= 0 [N]" in rec[1]["reason"]
+    assert rec[2]["reason"].startswith("stuck at x = 0 m from t = 0 s to the stop time 120 s")
+    timeout = _write(tmp_path, text.replace(f"stop_time = {STOP}", "timeout = 1e-6\nstop_time = 600.0"), "t.toml")
+    run_sweep(load_sweep(timeout), tmp_path / "t", scheduler=scheduler, fmu_dir=fmu_dir, progress=False)
+    rec = RunStore(tmp_path / "t").records()
+    assert rec[0]["status"] == "timeout" and "wall time" in rec[0]["reason"]
+
+
+def test_resume_does_only_missing_runs(tmp_path, fmu_dir, scheduler):
+    sweep = load_sweep(_write(tmp_path, GRID))
+    out = tmp_path / "out"
+    first = run_sweep(sweep, out, scheduler=scheduler, fmu_dir=fmu_dir, progress=False, limit=2, chunk=1)
+    assert first["ran"] == 2
+    with (out / "runs.jsonl").open("a") as fh:  # a crash while writing the next record
+        fh.write('{"run": 3, "inputs": {"pig.bypass')
+    second = run_sweep(sweep, out, scheduler=scheduler, fmu_dir=fmu_dir, progress=False)
+    assert (second["before"], second["ran"]) == (2, 2)
+    runs = [json.loads(line)["run"] for line in (out / "runs.jsonl").read_text().splitlines()]
+    assert sorted(runs) == [0, 1, 2, 3]
+    assert run_sweep(sweep, out, scheduler=scheduler, fmu_dir=fmu_dir, progress=False)["ran"] == 0
+    changed = load_sweep(_write(tmp_path, GRID.replace("0.3]", "0.35]"), "changed.toml"))
+    with pytest.raises(SweepError, match="holds the results of another sweep"):
+        run_sweep(changed, out, scheduler=scheduler, fmu_dir=fmu_dir, progress=False)
+
+
+def test_local_pool_gives_the_results_of_a_scheduler(tmp_path, fmu_dir, scheduler):
+    sweep = load_sweep(_write(tmp_path, GRID))
+    run_sweep(sweep, tmp_path / "pool", workers=2, fmu_dir=fmu_dir, progress=False)
+    run_sweep(sweep, tmp_path / "cluster", scheduler=scheduler, fmu_dir=fmu_dir, progress=False)
+    assert _results(tmp_path / "pool") == _results(tmp_path / "cluster")
+    written = {p.name for p in redraw(tmp_path / "pool")}
+    assert written == {"results.parquet", "answer.txt", "speed_envelope.png", "arrival_times.png", "grid_map.png",
+                       "sensitivity.png"}
+
+
+def test_results_table_falls_back_to_csv_without_pyarrow(tmp_path, fmu_dir, scheduler, monkeypatch):
+    sweep = load_sweep(_write(tmp_path, GRID))
+    run_sweep(sweep, tmp_path / "out", scheduler=scheduler, fmu_dir=fmu_dir, progress=False, limit=1)
+    monkeypatch.setitem(sys.modules, "pyarrow", None)
+    paths = redraw(tmp_path / "out", plots=False)
+    header = paths[0].read_text().splitlines()[0].split(",")
+    assert paths[0].name == "results.csv"
+    assert header[:5] == ["run", "status", "reason", "pig.bypass_diameter", "pig.friction_coefficient"]
+    assert "fraction_in_speed_window" in header
+
+
+def test_setting_a_bypass_diameter_replaces_the_target_speed(tmp_path):
+    sweep = load_sweep(_write(tmp_path, '[sweep]\nbase = "crude_trunkline"\n[grid]\npig.bypass_diameter = '
+                                        '{values = [0.25]}\npipeline.pump.head = {values = [900]}'))
+    sc = scenario_for(sweep.base_path, sweep.base_data, design(sweep)[0])
+    assert (sc.pig.bypass_diameter, sc.pig.target_speed, sc.pipeline.pump["head"]) == (0.25, None, 900.0)
+    assert sweep.base_data["pig"]["target_speed"] == 2.0  # the base tables are left as read
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ('[sweep]\nbase = "paper_water"\n[grid]\npig.colour = {values = [1.0]}',
+     r"sweep.toml: grid.pig.colour: not a scenario key; allowed in \[pig\]: map, mass, friction_coefficient"),
+    ('[sweep]\nbase = "paper_water"\n[random]\nweather.wind = {dist = "normal", mean = 1.0, sd = 0.1}',
+     r"sweep.toml: random.weather.wind: not a scenario key; scenario tables: \[scenario\], \[pipeline\]"),
+    ('[sweep]\nbase = "paper_water"\n[grid]\npig.bypass_diameter.x = {values = [1.0]}',
+     r"grid.pig.bypass_diameter.x: not a scenario key; scenario tables: "),
+    ('[sweep]\nbase = "paper_water"\n[grid]\npig.controller = {values = [1.0]}',
+     r"sweep.toml: grid.pig.controller is a table: vary the keys inside it \(set_point, kp"),
+    ('[sweep]\nbase = "paper_water"\nsample = 3\n[grid]\npig.mass = {values = [1.0]}',
+     r"sweep.toml: unknown key sweep.sample; allowed in \[sweep\]: base, samples, seed"),
+    ('[sweep]\nbase = "paper_water"\n[random]\npig.mass = {dist = "gamma", mean = 1.0}',
+     r"sweep.toml: random.pig.mass.dist = 'gamma': must be one of normal, uniform, lognormal"),
+    ('[sweep]\nbase = "paper_water"\n[random]\npig.mass = {dist = "normal", mean = 1.0}',
+     r"sweep.toml: random.pig.mass has keys \['dist', 'mean'\]: a normal factor takes dist, mean, sd"),
+    ('[sweep]\nbase = "paper_water"\n[grid]\npig.mass = {start = 1.0, stop = 2.0}',
+     r"sweep.toml: grid.pig.mass has keys \['start', 'stop'\]: allowed \{values\} or \{start, stop, num\}"),
+    ('[sweep]\nbase = "paper_water"\nsamples = 2\n[grid]\npig.mass = {values = [1.0]}',
+     r"sweep.toml: sweep.samples = 2: without \[random\] factors every sample is the same run"),
+    ('[sweep]\nbase = "everest"\n[grid]\npig.mass = {values = [1.0]}',
+     r"sweep.toml: sweep.base: scenario '.*everest': not a bundled scenario"),
+    ('[sweep]\nbase = "paper_water"\n[extra]\n', r"sweep.toml: unknown table \[extra\]; allowed: \[sweep\]"),
+])
+def test_bad_sweep_files_are_refused_with_file_key_and_what_is_allowed(tmp_path, text, message):
+    with pytest.raises(SweepError, match=message):
+        load_sweep(_write(tmp_path, text))
+
+
+def test_bundled_example_is_packaged_and_valid():
+    from importlib.resources import files
+
+    sweep = load_sweep(files("pig_transit") / "sweeps" / "bypass_window.toml")
+    runs = design(sweep)
+    assert [k for k, _ in sweep.grid] == ["pig.bypass_diameter", "pipeline.pump.head"]
+    assert len(runs) == np.prod([len(v) for _, v in sweep.grid]) * sweep.samples
