@@ -126,10 +126,8 @@ def speed_profile_chart(position, speed, window, profile_x, profile_z, stalls, t
     ``profile_z``: stations and elevations [m]; ``stalls``: the summary's stall events.
     """
     plt = _pyplot()
-    fig, (ax, az) = plt.subplots(2, 1, figsize=(9, 6), dpi=120, sharex=True,
-                                 gridspec_kw={"height_ratios": [3, 1.3]})
+    fig, ax = speed_along_line_axes(plt, window, profile_x, profile_z)
     km = np.asarray(position) / 1000.0
-    ax.axhspan(window[0], window[1], color="tab:green", alpha=0.12, label=f"speed window {window[0]}-{window[1]} m/s")
     ax.plot(km, speed, color="tab:blue", lw=1.2, label="PIG speed")
     for e in stalls:
         ax.annotate(f"stalled {e['duration [s]']:.0f} s", (e["position [m]"] / 1000.0, 0.0), xytext=(4, 14),
@@ -140,12 +138,20 @@ def speed_profile_chart(position, speed, window, profile_x, profile_z, stalls, t
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="lower right", fontsize=8)
+    return _save(plt, fig, path)
+
+
+def speed_along_line_axes(plt, window, profile_x, profile_z):
+    """A figure of speed along the line [km]: ``(fig, speed axes)`` with the window shaded, elevation beneath."""
+    fig, (ax, az) = plt.subplots(2, 1, figsize=(9, 6), dpi=120, sharex=True,
+                                 gridspec_kw={"height_ratios": [3, 1.3]})
+    ax.axhspan(window[0], window[1], color="tab:green", alpha=0.12, label=f"speed window {window[0]}-{window[1]} m/s")
     az.fill_between(np.asarray(profile_x) / 1000.0, profile_z, min(profile_z) - 10, color="tan", alpha=0.6)
     az.plot(np.asarray(profile_x) / 1000.0, profile_z, color="saddlebrown", lw=1)
     az.set_ylabel("elevation [m]")
     az.set_xlabel("distance along the line [km]")
     az.grid(True, alpha=0.3)
-    return _save(plt, fig, path)
+    return fig, ax
 
 
 def speed_time_chart(time, speed, window, stalls, launch_end, title, path) -> Path:

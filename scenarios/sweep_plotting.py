@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .plotting import _pyplot, _save
+from .plotting import _pyplot, _save, speed_along_line_axes
 
 __all__ = ["envelope_chart", "arrival_chart", "grid_map_chart", "sensitivity_chart"]
 
@@ -35,10 +35,8 @@ def envelope_chart(stations, p5, p50, p95, window, profile_x, profile_z, n_runs,
         PNG file to write.
     """
     plt = _pyplot()
-    fig, (ax, az) = plt.subplots(2, 1, figsize=(9, 6), dpi=120, sharex=True,
-                                 gridspec_kw={"height_ratios": [3, 1.3]})
+    fig, ax = speed_along_line_axes(plt, window, profile_x, profile_z)
     km = np.asarray(stations) / 1000.0
-    ax.axhspan(window[0], window[1], color="tab:green", alpha=0.12, label=f"speed window {window[0]}-{window[1]} m/s")
     ax.fill_between(km, p5, p95, color="tab:blue", alpha=0.3, lw=0, label="5-95 % of runs")
     ax.plot(km, p50, color="tab:blue", lw=1.4, label=f"median of {n_runs} runs")
     ax.set_ylabel("PIG speed [m/s]")
@@ -46,11 +44,6 @@ def envelope_chart(stations, p5, p50, p95, window, profile_x, profile_z, n_runs,
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="lower right", fontsize=8)
-    az.fill_between(np.asarray(profile_x) / 1000.0, profile_z, min(profile_z) - 10, color="tan", alpha=0.6)
-    az.plot(np.asarray(profile_x) / 1000.0, profile_z, color="saddlebrown", lw=1)
-    az.set_ylabel("elevation [m]")
-    az.set_xlabel("distance along the line [km]")
-    az.grid(True, alpha=0.3)
     return _save(plt, fig, path)
 
 
