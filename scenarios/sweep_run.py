@@ -34,7 +34,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from .config import ScenarioError
-from .master import FMU_NAMES, TRACE_COLUMNS, extract_fmus, run_scenario
+from .master import TRACE_COLUMNS, extract_fmus, run_scenario
 from .report import summarise, write_trace
 from .sweep import Sweep, SweepError, design, flatten_summary, scenario_for
 
@@ -94,7 +94,7 @@ def _extracted(fmu_dir: str | None) -> Path:
 
         src = Path(fmu_dir) if fmu_dir else ensure_built()
         folder = src / "extracted"
-        if not all((folder / name / "modelDescription.xml").is_file() for name in FMU_NAMES):
+        if not all((folder / fmu.name / "modelDescription.xml").is_file() for fmu in src.glob("*.fmu")):
             tmp = Path(tempfile.mkdtemp(prefix="extracting-", dir=src))
             extract_fmus(src, tmp)
             try:
@@ -154,7 +154,7 @@ def _run_one(job: dict, folder: Path, index: int, inputs: dict) -> dict:
     record = {"run": index, "inputs": inputs, "status": "ok", "reason": "", "summary": {}, "envelope": None}
     try:
         scenario = scenario_for(Path(job["base_path"]), job["base_data"], inputs)
-        result = run_scenario(scenario, step=job["step"], stop_time=job["stop_time"], extracted=folder,
+        result = run_scenario(scenario, step=job["step"], stop_time=job["stop_time"], fmu_dir=folder,
                               progress=_deadline(job["timeout"]))
     except ScenarioError as exc:
         record.update(status="refused", reason=str(exc))
