@@ -22,7 +22,7 @@ def _sweep(args) -> int:
         out = Path(args.out or Path("results") / "sweeps" / sweep.path.stem)
         try:
             counts = run_sweep(sweep, out, workers=args.workers, scheduler=args.scheduler, traces=args.traces,
-                               limit=args.limit, chunk=args.chunk, progress=False if args.quiet else None)
+                               limit=args.limit, chunk=args.chunk, progress=not args.quiet)
         except SweepInterruptedError as exc:
             print(f"pig-transit sweep: {exc}", file=sys.stderr)
             redraw(out, plots=False)

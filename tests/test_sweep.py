@@ -198,3 +198,16 @@ def test_bundled_example_is_packaged_and_valid():
     runs = design(sweep)
     assert [k for k, _ in sweep.grid] == ["pig.bypass_diameter", "pipeline.pump.head"]
     assert len(runs) == np.prod([len(v) for _, v in sweep.grid]) * sweep.samples
+
+
+def test_progress_bar_shows_done_failed_and_time_left():
+    import io
+
+    from pig_transit.sweep_run import _Bar
+
+    stream = io.StringIO()
+    bar = _Bar(total=10, before=2, enabled=True, stream=stream)
+    bar.t0 -= 4.0  # 4 s ago
+    bar.update(6, 1)  # 4 runs in 4 s: 4 left take 4 s
+    line = stream.getvalue().splitlines()[-1]
+    assert line.startswith("[" + "#" * 18 + " " * 12 + "] 6/10 runs, 1 failed, 60.0 runs/min, ETA 00:00:04")
