@@ -3,23 +3,21 @@
 Works on ``sweep.json`` and ``runs.jsonl`` only (:class:`~pig_transit.sweep_run.RunStore`), so
 ``pig-transit sweep --report DIR`` redraws everything without running. The
 summary figures are found by the start of their names (``arrival_time``,
-``max_speed``, ``fraction_in_speed_window``, ``stall_events``), so a unit
+``max_speed``, ``fraction_in_speed_window``, ``stalls`` or ``stall_events``), so a unit
 written differently in a summary key does not break the report.
 """
 
 from __future__ import annotations
 
 import csv
-import io
 import math
-import os
-import tempfile
 import warnings
 from pathlib import Path
 
 import numpy as np
 
-from .sweep_run import FAILED_STATUSES, RunStore, write_atomic
+from .outputs import atomic_file
+from .sweep_run import FAILED_STATUSES, RunStore
 
 __all__ = ["results_table", "write_results", "redraw", "answer", "find_column", "IN_WINDOW"]
 
@@ -29,9 +27,17 @@ TARGETS = (("max_speed", "peak speed"), ("arrival_time", "arrival time"))
 """Summary figures of the sensitivity chart: (start of the summary key, label)."""
 
 
-def find_column(columns, start: str) -> str | None:
-    """The first column whose name starts with ``start`` (summary keys may carry their unit in any form)."""
-    return next((c for c in columns if c.startswith(start)), None)
+def find_column(columns, *starts: str) -> str | None:
+    """The first column named with one of ``starts``, at the top level or else after a ``.`` (nested summary).
+
+    Summary keys may carry their unit in any form (``arrival_time_s``, ``arrival_time [s]``).
+    """
+    for top in (True, False):
+        for start in starts:
+            for c in columns:
+                if (c if top else c.rpartition(".")[2]).startswith(start):
+                    return c
+    return None
 
 
 def _records(folder: Path) -> tuple[dict, list[dict]]:
@@ -60,16 +66,15 @@ def write_results(folder: Path, table: dict[str, list]) -> Path:
         import pyarrow as pa
         import pyarrow.parquet as pq
     except ImportError:
-        buf = io.StringIO()
-        w = csv.writer(buf)
-        w.writerow(list(table))
-        w.writerows(zip(*table.values(), strict=True))
-        return write_atomic(folder / "results.csv", buf.getvalue())
+        path = folder / "results.csv"
+        with atomic_file(path) as fh:
+            w = csv.writer(fh, lineterminator="\n")
+            w.writerow(list(table))
+            w.writerows(zip(*table.values(), strict=True))
+        return path
     path = folder / "results.parquet"
-    fd, tmp = tempfile.mkstemp(prefix=".results.", dir=folder)
-    os.close(fd)
-    pq.write_table(pa.table(table), tmp)
-    os.replace(tmp, path)
+    with atomic_file(path, "wb") as fh:
+        pq.write_table(pa.table(table), fh)
     return path
 
 
@@ -83,7 +88,7 @@ def _run_facts(table: dict) -> dict[str, np.ndarray]:
     """Per run: share in window, stalled at all, arrival time [s], peak speed [m/s] (NaN for a failed run)."""
     status = np.array(table["status"])
     done = np.isin(status, ("ok", "not_arrived", "stalled"))
-    stalls = _numbers(table, find_column(table, "stall_events"))
+    stalls = _numbers(table, find_column(table, "stall_events", "stalls"))
     stalled = (status == "stalled") | (np.nan_to_num(stalls) > 0)
     return {"fraction": np.where(done, _numbers(table, find_column(table, "fraction_in_speed_window")), math.nan),
             "stalled": np.where(done, stalled.astype(float), math.nan),
@@ -172,7 +177,9 @@ def redraw(folder: str | Path, *, plots: bool = True) -> list[Path]:
     if not records:
         raise SweepError(f"{folder}: no runs recorded yet")
     table = results_table(meta, records)
-    written = [write_results(folder, table), write_atomic(folder / "answer.txt", answer(meta, table) + "\n")]
+    with atomic_file(folder / "answer.txt") as fh:
+        fh.write(answer(meta, table) + "\n")
+    written = [write_results(folder, table), folder / "answer.txt"]
     if plots:
         written += _charts(folder, meta, records, table)
     return written

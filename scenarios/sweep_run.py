@@ -35,11 +35,11 @@ import numpy as np
 
 from .config import ScenarioError
 from .master import TRACE_COLUMNS, extract_fmus, run_scenario
+from .outputs import atomic_file
 from .report import summarise, write_trace
 from .sweep import Sweep, SweepError, design, flatten_summary, scenario_for
 
-__all__ = ["run_sweep", "run_chunk", "RunStore", "SweepInterruptedError", "RunTimeoutError", "FAILED_STATUSES",
-           "write_atomic"]
+__all__ = ["run_sweep", "run_chunk", "RunStore", "SweepInterruptedError", "RunTimeoutError", "FAILED_STATUSES"]
 
 STATIONS = 200
 """Stations along the line at which each run's speed is kept for the envelope."""
@@ -73,16 +73,6 @@ def _deadline(seconds: float):
             raise RunTimeoutError(f"timed out at t = {t:g} s, x = {x:.0f} m: over {seconds:g} s wall time")
 
     return check
-
-
-def write_atomic(path: Path, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(fd, "w", encoding="utf-8") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
-    return path
 
 
 # ---------------------------------------------------------------- worker side
@@ -206,7 +196,8 @@ class RunStore:
                                  f"digest {old.get('digest')}; this one {meta['digest']}): give another output "
                                  "folder or remove it")
         else:
-            write_atomic(self.meta_path, json.dumps(_clean(meta), indent=1) + "\n")
+            with atomic_file(self.meta_path) as fh:
+                fh.write(json.dumps(_clean(meta), indent=1) + "\n")
         if self.runs_path.is_file():
             data = self.runs_path.read_bytes()
             if data and not data.endswith(b"\n"):
@@ -235,10 +226,8 @@ class RunStore:
             if trace is not None:
                 folder = self.folder / "traces"
                 folder.mkdir(exist_ok=True)
-                path = folder / f"run-{rec['run']:06d}.csv"
-                tmp = write_trace(SimpleNamespace(trace={k: np.asarray(v) for k, v in trace.items()}),
-                                  folder / f".{path.name}.tmp")
-                os.replace(tmp, path)
+                with atomic_file(folder / f"run-{rec['run']:06d}.csv") as fh:
+                    write_trace(SimpleNamespace(trace={k: np.asarray(v) for k, v in trace.items()}), fh)
         text = "".join(json.dumps(_clean(r)) + "\n" for r in records)
         with self.runs_path.open("a", encoding="utf-8") as fh:
             fh.write(text)

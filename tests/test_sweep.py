@@ -152,7 +152,7 @@ def test_results_table_falls_back_to_csv_without_pyarrow(tmp_path, fmu_dir, sche
     header = paths[0].read_text().splitlines()[0].split(",")
     assert paths[0].name == "results.csv"
     assert header[:5] == ["run", "status", "reason", "pig.bypass_diameter", "pig.friction_coefficient"]
-    assert "fraction_in_speed_window" in header
+    assert any(h.startswith("fraction_in_speed_window") for h in header)
 
 
 def test_setting_a_bypass_diameter_replaces_the_target_speed(tmp_path):
@@ -211,3 +211,13 @@ def test_progress_bar_shows_done_failed_and_time_left():
     bar.update(6, 1)  # 4 runs in 4 s: 4 left take 4 s
     line = stream.getvalue().splitlines()[-1]
     assert line.startswith("[" + "#" * 18 + " " * 12 + "] 6/10 runs, 1 failed, 60.0 runs/min, ETA 00:00:04")
+
+
+def test_report_finds_summary_figures_whatever_their_unit_suffix():
+    from pig_transit.sweep_report import find_column
+
+    assert find_column(["run", "arrival_time_s"], "arrival_time") == "arrival_time_s"
+    assert find_column(["launch.max_speed [m/s]", "max_speed [m/s]"], "max_speed") == "max_speed [m/s]"
+    assert find_column(["launch.max_speed [m/s]"], "max_speed") == "launch.max_speed [m/s]"
+    assert find_column(["stalls.count"], "stall_events", "stalls") == "stalls.count"
+    assert find_column(["launch.max_acceleration [m/s2]"], "max_speed") is None
