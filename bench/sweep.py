@@ -51,10 +51,9 @@ def _sweep(folder: Path, n: int):
     return load_sweep(path)
 
 
-def _baseline(fmu_dir: Path, folder: Path, n: int) -> tuple[float, float]:
-    """Median seconds per paper_water run: extracting per run, and from FMUs extracted once."""
+def _baseline(fmu_dir: Path, extracted: Path, n: int) -> tuple[float, float]:
+    """Median seconds per paper_water run in this process: extracting per run, and from FMUs extracted once."""
     sc = load_scenario("paper_water")
-    extracted = extract_fmus(fmu_dir, folder / "extracted")
     plain, reuse = [], []
     for _ in range(n):  # interleaved, so both see the same machine load
         t0 = time.perf_counter()
@@ -75,6 +74,35 @@ def _timed_sweep(sweep, out: Path, **kw) -> float:
     return wall
 
 
+def _cluster(n: int):
+    from dask.distributed import LocalCluster
+
+    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                        silence_logs=logging.ERROR)
+
+
+def _rounds(args, tmp: Path, fmu_dir: Path) -> dict:
+    """Interleaved rounds of: baseline loop, serial sweep (1 worker), parallel sweep (W workers); medians."""
+    sweep, w = _sweep(tmp, args.runs), args.workers
+    extracted = extract_fmus(fmu_dir, tmp / "extracted")
+    out = {"plain": [], "reuse": [], "serial": [], "parallel": []}
+    with _cluster(1) as one, _cluster(w) as many:
+        for c in (one, many):  # warm-up: workers import, find and extract the FMUs
+            _timed_sweep(_sweep(tmp, 2 * w), tmp / f"warm-{len(c.workers)}", scheduler=c.scheduler_address,
+                         fmu_dir=fmu_dir)
+        for r in range(args.rounds):
+            plain, reuse = _baseline(fmu_dir, extracted, max(3, args.runs // 4))
+            out["plain"].append(plain)
+            out["reuse"].append(reuse)
+            out["serial"].append(_timed_sweep(sweep, tmp / f"serial-{r}", scheduler=one.scheduler_address,
+                                              fmu_dir=fmu_dir) / args.runs)
+            out["parallel"].append(_timed_sweep(sweep, tmp / f"parallel-{r}", scheduler=many.scheduler_address,
+                                                fmu_dir=fmu_dir) / args.runs)
+        _timed_sweep(_sweep(tmp, args.memory_runs), tmp / "memory", scheduler=one.scheduler_address,
+                     fmu_dir=fmu_dir)
+    return {k: statistics.median(v) for k, v in out.items()}
+
+
 def _memory(folder: Path) -> tuple[int, float, float]:
     """Runs, resident memory at run 10 and at the last run [MB], of the worker that did most runs."""
     recs = sorted(RunStore(folder).records().values(), key=lambda r: r["run"])
@@ -88,44 +116,32 @@ def _memory(folder: Path) -> tuple[int, float, float]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=40, help="runs per throughput sweep")
+    ap.add_argument("--rounds", type=int, default=3, help="interleaved rounds; medians are reported")
     ap.add_argument("--memory-runs", type=int, default=500, help="runs on one worker for the memory figure")
     ap.add_argument("--workers", type=int, default=2, help="parallel workers (default 2, this machine's cores)")
     args = ap.parse_args(argv)
-    from dask.distributed import LocalCluster
-
     fmu_dir = ensure_built()
-    print(f"machine: {machine()}; paper_water runs (1 km, 453 steps of 1 s)")
+    w = args.workers
+    print(f"machine: {machine()}; paper_water runs (1 km, 453 steps of 1 s); medians of {args.rounds} rounds")
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
         tmp = Path(tmp)
-        plain, reuse = _baseline(fmu_dir, tmp, max(5, args.runs // 4))
-        print(f"baseline: {1000 * plain:.1f} ms per run extracting the FMUs, {1000 * reuse:.1f} ms from FMUs "
-              "extracted once")
-        sweep, memory = _sweep(tmp, args.runs), _sweep(tmp, args.memory_runs)
-        with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
-                          silence_logs=logging.ERROR) as one:
-            _timed_sweep(_sweep(tmp, 3), tmp / "warm1", scheduler=one.scheduler_address, fmu_dir=fmu_dir)
-            serial = _timed_sweep(sweep, tmp / "serial", scheduler=one.scheduler_address, fmu_dir=fmu_dir)
-            _timed_sweep(memory, tmp / "memory", scheduler=one.scheduler_address, fmu_dir=fmu_dir)
-        per_run = serial / args.runs
-        overhead = per_run / reuse - 1.0
-        print(f"serial (1 worker): {per_run * 1000:.1f} ms per run, {60 / per_run:.0f} runs/min; overhead "
-              f"{100 * overhead:+.1f} % of an extracted-once run, {100 * (per_run / plain - 1):+.1f} % of a "
-              "run extracting its FMUs (target <= 10 %)")
+        m = _rounds(args, tmp, fmu_dir)
         n, rss10, rss_end = _memory(tmp / "memory")
-        print(f"memory: one worker {rss10:.1f} MB at run 10, {rss_end:.1f} MB at run {n} "
-              f"({rss_end - rss10:+.1f} MB)")
-        w = args.workers
-        with LocalCluster(n_workers=w, threads_per_worker=1, processes=True, dashboard_address=None,
-                          silence_logs=logging.ERROR) as many:
-            _timed_sweep(_sweep(tmp, 2 * w), tmp / "warm2", scheduler=many.scheduler_address, fmu_dir=fmu_dir)
-            cluster = _timed_sweep(sweep, tmp / "cluster", scheduler=many.scheduler_address, fmu_dir=fmu_dir)
-        pool = _timed_sweep(sweep, tmp / "pool", workers=w, fmu_dir=fmu_dir)
-    eff_cluster, eff_pool = serial / (w * cluster), serial / (w * pool)
-    print(f"parallel ({w} workers, LocalCluster via --scheduler): {60 * args.runs / cluster:.0f} runs/min, "
-          f"efficiency {100 * eff_cluster:.0f} % (target >= 85 %)")
-    print(f"parallel ({w} workers, default local pool, its cluster start included): {60 * args.runs / pool:.0f} "
-          f"runs/min, efficiency {100 * eff_pool:.0f} %")
-    print(f"sweep: overhead {100 * overhead:+.1f} % per run, parallel efficiency {100 * eff_cluster:.0f} % "
+        pool = _timed_sweep(_sweep(tmp, args.runs), tmp / "pool", workers=w, fmu_dir=fmu_dir) / args.runs
+    overhead = m["serial"] / m["reuse"] - 1.0
+    eff, eff_pool = m["serial"] / (w * m["parallel"]), m["serial"] / (w * pool)
+    print(f"baseline: {1000 * m['plain']:.1f} ms per run extracting the FMUs (as pig-transit run), "
+          f"{1000 * m['reuse']:.1f} ms from FMUs extracted once")
+    print(f"serial (1 worker): {1000 * m['serial']:.1f} ms per run, {60 / m['serial']:.0f} runs/min; overhead "
+          f"{100 * overhead:+.1f} % of an extracted-once run (target <= 10 %), "
+          f"{100 * (m['serial'] / m['plain'] - 1):+.1f} % of a run extracting its FMUs")
+    print(f"parallel ({w} workers, LocalCluster via --scheduler): {60 / m['parallel']:.0f} runs/min, "
+          f"efficiency {100 * eff:.0f} % (target >= 85 %)")
+    print(f"parallel ({w} workers, default local pool, its cluster start included, one round): "
+          f"{60 / pool:.0f} runs/min, efficiency {100 * eff_pool:.0f} %")
+    print(f"memory: one worker {rss10:.1f} MB at run 10, {rss_end:.1f} MB at run {n} "
+          f"({rss_end - rss10:+.1f} MB, {1000 * (rss_end - rss10) / max(1, n - 10):.0f} kB per run)")
+    print(f"sweep: overhead {100 * overhead:+.1f} % per run, parallel efficiency {100 * eff:.0f} % "
           f"(scheduler) / {100 * eff_pool:.0f} % (local pool), worker memory {rss_end - rss10:+.1f} MB over "
           f"{n} runs")
     return 0

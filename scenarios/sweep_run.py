@@ -10,8 +10,8 @@
   failed step, a stall that never restarts, a run over its wall-time limit) is
   recorded with its status and reason; the sweep goes on.
 * **Results** are appended per task (a chunk of runs) to ``runs.jsonl``, one
-  JSON line per run, with a single write and an fsync; a line cut by a crash
-  is dropped on the next start. ``sweep.json`` holds the run plan and a digest:
+  JSON line per run, with a single write; a line cut by a crash is dropped on
+  the next start (no fsync: a run lost with the page cache is redone). ``sweep.json`` holds the run plan and a digest:
   a rerun into the same folder does only the runs missing from ``runs.jsonl``.
 """
 
@@ -220,7 +220,10 @@ class RunStore:
         return out
 
     def append(self, records: list[dict]) -> None:
-        """Append records with one write and an fsync; traces go to ``traces/run-NNNNNN.csv``."""
+        """Append records with one write (a line cut by a crash is dropped by :meth:`begin`).
+
+        Traces go to ``traces/run-NNNNNN.csv``.
+        """
         for rec in records:
             trace = rec.pop("trace", None)
             if trace is not None:
@@ -231,8 +234,6 @@ class RunStore:
         text = "".join(json.dumps(_clean(r)) + "\n" for r in records)
         with self.runs_path.open("a", encoding="utf-8") as fh:
             fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
 
 
 def sweep_meta(sweep: Sweep, plan: list[dict]) -> dict:

@@ -31,7 +31,7 @@ def bench_cache(tmp_path_factory):
     ("fmu_steps.py", ["--steps", "0.5", "5", "--end", "10"], "fmu_steps: worst speed difference"),
     ("compressible.py", ["--cells", "40", "--end", "20", "--sweep-end", "5", "--sweep-cells", "20", "40", "--fmu"],
      "compressible: wall"),
-    ("sweep.py", ["--runs", "4", "--memory-runs", "12"], "sweep: overhead"),
+    ("sweep.py", ["--runs", "4", "--rounds", "1", "--memory-runs", "12"], "sweep: overhead"),
 ])
 def test_bench_script_runs(script, args, summary, bench_cache):
     env = {**os.environ, "PIG_TRANSIT_CACHE": str(bench_cache)}
