@@ -1,21 +1,21 @@
-"""Sweep machinery costs against plain paper_water runs measured in the same process (issue 14, performance).
+"""Sweep machinery costs against plain paper_water runs measured in the same run (issue 14, performance).
 
-``python bench/sweep.py [--runs N] [--memory-runs M] [--workers W]``:
+``python bench/sweep.py [--runs N] [--rounds R] [--memory-runs M] [--workers W]``, R interleaved rounds
+(medians reported) of:
 
 * **baseline:** ``run_scenario(paper_water)`` in a loop in this process, as ``pig-transit run`` does it
   (extracting the FMUs per run), and from FMUs extracted once (``extract_fmus``), as a sweep worker does;
-* **per-run overhead:** a sweep of N paper_water runs on one worker of a LocalCluster started here
-  (warmed up first), per run, against the extracted baseline: dispatch, fresh instances, summary,
-  envelope and the append to runs.jsonl. Target <= 10 %;
-* **parallel efficiency:** the same N runs on W workers of that cluster (``--scheduler`` path) and
-  through the default local pool (``run_sweep(workers=W)``, its cluster start included), as throughput
-  over W times the serial throughput. Target >= 85 %;
-* **memory per worker:** resident memory of one worker over M runs (from each record), growth from run
-  10 to run M;
-* runs per minute, serial and parallel.
+* **serial:** a sweep of N paper_water runs on a one-worker LocalCluster (warmed up); its time per run
+  against the extracted-once baseline is the per-run overhead (dispatch, fresh instances, summary,
+  envelope, the append to runs.jsonl). Target <= 10 %;
+* **parallel:** the same N runs on a W-worker LocalCluster (the ``--scheduler`` path); efficiency is its
+  throughput over W times the serial throughput. Target >= 85 %.
+
+Then once: the default local pool (``run_sweep(workers=W)``, its cluster start included), and the
+resident memory of one worker over M runs (from each run's record), from run 10 to run M.
 
 On a machine shared with other work the efficiency is a lower bound: the W workers compete for the
-cores with everything else, while the serial run has one core to itself more often.
+cores with everything else.
 """
 
 import argparse

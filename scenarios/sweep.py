@@ -307,7 +307,7 @@ def flatten_summary(summary: dict, prefix: str = "") -> dict:
 
     Numbers and booleans are kept, ``None`` becomes NaN, nested tables join
     their keys with ``.``, lists of numbers become ``name[i]``, other lists
-    ``name.count``; strings are dropped.
+    (empty ones too) ``name.count``; strings are dropped.
     """
     out = {}
     for key, value in summary.items():
@@ -321,7 +321,7 @@ def flatten_summary(summary: dict, prefix: str = "") -> dict:
         elif isinstance(value, dict):
             out.update(flatten_summary(value, name + "."))
         elif isinstance(value, (list, tuple)):
-            if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+            if value and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
                 out.update({f"{name}[{i}]": float(v) for i, v in enumerate(value)})
             else:
                 out[f"{name}.count"] = float(len(value))

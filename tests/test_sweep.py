@@ -221,3 +221,11 @@ def test_report_finds_summary_figures_whatever_their_unit_suffix():
     assert find_column(["launch.max_speed [m/s]"], "max_speed") == "launch.max_speed [m/s]"
     assert find_column(["stalls.count"], "stall_events", "stalls") == "stalls.count"
     assert find_column(["launch.max_acceleration [m/s2]"], "max_speed") is None
+
+
+def test_summary_flattened_whatever_its_keys():
+    flat = flatten_summary({"scenario": "x", "arrived": False, "arrival_time [s]": None, "steps": 3,
+                            "speed_window [m/s]": [0.5, 4.0], "stalls": [], "launch": {"peak [m/s2]": 1.5}})
+    assert flat.keys() == {"arrived", "arrival_time [s]", "steps", "speed_window [m/s][0]", "speed_window [m/s][1]",
+                           "stalls.count", "launch.peak [m/s2]"}
+    assert math.isnan(flat["arrival_time [s]"]) and flat["stalls.count"] == 0.0 and flat["steps"] == 3.0
