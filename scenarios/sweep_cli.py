@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from pathlib import Path
 
@@ -25,7 +26,8 @@ def _sweep(args) -> int:
                                limit=args.limit, chunk=args.chunk, progress=not args.quiet)
         except SweepInterruptedError as exc:
             print(f"pig-transit sweep: {exc}", file=sys.stderr)
-            redraw(out, plots=False)
+            with contextlib.suppress(SweepError):  # no run recorded yet: no table to write
+                redraw(out, plots=False)
             return 130
         print(f"{counts['ran']} runs now ({counts['failed']} failed), {counts['before']} found done, "
               f"{counts['total']} in the sweep")

@@ -326,7 +326,7 @@ def _execute(client, job: dict, plan: list, chunks: list, store: RunStore, bar: 
             bar.update(counts["before"] + counts["ran"], counts["failed"])
     except KeyboardInterrupt:
         client.cancel(list(futures))
-        raise SweepInterruptedError(f"interrupted: {counts['before'] + counts['ran']} of {counts['total']} runs "
+        raise SweepInterruptedError(f"interrupted: {len(store.records())} of {counts['total']} runs "
                                     f"kept in {store.folder}; run the same command again to do the rest") from None
 
 

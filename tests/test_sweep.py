@@ -229,3 +229,22 @@ def test_summary_flattened_whatever_its_keys():
     assert flat.keys() == {"arrived", "arrival_time [s]", "steps", "speed_window [m/s][0]", "speed_window [m/s][1]",
                            "stalls.count", "launch.peak [m/s2]"}
     assert math.isnan(flat["arrival_time [s]"]) and flat["stalls.count"] == 0.0 and flat["steps"] == 3.0
+
+
+def test_interrupted_sweep_keeps_its_runs(tmp_path, fmu_dir, scheduler, monkeypatch):
+    from pig_transit.sweep_run import SweepInterruptedError
+
+    sweep = load_sweep(_write(tmp_path, GRID))
+    append = RunStore.append
+
+    def append_then_ctrl_c(self, records):  # Ctrl-C right after the first task's runs are saved
+        append(self, records)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(RunStore, "append", append_then_ctrl_c)
+    with pytest.raises(SweepInterruptedError, match=r"interrupted: 1 of 4 runs kept in .*out; run the same command"):
+        run_sweep(sweep, tmp_path / "out", scheduler=scheduler, fmu_dir=fmu_dir, progress=False, chunk=1)
+    monkeypatch.undo()
+    assert len(RunStore(tmp_path / "out").records()) == 1
+    again = run_sweep(sweep, tmp_path / "out", scheduler=scheduler, fmu_dir=fmu_dir, progress=False)
+    assert (again["before"], again["ran"]) == (1, 3)
