@@ -129,6 +129,25 @@ class Instance:
         self.time = t
         return (time.perf_counter() - t0) / n
 
+    def series(self, h: float, values, first) -> float:
+        """Steps of ``h`` [s] with the first input taken from ``first`` in turn (the others from
+        ``values``), one setReal, doStep and getReal each; returns seconds per step."""
+        f = self.fmu
+        comp, set_real, do_step, get_real = f.component, f.fmi2SetReal, f.fmi2DoStep, f.fmi2GetReal
+        in_vr, out_vr, in_buf, out_buf, n_in, n_out = (self.in_vr, self.out_vr, self.in_buf, self.out_buf,
+                                                        self.n_in, self.n_out)
+        in_buf[:] = values
+        t = self.time if hasattr(self, "time") else 0.0
+        t0 = time.perf_counter()
+        for value in first:
+            in_buf[0] = value
+            set_real(comp, in_vr, n_in, in_buf)
+            do_step(comp, t, h, 1)
+            get_real(comp, out_vr, n_out, out_buf)
+            t += h
+        self.time = t
+        return (time.perf_counter() - t0) / len(first)
+
     def close(self):
         self.fmu.terminate()
         self.fmu.freeInstance()

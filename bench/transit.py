@@ -1,15 +1,26 @@
-"""Wall time of the default 100 km transit against the same master driving two trivial FMUs (issue 5, item 2).
+"""Wall time of coupled transits against the same master driving do-nothing FMUs (issues 5 and 11).
 
 ``python bench/transit.py [--scenario NAME] [--step S]``: runs the scenario
-(default ``crude_trunkline``, 1 s steps) through ``scenarios.master``, then
+(default ``crude_trunkline``, 1 s steps) through ``pig_transit.master``, then
 the same master (``run_scenario``) with two do-nothing pythonfmu FMUs that
 have exactly the variables of PigTransit and PipelineFlow, for the same
-number of steps. Reports wall time, real-time
-factor and the ratio. Target: under 2 s wall time and a ratio of 2x or less.
+number of steps (the floor), interleaved, medians of ``--rounds``. Cases:
+
+* the scenario as bundled (the easy case: a 25-point profile);
+* issue 11: the same on a synthetic survey-dense profile of ``--survey-points``
+  (default 10,001) stations, the scenario's profile resampled with survey
+  noise on the elevation (seeded; grade jitter of SURVEY_GRADE_NOISE, 1 cm at
+  10 m spacing), so the inclination changes every few steps; target 1.5x the
+  floor or less (must 3x);
+* issue 11, profile size: the marginal cost per step (a run of ``--size-stop``
+  s less a 10-step run, so loading the profile and instantiating do not count)
+  on such profiles of ``--sizes`` (default 10 and 100,000) points; target:
+  under 20 % apart.
 """
 
 import argparse
 import dataclasses
+import random
 import statistics
 import subprocess
 import sys
@@ -22,9 +33,89 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from common import build_clone, finish, machine
 
+from pig_model.profile import load_profile
 from pig_transit.config import load_scenario
 from pig_transit.master import run_scenario
 from pig_transit_fmu.build import ensure_built
+
+SURVEY_GRADE_NOISE = 1e-3
+"""Standard deviation [1] of the synthetic survey's elevation noise over the station spacing."""
+
+
+def survey_profile(base, points: int, path: Path, seed: int = 1) -> Path:
+    """Write ``base`` resampled at ``points`` equally spaced stations, elevation + survey noise, to ``path``."""
+    rng = random.Random(seed)
+    length = base.length
+    rows = ["distance [m],elevation [m]"]
+    sigma = SURVEY_GRADE_NOISE * length / (points - 1)
+    for k in range(points):
+        x = length * k / (points - 1)
+        rows.append(f"{x!r},{base.elevation_at(x) + rng.gauss(0.0, sigma)!r}")
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def measure(sc, step, fmu_dir, clones, rounds, stop_time=None):
+    """``(walls, floors, result, steps)``: the coupled run and its do-nothing floor, interleaved."""
+    walls, bases = [], []
+    for _ in range(rounds):
+        res = run_scenario(sc, step=step, stop_time=stop_time, fmu_dir=fmu_dir, progress=None)
+        steps = len(res.trace["time"]) - 1
+        fixed = dataclasses.replace(sc, pig=dataclasses.replace(
+            sc.pig, bypass_diameter=res.initial_bypass_diameter, target_speed=None, controller=None))
+        floor = run_scenario(fixed, step=step, stop_time=steps * step, fmu_dir=clones, progress=None)
+        walls.append(res.wall_time)
+        bases.append(floor.wall_time)
+    return walls, bases, res, steps
+
+
+def _with_profile(sc, path: Path):
+    return dataclasses.replace(sc, pipeline=dataclasses.replace(sc.pipeline, profile=str(path)))
+
+
+def _profile_run(sc, step, fmu_dir, n):
+    import cProfile
+    import io
+    import pstats
+
+    prof = cProfile.Profile()
+    prof.runcall(run_scenario, sc, step=step, fmu_dir=fmu_dir, progress=None)
+    text = io.StringIO()
+    pstats.Stats(prof, stream=text).sort_stats("tottime").print_stats(n)
+    print("profile of one run (own time; time inside the FMI C calls counts to the caller):")
+    print("\n".join(ln for ln in text.getvalue().splitlines() if ln.strip())[-4000:])
+
+
+def _report(label, walls, bases, res, steps, target=None):
+    wall, base = statistics.median(walls), statistics.median(bases)
+    goal = "" if target is None else f" (target <= {target[0]:g}x, must <= {target[1]:g}x: " + (
+        "met" if wall / base <= target[0] else ("must-reach met" if wall / base <= target[1] else "MISSED")) + ")"
+    print(f"{label}: {steps} steps, {float(res.trace['time'][-1]):.0f} s simulated, arrived = {res.arrived}; "
+          f"{wall:.3f} s wall ({', '.join(f'{w:.2f}' for w in walls)}), floor {base:.3f} s "
+          f"({', '.join(f'{b:.2f}' for b in bases)}), ratio {wall / base:.2f}x{goal}")
+    return wall, base
+
+
+def _marginal_cost(sc, args, fmu_dir) -> float:
+    """Median over the rounds of ``(wall(size_stop) - wall(10 steps)) / (steps difference)`` [s]."""
+    costs = []
+    for _ in range(args.rounds):
+        short = run_scenario(sc, step=args.step, stop_time=10 * args.step, fmu_dir=fmu_dir, progress=None)
+        full = run_scenario(sc, step=args.step, stop_time=args.size_stop, fmu_dir=fmu_dir, progress=None)
+        steps = len(full.trace["time"]) - len(short.trace["time"])
+        costs.append((full.wall_time - short.wall_time) / steps)
+    return statistics.median(costs)
+
+
+def _size_case(sc, args, fmu_dir, tmp):
+    """Marginal cost per step on profiles of each of ``args.sizes`` points."""
+    base = load_profile(sc.pipeline.profile)
+    costs = [_marginal_cost(_with_profile(sc, survey_profile(base, n, tmp / f"size_{n}.csv")), args, fmu_dir)
+             for n in args.sizes]
+    change = costs[-1] / costs[0] - 1.0
+    print(f"profile size {args.sizes[0]} -> {args.sizes[-1]} points: cost per step {costs[0] * 1e6:.1f} -> "
+          f"{costs[-1] * 1e6:.1f} us, change {100 * change:+.1f} % (target under 20 %: "
+          f"{'met' if abs(change) < 0.2 else 'MISSED'})")
 
 
 def main(argv=None) -> int:
@@ -32,55 +123,38 @@ def main(argv=None) -> int:
     ap.add_argument("--scenario", default="crude_trunkline")
     ap.add_argument("--step", type=float, default=1.0, help="communication step [s]")
     ap.add_argument("--rounds", type=int, default=3, help="interleaved rounds; medians are reported")
+    ap.add_argument("--survey-points", type=int, default=10001, help="stations of the dense profile (0: skip)")
+    ap.add_argument("--sizes", type=int, nargs=2, default=[10, 100000], help="profile sizes compared")
+    ap.add_argument("--size-stop", type=float, default=20000.0, help="simulated time of the size case [s]")
     ap.add_argument("--profile", type=int, default=0, metavar="N",
                     help="also profile one run (cProfile) and print its N costliest functions by own time")
     args = ap.parse_args(argv)
     fmu_dir = ensure_built()
     sc = load_scenario(args.scenario)
-    walls, bases = [], []
+    print(f"machine: {machine()} (shared: wall times are distorted by other load; ratios are same-run)")
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         for name in ("PigTransit", "PipelineFlow"):
             build_clone(fmu_dir / f"{name}.fmu", tmp)
-        for _ in range(args.rounds):
-            res = run_scenario(sc, step=args.step, fmu_dir=fmu_dir, progress=False)
-            steps = len(res.trace["time"]) - 1
-            fixed = dataclasses.replace(sc, pig=dataclasses.replace(
-                sc.pig, bypass_diameter=res.initial_bypass_diameter, target_speed=None, controller=None))
-            floor = run_scenario(fixed, step=args.step, stop_time=steps * args.step, fmu_dir=tmp, progress=False)
-            walls.append(res.wall_time)
-            bases.append(floor.wall_time)
-    wall, base = statistics.median(walls), statistics.median(bases)
-    sim_time = float(res.trace["time"][-1])
-    ratio = wall / base
+        easy = _report(args.scenario, *measure(sc, args.step, fmu_dir, tmp, args.rounds))
+        dense = None
+        if args.survey_points:
+            path = survey_profile(load_profile(sc.pipeline.profile), args.survey_points, tmp / "survey.csv")
+            dense = _with_profile(sc, path)
+            _report(f"{args.scenario} on a {args.survey_points}-point survey profile",
+                    *measure(dense, args.step, fmu_dir, tmp, args.rounds), target=(1.5, 3.0))
+            _size_case(sc, args, fmu_dir, tmp)
+        if args.profile:
+            _profile_run(dense or sc, args.step, fmu_dir, args.profile)
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-m", "pig_transit.cli", "run", args.scenario, "--step", repr(args.step),
                     "--out", str(Path(tempfile.gettempdir()) / "pig-transit-bench"), "--no-plots", "--quiet"],
                    check=True, capture_output=True)
-    command = time.perf_counter() - t0
-    print(f"machine: {machine()}")
-    if args.profile:
-        import cProfile
-        import io
-        import pstats
-
-        prof = cProfile.Profile()
-        prof.runcall(run_scenario, sc, step=args.step, fmu_dir=fmu_dir, progress=False)
-        text = io.StringIO()
-        pstats.Stats(prof, stream=text).sort_stats("tottime").print_stats(args.profile)
-        print("profile of one run (own time; time inside the FMI C calls counts to the caller):")
-        print("\n".join(ln for ln in text.getvalue().splitlines() if ln.strip())[-4000:])
-    print(f"{args.scenario}: {steps} steps of {args.step} s, {sim_time:.0f} s simulated, "
-          f"{res.line_length / 1000:.1f} km, arrived = {res.arrived}")
-    print(f"run_scenario with PigTransit + PipelineFlow: {wall:.3f} s wall, median of {args.rounds} "
-          f"({', '.join(f'{w:.2f}' for w in walls)}); FMU instantiation included, the master's own imports "
-          f"not; real-time factor {sim_time / wall:.0f}")
-    print(f"same master, two do-nothing FMUs with the same interfaces: {base:.3f} s wall, median of "
-          f"{args.rounds} ({', '.join(f'{b:.2f}' for b in bases)})")
-    print(f"whole command 'pig-transit run {args.scenario} --no-plots', from process start: {command:.2f} s")
-    wall_ok = "met" if wall < 2.0 else "MISSED"
-    ratio_ok = "met" if ratio <= 2.0 else "MISSED"
-    print(f"transit: wall {wall:.2f} s (target < 2 s: {wall_ok}), ratio {ratio:.2f}x (target <= 2x: {ratio_ok})")
+    print(f"whole command 'pig-transit run {args.scenario} --no-plots', from process start: "
+          f"{time.perf_counter() - t0:.2f} s")
+    wall, base = easy
+    print(f"transit: wall {wall:.2f} s (target < 2 s: {'met' if wall < 2.0 else 'MISSED'}), ratio {wall / base:.2f}x "
+          f"(target <= 2x: {'met' if wall / base <= 2.0 else 'MISSED'}); issue-11 cases above")
     return 0
 
 

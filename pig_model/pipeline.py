@@ -31,7 +31,7 @@ from fluids.numerics import brenth
 from .checks import check_number
 from .forces import GRAVITY
 from .profile import PipelineProfile
-from .solver import integrate
+from .solver import exponential_euler_step, integrate
 from .state import Stateful
 from .tables import read_rows
 
@@ -48,10 +48,15 @@ STEADY = 1e-12
 """``|dQ/dt| * step`` relative to ``|Q| + FLOW_SCALE_FLOOR`` [1] below which the flow is at its operating point."""
 FLOW_SCALE_FLOOR = 1e-3
 """Floor of the flow scale [m3/s] in the steady test."""
-RTOL = 1e-9
+RTOL = 1e-10
 """Relative tolerance [1] on the flow per sub-step."""
-ATOL = 1e-9
+ATOL = 1e-10
 """Absolute tolerance [m3/s] on the flow per sub-step."""
+EXPONENTIAL_SHARE = 0.1
+"""Share [1] of the per-step tolerance the exponential Euler step's error estimate may use: its
+errors add up step after step, where the Rosenbrock pair's estimate bounds a far smaller actual error."""
+EXPONENTIAL_MAX_DECAY = 0.1
+"""Largest ``step |J|`` [1] for the exponential Euler step: its ``h^3`` error estimate assumes ``|J h| << 1``."""
 SUBSTEP_BOUNDS = (1e-6, 1e4)
 """Range [s] of the sub-step remembered between calls as the next call's first trial step."""
 
@@ -175,7 +180,7 @@ class PipelineFlow(Stateful):
         Prescribed inlet flow.
     """
 
-    STATE = ("flow_rate", "inlet_pressure", "substep", "time", "_key", "_rate")
+    STATE = ("flow_rate", "inlet_pressure", "substep", "time", "_key", "_rate", "_jac")
     FINITE = ("flow_rate", "substep")
     SAME_INPUT = SAME_INPUT
 
@@ -208,6 +213,7 @@ class PipelineFlow(Stateful):
         self.substep = 1.0
         self._key = None  # dp_pig of the last full pump-mode step [Pa]
         self._rate = math.inf  # dQ/dt at the end of that step [m3/s2]
+        self._jac = math.nan  # d(dQ/dt)/dQ there [1/s]
 
     # -- physics ------------------------------------------------------------------
     def friction_loss(self, q: float) -> float:
@@ -313,13 +319,32 @@ class PipelineFlow(Stateful):
         q = self.flow_rate
         if not (q - q == 0.0 and self.substep > 0.0):
             self.check_state()
-        seg = integrate(self._rhs(pig_pressure_drop), q, step, self.substep, RTOL, ATOL)
-        q = seg.y
+        fun = self._rhs(pig_pressure_drop)
+        q, a, jac = self._exponential_step(fun, q, step, pig_pressure_drop)
+        if q is None:
+            seg = integrate(fun, self.flow_rate, step, self.substep, RTOL, ATOL)
+            q, a, jac = seg.y, seg.a, seg.jac
+            self.substep = min(max(seg.h, SUBSTEP_BOUNDS[0]), SUBSTEP_BOUNDS[1])
         self.flow_rate = q
-        self.substep = min(max(seg.h, SUBSTEP_BOUNDS[0]), SUBSTEP_BOUNDS[1])
         self.inlet_pressure = self.pump.suction_pressure + self.rho * GRAVITY * self.pump.head(q)
         self.time = end
-        self._key, self._rate = pig_pressure_drop, seg.a
+        self._key, self._rate, self._jac = pig_pressure_drop, a, jac
+
+    def _exponential_step(self, fun, q: float, step: float, pig_pressure_drop: float):
+        """The exponential Euler step, if its error estimate is within the tolerance.
+
+        ``dQ/dt`` at the start follows from the last step's end without an evaluation (the
+        PIG's load enters additively; the slope does not change). Returns ``(Q, dQ/dt,
+        slope)`` at the end, or ``(None, None, None)`` (the adaptive integrator's turn).
+        """
+        if (self._key is None or not math.isfinite(self._rate) or not self._jac < 0.0
+                or -self._jac * step > EXPONENTIAL_MAX_DECAY):
+            return None, None, None
+        a0 = self._rate - (pig_pressure_drop - self._key) / self.inertance
+        q1, a1, jac1, err = exponential_euler_step(fun, q, a0, self._jac, step)
+        if not err <= EXPONENTIAL_SHARE * (ATOL + RTOL * max(abs(q), abs(q1))):
+            return None, None, None
+        return q1, a1, jac1
 
     def _rhs(self, pig_pressure_drop: float):
         """``fun(Q) -> (dQ/dt [m3/s2], d(dQ/dt)/dQ [1/s], False, None)`` of the pump mode, a pure function."""

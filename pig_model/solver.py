@@ -24,8 +24,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["ros23_step", "next_step_size", "integrate", "Segment", "IntegrationError", "MIN_STEP",
-           "MAX_ATTEMPTS"]
+__all__ = ["ros23_step", "exponential_euler_step", "next_step_size", "integrate", "Segment", "IntegrationError",
+           "MIN_STEP", "MAX_ATTEMPTS"]
 
 _D = 1.0 / (2.0 + math.sqrt(2.0))
 _E32 = 6.0 + math.sqrt(2.0)
@@ -84,6 +84,21 @@ def ros23_step(fun, v: float, a0: float, jac: float, h: float):
     k3 = (a_new - _E32 * (k2 - f1) - 2.0 * (k1 - a0)) / w
     err = h / 6.0 * (k1 - 2.0 * k2 + k3)
     return v_new, a_new, jac_new, err, flag1 or flag2
+
+
+def exponential_euler_step(fun, y: float, a0: float, jac: float, h: float):
+    """One exponential Euler step ``y + a0 (e^(J h) - 1) / J`` with an error estimate.
+
+    Exact for a linear ``a`` (Hochbruck and Ostermann, "Exponential integrators", Acta
+    Numerica 19, 2010, section 2.1, doi:10.1017/S0962492910000048). The error of the
+    neglected curvature ``a''`` is estimated from the Jacobian's change over the step,
+    ``a'' ~ (J1 - J0) / (y1 - y0)``, as ``|J1 - J0| |y1 - y0| h / 6`` (the leading term
+    ``a'' a0^2 h^3 / 6`` for ``|J h| << 1``). Returns ``(y1, a(y1), a'(y1), err)``.
+    """
+    jh = jac * h
+    y1 = y + a0 * (math.expm1(jh) / jac if jh != 0.0 else h)
+    a1, jac1, _, _ = fun(y1)
+    return y1, a1, jac1, abs(jac1 - jac) * abs(y1 - y) * h / 6.0
 
 
 def next_step_size(h: float, err: float, tol: float) -> float:

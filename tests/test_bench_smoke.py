@@ -22,8 +22,9 @@ def bench_cache(tmp_path_factory):
 
 
 @pytest.mark.parametrize(("script", "args", "summary"), [
-    ("step_cost.py", ["--steps", "400"], "step_cost: ratio"),
-    ("transit.py", ["--scenario", "paper_water"], "transit: wall"),
+    ("step_cost.py", ["--steps", "400", "--rounds", "1"], "step_cost: ratio"),
+    ("transit.py", ["--scenario", "paper_water", "--rounds", "1", "--survey-points", "101", "--sizes", "10", "1000",
+                    "--size-stop", "100"], "transit: wall"),
     ("accuracy.py", ["--scenario", "paper_water", "--steps", "5", "10"], "accuracy: spread"),
     ("startup.py", ["--repeats", "1"], "startup: slowest FMU"),
     ("memory.py", ["--steps", "2000"], "memory: largest growth"),

@@ -99,3 +99,14 @@ def test_attempt_cap(monkeypatch):
 def test_nan_first_step_is_refused():
     with pytest.raises(IntegrationError, match=r"step nan s below the minimum"):
         integrate(lambda y: (-y, -1.0, False, None), 1.0, 1.0, math.nan, 1e-9, 1e-9)
+
+
+def test_exponential_euler_is_exact_for_a_linear_equation_and_estimates_curvature():
+    from pig_model.solver import exponential_euler_step
+
+    lin = lambda y: (-3.0 * (y - 2.0), -3.0, False, None)  # noqa: E731
+    y1, _, _, err = exponential_euler_step(lin, 1.0, 3.0, -3.0, 0.5)
+    assert y1 == pytest.approx(2.0 - math.exp(-1.5), rel=1e-15) and err == 0.0
+    quad = lambda y: (-y * y, -2.0 * y, False, None)  # noqa: E731  y = 1 / (1 + t)
+    y1, _, _, err = exponential_euler_step(quad, 1.0, -1.0, -2.0, 0.01)
+    assert abs(y1 - 1.0 / 1.01) == pytest.approx(err, rel=0.2)  # the estimate is the actual error
