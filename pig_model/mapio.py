@@ -98,8 +98,8 @@ def load_map(name_or_path: str | Path, data_dir: str | Path | None = None, **con
     return read_map(path, **conditions)
 
 
-_PARSED: dict[tuple, ForceMap] = {}
-"""Bundled maps parsed in this process, by (path, size, modification time): a sweep parses each once."""
+_PARSED: dict[str, tuple[tuple[int, int], ForceMap]] = {}
+"""Bundled maps parsed in this process: path -> ((size, modification time), map); a sweep parses each once."""
 
 
 def _bundled(path: Path) -> ForceMap:
@@ -112,10 +112,11 @@ def _bundled(path: Path) -> ForceMap:
         info = path.stat()
     except OSError:
         return read_map(path)  # let the reader name the problem
-    key = (str(path), info.st_size, info.st_mtime_ns)
-    if key not in _PARSED:
-        _PARSED[key] = read_map(path)
-    return _PARSED[key]
+    stamp = (info.st_size, info.st_mtime_ns)
+    cached = _PARSED.get(str(path))
+    if cached is None or cached[0] != stamp:
+        cached = _PARSED[str(path)] = (stamp, read_map(path))
+    return cached[1]
 
 
 FRICTION_COLUMN_TOLERANCE = 1e-6

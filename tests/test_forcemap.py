@@ -1,6 +1,7 @@
 """Force-map loading, validation, range handling and interpolation properties."""
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -293,3 +294,13 @@ def test_steady_analysis_does_not_import_scipy():
     code = "import sys, pig_model.steady; print(sorted(m for m in sys.modules if m.split('.')[0] == 'scipy'))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_a_changed_bundled_file_is_read_again(tmp_path):
+    water = load_map("water")
+    write_map(water, tmp_path / "water.csv")
+    assert load_map("water", data_dir=tmp_path).metadata.medium == "water"
+    text = (tmp_path / "water.csv").read_text().replace("# medium: water", "# medium: water_2")
+    (tmp_path / "water.csv").write_text(text)
+    os.utime(tmp_path / "water.csv", ns=(1, 1))  # a new stamp even within the clock's resolution
+    assert load_map("water", data_dir=tmp_path).metadata.medium == "water_2"
