@@ -275,18 +275,18 @@ class PigDynamics(Stateful):
                 return True
         return False
 
-    def relax(self, step: float, u: float, d: float, weight: float, ev0: tuple | None = None) -> bool:
+    def relax(self, step: float, u: float, d: float, weight: float, fun=None, ev0: tuple | None = None) -> bool:
         """A moving PIG takes the exact relaxation of :func:`pig_model.relaxation.relax`, if valid here.
 
         Newton starts from the equilibrium slip of the last relaxation (exact while ``d``
-        and the inclination are unchanged: ``v* = U - w*``, no evaluation). ``ev0`` is the
-        right-hand side at the current speed if known. Sets the state and the outputs and
+        and the inclination are unchanged: ``v* = U - w*``, no evaluation). ``fun`` and
+        ``ev0`` are :func:`motion_rhs` and its value at the current speed, if known. Sets the state and the outputs and
         returns True; returns False (nothing changed) if the relaxation does not apply or
         the receiver is reached.
         """
         v = self.speed
         direction = 1.0 if v > 0.0 else -1.0
-        fun = self._rhs(d, u, weight, direction)
+        fun = fun or self._rhs(d, u, weight, direction)
         ev0 = ev0 or fun(v)
         guess = None
         eq = self._equilibrium
@@ -418,8 +418,9 @@ class PigDynamics(Stateful):
         self._key = (u, d, inclination)
         start = None
         if v != 0.0:
-            start = self._rhs(d, u, weight, 1.0 if v > 0.0 else -1.0)(v)
-            if self.relax(step, u, d, weight, start):
+            fun = self._rhs(d, u, weight, 1.0 if v > 0.0 else -1.0)
+            start = fun(v)
+            if self.relax(step, u, d, weight, fun, start):
                 return
         self.integrate(time, step, u, d, weight, start and start[:2])
         self.update_outputs(u, d, inclination)

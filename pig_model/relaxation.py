@@ -50,9 +50,10 @@ __all__ = ["equilibrium", "relax", "bernoulli", "NEWTON_ITERATIONS", "NEWTON_SKI
 
 NEWTON_ITERATIONS = 8
 """Most Newton iterations [1] for ``v*``; more means the start is not in its basin: integrate instead."""
-NEWTON_SKIP = 1e-9
+NEWTON_SKIP = 1e-6
 """Newton correction [m/s] below which the root is taken as ``v - c`` without a new evaluation:
-its error ``~ |A''/A'| c^2`` is far below round-off of the speed."""
+its error ``~ |A''/(2 A')| c^2``, about 1e-12 m/s at the PIG's slips (``|A''/A'| ~ 1/w``), is
+four decades below the speed tolerance."""
 SPEED_FLOOR = 1e-3
 """Relaxation only for ``direction * v* > SPEED_FLOOR`` [m/s]: clear of a stop (the integrator's job)."""
 QUADRATURE_PIECE = 0.5

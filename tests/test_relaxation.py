@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from pig_model.relaxation import SPEED_FLOOR, bernoulli, equilibrium, relax
+from pig_model.relaxation import NEWTON_SKIP, SPEED_FLOOR, bernoulli, equilibrium, relax
 from pig_model.solver import integrate, ros23_step
 
 TOL = 1e-9
@@ -95,7 +95,7 @@ def test_large_jump_composite_quadrature_matches_fine_integration(v0):
 def test_equilibrium_newton_from_a_guess():
     fun = _quadratic(3.0, 1.5, 0.2)
     vs, v_eval, ev = equilibrium(fun, 1.0, fun(1.0))
-    assert vs == pytest.approx(1.5, abs=1e-15) and abs(vs - v_eval) <= 1e-9
+    assert vs == pytest.approx(1.5, abs=1e-12) and abs(vs - v_eval) <= NEWTON_SKIP
     assert ev == fun(v_eval)
 
 
