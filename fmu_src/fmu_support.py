@@ -79,18 +79,110 @@ class RefusedCallError(Exception):
     """An illegal FMI call, raised to pythonfmu's C++ layer (which answers ``fmi2Fatal``)."""
 
 
-def forget_stale(package: str) -> None:
-    """Drop ``package`` from ``sys.modules`` if it was imported from a folder that no longer exists.
+class VersionSkewError(ImportError):
+    """The process already runs other code under a name an FMU's bundled code needs."""
+
+
+_RUNNING: dict[str, dict[str, bytes]] = {}
+"""Module or package name -> {file: bytes} of the code the process imported under it (recorded at
+import, since a host may delete the folder it came from)."""
+
+
+def _read(folder: Path, files) -> dict[str, bytes]:
+    return {f: (folder / f).read_bytes() for f in files if (folder / f).is_file()}
+
+
+_RUNNING[__name__] = _read(Path(__file__).parent, ["fmu_support.py"])  # this module's own code
+
+
+def _files(folder: Path, module: str | None) -> list[str]:
+    if module is not None:
+        return [f"{module}.py"]
+    return sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*")
+                  if p.is_file() and p.suffix in (".py", ".csv") and "__pycache__" not in p.parts)
+
+
+def _digest(code: dict[str, bytes]) -> str:
+    import hashlib  # only to word a refusal: an FMU's process loads no hashlib otherwise
+
+    return hashlib.sha256(b"".join(k.encode() + b"\0" + v for k, v in sorted(code.items()))).hexdigest()[:12]
+
+
+def check_same_code(package: str, resources: Path, module: str | None = None) -> None:
+    """Raise :class:`VersionSkewError` if ``package`` runs other code than ``resources/package`` holds.
+
+    Python caches modules by name for the whole process, so a second FMU built from
+    other code, or a host that imported its own ``pig_model`` first, would otherwise
+    silently run that code. With ``module`` (``"fmu_support"``) only that module counts.
+    """
+    name = f"{package}.{module}" if module else package
+    bundled = resources / package
+    if not bundled.is_dir():  # not inside an FMU (the source tree, pythonfmu's builder)
+        return
+    ours = _read(bundled, _files(bundled, module))
+    cached = sys.modules.get(name)
+    where = getattr(cached, "__file__", None)
+    if cached is None or not where:
+        _RUNNING.setdefault(name, ours)  # about to be imported from here
+        return
+    loaded = Path(where).resolve().parent
+    running = _RUNNING.setdefault(name, _read(loaded, ours))
+    if {f: running.get(f) for f in ours} != ours:
+        raise VersionSkewError(
+            f"this FMU carries {package} (code {_digest(ours)}, {bundled}) but the process already runs "
+            f"{package} {getattr(cached, '__version__', '')} (code {_digest(running)}, {loaded}); Python keeps "
+            f"one {package} per process: run FMUs built from other code (or a host with its own {package}) "
+            "in separate processes")
+
+
+def check_own_class(slave, resources) -> None:
+    """Raise :class:`VersionSkewError` unless this instance's FMU carries the code of the class serving it.
+
+    pythonfmu imports the slave module by its name, so an FMU extracted after another
+    of the same name is served by the first one's class (and its ``pig_model``):
+    identical code is fine, other code is refused, with the reason on stderr too
+    (pythonfmu reports a failed instantiation without it).
+    """
+    module = sys.modules[type(slave).__module__]
+    source = Path(module.__file__)
+    if not resources or source.resolve().parent == Path(resources).resolve():
+        return
+    try:
+        theirs = _read(Path(resources), [source.name])
+        if theirs != _RUNNING.get(module.__name__, theirs):
+            raise VersionSkewError(f"this FMU's {source.name} ({resources}) differs from the {module.__name__} "
+                                   f"the process already runs ({source.parent}); run it in a separate process")
+        check_same_code("pig_model", Path(resources))
+        check_same_code("pig_transit_fmu", Path(resources), "fmu_support")
+    except VersionSkewError as exc:
+        print(f"[FATAL] {slave.instance_name}: {exc}", file=sys.stderr, flush=True)
+        raise
+
+
+def forget_stale(package: str, carrier: str | None = None) -> None:
+    """Prepare to import ``package`` for the slave script ``carrier``: drop a stale copy, refuse another.
 
     A Python host that extracts an FMU, runs it and deletes the folder (fmpy's
-    ``simulate_fmu`` does) leaves the FMU's modules cached with a dead path;
-    the next FMU would otherwise import the rest of ``package`` from there.
+    ``simulate_fmu`` does) leaves the FMU's modules cached with a dead path; the
+    next FMU would otherwise import the rest of ``package`` from there. Code other
+    than the bundled one is refused (:func:`check_same_code`). ``carrier`` defaults
+    to the calling script's ``__file__``; its code is recorded for :func:`check_own_class`.
     """
     cached = sys.modules.get(package)
     where = getattr(cached, "__file__", None)
     if cached is not None and where and not os.path.isdir(os.path.dirname(where)):
         for name in [n for n in sys.modules if n == package or n.startswith(package + ".")]:
             del sys.modules[name]
+        _RUNNING.pop(package, None)
+    caller = sys._getframe(1).f_globals
+    carrier = Path(carrier or caller.get("__file__"))
+    _RUNNING.setdefault(caller.get("__name__", carrier.stem), _read(carrier.parent, [carrier.name]))
+    try:
+        check_same_code(package, carrier.parent)
+        check_same_code("pig_transit_fmu", carrier.parent, "fmu_support")
+    except VersionSkewError as exc:
+        print(f"[FATAL] {carrier.stem}: {exc}", file=sys.stderr, flush=True)
+        raise
 
 
 def data_dir(slave) -> Path:
@@ -221,6 +313,7 @@ def ready(slave, **kwargs):
     these do one dict lookup. Settable before initialisation: inputs and parameters;
     after it, inputs only.
     """
+    check_own_class(slave, kwargs.get("resources"))
     slave._phase = INSTANTIATED
     slave._error = "not initialised"
     slave._t_next = slave._h_last = None
