@@ -6,12 +6,26 @@ A scenario is a TOML file with three tables (units SI, as in the comments)::
     description = "..."
 
     [pipeline]
+    model = "rigid"                 # "rigid" (PipelineFlow, default) or "compressible" (CompressibleLine)
     profile = "crude_trunkline"     # bundled profile or CSV path (relative to this file)
-    fluid = "crude_oil"             # water | crude_oil: density and viscosity
+    fluid = "crude_oil"             # water | crude_oil: density and viscosity; compressible also
+                                    # natural_gas | methane | nitrogen (isothermal ideal gas)
     density = 850.0                 # optional override [kg/m3]
     viscosity = 0.02                # optional override [Pa s]
     roughness = 4.5e-5              # wall roughness [m], default 4.5e-5
-    receiver_pressure = 1.0e6       # [Pa], default 1e6
+    receiver_pressure = 1.0e6       # [Pa], default 1e6 (compressible: the outlet's or the reservoir's)
+
+    [pipeline.compressible]         # only with model = "compressible"
+    cells = 200                     # finite-volume cells [1], default 200
+    wave_speed = 1200.0             # liquid wave speed [m/s]; or Korteweg's from the next three
+    # bulk_modulus = 2.2e9          # liquid bulk modulus [Pa]
+    # youngs_modulus = 2.1e11       # wall Young's modulus [Pa]
+    # wall_thickness = 0.01         # wall thickness [m]
+    gas_temperature = 288.15        # gas temperature [K], isothermal; default 288.15
+    initial_state = "steady"        # "steady" (the boundaries' flow) or "rest" at initial_pressure [Pa]
+    # initial_pressure = 5.0e6
+    # valve_area = 0.05             # Cd A [m2] of an outlet valve to the reservoir at receiver_pressure
+    # valve_opening = [[0.0, 1.0], [600.0, 0.0]]   # [[time [s], opening [1] in 0..1], ...]
 
     [pipeline.pump]                 # either a pump ...
     head = 1000.0                   # H0 [m] in H = H0 - k Q|Q|
@@ -19,7 +33,8 @@ A scenario is a TOML file with three tables (units SI, as in the comments)::
     suction_pressure = 3.0e5        # [Pa], default 0
 
     [pipeline.flow_schedule]        # ... or a prescribed inlet flow
-    quantity = "velocity"           # "velocity" [m/s] in the inlet bore, or "flow_rate" [m3/s]
+    quantity = "velocity"           # "velocity" [m/s] in the inlet bore, or "flow_rate" [m3/s];
+                                    # compressible also "mass_flow" [kg/s] or "pressure" [Pa]
     points = [[0.0, 2.8]]           # [[time [s], value], ...], linear between, held after
     # file = "data/schedule.csv"    # instead of points: CSV 'time [s],flow_rate [m3/s]'
 
@@ -70,7 +85,7 @@ from pig_model import parameters
 __all__ = ["ScenarioError", "Scenario", "PipelineConfig", "PigConfig", "ControllerConfig", "RunConfig",
            "load_scenario", "BUNDLED_SCENARIOS", "SCENARIO_DESCRIPTIONS", "scenario_path", "DEFAULT_SCENARIO",
            "MAX_SCENARIO_BYTES", "MAX_KEY_DEPTH", "TABLE_KEYS", "EXCLUSIVE_KEYS", "read_scenario_data",
-           "scenario_from_data"]
+           "scenario_from_data", "CompressibleConfig", "PIPELINE_MODELS", "COMPRESSIBLE_QUANTITIES"]
 
 HERE = Path(__file__).resolve().parent
 SCENARIO_DESCRIPTIONS = {
@@ -79,6 +94,8 @@ SCENARIO_DESCRIPTIONS = {
     "paper_crude": "the same line in crude oil: launch, settle at the steady speed",
     "speed_control": "3.5 m/s crude line; an active bypass valve (PI, anti-windup) holds the PIG at 2 m/s",
     "hilly_stall": "15 % climb and a flow dip: the PIG stalls on the hill and restarts",
+    "liquid_surge": "hilly_stall on the compressible line (crude, a = 1000 m/s): the restart sends a surge "
+                    "along the line",
 }
 """What each bundled scenario shows (``pig-transit run --list``)."""
 BUNDLED_SCENARIOS = tuple(SCENARIO_DESCRIPTIONS)
@@ -91,8 +108,11 @@ MAX_KEY_DEPTH = 16
 TABLE_KEYS = {
     "": ("scenario", "pipeline", "pig", "run"),
     "scenario": ("description",),
-    "pipeline": ("profile", "fluid", "density", "viscosity", "roughness", "receiver_pressure", "pump",
-                 "flow_schedule"),
+    "pipeline": ("model", "profile", "fluid", "density", "viscosity", "roughness", "receiver_pressure", "pump",
+                 "flow_schedule", "compressible"),
+    "pipeline.compressible": ("cells", "wave_speed", "bulk_modulus", "youngs_modulus", "wall_thickness",
+                              "gas_temperature", "initial_state", "initial_pressure", "valve_area",
+                              "valve_opening"),
     "pipeline.pump": ("head", "coefficient", "suction_pressure"),
     "pipeline.flow_schedule": ("quantity", "points", "file"),
     "pig": ("map", "mass", "friction_coefficient", "static_friction_coefficient", "seal_contact_force",
@@ -103,6 +123,12 @@ TABLE_KEYS = {
 """Every key each table allows (``""``: the top level)."""
 EXCLUSIVE_KEYS = {"pig": ("bypass_diameter", "target_speed", "controller"), "pipeline": ("pump", "flow_schedule")}
 """Keys of a table of which a scenario gives exactly one (a key or a sub-table)."""
+PIPELINE_MODELS = ("rigid", "compressible")
+"""``pipeline.model``: the PipelineFlow FMU (incompressible rigid column) or the CompressibleLine FMU."""
+COMPRESSIBLE_QUANTITIES = ("mass_flow", "pressure")
+"""Schedule quantities only the compressible line takes (its inlet modes ``mass_flow`` and ``pressure``)."""
+MAX_CELLS = 100000
+"""Most cells [1] of a compressible line (the CompressibleLine FMU's own limit)."""
 
 
 class ScenarioError(ValueError):
@@ -130,6 +156,26 @@ class ControllerConfig:
 
 
 @dataclass(frozen=True)
+class CompressibleConfig:
+    """The compressible line's own keys: cells, wave speed (liquid) or temperature (gas), start, valve.
+
+    Lengths [m], pressures and moduli [Pa], wave speed [m/s], temperature [K]; ``valve_opening`` is
+    ``((t [s], opening [1]), ...)`` or ``None`` (a valve held open, or no valve if ``valve_area`` is 0).
+    """
+
+    cells: int = 200
+    wave_speed: float | None = None
+    bulk_modulus: float | None = None
+    youngs_modulus: float | None = None
+    wall_thickness: float | None = None
+    gas_temperature: float = parameters.GAS_TEMPERATURE
+    initial_state: str = "steady"
+    initial_pressure: float | None = None
+    valve_area: float = 0.0
+    valve_opening: tuple | None = None
+
+
+@dataclass(frozen=True)
 class PipelineConfig:
     """The line: profile, fluid and inlet (pump or schedule)."""
 
@@ -143,6 +189,15 @@ class PipelineConfig:
     schedule: tuple | None  # ((t [s], value), ...)
     schedule_quantity: str = "flow_rate"
     schedule_file: str | None = None
+    model: str = "rigid"
+    compressible: CompressibleConfig | None = None
+
+    @property
+    def is_gas(self) -> bool:
+        """Whether the fluid is one of the gases (compressible lines only)."""
+        from pig_model.barotropic import GASES
+
+        return self.fluid in GASES
 
 
 @dataclass(frozen=True)
@@ -308,27 +363,32 @@ def _pump(pt: _Table) -> dict:
             "suction_pressure": pt.number("suction_pressure", 0.0, unit="Pa")}
 
 
-def _schedule_points(st: _Table) -> tuple:
-    path = st.path
-    pts = st.raw("points")
+def _schedule_points(st: _Table, key: str = "points", low=None, high=None) -> tuple:
+    """``((t [s], value), ...)`` of the list ``key``: finite pairs, ascending times, values in [low, high]."""
+    path, where = st.path, f"{st.prefix}.{key}"
+    pts = st.raw(key)
     ok = isinstance(pts, list) and pts and all(
         isinstance(p, list) and len(p) == 2
         and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in p)
         for p in pts)
     if not ok:
-        raise ScenarioError(f"{path}: pipeline.flow_schedule.points = {pts!r}"[:300] + ": must be a list of "
+        raise ScenarioError(f"{path}: {where} = {pts!r}"[:300] + ": must be a list of "
                             "[time [s], value] pairs of finite numbers")
     times = [float(p[0]) for p in pts]
     bad = next((k for k, (a, b) in enumerate(itertools.pairwise(times)) if b <= a), None)
     if bad is not None:
-        raise ScenarioError(f"{path}: pipeline.flow_schedule.points: times [s] must be strictly ascending, "
+        raise ScenarioError(f"{path}: {where}: times [s] must be strictly ascending, "
                             f"got {times[bad]!r} then {times[bad + 1]!r} (points {bad + 1} and {bad + 2})")
+    out = next((v for _, v in pts if (low is not None and v < low) or (high is not None and v > high)), None)
+    if out is not None:
+        raise ScenarioError(f"{path}: {where}: value {out!r} outside [{low:g}, {high:g}]")
     return tuple((float(t), float(v)) for t, v in pts)
 
 
-def _flow_schedule(path: Path, st: _Table) -> tuple[str, tuple | None, str | None]:
+def _flow_schedule(path: Path, st: _Table, model: str) -> tuple[str, tuple | None, str | None]:
     """``(quantity, points or None, file or None)`` of ``[pipeline.flow_schedule]``."""
-    quantity = st.string("quantity", "flow_rate", choices=("flow_rate", "velocity"))
+    quantities = ("flow_rate", "velocity") + (COMPRESSIBLE_QUANTITIES if model == "compressible" else ())
+    quantity = st.string("quantity", "flow_rate", choices=quantities)
     if st.has("points") == st.has("file"):
         raise ScenarioError(f"{path}: [pipeline.flow_schedule] needs exactly one of 'points' and 'file'")
     if st.has("points"):
@@ -339,26 +399,78 @@ def _flow_schedule(path: Path, st: _Table) -> tuple[str, tuple | None, str | Non
     return quantity, None, _resolve(path, st.string("file"), ())
 
 
+def _optional(ct: _Table, key: str, **limits) -> float | None:
+    return ct.number(key, **limits) if ct.has(key) else None
+
+
+def _compressible(ct: _Table, gas: bool, receiver: float) -> CompressibleConfig:
+    """``[pipeline.compressible]``: a liquid needs a wave speed or Korteweg's moduli and wall."""
+    positive = {"low": 0.0, "low_open": True}
+    c = CompressibleConfig(
+        cells=int(ct.number("cells", 200, low=4, high=MAX_CELLS)),
+        wave_speed=_optional(ct, "wave_speed", **positive, high=5000.0, unit="m/s"),
+        bulk_modulus=_optional(ct, "bulk_modulus", **positive, high=1e11, unit="Pa"),
+        youngs_modulus=_optional(ct, "youngs_modulus", **positive, high=1e12, unit="Pa"),
+        wall_thickness=_optional(ct, "wall_thickness", **positive, high=0.5, unit="m"),
+        gas_temperature=ct.number("gas_temperature", parameters.GAS_TEMPERATURE, **positive, high=1000.0, unit="K"),
+        initial_state=ct.string("initial_state", "steady", choices=("steady", "rest")),
+        initial_pressure=ct.number("initial_pressure", receiver, **positive, unit="Pa"),
+        valve_area=ct.number("valve_area", 0.0, low=0.0, high=10.0, unit="m2"),
+        valve_opening=_schedule_points(ct, "valve_opening", 0.0, 1.0) if ct.has("valve_opening") else None)
+    if ct.has("cells") and c.cells != ct.raw("cells"):
+        raise ScenarioError(f"{ct.path}: pipeline.compressible.cells = {ct.raw('cells')!r}: must be an integer >= 4")
+    korteweg = None not in (c.bulk_modulus, c.youngs_modulus, c.wall_thickness)
+    if not gas and c.wave_speed is None and not korteweg:
+        raise ScenarioError(f"{ct.path}: [pipeline.compressible] of a liquid needs wave_speed [m/s], or "
+                            "bulk_modulus [Pa], youngs_modulus [Pa] and wall_thickness [m]")
+    if c.valve_opening is not None and c.valve_area == 0.0:
+        raise ScenarioError(f"{ct.path}: pipeline.compressible.valve_opening needs valve_area > 0 [m2]")
+    return c
+
+
+def _fluid(pl: _Table, model: str) -> tuple[str, float, float]:
+    """``(fluid, density [kg/m3], viscosity [Pa s])``; a gas's density at the receiver pressure."""
+    from pig_model.barotropic import GASES
+    from pig_model.media import MEDIA
+
+    choices = tuple(MEDIA) + (tuple(GASES) if model == "compressible" else ())
+    fluid = pl.string("fluid", choices=choices)
+    if fluid in MEDIA:
+        medium = MEDIA[fluid]
+        rho, mu = medium.density, medium.viscosity
+    else:
+        gas = GASES[fluid]
+        receiver = pl.number("receiver_pressure", parameters.RECEIVER_PRESSURE, unit="Pa")
+        rho = receiver / (gas.gas_constant * gas.temperature)  # ideal gas at the receiver: the PIG map's density
+        mu = gas.viscosity
+    density = pl.number("density", rho, low=0.0, low_open=True, unit="kg/m3")
+    return fluid, density, pl.number("viscosity", mu, low=0.0, low_open=True, unit="Pa s")
+
+
 def _pipeline(path: Path, data) -> PipelineConfig:
     from pig_model.media import MEDIA
     from pig_model.profile import BUNDLED_PROFILES
 
     pl = _Table(path, "pipeline", data)
+    model = pl.string("model", "rigid", choices=PIPELINE_MODELS)
     profile = _resolve(path, pl.string("profile"), BUNDLED_PROFILES)
-    fluid = pl.string("fluid", choices=tuple(MEDIA))
-    medium = MEDIA[fluid]
-    density = pl.number("density", medium.density, low=0.0, low_open=True, unit="kg/m3")
-    viscosity = pl.number("viscosity", medium.viscosity, low=0.0, low_open=True, unit="Pa s")
+    fluid, density, viscosity = _fluid(pl, model)
     roughness = pl.number("roughness", parameters.WALL_ROUGHNESS, low=0.0, high=0.1, unit="m")
     receiver = pl.number("receiver_pressure", parameters.RECEIVER_PRESSURE, unit="Pa")
+    if pl.has("compressible") != (model == "compressible"):
+        raise ScenarioError(f"{path}: [pipeline.compressible] goes with pipeline.model = 'compressible' "
+                            f"(model = {model!r})")
+    comp = _compressible(pl.table("compressible"), fluid not in MEDIA, receiver) if model == "compressible" \
+        else None
     if pl.has("pump") == pl.has("flow_schedule"):
         raise ScenarioError(f"{path}: [pipeline] needs exactly one of [pipeline.pump] and "
                             "[pipeline.flow_schedule]")
+    common = {"profile": profile, "fluid": fluid, "density": density, "viscosity": viscosity,
+              "roughness": roughness, "receiver_pressure": receiver, "model": model, "compressible": comp}
     if pl.has("pump"):
-        return PipelineConfig(profile, fluid, density, viscosity, roughness, receiver, _pump(pl.table("pump")),
-                              None)
-    quantity, schedule, sfile = _flow_schedule(path, pl.table("flow_schedule"))
-    return PipelineConfig(profile, fluid, density, viscosity, roughness, receiver, None, schedule, quantity, sfile)
+        return PipelineConfig(**common, pump=_pump(pl.table("pump")), schedule=None)
+    quantity, schedule, sfile = _flow_schedule(path, pl.table("flow_schedule"), model)
+    return PipelineConfig(**common, pump=None, schedule=schedule, schedule_quantity=quantity, schedule_file=sfile)
 
 
 def _controller(ct: _Table) -> ControllerConfig:

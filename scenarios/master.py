@@ -59,7 +59,8 @@ from pig_model.steady import bypass_for_speed, steady_speed
 from .config import Scenario, ScenarioError
 
 __all__ = ["TransitResult", "run_scenario", "TRACE_COLUMNS", "TRACE_BINDINGS", "COUPLINGS", "CONTROLLER_COUPLINGS",
-           "SimulationError", "LAUNCH_FRACTION", "LAUNCH_SUBSTEPS", "extract_fmus"]
+           "COMPRESSIBLE_COUPLINGS", "COMPRESSIBLE_TRACE_BINDINGS", "trace_bindings", "SimulationError",
+           "LAUNCH_FRACTION", "LAUNCH_SUBSTEPS", "extract_fmus"]
 
 COUPLINGS = (
     # (FMU input, source): "fmu.variable" names; "master.*" are the master's own values
@@ -78,11 +79,20 @@ CONTROLLER_COUPLINGS = (
 """With a controller: these replace the ``pig.bypass_diameter`` coupling of :data:`COUPLINGS`."""
 
 
-def couplings(with_controller: bool) -> tuple:
-    """The couplings of a scenario with or without the SpeedController FMU."""
+COMPRESSIBLE_COUPLINGS = (
+    ("line.pig_speed", "pig.speed"),
+)
+"""With ``pipeline.model = "compressible"``: added to :data:`COUPLINGS` (the CompressibleLine FMU's PIG
+speed input: a moving PIG displaces fluid). The PIG's other inputs come from the same outputs as from
+PipelineFlow."""
+
+
+def couplings(with_controller: bool, compressible: bool = False) -> tuple:
+    """The couplings of a scenario with or without the SpeedController FMU, on a rigid or compressible line."""
+    links = COUPLINGS + (COMPRESSIBLE_COUPLINGS if compressible else ())
     if not with_controller:
-        return COUPLINGS
-    return tuple(c for c in COUPLINGS if c[0] != "pig.bypass_diameter") + CONTROLLER_COUPLINGS
+        return links
+    return tuple(c for c in links if c[0] != "pig.bypass_diameter") + CONTROLLER_COUPLINGS
 
 TRACE_BINDINGS = (
     # (column, unit, source); source None: derived after the run by _derived_columns
@@ -109,6 +119,28 @@ TRACE_BINDINGS = (
 
 TRACE_COLUMNS = tuple((name, unit) for name, unit, _ in TRACE_BINDINGS)
 """``(name, unit)`` of every trace column, in order."""
+
+COMPRESSIBLE_TRACE_BINDINGS = (
+    ("pressure_upstream", "Pa", "line.pressure_upstream_of_pig"),
+    ("pressure_downstream", "Pa", "line.pressure_downstream_of_pig"),
+    ("outlet_pressure", "Pa", "line.outlet_pressure"),
+    ("fluid_density", "kg/m3", "line.fluid_density_at_pig"),
+    ("inlet_mass_flow", "kg/s", "line.inlet_mass_flow"),
+    ("outlet_mass_flow", "kg/s", "line.outlet_mass_flow"),
+    ("line_mass", "kg", "line.line_mass"),
+)
+"""A compressible line's columns: the pressures either side of the PIG from the line FMU itself
+(replacing :func:`_derived_columns`' rigid-column values), then the extra columns, after
+:data:`TRACE_COLUMNS`."""
+
+
+def trace_bindings(compressible: bool) -> tuple:
+    """The trace bindings of a rigid (:data:`TRACE_BINDINGS`) or compressible line."""
+    if not compressible:
+        return TRACE_BINDINGS
+    own = {name: source for name, _, source in COMPRESSIBLE_TRACE_BINDINGS}
+    base = tuple((n, u, own.get(n, src)) for n, u, src in TRACE_BINDINGS)
+    return base + tuple(b for b in COMPRESSIBLE_TRACE_BINDINGS if b[0] not in {n for n, _, _ in base})
 
 LAUNCH_SUBSTEPS = 1000
 """The first communication step is split into this many sub-steps while the PIG is launching, so the launch
@@ -227,10 +259,10 @@ class _Wiring:
     couplings and assembling a trace row are loops over those pairs.
     """
 
-    def __init__(self, slaves: dict[str, _Slave], links: tuple = COUPLINGS):
+    def __init__(self, slaves: dict[str, _Slave], links: tuple = COUPLINGS, bindings: tuple = TRACE_BINDINGS):
         self.master = [0.0, 0.0]  # time [s], bypass_diameter [m]
         where = {"master.time": (self.master, 0), "master.bypass_diameter": (self.master, 1)}
-        sources = {s for _, s in links} | {s for _, _, s in TRACE_BINDINGS if s}
+        sources = {s for _, s in links} | {s for _, _, s in bindings if s}
         sources |= {"pig.arrived", "pig.arrival_time"}
         inputs = {dst for dst, _ in links}
         self.outputs, self.inputs = [], []
@@ -245,7 +277,7 @@ class _Wiring:
                         where.update({f"{fmu}.{n}": (port.values, port.slot(n)) for n in names})
         self.where = where
         self.copies = [(*where[dst], *where[src]) for dst, src in links]
-        self.row_sources = [where[s] for _, _, s in TRACE_BINDINGS if s]
+        self.row_sources = [where[s] for _, _, s in bindings if s]
 
     def value(self, name: str) -> float:
         array, k = self.where[name]
@@ -270,17 +302,19 @@ class _Wiring:
         return tuple(array[k] for array, k in self.row_sources)
 
 
-def _schedule_csv(scenario: Scenario, folder: Path) -> str:
-    """Write the scenario's inline flow schedule as a CSV for the line FMU; returns its path."""
+def _flow_points(scenario: Scenario) -> tuple:
+    """The inline inlet schedule, a velocity [m/s] in the inlet bore turned into a flow rate [m3/s]."""
     pl = scenario.pipeline
     factor = 1.0
     if pl.schedule_quantity == "velocity":
         bore = load_profile(pl.profile).bore(0.0)
         factor = math.pi * bore * bore / 4.0  # bore area [m2]: velocity [m/s] to flow rate [m3/s]
-    path = folder / "flow_schedule.csv"
-    rows = "".join(f"{t!r},{v * factor!r}\n" for t, v in pl.schedule)
-    path.write_text("time [s],flow_rate [m3/s]\n" + rows, encoding="utf-8")
-    return str(path)
+    return tuple((t, v * factor) for t, v in pl.schedule)
+
+
+def _schedule_csv(scenario: Scenario, folder: Path) -> str:
+    """Write the scenario's inline flow schedule as a CSV for the line FMU; returns its path."""
+    return _schedule_file(folder, "flow_schedule.csv", "flow_rate [m3/s]", _flow_points(scenario))
 
 
 def _line_values(scenario: Scenario, folder: Path) -> dict:
@@ -295,6 +329,42 @@ def _line_values(scenario: Scenario, folder: Path) -> dict:
     else:
         values.update(inlet_mode="schedule", flow_schedule=pl.schedule_file or _schedule_csv(scenario, folder))
     return values
+
+
+def _schedule_file(folder: Path, name: str, column: str, points: tuple) -> str:
+    """Write ``((t [s], value), ...)`` as the CSV ``time [s],column`` the line FMUs read; returns its path."""
+    path = folder / name
+    path.write_text(f"time [s],{column}\n" + "".join(f"{t!r},{v!r}\n" for t, v in points), encoding="utf-8")
+    return str(path)
+
+
+COMPRESSIBLE_INLETS = {"flow_rate": ("flow", "inlet_flow [m3/s]"), "velocity": ("flow", "inlet_flow [m3/s]"),
+                       "mass_flow": ("mass_flow", "inlet_mass_flow [kg/s]"),
+                       "pressure": ("pressure", "inlet_pressure [Pa]")}
+"""Per schedule quantity: the CompressibleLine inlet mode and its schedule column."""
+
+
+def _compressible_values(scenario: Scenario, folder: Path) -> dict:
+    """Start values of the CompressibleLine FMU."""
+    pl, pg, c = scenario.pipeline, scenario.pig, scenario.pipeline.compressible
+    fluid = {"fluid": pl.fluid, "gas_temperature": c.gas_temperature} if pl.is_gas else \
+        {"fluid": "liquid", "liquid_density": pl.density, "wave_speed": c.wave_speed or 0.0,
+         "bulk_modulus": c.bulk_modulus or 0.0, "youngs_modulus": c.youngs_modulus or 0.0}
+    values = {"profile": pl.profile, "cells": c.cells, "wall_roughness": pl.roughness,
+              "fluid_viscosity": pl.viscosity, "wall_thickness": c.wall_thickness or 0.0, **fluid,
+              "outlet_mode": "valve" if c.valve_area > 0 else "pressure", "outlet_set_pressure": pl.receiver_pressure,
+              "valve_area": c.valve_area, "initial_state": c.initial_state, "initial_pressure": c.initial_pressure,
+              "pig_position": pg.initial_position, "pig_pressure_drop": 0.0, "pig_speed": 0.0}
+    if c.valve_opening is not None:
+        values["valve_schedule"] = _schedule_file(folder, "valve.csv", "valve_opening [1]", c.valve_opening)
+    if pl.pump is not None:
+        return values | {"inlet_mode": "pump", "pump_head": pl.pump["head"],
+                         "pump_coefficient": pl.pump["coefficient"], "suction_pressure": pl.pump["suction_pressure"]}
+    mode, column = COMPRESSIBLE_INLETS[pl.schedule_quantity]
+    if pl.schedule_file:
+        return values | {"inlet_mode": mode, "inlet_schedule": pl.schedule_file}
+    return values | {"inlet_mode": mode,
+                     "inlet_schedule": _schedule_file(folder, "inlet.csv", column, _flow_points(scenario))}
 
 
 def launch_steady_speed(scenario: Scenario, u0: float, a0: float, d0: float) -> float:
@@ -459,11 +529,15 @@ def _derived_columns(trace: dict, scenario: Scenario) -> None:
 
 
 def _trace(rows: list, scenario: Scenario) -> dict:
+    compressible = scenario.pipeline.model == "compressible"
+    bindings = trace_bindings(compressible)
     table = np.array(rows, dtype=float)
-    bound = [name for name, _, source in TRACE_BINDINGS if source]
+    bound = [name for name, _, source in bindings if source]
     trace = {name: table[:, j].copy() for j, name in enumerate(bound)}
+    own = {k: trace[k] for k in ("pressure_upstream", "pressure_downstream") if compressible}
     _derived_columns(trace, scenario)
-    return {name: trace[name] for name, _ in TRACE_COLUMNS}
+    trace.update(own)
+    return {name: trace[name] for name, _, _ in bindings}
 
 
 def _checked_times(scenario: Scenario, step, stop_time) -> tuple[float, float]:
@@ -537,8 +611,10 @@ def _cosimulate(scenario: Scenario, h: float, t_stop: float, fmu_dir: Path, tmp:
     messages: list = []
     slaves: dict[str, _Slave] = {}
     try:
-        line = slaves["line"] = _Slave(fmu_dir / "PipelineFlow.fmu", "line", messages, tmp / "line")
-        line.start(_line_values(scenario, tmp), "PipelineFlow")
+        compressible = scenario.pipeline.model == "compressible"
+        line_fmu = "CompressibleLine" if compressible else "PipelineFlow"
+        line = slaves["line"] = _Slave(fmu_dir / f"{line_fmu}.fmu", "line", messages, tmp / "line")
+        line.start((_compressible_values if compressible else _line_values)(scenario, tmp), line_fmu)
         names = ("fluid_velocity_at_pig", "inclination_at_pig", "line_length")
         u0, a0, length = line.fmu.getReal([line.vars[k].valueReference for k in names])
         d0, v0 = _launch(scenario, u0, a0)
@@ -548,7 +624,8 @@ def _cosimulate(scenario: Scenario, h: float, t_stop: float, fmu_dir: Path, tmp:
         if scenario.pig.controller is not None:
             slaves["ctrl"] = _Slave(fmu_dir / "SpeedController.fmu", "ctrl", messages, tmp / "ctrl")
             slaves["ctrl"].start(controller_values(scenario, v0), "SpeedController")
-        wiring = _Wiring(slaves, couplings(scenario.pig.controller is not None))
+        wiring = _Wiring(slaves, couplings(scenario.pig.controller is not None, compressible),
+                         trace_bindings(compressible))
         wiring.master[1] = d0
         if wiring.read() > 1:
             raise SimulationError("reading the initial outputs failed")

@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from .master import LAUNCH_FRACTION, TRACE_COLUMNS, TransitResult
+from .master import LAUNCH_FRACTION, TransitResult, trace_bindings
 
 __all__ = ["summarise", "write_trace", "write_summary", "format_summary", "SCHEMA", "SCHEMA_VERSION",
            "LAUNCH_FRACTION", "launch_end", "stall_events"]
@@ -151,10 +151,15 @@ def summarise(result: TransitResult) -> dict:
 
 
 def write_trace(result: TransitResult, fh) -> None:
-    """Write the trace as CSV with ``name [unit]`` headers to the open text file ``fh``."""
-    cols = [result.trace[n] for n, _ in TRACE_COLUMNS]
+    """Write the trace as CSV with ``name [unit]`` headers to the open text file ``fh``.
+
+    The columns of :data:`~pig_transit.master.TRACE_COLUMNS`, and for a compressible line those of
+    :data:`~pig_transit.master.COMPRESSIBLE_TRACE_BINDINGS` after them.
+    """
+    columns = [(n, u) for n, u, _ in trace_bindings(result.scenario.pipeline.model == "compressible")]
+    cols = [result.trace[n] for n, _ in columns]
     w = csv.writer(fh, lineterminator="\n")
-    w.writerow([f"{n} [{u}]" for n, u in TRACE_COLUMNS])
+    w.writerow([f"{n} [{u}]" for n, u in columns])
     for row in zip(*cols, strict=True):
         w.writerow([f"{v:.10g}" for v in row])
 

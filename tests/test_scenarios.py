@@ -12,7 +12,7 @@ from pig_transit.config import BUNDLED_SCENARIOS, TABLE_KEYS, ScenarioError, loa
 from pig_transit.master import run_scenario
 from pig_transit.report import summarise
 
-SHORT = {"crude_trunkline": 1500.0, "speed_control": 1500.0}  # long runs shortened for CI [s]
+SHORT = {"crude_trunkline": 1500.0, "speed_control": 1500.0, "liquid_surge": 4000.0}  # long runs shortened for CI [s]
 
 
 @pytest.fixture(scope="module")

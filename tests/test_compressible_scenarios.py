@@ -1,0 +1,109 @@
+"""Scenarios on the compressible line: pipeline.model, its keys, the master's couplings, the liquid surge."""
+
+import numpy as np
+import pytest
+
+from pig_transit.config import TABLE_KEYS, ScenarioError, load_scenario
+from pig_transit.master import run_scenario
+
+BASE = """
+[pipeline]
+model = "compressible"
+profile = "study_line"
+fluid = "water"
+[pipeline.compressible]
+cells = 20
+wave_speed = 1200.0
+[pipeline.flow_schedule]
+points = [[0.0, 2.0]]
+quantity = "velocity"
+[pig]
+bypass_diameter = 0.3
+[run]
+stop_time = 100.0
+"""
+
+SURGE_STOP = 3600.0
+"""Stop time [s] of the liquid_surge runs: past the restart (t = 3317 s) and the surge that follows it."""
+SAMPLED_MASS_TOL = 1e-5
+"""Bound on |mass change - trapezoid of the sampled in- and outflow| / line mass: the line's own books are exact
+(tests/test_compressible.py, 1e-6), the master only sees the flows at the communication points."""
+SURGE_MIN = 6.0e4
+"""Least rise [Pa] of the peak pressure just behind the PIG after the restart above the rigid column's (half of
+the 0.12 MPa measured: 4.515 MPa at t = 3406 s against 4.396 MPa at t = 3399 s)."""
+OVERSHOOT_MIN = 0.03
+"""Least relative overshoot [1] of the PIG's peak speed after the restart over the rigid column's (5 % measured:
+the stored compression of the line drives it past the steady 1.99 m/s)."""
+
+
+def _write(tmp_path, text):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    return path
+
+
+def test_rigid_is_the_default_and_compressible_keys_are_read(tmp_path):
+    assert load_scenario("hilly_stall").pipeline.model == "rigid"
+    sc = load_scenario(_write(tmp_path, BASE))
+    c = sc.pipeline.compressible
+    assert (sc.pipeline.model, c.cells, c.wave_speed, c.initial_state) == ("compressible", 20, 1200.0, "steady")
+
+
+@pytest.mark.parametrize(("edit", "match"), [
+    (('model = "compressible"', 'model = "elastic"'), r"pipeline.model = 'elastic': must be one of rigid, "
+                                                     r"compressible"),
+    (('model = "compressible"', ""), r"\[pipeline.compressible\] goes with pipeline.model = 'compressible' "
+                                     r"\(model = 'rigid'\)"),
+    (("cells = 20", "cells = 20.5"), r"pipeline.compressible.cells = 20.5: must be an integer >= 4"),
+    (("cells = 20", "cells = 2"), r"pipeline.compressible.cells = 2.0: must be finite and >= 4"),
+    (("wave_speed = 1200.0", "wave_speed = -5.0"), r"pipeline.compressible.wave_speed = -5.0: must be finite "
+                                                   r"and > 0 and <= 5000 \[m/s\]"),
+    (("wave_speed = 1200.0", ""), r"of a liquid needs wave_speed \[m/s\], or bulk_modulus"),
+    (("cells = 20", "cells = 20\ncolour = 1"), r"unknown key pipeline.compressible.colour; allowed in "
+                                               r"\[pipeline.compressible\]: cells, wave_speed"),
+    (("cells = 20", "cells = 20\nvalve_area = 0.1\nvalve_opening = [[0.0, 1.0], [10.0, 1.5]]"),
+     r"pipeline.compressible.valve_opening: value 1.5 outside \[0, 1\]"),
+    (("cells = 20", "cells = 20\nvalve_opening = [[0.0, 1.0]]"), r"valve_opening needs valve_area > 0"),
+    (('fluid = "water"', 'fluid = "honey"'), r"pipeline.fluid = 'honey': must be one of water, crude_oil, "
+                                             r"nitrogen, methane, natural_gas"),
+])
+def test_bad_compressible_keys_refused_naming_file_key_and_value(tmp_path, edit, match):
+    with pytest.raises(ScenarioError, match=r"bad.toml: .*" + match):
+        load_scenario(_write(tmp_path, BASE.replace(*edit)))
+
+
+def test_gas_and_compressible_inlets_only_on_the_compressible_line(tmp_path):
+    rigid = BASE.replace('model = "compressible"\n', "").replace("[pipeline.compressible]\ncells = 20\n"
+                                                                 "wave_speed = 1200.0\n", "")
+    with pytest.raises(ScenarioError, match=r"pipeline.fluid = 'methane': must be one of water, crude_oil$"):
+        load_scenario(_write(tmp_path, rigid.replace('"water"', '"methane"')))
+    with pytest.raises(ScenarioError, match=r"flow_schedule.quantity = 'mass_flow': must be one of flow_rate, "
+                                            r"velocity$"):
+        load_scenario(_write(tmp_path, rigid.replace('"velocity"', '"mass_flow"')))
+    assert "compressible" in TABLE_KEYS["pipeline"]
+
+
+@pytest.fixture(scope="module")
+def surge(fmu_dir):
+    """liquid_surge and its rigid twin hilly_stall, to past the restart."""
+    return {name: run_scenario(load_scenario(name), stop_time=SURGE_STOP, fmu_dir=fmu_dir, progress=False)
+            for name in ("liquid_surge", "hilly_stall")}
+
+
+def test_compressible_line_couples_as_pipelineflow(surge):
+    """The PIG's inputs are the CompressibleLine's outputs, the pressures either side its own."""
+    tr = surge["liquid_surge"].trace
+    assert np.all(np.isfinite(tr["pressure_upstream"])) and np.min(tr["pressure_downstream"]) > 0
+    rigid = surge["hilly_stall"].trace
+    stalls = [(tr["stuck"] != 0).sum(), (rigid["stuck"] != 0).sum()]
+    assert abs(stalls[0] - stalls[1]) < 0.02 * stalls[1]  # the same ~615 s stall on the hill
+
+
+def test_restart_makes_a_surge_and_mass_is_conserved(surge):
+    tr, rigid = surge["liquid_surge"].trace, surge["hilly_stall"].trace
+    after, rigid_after = tr["time"] > 3330.0, rigid["time"] > 3330.0
+    rise = tr["pressure_upstream"][after].max() - rigid["pressure_upstream"][rigid_after].max()
+    assert rise > SURGE_MIN
+    assert tr["speed"][after].max() > (1 + OVERSHOOT_MIN) * rigid["speed"][rigid_after].max()
+    booked = np.trapezoid(tr["inlet_mass_flow"] - tr["outlet_mass_flow"], tr["time"])
+    assert abs(tr["line_mass"][-1] - tr["line_mass"][0] - booked) < SAMPLED_MASS_TOL * tr["line_mass"][0]
