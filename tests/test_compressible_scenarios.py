@@ -30,7 +30,7 @@ SAMPLED_MASS_TOL = 1e-5
 (tests/test_compressible.py, 1e-6), the master only sees the flows at the communication points."""
 SURGE_MIN = 6.0e4
 """Least rise [Pa] of the peak pressure just behind the PIG after the restart above the rigid column's (half of
-the 0.12 MPa measured: 4.515 MPa at t = 3406 s against 4.396 MPa at t = 3399 s)."""
+the 0.12 MPa measured: 4.516 MPa at t = 3405.75 s against 4.396 MPa at t = 3399 s)."""
 OVERSHOOT_MIN = 0.03
 """Least relative overshoot [1] of the PIG's peak speed after the restart over the rigid column's (5 % measured:
 the stored compression of the line drives it past the steady 1.99 m/s)."""
@@ -95,8 +95,8 @@ def test_compressible_line_couples_as_pipelineflow(surge):
     tr = surge["liquid_surge"].trace
     assert np.all(np.isfinite(tr["pressure_upstream"])) and np.min(tr["pressure_downstream"]) > 0
     rigid = surge["hilly_stall"].trace
-    stalls = [(tr["stuck"] != 0).sum(), (rigid["stuck"] != 0).sum()]
-    assert abs(stalls[0] - stalls[1]) < 0.02 * stalls[1]  # the same ~615 s stall on the hill
+    stuck = [np.sum(np.diff(r["time"]) * (r["stuck"][1:] != 0)) for r in (tr, rigid)]  # [s]
+    assert abs(stuck[0] - stuck[1]) < 0.02 * stuck[1]  # the same ~615 s stall on the hill
 
 
 def test_restart_makes_a_surge_and_mass_is_conserved(surge):
