@@ -38,8 +38,8 @@ import numpy as np
 
 from pig_model import __version__, parameters
 from pig_model.barotropic import GASES, IdealGas, Liquid, get_gas
+from pig_model.compressible import PRESSURE_PROBES, Inlet, Outlet
 from pig_model.compressible import CompressibleLine as Line
-from pig_model.compressible import Inlet, Outlet
 from pig_model.pipeline import Pump
 from pig_model.profile import load_profile
 from pig_model.schedule import Schedule, load_value_schedule
@@ -222,6 +222,8 @@ class CompressibleLine(Fmi2Slave):
         self.inlet_mass_flow, self.outlet_mass_flow = float(line.G[0]), float(line.G[-1])
         self.line_mass = line.line_mass
         self.line_length = line.profile.length
+        for name, p in zip(PROFILE_OUTPUTS, line.pressure_profile(), strict=True):
+            setattr(self, name, float(p))
 
     def _start(self, line):
         self._line = line
@@ -261,4 +263,8 @@ OUTPUTS = {
     "outlet_mass_flow": "mass flow out of the line at the outlet [kg/s]",
     "line_mass": "mass of fluid in the line [kg]",
 }
+PROFILE_OUTPUTS = tuple(f"pressure_profile_{k:02d}" for k in range(PRESSURE_PROBES))
+"""The pressure along the line, ``pressure_profile_kk`` at ``x = kk L / (PRESSURE_PROBES - 1)``."""
+OUTPUTS.update({name: f"pressure at x = {k}/{PRESSURE_PROBES - 1} of the line length, the cell pressures "
+                      "interpolated [Pa]" for k, name in enumerate(PROFILE_OUTPUTS)})
 """The outputs and their descriptions (units in brackets)."""

@@ -73,7 +73,7 @@ from .pipeline import Pump
 from .profile import PipelineProfile
 from .schedule import Schedule
 
-__all__ = ["Inlet", "Outlet", "CompressibleLine", "INLET_KINDS", "OUTLET_KINDS", "PIG_MODES"]
+__all__ = ["Inlet", "Outlet", "CompressibleLine", "INLET_KINDS", "OUTLET_KINDS", "PIG_MODES", "PRESSURE_PROBES"]
 
 COURANT = 0.7
 """Acoustic Courant number ``(a + |u|) dt / dx`` [1] of the sub-steps: forward-backward stepping is stable
@@ -90,6 +90,9 @@ PIG_CELLS_PER_STEP = 1.0
 INLET_KINDS = ("pressure", "flow", "mass_flow", "pump")
 OUTLET_KINDS = ("pressure", "valve")
 PIG_MODES = ("pressure_drop", "sealed")
+PRESSURE_PROBES = 21
+"""Points [1] of :meth:`CompressibleLine.pressure_profile`, ``x = k L / 20``: enough for a space-time map of a
+line's surges (every 5 % of its length), few enough to pass as FMU outputs every step."""
 
 
 @dataclass(frozen=True)
@@ -262,6 +265,15 @@ class CompressibleLine:
     def cell_centres(self) -> np.ndarray:
         """Cell centres [m]."""
         return (np.arange(self.N) + 0.5) * self.dx
+
+    def pressure_profile(self, points: int = PRESSURE_PROBES) -> np.ndarray:
+        """Pressure [Pa] at ``points`` equally spaced ``x = k L / (points - 1)``: the inlet and outlet pressures
+        at the ends, the cell pressures interpolated linearly between cell centres inside (a PIG's jump is
+        spread over the cell either side)."""
+        x = np.linspace(0.0, self.N * self.dx, points)
+        p = np.interp(x, self.cell_centres(), self.pressure())
+        p[0], p[-1] = self.inlet_pressure(), self.outlet_pressure()
+        return p
 
     @property
     def line_mass(self) -> float:

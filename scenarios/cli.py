@@ -227,7 +227,7 @@ def _plots(scenario, result, summary, folder: Path) -> list[Path]:
     from pig_model.profile import load_profile
 
     from . import plotting
-    from .report import launch_end
+    from .report import launch_end, profile_columns
 
     tr = result.trace
     prof = load_profile(scenario.pipeline.profile)
@@ -242,6 +242,11 @@ def _plots(scenario, result, summary, folder: Path) -> list[Path]:
                                 folder / "position.png"),
         plotting.hydraulics_chart(tr, k_launch, title, folder / "hydraulics.png"),
     ]
+    profile = profile_columns(tr)
+    if profile:
+        distance = np.linspace(0.0, result.line_length, len(profile))
+        paths.append(plotting.pressure_space_time_chart(tr["time"], distance, np.stack([tr[k] for k in profile], 1),
+                                                        tr["position"], title, folder / "pressure_space_time.png"))
     c = scenario.pig.controller
     if c is not None:
         paths.append(plotting.bypass_chart(tr["time"], tr["bypass_diameter"], tr["speed"], c.set_point,

@@ -50,6 +50,7 @@ from fmpy.fmi2 import (
     fmi2ValueReference,
 )
 
+from pig_model.compressible import PRESSURE_PROBES
 from pig_model.forcemap import MapRangeError
 from pig_model.forces import GRAVITY
 from pig_model.mapio import load_map
@@ -128,10 +129,11 @@ COMPRESSIBLE_TRACE_BINDINGS = (
     ("inlet_mass_flow", "kg/s", "line.inlet_mass_flow"),
     ("outlet_mass_flow", "kg/s", "line.outlet_mass_flow"),
     ("line_mass", "kg", "line.line_mass"),
+    *((f"pressure_profile_{k:02d}", "Pa", f"line.pressure_profile_{k:02d}") for k in range(PRESSURE_PROBES)),
 )
 """A compressible line's columns: the pressures either side of the PIG from the line FMU itself
 (replacing :func:`_derived_columns`' rigid-column values), then the extra columns, after
-:data:`TRACE_COLUMNS`."""
+:data:`TRACE_COLUMNS`; ``pressure_profile_kk`` is the pressure at ``x = kk L / (PRESSURE_PROBES - 1)``."""
 
 
 def trace_bindings(compressible: bool) -> tuple:

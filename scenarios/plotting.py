@@ -6,6 +6,7 @@ place) and returns its path; the Agg backend is used so no display is needed.
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +14,7 @@ import numpy as np
 from .outputs import atomic_file
 
 __all__ = ["design_chart", "force_balance_chart", "speed_profile_chart", "speed_time_chart", "position_chart",
-           "hydraulics_chart", "bypass_chart"]
+           "hydraulics_chart", "bypass_chart", "pressure_space_time_chart"]
 
 
 def _pyplot():
@@ -259,4 +260,23 @@ def bypass_chart(time, bypass_diameter, speed, set_point, limits, title, path) -
     av.legend(fontsize=8)
     for ax in (ad, av):
         ax.grid(True, alpha=0.3)
+    return _save(plt, fig, path)
+
+
+def pressure_space_time_chart(time, distance, pressure, position, title, path) -> Path:
+    """Pressure along the line against time, a colour map, with the PIG's path drawn over it.
+
+    ``time`` [s] (n samples), ``distance`` [m] (m points along the line), ``pressure`` [Pa] (n x m),
+    ``position`` [m] (n samples of the PIG's position).
+    """
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 5.5), dpi=120)
+    km, hours = np.asarray(distance) / 1000.0, np.asarray(time) / 3600.0
+    mesh = ax.pcolormesh(km, hours, np.asarray(pressure) / 1e6, shading="nearest", cmap="viridis")
+    fig.colorbar(mesh, ax=ax, label="pressure [MPa]")
+    ax.plot(np.asarray(position) / 1000.0, hours, color="white", lw=1.5, label="PIG")
+    ax.set_xlabel("distance along the line [km]")
+    ax.set_ylabel("time [h]")
+    ax.set_title(textwrap.fill(title, 90), fontsize=9)
+    ax.legend(loc="upper left", fontsize=8)
     return _save(plt, fig, path)

@@ -14,7 +14,13 @@ the run:
   in the speed window are over the samples after the launch, up to arrival;
 * **stalls**: each time the PIG becomes stuck after having moved, with its
   start, position, duration, restart time and position, and the pressures
-  behind it and across it when it restarts.
+  behind it and across it when it restarts; ``stop_starts [1]`` counts those
+  that restarted and ``stall_durations [s]`` lists every stall's duration;
+* **excursions**: the peak speed over the whole run (where and when), the time
+  and distance above the speed window's top after the launch, and the peak
+  line pressure after the launch, where and when (:func:`peak_line_pressure`).
+
+Schema version 2 still: these keys were added to it, none changed.
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ import numpy as np
 from .master import LAUNCH_FRACTION, TransitResult, trace_bindings
 
 __all__ = ["summarise", "write_trace", "write_summary", "format_summary", "SCHEMA", "SCHEMA_VERSION",
-           "LAUNCH_FRACTION", "launch_end", "stall_events"]
+           "LAUNCH_FRACTION", "launch_end", "stall_events", "peak_line_pressure", "profile_columns"]
 
 SCHEMA = "pig-transit transit summary"
 SCHEMA_VERSION = 2
@@ -84,6 +90,53 @@ def stall_events(result: TransitResult) -> list[dict]:
     return events
 
 
+def profile_columns(trace: dict) -> list[str]:
+    """The trace's ``pressure_profile_kk`` columns in order (a compressible line's; none for a rigid one)."""
+    return sorted(k for k in trace if k.startswith("pressure_profile_"))
+
+
+def peak_line_pressure(result: TransitResult, first: int = 0) -> dict:
+    """The highest pressure [Pa] in the line from sample ``first`` on, where [m] and when [s].
+
+    A compressible line: over its pressure profile (``pressure_profile_kk`` at ``x = kk L / (n - 1)``) and
+    the pressures either side of the PIG; a rigid column: over the inlet, either side of the PIG and the
+    receiver (along a rigid column of one bore the pressure between those points is linear in x, bar the
+    elevation's hydrostatic share). ``basis`` says which.
+    """
+    tr, length = result.trace, float(result.line_length)
+    x_pig = tr["position"][first:]
+    names = profile_columns(tr)
+    xs = [np.full_like(x_pig, k * length / (len(names) - 1)) for k in range(len(names))]
+    if names:
+        basis = f"pressure profile ({len(names)} points) and either side of the PIG"
+    else:
+        names, xs = ["inlet_pressure", "receiver_pressure"], [np.zeros_like(x_pig), np.full_like(x_pig, length)]
+        basis = "inlet, either side of the PIG and receiver"
+    names, xs = [*names, "pressure_upstream", "pressure_downstream"], [*xs, x_pig, x_pig]
+    p = np.stack([tr[n][first:] for n in names])
+    if not np.any(np.isfinite(p)):
+        return {"peak_line_pressure [Pa]": None, "peak_line_pressure_position [m]": None,
+                "peak_line_pressure_time [s]": None, "peak_line_pressure_basis": basis}
+    j, k = np.unravel_index(int(np.nanargmax(p)), p.shape)
+    return {"peak_line_pressure [Pa]": float(p[j, k]), "peak_line_pressure_position [m]": float(xs[j][k]),
+            "peak_line_pressure_time [s]": float(tr["time"][first + k]), "peak_line_pressure_basis": basis}
+
+
+def _excursions(result: TransitResult, run: np.ndarray, stalls: list) -> dict:
+    """Peak speed of the whole run; time and distance above the window's top over ``run``; stop-starts."""
+    tr = result.trace
+    t, x, v = tr["time"], tr["position"], tr["speed"]
+    k = int(np.argmax(v))
+    above = v[run] > result.scenario.run.speed_window[1]
+    return {"peak_speed [m/s]": float(v[k]), "peak_speed_time [s]": float(t[k]),
+            "peak_speed_position [m]": float(x[k]),
+            "time_above_window [s]": float(np.sum((t[run] - t[run - 1]) * above)),
+            "distance_above_window [m]": float(np.sum((x[run] - x[run - 1]) * above)),
+            "stop_starts [1]": sum(e["restart_time [s]"] is not None for e in stalls),
+            "stall_durations [s]": [e["duration [s]"] for e in stalls],
+            **peak_line_pressure(result, int(run[0]))}
+
+
 def _launch_figures(result: TransitResult, k_end: int, t95: float | None) -> dict:
     tr = result.trace
     phase = slice(0, k_end + 1)
@@ -98,14 +151,19 @@ def _finite(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
 
-def _after_launch(result: TransitResult, k_end: int) -> dict:
-    """Speed, window and pressure figures over the samples after the launch, up to arrival."""
+def _run_samples(result: TransitResult, k_end: int) -> np.ndarray:
+    """Indices of the samples after the launch, up to arrival (the arrival sample is at rest in the receiver)."""
+    n = len(result.trace["time"])
+    run = np.arange(k_end + 1, n - 1 if result.arrived else n)
+    if len(run) == 0:  # arrived or stopped right after the launch: its last sample
+        run = np.array([min(max(k_end, 1), n - 1)])
+    return run
+
+
+def _after_launch(result: TransitResult, run: np.ndarray) -> dict:
+    """Speed, window and pressure figures over the samples ``run`` after the launch, up to arrival."""
     tr = result.trace
     t, v = tr["time"], tr["speed"]
-    end = len(v) - 1 if result.arrived else len(v)  # the arrival sample is at rest in the receiver
-    run = np.arange(k_end + 1, end)
-    if len(run) == 0:  # arrived or stopped right after the launch: its last sample
-        run = np.array([min(max(k_end, 1), len(v) - 1)])
     lo, hi = result.scenario.run.speed_window
     dt = t[run] - t[run - 1]  # each sample stands for the step before it
     inside = (v[run] >= lo) & (v[run] <= hi)
@@ -129,6 +187,7 @@ def summarise(result: TransitResult) -> dict:
     k_end, t95 = launch_end(result)
     distance = float(x[-1] - x[0])
     stalls = stall_events(result)
+    run = _run_samples(result, k_end)
     return {
         "schema": SCHEMA, "schema_version": SCHEMA_VERSION,
         "scenario": result.scenario.name,
@@ -138,7 +197,8 @@ def summarise(result: TransitResult) -> dict:
         "line_length [m]": float(result.line_length),
         "elapsed_time [s]": float(t_end),
         "mean_speed [m/s]": distance / t_end if t_end > 0 else 0.0,
-        **_after_launch(result, k_end),
+        **_after_launch(result, run),
+        **_excursions(result, run, stalls),
         "launch": _launch_figures(result, k_end, t95),
         "stalls": stalls,
         "total_stall_time [s]": float(sum(e["duration [s]"] for e in stalls)),
@@ -190,6 +250,15 @@ def _stall_line(e: dict) -> str:
     return f"    stall at t = {e['start_time [s]']:.0f} s, x = {e['position [m]']:.0f} m: {restart}"
 
 
+def _excursion_line(s: dict) -> str:
+    p = s["peak_line_pressure [Pa]"]
+    where = (f"; peak line pressure {p / 1e6:.3f} MPa at x = {s['peak_line_pressure_position [m]']:.0f} m, "
+             f"t = {s['peak_line_pressure_time [s]']:.0f} s ({s['peak_line_pressure_basis']})") if p is not None else ""
+    return (f"  peak speed {s['peak_speed [m/s]']:.3f} m/s at t = {s['peak_speed_time [s]']:.4g} s; above the "
+            f"window {s['time_above_window [s]']:.0f} s over {s['distance_above_window [m]']:.0f} m; "
+            f"{s['stop_starts [1]']} stop-starts" + where)
+
+
 def format_summary(s: dict) -> str:
     """A short human-readable summary."""
     la = s["launch"]
@@ -212,6 +281,7 @@ def format_summary(s: dict) -> str:
              f"drop across the PIG {s['max_pressure_drop [Pa]'] / 1e3:.1f} kPa",
              f"  stalls: {len(s['stalls'])}" + (f", {s['total_stall_time [s]']:.0f} s in all" if s["stalls"] else "")]
     lines += [_stall_line(e) for e in s["stalls"][:10]]
+    lines.append(_excursion_line(s))
     if s["out_of_map_time [s]"] > 0:
         lines.append(f"  outside the force map (forces clamped) for {s['out_of_map_time [s]']:.0f} s")
     lines.append(f"  {s['steps']} steps of {s['communication_step [s]']} s in {s['wall_time [s]']:.2f} s wall time")

@@ -1,5 +1,7 @@
 """Scenarios on the compressible line: pipeline.model, its keys, the master's couplings, the liquid surge."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -107,3 +109,47 @@ def test_restart_makes_a_surge_and_mass_is_conserved(surge):
     assert tr["speed"][after].max() > (1 + OVERSHOOT_MIN) * rigid["speed"][rigid_after].max()
     booked = np.trapezoid(tr["inlet_mass_flow"] - tr["outlet_mass_flow"], tr["time"])
     assert abs(tr["line_mass"][-1] - tr["line_mass"][0] - booked) < SAMPLED_MASS_TOL * tr["line_mass"][0]
+
+
+def test_summary_excursions_and_peak_line_pressure(surge):
+    from pig_transit.report import summarise
+
+    rigid, comp = summarise(surge["hilly_stall"]), summarise(surge["liquid_surge"])
+    for s in (rigid, comp):
+        assert s["stop_starts [1]"] == 1 and s["stall_durations [s]"] == [s["stalls"][0]["duration [s]"]]
+        assert s["time_above_window [s]"] == 0.0 == s["distance_above_window [m]"]  # 2.1 m/s < the 4 m/s top
+    # the rigid column of one bore after the launch: highest at the inlet, the run's max inlet pressure
+    assert rigid["peak_line_pressure [Pa]"] == rigid["max_inlet_pressure [Pa]"]
+    assert rigid["peak_line_pressure_position [m]"] == 0.0
+    # the compressible line: the profile's 21 points; the peak is the inlet's or higher, one of the points' time
+    tr = surge["liquid_surge"].trace
+    assert comp["peak_line_pressure_basis"] == "pressure profile (21 points) and either side of the PIG"
+    assert comp["peak_line_pressure [Pa]"] >= comp["max_inlet_pressure [Pa]"]
+    k = int(np.flatnonzero(tr["time"] == comp["peak_line_pressure_time [s]"])[0])
+    row = [tr[f"pressure_profile_{j:02d}"][k] for j in range(21)] + [tr["pressure_upstream"][k]]
+    assert comp["peak_line_pressure [Pa]"] == max(row)
+    assert tr["pressure_profile_00"][k] == tr["inlet_pressure"][k]
+
+
+def test_time_and_distance_above_the_window(fmu_dir, tmp_path):
+    """A window whose top is below the steady speed: above it all the time and distance after the launch."""
+    from pig_transit.report import launch_end, summarise
+
+    text = (Path(load_scenario("paper_water").path).read_text()
+            .replace("speed_window = [0.3, 5.0]", "speed_window = [0.5, 1.0]"))
+    res = run_scenario(load_scenario(_write(tmp_path, text)), fmu_dir=fmu_dir, progress=False)
+    s, (k, _) = summarise(res), launch_end(res)
+    tr = res.trace
+    assert s["time_above_window [s]"] == pytest.approx(tr["time"][-2] - tr["time"][k], rel=1e-12)
+    assert s["distance_above_window [m]"] == pytest.approx(tr["position"][-2] - tr["position"][k], rel=1e-12)
+    assert s["peak_speed [m/s]"] == tr["speed"].max() > 1.0
+
+
+def test_space_time_plot_of_a_compressible_run(surge, tmp_path):
+    from pig_transit.cli import _plots
+    from pig_transit.report import summarise
+
+    res = surge["liquid_surge"]
+    paths = _plots(res.scenario, res, summarise(res), tmp_path)
+    assert tmp_path / "pressure_space_time.png" in paths
+    assert (tmp_path / "pressure_space_time.png").stat().st_size > 10_000
