@@ -78,6 +78,10 @@ __all__ = ["Inlet", "Outlet", "CompressibleLine", "INLET_KINDS", "OUTLET_KINDS",
 COURANT = 0.7
 """Acoustic Courant number ``(a + |u|) dt / dx`` [1] of the sub-steps: forward-backward stepping is stable
 below 1 on the interior and below about 1/sqrt(2) at the half-cell boundary faces."""
+MAX_SUBSTEPS = 200_000
+"""Most Courant-limited sub-steps [1] one communication step may take: bounds the wall time of one
+``doStep`` (about half a second on the development machine) so that a huge step is refused instead of
+hanging the host."""
 FRICTION_REFRESH = 8
 """Sub-steps [1] between re-evaluations of the Darcy factor from the Reynolds number."""
 RE_TABLE = np.linspace(0.0, 9.0, 9 * 24 + 1)
@@ -362,6 +366,9 @@ class CompressibleLine:
                              f"at {v!r} m/s crosses one cell ({self.dx:.6g} m); use a shorter step")
         u_max = float(np.max(np.abs(self.G) / (self._rho_faces() * self.area_f)))
         n = max(1, math.ceil(step * (self.a_max + u_max) / (COURANT * self.dx)))
+        if n > MAX_SUBSTEPS:
+            raise ValueError(f"communication step = {step!r} s: needs {n} sub-steps under the Courant limit, more "
+                             f"than {MAX_SUBSTEPS}; use a step of at most {MAX_SUBSTEPS * step / n:.6g} s")
         dt = step / n
         saved = self.get_state()
         try:

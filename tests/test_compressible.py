@@ -202,6 +202,21 @@ def test_failed_step_keeps_the_state():
     assert np.array_equal(before["m"], after["m"]) and np.array_equal(before["G"], after["G"])
 
 
+@pytest.mark.parametrize("step", [1e7, 1e300])
+def test_a_huge_step_is_refused_at_once_not_run(step):
+    """A host's absurd communication step must not hang the line in millions of Courant sub-steps."""
+    import time
+
+    line = CompressibleLine(flat(1000.0, 0.3), WATER, pressure_inlet(2e5), Outlet("pressure", 1e5), cells=20)
+    line.initialise_steady()
+    before = line.get_state()
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match=r"sub-steps under the Courant limit, more than 200000; use a step of at most"):
+        line.advance(step, 500.0, 0.0, 0.0)
+    assert time.perf_counter() - t0 < 1.0  # refused before stepping [s]
+    assert np.array_equal(before["m"], line.get_state()["m"])
+
+
 COUPLING_TOL = 0.01
 """Bound on the PIG's speed variation and on the mean mismatch of the line's jump against the PIG's pressure drop."""
 
