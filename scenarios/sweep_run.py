@@ -52,6 +52,10 @@ TASKS_PER_WORKER = 8
 MAX_CHUNK = 8
 """Most runs in one task by default (results are saved and progress shown per task)."""
 
+WORKER_LIFETIME = ("20 minutes", "2 minutes")
+"""Lifetime and stagger after which the local pool restarts a worker process: each fresh FMU instance leaves
+some 75 kB behind in its process (bench/sweep.py), so a worker's memory is bounded by recycling it."""
+
 _WORKER: dict = {}
 """Per worker process: FMU folder -> its extracted copy."""
 
@@ -299,7 +303,8 @@ def _client(scheduler: str | None, workers: int | None):
         return
     n = workers or os.cpu_count() or 1
     with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+                      silence_logs=logging.ERROR, lifetime=WORKER_LIFETIME[0], lifetime_stagger=WORKER_LIFETIME[1],
+                      lifetime_restart=True) as cluster, Client(cluster) as client:
         yield client
 
 
