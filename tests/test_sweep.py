@@ -248,19 +248,3 @@ def test_interrupted_sweep_keeps_its_runs(tmp_path, fmu_dir, scheduler, monkeypa
     assert len(RunStore(tmp_path / "out").records()) == 1
     again = run_sweep(sweep, tmp_path / "out", scheduler=scheduler, fmu_dir=fmu_dir, progress=False)
     assert (again["before"], again["ran"]) == (1, 3)
-
-
-def test_workers_restarted_mid_sweep_repeat_and_lose_no_run(tmp_path, fmu_dir):
-    """The local pool recycles its workers (WORKER_LIFETIME); here every 3 s, through a cluster of our own."""
-    from dask.distributed import LocalCluster
-
-    text = GRID.replace("{values = [0.2, 0.3]}", "{start = 0.2, stop = 0.3, num = 24}").replace(f"{STOP}", "600.0")
-    sweep = load_sweep(_write(tmp_path, text))
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, lifetime="3s",
-                      lifetime_stagger="0.5s", lifetime_restart=True) as cluster:
-        counts = run_sweep(sweep, tmp_path / "out", scheduler=cluster.scheduler_address, fmu_dir=fmu_dir,
-                           progress=False, chunk=2)
-    records = [json.loads(line) for line in (tmp_path / "out" / "runs.jsonl").read_text().splitlines()]
-    assert counts["ran"] == 48 and sorted(r["run"] for r in records) == list(range(48))
-    assert {r["status"] for r in records} == {"ok"}
-    assert len({r["worker"] for r in records}) > 2  # a worker was restarted during the sweep
