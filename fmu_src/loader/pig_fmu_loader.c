@@ -79,6 +79,7 @@ struct config {
 
 static void *real_lib; /* <model>_py.so, loaded once, never unloaded */
 static volatile int start_lock; /* held while one thread starts Python and loads real_lib */
+static int live_instances;       /* made and not yet freed; changed under start_lock */
 
 static void report(const fmi2CallbackFunctions *f, fmi2String instance, const char *fmt, ...)
 {
@@ -358,7 +359,28 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, 
         report(functions, instanceName, "the FMU's Python library has no fmi2Instantiate");
         return NULL;
     }
-    return real(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
+    fmi2Component c = real(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
+    if (c) {
+        while (__sync_lock_test_and_set(&start_lock, 1))
+            sched_yield();
+        ++live_instances;
+        __sync_lock_release(&start_lock);
+    }
+    return c;
+}
+
+/* pythonfmu keeps its PyState in a global shared_ptr. At exit a static destructor frees it, and
+ * then the library's destructor function finalizePythonInterpreter releases the same control block
+ * again: a use after free and a double free that abort a C host at exit ("free(): corrupted unsorted
+ * chunks" in libgfortran's close_units, in about half the runs of PipelineFlow; valgrind shows the
+ * read of freed memory; PythonFMU issue #229). Releasing the global ourselves once the last instance
+ * is freed leaves both with nothing to do; instances hold their own reference, and the next
+ * fmi2Instantiate makes a new PyState, which never owns Python here (the loader started it). */
+static void release_py_state(void)
+{
+    void (*release)(void) = (void (*)(void))dlsym(real_lib, "finalizePythonInterpreter");
+    if (release)
+        release();
 }
 
 EXPORT const char *fmi2GetTypesPlatform(void) { return "default"; }
@@ -387,8 +409,14 @@ EXPORT void fmi2FreeInstance(fmi2Component c)
 {
     static void *fn;
     void (*p)(fmi2Component) = (void (*)(fmi2Component))real_fn("fmi2FreeInstance", &fn);
-    if (p && c)
-        p(c);
+    if (!p || !c)
+        return;
+    p(c);
+    while (__sync_lock_test_and_set(&start_lock, 1))
+        sched_yield();
+    if (live_instances > 0 && --live_instances == 0)
+        release_py_state();
+    __sync_lock_release(&start_lock);
 }
 
 FORWARD(fmi2SetDebugLogging, (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]), (c, on, n, cat))
