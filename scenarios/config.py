@@ -60,6 +60,8 @@ A scenario is a TOML file with three tables (units SI, as in the comments)::
     [run]
     stop_time = 60000.0             # [s]
     step = 1.0                      # communication step [s], default 1
+    # held_step = 0.05              # step [s] while the PIG is held by static friction (default: step);
+                                    # a gas line needs it (README, the CompressibleLine FMU)
     speed_window = [0.5, 4.0]       # the tool's speed window [m/s], default [0.3, 5.0]
 
 Unknown keys, wrong types and out-of-range values raise
@@ -118,7 +120,7 @@ TABLE_KEYS = {
     "pig": ("map", "mass", "friction_coefficient", "static_friction_coefficient", "seal_contact_force",
             "initial_position", "initial_speed", "bypass_diameter", "target_speed", "controller"),
     "pig.controller": ("set_point", "kp", "ki", "d_min", "d_max", "d_initial"),
-    "run": ("stop_time", "step", "speed_window"),
+    "run": ("stop_time", "step", "speed_window", "held_step"),
 }
 """Every key each table allows (``""``: the top level)."""
 EXCLUSIVE_KEYS = {"pig": ("bypass_diameter", "target_speed", "controller"), "pipeline": ("pump", "flow_schedule")}
@@ -226,6 +228,7 @@ class RunConfig:
     stop_time: float
     step: float = 1.0
     speed_window: tuple = parameters.SPEED_WINDOW
+    held_step: float | None = None
 
 
 @dataclass(frozen=True)
@@ -528,7 +531,8 @@ def _run(path: Path, data) -> RunConfig:
             raise ScenarioError(f"{path}: run.speed_window = {w!r}: must be [low, high] speeds [m/s] "
                                 "with 0 <= low < high")
         window = (float(w[0]), float(w[1]))
-    return RunConfig(stop, step, window)
+    held = rn.number("held_step", low=0.0, low_open=True, high=step, unit="s") if rn.has("held_step") else None
+    return RunConfig(stop, step, window, held)
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:

@@ -452,16 +452,20 @@ def _step_failure(t: float, slaves: dict[str, _Slave], what: str) -> SimulationE
     return SimulationError(f"step at t = {t} s: {what}; FMU log: {logs}")
 
 
-def _next_time(t: float, h: float, t_stop: float, launching: bool) -> float:
-    """The next communication point [s]: the grid ``k h``, or a launch sub-step inside the first step."""
+def _next_time(t: float, h: float, t_stop: float, launching: bool, held: float | None = None) -> float:
+    """The next communication point [s]: the grid ``k h``, a launch sub-step inside the first step, or
+    ``t + held`` (not past the grid) while the PIG is held by static friction and ``held`` [s] is given."""
     if launching:
         return min(t + h / LAUNCH_SUBSTEPS, h, t_stop)
-    return min((math.floor(t / h + 1e-9) + 1) * h, t_stop)
+    grid = min((math.floor(t / h + 1e-9) + 1) * h, t_stop)
+    return grid if held is None else min(t + held, grid)
 
 
 def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress,
-              v_launch: float = -math.inf) -> tuple[list, bool]:
+              v_launch: float = -math.inf, held_step: float | None = None) -> tuple[list, bool]:
     """The stepping loop: couple, step every FMU, read, record; returns ``(rows, arrived)``.
+
+    While the PIG is held by static friction, steps are ``held_step`` [s] long if given (``run.held_step``).
 
     Inside the first step, while the PIG is below ``v_launch`` [m/s], the steps are
     ``h / LAUNCH_SUBSTEPS`` long, so the launch transient is resolved whatever ``h``.
@@ -473,7 +477,8 @@ def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress,
     t = 0.0
     with _deferred_sigint() as interrupted:
         while t < t_stop and not interrupted[0]:
-            t_next = _next_time(t, h, t_stop, t < h and wiring.value("pig.speed") < v_launch)
+            t_next = _next_time(t, h, t_stop, t < h and wiring.value("pig.speed") < v_launch,
+                                held_step if wiring.value("pig.stuck") else None)
             dt = t_next - t
             # statuses are 0 (ok) to 4 (fatal): their bitwise or exceeds 1 iff one exceeds 1
             status = wiring.couple()
@@ -632,7 +637,8 @@ def _cosimulate(scenario: Scenario, h: float, t_stop: float, fmu_dir: Path, tmp:
         if wiring.read() > 1:
             raise SimulationError("reading the initial outputs failed")
         v_launch = LAUNCH_FRACTION * v_steady if math.isfinite(v_steady) else -math.inf
-        rows, arrived = _simulate(wiring, slaves, h, t_stop, progress, v_launch)
+        held = None if scenario.run.held_step is None else min(scenario.run.held_step, h)
+        rows, arrived = _simulate(wiring, slaves, h, t_stop, progress, v_launch, held)
         arrival = wiring.value("pig.arrival_time") if arrived else math.nan
     finally:
         for slave in slaves.values():

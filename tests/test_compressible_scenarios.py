@@ -153,3 +153,49 @@ def test_space_time_plot_of_a_compressible_run(surge, tmp_path):
     paths = _plots(res.scenario, res, summarise(res), tmp_path)
     assert tmp_path / "pressure_space_time.png" in paths
     assert (tmp_path / "pressure_space_time.png").stat().st_size > 10_000
+
+
+GAS_HELD = """
+[pipeline]
+model = "compressible"
+profile = "line.csv"
+fluid = "natural_gas"
+receiver_pressure = 5.0e6
+[pipeline.compressible]
+cells = 300
+[pipeline.flow_schedule]
+quantity = "mass_flow"
+points = [[0.0, 150.0]]
+[pig]
+map = "gasmap.csv"
+mass = 2000.0
+seal_contact_force = 1.5e5
+bypass_diameter = 0.28
+initial_position = 500.0
+[run]
+stop_time = 60.0
+step = 0.5
+"""
+HELD_TOL = 0.005
+"""Bound on the relative spread of a held PIG's pressure drop over the last 20 s (converged exchange)."""
+
+
+def test_a_pig_held_in_gas_needs_the_held_step(fmu_dir, tmp_path):
+    """30 km of natural gas at 50 bar, 150 kg/s; static friction holds the PIG. At 0.5 s the Jacobi exchange
+    chatters (stick-slip every few steps); with held_step = 0.05 s it converges and the PIG stays held."""
+    from pig_transit.cli import main
+    from pig_transit.report import summarise
+
+    (tmp_path / "line.csv").write_text("distance [m],elevation [m]\n0,0\n30000,0\n")
+    assert main(["map", "orifice", "--holes", "8", "--hole-diameter", "0.1", "--loss-coefficient", "1.5",
+                 "--pipe-diameter", "0.9868", "--density", "40", "--out", str(tmp_path / "gasmap.csv")]) == 0
+    chatter = run_scenario(load_scenario(_write(tmp_path, GAS_HELD)), fmu_dir=fmu_dir, progress=False)
+    held = run_scenario(load_scenario(_write(tmp_path, GAS_HELD + "held_step = 0.05\n")), fmu_dir=fmu_dir,
+                        progress=False)
+    assert summarise(chatter)["stop_starts [1]"] > 10
+    tr = held.trace
+    assert summarise(held)["stop_starts [1]"] == 0 and np.all(tr["stuck"][1:] != 0)
+    dp = tr["pressure_drop"][tr["time"] > 40.0]
+    assert dp.max() - dp.min() < HELD_TOL * dp.mean()
+    with pytest.raises(ScenarioError, match=r"run.held_step = 1.0: must be finite and > 0 and <= 0.5 \[s\]"):
+        load_scenario(_write(tmp_path, GAS_HELD + "held_step = 1.0\n"))
