@@ -183,7 +183,7 @@ def test_unknown_key_message_lists_every_allowed_key(tmp_path):
     # before: "allowed in [run]: step, stop_time" (only the keys already read)
     text = BASE.replace("stop_time = 100.0", "stop_time = 100.0\nspeed_windw = [0.5, 4.0]")
     with pytest.raises(ScenarioError, match=r"unknown key run.speed_windw; allowed in \[run\]: "
-                                            r"stop_time, step, speed_window$"):
+                                            r"stop_time, step, speed_window, held_step$"):
         load_scenario(_write(tmp_path, text))
     with pytest.raises(ScenarioError) as exc:
         load_scenario(_write(tmp_path, BASE.replace("[pig]", "[pig]\ncolour = 'red'")))
