@@ -92,6 +92,52 @@ def _stage_project_files(tmp: Path) -> list[Path]:
     return [physics, helpers]
 
 
+def _strip_whitespace(root: ET.Element) -> None:
+    """Drop pythonfmu's pretty-print whitespace, so that the document can be printed again."""
+    for elem in root.iter():
+        if elem.text is not None and not elem.text.strip():
+            elem.text = None
+        if elem.tail is not None and not elem.tail.strip():
+            elem.tail = None
+
+
+def _annotate_real(sv: ET.Element, real: ET.Element, bounds: dict[str, tuple]) -> str:
+    """Set the ``unit`` (from the description's trailing ``[unit]``) and ``min``/``max`` of one Real."""
+    name = sv.get("name")
+    m = _UNIT_RE.search(sv.get("description", ""))
+    if not m or m.group(1) not in UNITS:
+        raise ValueError(f"variable {name!r}: description must end with a known [unit] "
+                         f"({', '.join(UNITS)}), got {sv.get('description')!r}")
+    real.set("unit", m.group(1))
+    lo, hi = bounds.get(name, (None, None))
+    if lo is not None:
+        real.set("min", repr(float(lo)))
+    if hi is not None:
+        real.set("max", repr(float(hi)))
+    return m.group(1)
+
+
+def _insert_unit_definitions(root: ET.Element, used: list[str]) -> None:
+    unit_defs = ET.Element("UnitDefinitions")
+    for unit in used:
+        u = ET.SubElement(unit_defs, "Unit", name=unit)
+        ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in UNITS[unit].items()})
+    pos = next(i for i, c in enumerate(root) if c.tag in ("LogCategories", "DefaultExperiment", "ModelVariables"))
+    root.insert(pos, unit_defs)
+
+
+def _write_structure(root: ET.Element, outputs: list[int]) -> None:
+    """``Outputs`` and ``InitialUnknowns``: every output, each ``initial="calculated"``."""
+    structure = root.find("ModelStructure")
+    for child in list(structure):
+        structure.remove(child)
+    if outputs:
+        for tag in ("Outputs", "InitialUnknowns"):
+            group = ET.SubElement(structure, tag)
+            for i in outputs:
+                ET.SubElement(group, "Unknown", index=str(i))
+
+
 def finish_model_description(xml: bytes, bounds: dict[str, tuple]) -> bytes:
     """Return ``xml`` with units, bounds and a complete ModelStructure.
 
@@ -102,52 +148,17 @@ def finish_model_description(xml: bytes, bounds: dict[str, tuple]) -> bytes:
         unit is not in ``UNITS``.
     """
     root = ET.fromstring(xml)
-    for elem in root.iter():  # drop pythonfmu's pretty-print whitespace before printing again
-        if elem.text is not None and not elem.text.strip():
-            elem.text = None
-        if elem.tail is not None and not elem.tail.strip():
-            elem.tail = None
-    used = []
-    variables = root.find("ModelVariables")
-    outputs = []
-    for index, sv in enumerate(variables.findall("ScalarVariable"), start=1):
-        name = sv.get("name")
+    _strip_whitespace(root)
+    used, outputs = [], []
+    for index, sv in enumerate(root.find("ModelVariables").findall("ScalarVariable"), start=1):
         if sv.get("causality") == "output":
             outputs.append(index)
         real = sv.find("Real")
-        if real is None:
-            continue
-        m = _UNIT_RE.search(sv.get("description", ""))
-        if not m or m.group(1) not in UNITS:
-            raise ValueError(f"variable {name!r}: description must end with a known [unit] "
-                             f"({', '.join(UNITS)}), got {sv.get('description')!r}")
-        unit = m.group(1)
-        real.set("unit", unit)
-        if unit not in used:
-            used.append(unit)
-        lo, hi = bounds.get(name, (None, None))
-        if lo is not None:
-            real.set("min", repr(float(lo)))
-        if hi is not None:
-            real.set("max", repr(float(hi)))
-    unit_defs = ET.Element("UnitDefinitions")
-    for unit in used:
-        u = ET.SubElement(unit_defs, "Unit", name=unit)
-        ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in UNITS[unit].items()})
-    children = list(root)
-    pos = next(i for i, c in enumerate(children) if c.tag in ("LogCategories", "DefaultExperiment",
-                                                                 "ModelVariables"))
-    root.insert(pos, unit_defs)
-    structure = root.find("ModelStructure")
-    for child in list(structure):
-        structure.remove(child)
-    if outputs:
-        out = ET.SubElement(structure, "Outputs")
-        for i in outputs:
-            ET.SubElement(out, "Unknown", index=str(i))
-        init = ET.SubElement(structure, "InitialUnknowns")
-        for i in outputs:
-            ET.SubElement(init, "Unknown", index=str(i))
+        if real is not None:
+            unit = _annotate_real(sv, real, bounds)
+            used += [unit] if unit not in used else []
+    _insert_unit_definitions(root, used)
+    _write_structure(root, outputs)
     text = ET.tostring(root, encoding="unicode")
     return minidom.parseString(text).toprettyxml(indent="  ", encoding="UTF-8")
 

@@ -50,6 +50,17 @@ def orifice_pressure_drop(w, d, loss_coefficient: float, density: float, pipe_di
     return loss_coefficient * 0.5 * density * (ratio * w) ** 2 * np.sign(w)
 
 
+def _orifice_axes(holes: int, d_h: float, bore: float, top: float) -> tuple[np.ndarray, np.ndarray]:
+    """The map's bypass diameters [m] around the holes' equivalent diameter and its slip nodes [m/s] to ``top``."""
+    d_eq = d_h * math.sqrt(holes)
+    if d_eq >= bore:
+        raise ValueError(f"holes = {holes}, hole_diameter = {d_h!r} m: the holes' area (one hole of {d_eq:.4g} m) "
+                         f"must be below the bore's ({bore!r} m)")
+    d_axis = np.unique(np.round([f * d_eq for f in D_FACTORS if f * d_eq < bore], 4))  # as the file writes it
+    positive = [w for w in SLIP_NODES if w < top] + [top]
+    return d_axis, np.array([-w for w in reversed(positive)] + [0.0] + positive)
+
+
 def orifice_map(holes: int, hole_diameter: float, loss_coefficient: float, pipe_diameter: float,
                 density: float, medium: str = "gas", max_slip: float = MAX_SLIP) -> ForceMap:
     """The force map of a PIG whose bypass is ``holes`` holes of ``hole_diameter`` [m] with loss ``K`` [1].
@@ -83,13 +94,7 @@ def orifice_map(holes: int, hole_diameter: float, loss_coefficient: float, pipe_
     bore = check_number("pipe_diameter", pipe_diameter, "m", low=0.0, low_open=True)
     rho = check_number("density", density, "kg/m3", low=0.0, low_open=True)
     top = check_number("max_slip", max_slip, "m/s", low=1.0, low_open=True)
-    d_eq = d_h * math.sqrt(holes)
-    if d_eq >= bore:
-        raise ValueError(f"holes = {holes}, hole_diameter = {d_h!r} m: the holes' area (one hole of {d_eq:.4g} m) "
-                         f"must be below the bore's ({bore!r} m)")
-    d_axis = np.unique(np.round([f * d_eq for f in D_FACTORS if f * d_eq < bore], 4))  # as the file writes it
-    positive = [w for w in SLIP_NODES if w < top] + [top]
-    w_axis = np.array([-w for w in reversed(positive)] + [0.0] + positive)
+    d_axis, w_axis = _orifice_axes(holes, d_h, bore, top)
     dd, ww = np.meshgrid(d_axis, w_axis, indexing="ij")
     dp = orifice_pressure_drop(ww, dd, k, rho, bore)
     area = math.pi * bore * bore / 4.0

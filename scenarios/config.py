@@ -86,7 +86,7 @@ from pig_model import parameters
 
 __all__ = ["ScenarioError", "Scenario", "PipelineConfig", "PigConfig", "ControllerConfig", "RunConfig",
            "load_scenario", "BUNDLED_SCENARIOS", "SCENARIO_DESCRIPTIONS", "scenario_path", "DEFAULT_SCENARIO",
-           "MAX_SCENARIO_BYTES", "MAX_KEY_DEPTH", "TABLE_KEYS", "EXCLUSIVE_KEYS", "read_scenario_data",
+           "MAX_SCENARIO_BYTES", "MAX_KEY_DEPTH", "TABLE_KEYS", "EXCLUSIVE_KEYS", "read_scenario_data", "read_toml",
            "scenario_from_data", "CompressibleConfig", "PIPELINE_MODELS", "COMPRESSIBLE_QUANTITIES"]
 
 HERE = Path(__file__).resolve().parent
@@ -338,8 +338,13 @@ def _check_structure(path: Path, text: str) -> None:
                                 "levels in a scenario")
 
 
-def _read_toml(path: Path) -> dict:
-    """Parse the scenario file within the size and nesting limits; every error names the file."""
+def read_toml(path: Path) -> dict:
+    """Parse a scenario or sweep file within the size and nesting limits; every error names the file.
+
+    Only a regular file is opened (a FIFO or device would block or never end).
+    """
+    if not path.is_file():
+        raise ScenarioError(f"{path}: not a regular file")
     try:
         with path.open("rb") as fh:
             raw = fh.read(MAX_SCENARIO_BYTES + 1)
@@ -549,7 +554,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
 def read_scenario_data(name_or_path: str | Path) -> tuple[Path, dict]:
     """The file of a scenario and its parsed, not yet validated, TOML tables."""
     path = scenario_path(name_or_path)
-    return path, _read_toml(path)
+    return path, read_toml(path)
 
 
 def scenario_from_data(path: Path, data: dict) -> Scenario:

@@ -37,13 +37,12 @@ from __future__ import annotations
 import copy
 import itertools
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .config import EXCLUSIVE_KEYS, TABLE_KEYS, ScenarioError, read_scenario_data, scenario_from_data
+from .config import EXCLUSIVE_KEYS, TABLE_KEYS, ScenarioError, read_scenario_data, read_toml, scenario_from_data
 
 __all__ = ["SweepError", "Sweep", "load_sweep", "design", "set_key", "scenario_for", "flatten_summary"]
 
@@ -163,6 +162,51 @@ def _base_path(path: Path, base) -> Path:
     return path.parent / base
 
 
+def _sweep_table(path: Path, data: dict) -> dict:
+    """The checked ``[sweep]`` table of a parsed sweep file."""
+    for table in data:
+        if table not in ("sweep", "grid", "random"):
+            raise SweepError(f"{path}: unknown table [{table}]; allowed: [sweep], [grid], [random]")
+    sw = data.get("sweep")
+    if not isinstance(sw, dict):
+        raise SweepError(f"{path}: table [sweep] is missing: it names the base scenario")
+    for key in sw:
+        if key not in SWEEP_KEYS:
+            raise SweepError(f"{path}: unknown key sweep.{key}; allowed in [sweep]: {', '.join(SWEEP_KEYS)}")
+    if "base" not in sw:
+        raise SweepError(f"{path}: sweep.base is missing: a bundled scenario name or a path")
+    return sw
+
+
+def _factors(path: Path, data: dict) -> tuple[tuple, tuple]:
+    """The ``[grid]`` and ``[random]`` factors, each key varied one way only."""
+    grid = tuple((k, _grid_values(path, k, spec))
+                 for k, spec in _flat_factors(path, "grid", data.get("grid", {}), {"values", "start"}).items())
+    random = tuple(_distribution(path, k, spec)
+                   for k, spec in _flat_factors(path, "random", data.get("random", {}), {"dist"}).items())
+    both = {k for k, _ in grid} & {k for k, _, _ in random}
+    if both:
+        raise SweepError(f"{path}: {sorted(both)[0]} is both in [grid] and in [random]: vary a key one way")
+    if not grid and not random:
+        raise SweepError(f"{path}: nothing varies: give scenario keys in [grid] or [random]")
+    return grid, random
+
+
+def _sampling(path: Path, sw: dict, random: tuple) -> dict:
+    """``samples``, ``seed``, ``sampling`` and the optional run settings of ``[sweep]``."""
+    out = {k: float(_number(path, f"sweep.{k}", sw[k], low=0.0, low_open=True))
+           for k in ("stop_time", "step", "timeout") if k in sw}
+    out["samples"] = _number(path, "sweep.samples", sw.get("samples", 1), integer=True, low=1)
+    if out["samples"] > 1 and not random:
+        raise SweepError(f"{path}: sweep.samples = {out['samples']}: without [random] factors every sample is "
+                         "the same run")
+    out["sampling"] = sw.get("sampling", "latin_hypercube")
+    if out["sampling"] not in SAMPLINGS:
+        raise SweepError(f"{path}: sweep.sampling = {out['sampling']!r}: must be one of {', '.join(SAMPLINGS)}")
+    out["seed"] = _number(path, "sweep.seed", sw.get("seed", 0), integer=True, low=0)
+    return out
+
+
 def load_sweep(path: str | Path) -> Sweep:
     """Read and check a sweep file (see the module docstring for the schema).
 
@@ -175,44 +219,17 @@ def load_sweep(path: str | Path) -> Sweep:
     if not path.is_file():
         raise SweepError(f"sweep file {path}: no such file")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepError(f"{path}: not valid TOML ({exc})") from None
-    for table in data:
-        if table not in ("sweep", "grid", "random"):
-            raise SweepError(f"{path}: unknown table [{table}]; allowed: [sweep], [grid], [random]")
-    sw = data.get("sweep")
-    if not isinstance(sw, dict):
-        raise SweepError(f"{path}: table [sweep] is missing: it names the base scenario")
-    for key in sw:
-        if key not in SWEEP_KEYS:
-            raise SweepError(f"{path}: unknown key sweep.{key}; allowed in [sweep]: {', '.join(SWEEP_KEYS)}")
-    if "base" not in sw:
-        raise SweepError(f"{path}: sweep.base is missing: a bundled scenario name or a path")
+        data = read_toml(path)  # the scenario files' size and nesting limits
+    except ScenarioError as exc:
+        raise SweepError(str(exc)) from exc
+    sw = _sweep_table(path, data)
     try:
         base_path, base_data = read_scenario_data(_base_path(path, sw["base"]))
     except ScenarioError as exc:
-        raise SweepError(f"{path}: sweep.base: {exc}") from None
-    grid = tuple((k, _grid_values(path, k, spec))
-                 for k, spec in _flat_factors(path, "grid", data.get("grid", {}), {"values", "start"}).items())
-    random = tuple(_distribution(path, k, spec)
-                   for k, spec in _flat_factors(path, "random", data.get("random", {}), {"dist"}).items())
-    both = {k for k, _ in grid} & {k for k, _, _ in random}
-    if both:
-        raise SweepError(f"{path}: {sorted(both)[0]} is both in [grid] and in [random]: vary a key one way")
-    if not grid and not random:
-        raise SweepError(f"{path}: nothing varies: give scenario keys in [grid] or [random]")
-    optional = {k: float(_number(path, f"sweep.{k}", sw[k], low=0.0, low_open=True))
-                for k in ("stop_time", "step", "timeout") if k in sw}
-    samples = _number(path, "sweep.samples", sw.get("samples", 1), integer=True, low=1)
-    if samples > 1 and not random:
-        raise SweepError(f"{path}: sweep.samples = {samples}: without [random] factors every sample is the same run")
-    sampling = sw.get("sampling", "latin_hypercube")
-    if sampling not in SAMPLINGS:
-        raise SweepError(f"{path}: sweep.sampling = {sampling!r}: must be one of {', '.join(SAMPLINGS)}")
-    sweep = Sweep(path=path, base_path=base_path, base_data=base_data, grid=grid, random=random, samples=samples,
-                  seed=_number(path, "sweep.seed", sw.get("seed", 0), integer=True, low=0), sampling=sampling,
-                  **optional)
+        raise SweepError(f"{path}: sweep.base: {exc}") from exc
+    grid, random = _factors(path, data)
+    sweep = Sweep(path=path, base_path=base_path, base_data=base_data, grid=grid, random=random,
+                  **_sampling(path, sw, random))
     _check_keys(sweep)
     try:
         scenario_from_data(base_path, base_data)

@@ -335,6 +335,17 @@ def _execute(client, job: dict, plan: list, chunks: list, store: RunStore, bar: 
                                     f"kept in {store.folder}; run the same command again to do the rest") from None
 
 
+def _job(sweep: Sweep, meta: dict, traces: bool, fmu_dir, scheduler) -> dict:
+    """What every task needs besides its runs; the FMUs are built here once for a local cluster."""
+    if scheduler is None and fmu_dir is None:  # build once here rather than in every local worker at once
+        from pig_transit_fmu.build import ensure_built
+
+        fmu_dir = ensure_built()
+    return {"base_path": str(sweep.base_path), "base_data": sweep.base_data, "stop_time": sweep.stop_time,
+            "step": sweep.step, "timeout": sweep.timeout, "stations": meta["stations"],
+            "traces": traces, "fmu_dir": str(fmu_dir) if fmu_dir else None}
+
+
 def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None, scheduler: str | None = None,
               traces: bool = False, limit: int | None = None, chunk: int | None = None,
               fmu_dir: str | Path | None = None, progress: bool | None = None) -> dict:
@@ -371,13 +382,7 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None, sche
     counts = {"total": len(plan), "before": len(done), "ran": 0, "failed": 0}
     if not todo:
         return counts
-    if scheduler is None and fmu_dir is None:  # build once here rather than in every local worker at once
-        from pig_transit_fmu.build import ensure_built
-
-        fmu_dir = ensure_built()
-    job = {"base_path": str(sweep.base_path), "base_data": sweep.base_data, "stop_time": sweep.stop_time,
-           "step": sweep.step, "timeout": sweep.timeout, "stations": meta["stations"],
-           "traces": traces, "fmu_dir": str(fmu_dir) if fmu_dir else None}
+    job = _job(sweep, meta, traces, fmu_dir, scheduler)
     bar = _Bar(len(plan), len(done), progress)
     try:
         with _client(scheduler, workers) as client:
