@@ -31,9 +31,9 @@ from fluids.numerics import brenth
 from .checks import check_number
 from .forces import GRAVITY
 from .profile import PipelineProfile
+from .schedule import read_schedule_columns
 from .solver import exponential_euler_step, integrate
 from .state import Stateful
-from .tables import read_rows
 
 __all__ = ["Pump", "FlowSchedule", "PipelineFlow", "load_schedule", "ScheduleError"]
 
@@ -142,21 +142,11 @@ def load_schedule(path: str | Path) -> FlowSchedule:
     ScheduleError
         Naming the file and the problem.
     """
-    path = Path(path)
-    rows = read_rows(path, ScheduleError, "flow_schedule")
-    if not rows or [h.strip() for h in rows[0]] != ["time [s]", "flow_rate [m3/s]"]:
-        raise ScheduleError(f"flow_schedule file {path}: header must be 'time [s],flow_rate [m3/s]'")
-    t, q = [], []
-    for k, row in enumerate(rows[1:], start=1):
-        try:
-            t.append(float(row[0]))
-            q.append(float(row[1]))
-        except (ValueError, IndexError):
-            raise ScheduleError(f"flow_schedule file {path}, data row {k}: {row!r} is not two numbers") from None
+    t, q = read_schedule_columns(path, "flow_rate", "m3/s", ScheduleError, "flow_schedule")
     try:
-        return FlowSchedule(tuple(t), tuple(q))
+        return FlowSchedule(t, q)
     except ScheduleError as exc:
-        raise ScheduleError(f"flow_schedule file {path}: {exc}") from None
+        raise ScheduleError(f"flow_schedule file {path}: {exc}") from exc
 
 
 class PipelineFlow(Stateful):

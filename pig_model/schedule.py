@@ -67,6 +67,34 @@ class Schedule:
         return float(np.interp(t, self._t, self._v))
 
 
+def read_schedule_columns(path: str | Path, name: str, unit: str, error: type[Exception] = ValueError,
+                          what: str | None = None) -> tuple[tuple, tuple]:
+    """The ``(times [s], values)`` of a schedule CSV with the header ``time [s],<name> [<unit>]``.
+
+    The one reader of schedule files (flow, mass-flow, pressure, valve opening). Messages name the
+    file, the data row and the column, never the row's content.
+
+    Raises
+    ------
+    error
+        For an unreadable file, a wrong header or a row that is not two numbers.
+    """
+    path = Path(path)
+    what = what or f"{name} schedule"
+    rows = read_rows(path, error, what)
+    header = f"time [s],{name} [{unit}]"
+    if not rows or ",".join(h.strip() for h in rows[0]) != header:
+        raise error(f"{what} file {path}: header must be '{header}'")
+    t, v = [], []
+    for k, row in enumerate(rows[1:], start=1):
+        for j, (column, out) in enumerate((("time [s]", t), (f"{name} [{unit}]", v))):
+            try:
+                out.append(float(row[j]))
+            except (ValueError, IndexError):
+                raise error(f"{what} file {path}, data row {k}: {column} is missing or not a number") from None
+    return tuple(t), tuple(v)
+
+
 def load_value_schedule(path: str | Path, name: str, unit: str, low=None, high=None) -> Schedule:
     """Read a schedule CSV with the header ``time [s],<name> [<unit>]``.
 
@@ -75,19 +103,8 @@ def load_value_schedule(path: str | Path, name: str, unit: str, low=None, high=N
     ValueError
         Naming the file, the row and the value.
     """
-    path = Path(path)
-    rows = read_rows(path, ValueError, f"{name} schedule")
-    header = f"time [s],{name} [{unit}]"
-    if not rows or ",".join(h.strip() for h in rows[0]) != header:
-        raise ValueError(f"{name} schedule file {path}: header must be '{header}'")
-    t, v = [], []
-    for k, row in enumerate(rows[1:], start=1):
-        try:
-            t.append(float(row[0]))
-            v.append(float(row[1]))
-        except (ValueError, IndexError):
-            raise ValueError(f"{name} schedule file {path}, data row {k}: {row!r} is not two numbers") from None
+    t, v = read_schedule_columns(path, name, unit)
     try:
-        return Schedule(name, unit, tuple(t), tuple(v), low, high)
+        return Schedule(name, unit, t, v, low, high)
     except ValueError as exc:
-        raise ValueError(f"{name} schedule file {path}: {exc}") from None
+        raise ValueError(f"{name} schedule file {path}: {exc}") from exc

@@ -86,3 +86,11 @@ def test_a_map_is_read_in_memory_proportional_to_its_size(tmp_path):
         tracemalloc.stop()
     assert size > 3e6
     assert peak < 4 * size, f"peak {peak / 1e6:.1f} MB for a {size / 1e6:.1f} MB map"
+
+
+def test_a_bad_schedule_row_is_named_by_row_and_column_not_quoted(tmp_path):
+    p = tmp_path / "flow.csv"
+    p.write_text("time [s],flow_rate [m3/s]\n0,1.0\n10,hunter2-secret\n")
+    with pytest.raises(ScheduleError) as info:
+        load_schedule(p)
+    assert str(info.value) == f"flow_schedule file {p}, data row 2: flow_rate [m3/s] is missing or not a number"
