@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import subprocess
 import sys
 from collections import Counter
@@ -280,7 +281,9 @@ def run_cases(cases, paths, tmp_path) -> tuple[Counter, list]:
         spec = tmp_path / "spec.json"
         spec.write_text(json.dumps({"paths": paths, "cases": todo}, allow_nan=True))
         try:
+            # TMPDIR: the worker's extracted FMUs land in pytest's own temporary folder, not in /tmp for good
             run = subprocess.run([sys.executable, __file__, str(spec)], capture_output=True, text=True,
+                                 env={**os.environ, "TMPDIR": str(tmp_path)},
                                  timeout=BATCH_TIMEOUT)
             stdout, failure = run.stdout, ("crash" if run.returncode else None)
         except subprocess.TimeoutExpired as exc:
