@@ -68,6 +68,7 @@ from fluids.numerics import brenth
 
 from .barotropic import IdealGas, Liquid
 from .checks import check_number
+from .geometry import circle_area
 from .parameters import GRAVITY, WALL_ROUGHNESS
 from .pipeline import Pump
 from .profile import PipelineProfile
@@ -201,11 +202,11 @@ class CompressibleLine:
         xf = np.arange(n + 1) * dx
         dc = np.array([profile.bore(x) for x in xc])
         self.bore_f = df = np.array([profile.bore(x) for x in xf])
-        self.area_f = af = 0.25 * math.pi * df * df
+        self.area_f = af = circle_area(df)
         thickness = self._wall_thickness(wall_thickness, xc)
         self.a2 = fluid.wave_speed_squared(dc, thickness)
         self.a_max = float(np.sqrt(self.a2.max()))
-        self.volume = 0.25 * math.pi * dc * dc * dx
+        self.volume = circle_area(dc) * dx
         self.inv_volume = 1.0 / self.volume
         self.offset = fluid.reference_pressure - self.a2 * fluid.reference_density  # p = a2 rho + offset
         dxf = np.full(n + 1, dx)

@@ -45,6 +45,7 @@ import numpy as np
 
 from .checks import check_number
 from .forces import FRICTION_COEFFICIENT, SEAL_CONTACT_FORCE
+from .geometry import circle_area
 
 __all__ = ["ForceMap", "MapRangeError", "MapFormatError", "MapMetadata"]
 
@@ -142,10 +143,8 @@ def _power(a, s, lw, exp):
 
 def _face(pipe_area: float, d):
     """PIG face area ``A - pi d^2 / 4`` [m2] for bypass diameter ``d`` [m] (float or array)."""
-    return pipe_area - _QUARTER_PI * d * d
+    return pipe_area - circle_area(d)
 
-
-_QUARTER_PI = math.pi / 4.0
 
 
 class ForceMap:
@@ -203,7 +202,7 @@ class ForceMap:
         self._laws = tuple(q.ravel() for q in laws)  # flat, row-major: cell (i, j) at i (nw - 1) + j
         self._law_lists = tuple(array("d", q) for q in self._laws)  # the same, indexed as floats by the scalar path
         self._nw1 = len(w) - 1
-        self._area = math.pi * metadata.pipe_diameter**2 / 4.0
+        self._area = circle_area(metadata.pipe_diameter)
         self._i = self._j = 0
         self._d_key = math.nan  # the diameter the cached blend (_at_diameter, _row) belongs to
         self.configure(density=density, friction_coefficient=friction_coefficient,

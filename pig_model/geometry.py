@@ -17,6 +17,11 @@ from .parameters import BYPASS_LENGTH, PIPE_DIAMETER, SEALING_DISK_DIAMETER, SEP
 __all__ = ["PigGeometry", "REFERENCE_GEOMETRY"]
 
 
+
+def circle_area(d):
+    """Area ``pi d^2 / 4`` [m2] of a circle of diameter ``d`` [m] (a float or an array): bores and holes."""
+    return math.pi * d**2 / 4.0
+
 @dataclass(frozen=True)
 class PigGeometry:
     """Geometry of a bypass PIG in a circular pipe.
@@ -64,11 +69,11 @@ class PigGeometry:
     @property
     def pipe_area(self) -> float:
         """Pipe bore area ``A = pi D^2 / 4`` [m2]."""
-        return math.pi * self.pipe_diameter**2 / 4.0
+        return circle_area(self.pipe_diameter)
 
     def bypass_area(self, d: float) -> float:
         """Bypass-hole area ``A_b = pi d^2 / 4`` [m2] for hole diameter ``d`` [m]."""
-        return math.pi * d * d / 4.0
+        return circle_area(d)
 
     def face_area(self, d: float) -> float:
         """PIG face area the pressure difference acts on, ``A - A_b`` [m2].

@@ -30,7 +30,7 @@ from .calibrate import fit_laws
 from .checks import check_number
 from .forcemap import ForceMap, MapMetadata
 from .forces import FrictionLaw
-from .geometry import REFERENCE_GEOMETRY
+from .geometry import REFERENCE_GEOMETRY, circle_area
 from .parameters import FRICTION_COEFFICIENT, SEAL_CONTACT_FORCE
 
 __all__ = ["orifice_map", "orifice_pressure_drop", "D_FACTORS", "MAX_SLIP", "SLIP_NODES"]
@@ -97,8 +97,7 @@ def orifice_map(holes: int, hole_diameter: float, loss_coefficient: float, pipe_
     d_axis, w_axis = _orifice_axes(holes, d_h, bore, top)
     dd, ww = np.meshgrid(d_axis, w_axis, indexing="ij")
     dp = orifice_pressure_drop(ww, dd, k, rho, bore)
-    area = math.pi * bore * bore / 4.0
-    drive = dp * (area - math.pi * dd * dd / 4.0)
+    drive = dp * (circle_area(bore) - circle_area(dd))
     laws = fit_laws()
     seal = FrictionLaw(laws.pressure_factor * (bore / REFERENCE_GEOMETRY.pipe_diameter) ** 2,
                        laws.pressure_exponent)

@@ -30,6 +30,7 @@ from fluids.numerics import brenth
 
 from .checks import check_number
 from .forces import GRAVITY
+from .geometry import circle_area
 from .profile import PipelineProfile
 from .schedule import read_schedule_columns
 from .solver import exponential_euler_step, integrate
@@ -190,11 +191,11 @@ class PipelineFlow(Stateful):
         inertance = 0.0
         for length, bore in profile.segments():
             groups[bore] = groups.get(bore, 0.0) + length
-            inertance += length / (math.pi * bore * bore / 4.0)
+            inertance += length / circle_area(bore)
         self.inertance = self.rho * inertance  # [kg/m4]
         # per bore: (Re per unit Q, eps/D, loss factor rho L / (2 D A^2))
-        self._groups = [(self.rho * bore / (self.mu * math.pi * bore * bore / 4.0), self.eps / bore,
-                         self.rho * length / (2.0 * bore * (math.pi * bore * bore / 4.0) ** 2))
+        self._groups = [(self.rho * bore / (self.mu * circle_area(bore)), self.eps / bore,
+                         self.rho * length / (2.0 * bore * circle_area(bore) ** 2))
                         for bore, length in groups.items()]
         self.static_head = self.rho * GRAVITY * (profile.elevation[-1] - profile.elevation[0])
         self.time = 0.0

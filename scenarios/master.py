@@ -53,6 +53,7 @@ from fmpy.fmi2 import (
 from pig_model.compressible import PRESSURE_PROBES
 from pig_model.forcemap import MapRangeError
 from pig_model.forces import GRAVITY
+from pig_model.geometry import circle_area
 from pig_model.mapio import load_map
 from pig_model.profile import load_profile
 from pig_model.steady import bypass_for_speed, steady_speed
@@ -310,7 +311,7 @@ def _flow_points(scenario: Scenario) -> tuple:
     factor = 1.0
     if pl.schedule_quantity == "velocity":
         bore = load_profile(pl.profile).bore(0.0)
-        factor = math.pi * bore * bore / 4.0  # bore area [m2]: velocity [m/s] to flow rate [m3/s]
+        factor = circle_area(bore)  # bore area [m2]: velocity [m/s] to flow rate [m3/s]
     return tuple((t, v * factor) for t, v in pl.schedule)
 
 
