@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from pig_transit.controller import PIController
+from pig_model.control import PIController
 
 EXACT = 1e-12
 """Round-off bound [m] on a few additions of diameters of order 0.1 m."""

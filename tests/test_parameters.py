@@ -30,10 +30,10 @@ def test_sources_name_only_defaults_and_only_documented_dois():
 
 
 def test_dataclasses_fmus_and_scenarios_start_from_the_parameter_set(tmp_path):
+    from pig_model.control import PIController
     from pig_model.dynamics import PigParameters
     from pig_model.geometry import REFERENCE_GEOMETRY
     from pig_transit.config import load_scenario
-    from pig_transit.controller import PIController
 
     pig = PigParameters()
     assert (pig.mass, pig.friction_coefficient, pig.static_friction_coefficient, pig.seal_contact_force,
