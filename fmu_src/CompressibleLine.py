@@ -60,12 +60,10 @@ MAX_CELLS = 100000
 class CompressibleLine(Fmi2Slave):
     """Compressible pipeline: isothermal ideal gas or slightly compressible liquid, with a PIG as moving boundary."""
 
-    author = "pig-transit developers"
     description = ("1-D transient flow of an isothermal ideal gas or a slightly compressible liquid in a full "
                    "pipe (staggered finite volumes), Darcy friction (fluids), elevation, sections of different "
                    "bore, pump/flow/pressure inlet, pressure or valve outlet, and a PIG as a moving boundary")
     version = __version__
-    license = "MIT"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=3600.0, step_size=1.0)
 
     BOUNDS: ClassVar[dict] = {

@@ -48,11 +48,9 @@ from pig_model.mapio import load_map
 class PigTransit(Fmi2Slave):
     """Bypass PIG in a liquid line: position and speed from the drive/friction force balance."""
 
-    author = "pig-transit developers"
     description = ("Bypass pipeline inspection gauge (PIG): 1-D dynamics with interpolated CFD-calibrated "
                    "driving-force and friction maps and Coulomb stick-slip")
     version = __version__
-    license = "MIT"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=60000.0, step_size=1.0)
 
     BOUNDS: ClassVar[dict] = {  # variable: (min, max), refused outside; written into modelDescription.xml

@@ -42,11 +42,9 @@ INLET_MODES = ("pump", "schedule")
 class PipelineFlow(Fmi2Slave):
     """Liquid pipeline: pump or prescribed flow, Darcy-Weisbach losses, elevation, PIG pressure drop."""
 
-    author = "pig-transit developers"
     description = ("Rigid-column flow of a full liquid pipeline with Darcy-Weisbach friction (fluids, "
                    "Clamond/Colebrook), elevation, a pump curve or a flow schedule, and a PIG's pressure drop")
     version = __version__
-    license = "MIT"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=60000.0, step_size=1.0)
 
     BOUNDS: ClassVar[dict] = {  # (min, max), refused outside; limits and our assumptions in fmu_support

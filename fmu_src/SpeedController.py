@@ -33,11 +33,9 @@ DIAMETER_LIMIT = 2.0
 class SpeedController(Fmi2Slave):
     """PI speed controller of an active bypass valve, reverse acting, with anti-windup and valve limits."""
 
-    author = "pig-transit developers"
     description = ("PI speed controller for a bypass PIG's active valve: bypass diameter from the speed "
                    "error, clamped to the valve limits, integral clamped at the limits (anti-windup)")
     version = __version__
-    license = "MIT"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=600.0, step_size=1.0)
 
     BOUNDS: ClassVar[dict] = {  # (min, max), refused outside; limits and our assumptions in fmu_support

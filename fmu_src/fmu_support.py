@@ -590,8 +590,19 @@ def state_from_bytes(data: bytes):
         return {"invalid": f"the serialised state could not be read: {type(exc).__name__}"}
 
 
+AUTHOR = "pig-transit developers"
+LICENSE = "MIT"
+"""The ``author`` and ``license`` attributes every slave's model description carries."""
+
+
 def fmi_slave(cls):
-    """Class decorator: give a slave the guarded FMI methods of this module (see the module doc)."""
+    """Class decorator: give a slave the guarded FMI methods of this module (see the module doc).
+
+    Also sets the slave's ``author`` and ``license`` (:data:`AUTHOR`, :data:`LICENSE`) unless it names its own.
+    """
+    for name, value in (("author", AUTHOR), ("license", LICENSE)):
+        if name not in cls.__dict__:
+            setattr(cls, name, value)
     for name, function in (("get_real", get_real), ("set_real", set_real), ("get_boolean", get_boolean),
                            ("get_string", get_string), ("set_string", set_string),
                            ("get_integer", get_integer), ("set_integer", set_integer),
