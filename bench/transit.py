@@ -118,6 +118,18 @@ def _size_case(sc, args, fmu_dir, tmp):
           f"{'met' if abs(change) < 0.2 else 'MISSED'})")
 
 
+def _whole_command(scenario: str, step: float) -> tuple[float, float]:
+    """Wall times [s] of the whole ``pig-transit run`` process and of a process that only imports numpy."""
+    out = str(Path(tempfile.gettempdir()) / "pig-transit-bench")
+    walls = []
+    for cmd in ([sys.executable, "-m", "pig_transit.cli", "run", scenario, "--step", repr(step), "--out", out,
+                 "--no-plots", "--quiet"], [sys.executable, "-c", "import numpy"]):
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True)
+        walls.append(time.perf_counter() - t0)
+    return walls[0], walls[1]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--scenario", default="crude_trunkline")
@@ -146,12 +158,9 @@ def main(argv=None) -> int:
             _size_case(sc, args, fmu_dir, tmp)
         if args.profile:
             _profile_run(dense or sc, args.step, fmu_dir, args.profile)
-    t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "pig_transit.cli", "run", args.scenario, "--step", repr(args.step),
-                    "--out", str(Path(tempfile.gettempdir()) / "pig-transit-bench"), "--no-plots", "--quiet"],
-                   check=True, capture_output=True)
-    print(f"whole command 'pig-transit run {args.scenario} --no-plots', from process start: "
-          f"{time.perf_counter() - t0:.2f} s")
+    command, numpy_only = _whole_command(args.scenario, args.step)
+    print(f"whole command 'pig-transit run {args.scenario} --no-plots', from process start: {command:.2f} s; "
+          f"'python -c \"import numpy\"' in the same run: {numpy_only:.2f} s ({command / numpy_only:.1f}x)")
     wall, base = easy
     print(f"transit: wall {wall:.2f} s (target < 2 s: {'met' if wall < 2.0 else 'MISSED'}), ratio {wall / base:.2f}x "
           f"(target <= 2x: {'met' if wall / base <= 2.0 else 'MISSED'}); issue-11 cases above")
