@@ -60,6 +60,9 @@ EXPONENTIAL_MAX_DECAY = 0.1
 """Largest ``step |J|`` [1] for the exponential Euler step: its ``h^3`` error estimate assumes ``|J h| << 1``."""
 SUBSTEP_BOUNDS = (1e-6, 1e4)
 """Range [s] of the sub-step remembered between calls as the next call's first trial step."""
+RIDE_RADIUS = 1e-3
+"""Largest ``|Q - Q_a| / Q_a`` [1] a ride may reach from its anchor ``Q_a``: the interval over which
+:meth:`PipelineFlow._curvature_bound` bounds the curvature of ``dQ/dt``."""
 
 
 class ScheduleError(ValueError):
@@ -171,7 +174,7 @@ class PipelineFlow(Stateful):
         Prescribed inlet flow.
     """
 
-    STATE = ("flow_rate", "inlet_pressure", "substep", "time", "_key", "_rate", "_jac")
+    STATE = ("flow_rate", "inlet_pressure", "substep", "time", "_key", "_rate", "_jac", "_anchor", "_curv", "_spent")
     FINITE = ("flow_rate", "substep")
     SAME_INPUT = SAME_INPUT
 
@@ -205,6 +208,11 @@ class PipelineFlow(Stateful):
         self._key = None  # dp_pig of the last full pump-mode step [Pa]
         self._rate = math.inf  # dQ/dt at the end of that step [m3/s2]
         self._jac = math.nan  # d(dQ/dt)/dQ there [1/s]
+        self._anchor = 0.0  # the flow of that evaluation [m3/s], the rides' anchor (see _ride)
+        self._curv = 0.0  # bound on |d2(dQ/dt)/dQ2| around it [1/(m3 s)]; 0: no ride
+        self._spent = 0.0  # the rides' error bound [m3/s] since the anchor
+        # per bore: the flow [m3/s] of the laminar transition (friction_factor's switch)
+        self._transitions = tuple(LAMINAR_TRANSITION_PIPE / re_per_q for re_per_q, _, _ in self._groups)
 
     # -- physics ------------------------------------------------------------------
     def friction_loss(self, q: float) -> float:
@@ -244,10 +252,13 @@ class PipelineFlow(Stateful):
             slope += s * factor
         return total * q * aq, slope * aq
 
+    def pump_pressure(self, q: float) -> float:
+        """The pump's discharge pressure, the inlet pressure [Pa], at flow ``q`` [m3/s]."""
+        return self.pump.suction_pressure + self.rho * GRAVITY * self.pump.head(q)
+
     def driving_pressure(self, q: float) -> float:
         """``p_in - p_out - rho g dz`` [Pa] with the pump at flow ``q`` [m3/s]."""
-        p_in = self.pump.suction_pressure + self.rho * GRAVITY * self.pump.head(q)
-        return p_in - self.p_out - self.static_head
+        return self.pump_pressure(q) - self.p_out - self.static_head
 
     def steady_flow(self, pig_pressure_drop: float = 0.0) -> float:
         """Steady pump operating point [m3/s]: pump pressure = losses + ``dp_pig`` [Pa].
@@ -279,7 +290,7 @@ class PipelineFlow(Stateful):
         """Start at the pump's steady operating point, or at the schedule's first flow."""
         if self.pump is not None:
             self.flow_rate = self.steady_flow(pig_pressure_drop)
-            self.inlet_pressure = self.pump.suction_pressure + self.rho * GRAVITY * self.pump.head(self.flow_rate)
+            self.inlet_pressure = self.pump_pressure(self.flow_rate)
         else:
             q, dq = self.schedule.at(0.0)
             self.flow_rate = q
@@ -302,24 +313,89 @@ class PipelineFlow(Stateful):
             self.inlet_pressure = self.inlet_pressure_for(q, dq, pig_pressure_drop)
             self.time = end
             return
-        key = self._key
+        key, q = self._key, self.flow_rate
+        # steady: the rate at q, within the model's error since the anchor (see _ride), is negligible
         if (key is not None and abs(pig_pressure_drop - key) <= SAME_INPUT * (abs(key) + PRESSURE_SCALE_FLOOR)
-                and abs(self._rate) * step <= STEADY * (abs(self.flow_rate) + FLOW_SCALE_FLOOR)):
+                and (abs(self._rate) + 0.5 * self._curv * (q - self._anchor) ** 2) * step
+                <= STEADY * (abs(q) + FLOW_SCALE_FLOOR)):
             self.time = end  # same load, already at the operating point: nothing changes
             return
-        q = self.flow_rate
         if not (q - q == 0.0 and self.substep > 0.0):
             self.check_state()
+        if self._ride(q, step, pig_pressure_drop):
+            self.time = end
+            return
         fun = self._rhs(pig_pressure_drop)
+        if key is not None and q != self._anchor:  # after rides the rate at q is the model's: evaluate it
+            self._anchor_at(q, *fun(q)[:2], pig_pressure_drop)
         q, a, jac = self._exponential_step(fun, q, step, pig_pressure_drop)
         if q is None:
             seg = integrate(fun, self.flow_rate, step, self.substep, RTOL, ATOL)
             q, a, jac = seg.y, seg.a, seg.jac
             self.substep = min(max(seg.h, SUBSTEP_BOUNDS[0]), SUBSTEP_BOUNDS[1])
-        self.flow_rate = q
-        self.inlet_pressure = self.pump.suction_pressure + self.rho * GRAVITY * self.pump.head(q)
+        self._anchor_at(q, a, jac, pig_pressure_drop)
         self.time = end
-        self._key, self._rate, self._jac = pig_pressure_drop, a, jac
+
+    def _ride(self, q: float, step: float, pig_pressure_drop: float) -> bool:
+        """Take the step along the linear model at the anchor, without a friction factor, if its bound allows.
+
+        From the last evaluation at ``Q_a`` (the anchor) ``dQ/dt`` is modelled as ``a_a + J_a (Q - Q_a)``
+        (the load entering additively), which the exponential Euler step integrates exactly over any step.
+        The model's rate is off by at most ``M (Q - Q_a)^2 / 2`` (``M``: :meth:`_curvature_bound`), and the
+        true ``dQ/dt`` falls with ``Q`` (``J < 0``), so the flow's error is at most that integrated over the
+        steps since the anchor (within a step ``Q`` is monotonic: the larger end's ``|Q - Q_a|`` bounds it).
+        The ride goes on while this sum is within what one exponential step's estimate may use
+        (``EXPONENTIAL_SHARE`` of the tolerance); once the next step would exceed it, the flow is evaluated
+        and becomes the anchor. Returns whether the step was taken.
+        """
+        qa, m, jac = self._anchor, self._curv, self._jac
+        if not m > 0.0:
+            return False
+        a0 = self._rate - (pig_pressure_drop - self._key) / self.inertance
+        growth = math.expm1(jac * step)
+        q1 = q + a0 * growth / jac
+        d = max(abs(q - qa), abs(q1 - qa))
+        spent = self._spent + 0.5 * m * d * d * step
+        tol = EXPONENTIAL_SHARE * (ATOL + RTOL * qa)
+        if not (spent <= tol and d <= RIDE_RADIUS * qa):
+            return False
+        if 2.0 * spent - self._spent > tol:  # the next step, spending as much, would not fit: re-anchor
+            a1, jac1, _, _ = self._rhs(pig_pressure_drop)(q1)
+            self._anchor_at(q1, a1, jac1, pig_pressure_drop)
+        else:
+            self.flow_rate, self._rate, self._key, self._spent = q1, a0 * (1.0 + growth), pig_pressure_drop, spent
+            self.inlet_pressure = self.pump_pressure(q1)
+        return True
+
+    def _anchor_at(self, q: float, a: float, jac: float, pig_pressure_drop: float) -> None:
+        """Set the flow ``q`` [m3/s], where ``dQ/dt = a`` [m3/s2] with slope ``jac`` [1/s] was just evaluated
+        under ``dp_pig`` [Pa], as the state and as the anchor of the next rides."""
+        self.flow_rate, self._rate, self._jac, self._key = q, a, jac, pig_pressure_drop
+        self.inlet_pressure = self.pump_pressure(q)
+        self._anchor, self._spent = q, 0.0
+        self._curv = self._curvature_bound(q, a, jac, pig_pressure_drop)
+
+    def _curvature_bound(self, q: float, a: float, jac: float, pig_pressure_drop: float) -> float:
+        """A bound ``M`` [1/(m3 s)] on ``|d2(dQ/dt)/dQ2|`` over ``|Q - q| <= RIDE_RADIUS q``; 0 where none holds.
+
+        ``I dQ/dt = D(Q) - F(Q) - dp_pig``: the pump's ``D'' = -2 rho g k`` for ``Q > 0``. Per bore,
+        ``F = c f Q^2`` has ``0 <= F'' <= 2 c f``: laminar ``F'' = 0``; turbulent, Colebrook's ``f``
+        (doi:10.1680/ijoti.1939.13150) differentiated implicitly gives ``n = d ln F / d ln Q = 2/(1 + b)``
+        (``b = K/Re``, :meth:`friction_loss_and_slope`) and ``Q^2 F''/F = n (n - 1) + Re dn/dRe
+        = (2 - 2 b w/(1 + b))/(1 + b)^2 <= 2``, where ``w`` in ``[0, 1]`` is the smooth-pipe share of
+        Colebrook's log argument. ``c f`` falls with ``Q`` no faster than ``1/Q`` (``|d ln f/d ln Re| <= 1``),
+        so on the interval ``sum c f <= F(q)/(q^2 (1 - RIDE_RADIUS))``, and ``F(q) = D(q) - dp_pig - I a``
+        needs no friction factor (with every bore laminar, no friction term). No bound (0) for ``q <= 0``,
+        ``jac >= 0`` or a bore's laminar transition (where ``f`` jumps) near the interval.
+        """
+        lo, hi = q * (1.0 - 2.0 * RIDE_RADIUS), q * (1.0 + 2.0 * RIDE_RADIUS)
+        if not (q > 0.0 and jac < 0.0) or any(lo <= qt <= hi for qt in self._transitions):
+            return 0.0
+        friction = 0.0  # [Pa], of the turbulent bores; every bore laminar: F'' = 0
+        if any(qt < lo for qt in self._transitions):
+            friction = max(self.driving_pressure(q) - pig_pressure_drop - self.inertance * a, 0.0)
+        return 2.0 * (self.rho * GRAVITY * self.pump.coefficient + friction / (q * q * (1.0 - RIDE_RADIUS))) \
+            / self.inertance
 
     def _exponential_step(self, fun, q: float, step: float, pig_pressure_drop: float):
         """The exponential Euler step, if its error estimate is within the tolerance.

@@ -1,15 +1,21 @@
 """pig_model.pipeline and .profile: closed-form hydraulics, schedules, profile files."""
 
 import math
+import random
 
 import pytest
 from fluids.friction import friction_factor
 
 from pig_model.forces import GRAVITY
-from pig_model.pipeline import FlowSchedule, PipelineFlow, Pump, ScheduleError, load_schedule
+from pig_model.pipeline import RIDE_RADIUS, FlowSchedule, PipelineFlow, Pump, ScheduleError, load_schedule
 from pig_model.profile import PipelineProfile, ProfileError, load_profile
 
 RHO, MU, EPS = 850.0, 0.02, 4.5e-5
+RIDE_ROUNDOFF = 2e-14
+"""Round-off [m3/s] of a ride's steps and error of the 20-step Runge-Kutta reference (3e-15 at 1 s), beside a
+ride's bound."""
+SECOND_DIFFERENCE_ERROR = 1e-5
+"""Relative error [1] of a central second difference of ``dQ/dt`` over 1 % of the flow (truncation and round-off)."""
 
 
 def _line(**kw):
@@ -145,3 +151,57 @@ def test_friction_slope_is_the_derivative_of_the_loss(q):
     h = 1e-6 * max(abs(q), 1e-3)
     assert loss == line.friction_loss(q)
     assert slope == pytest.approx((line.friction_loss(q + h) - line.friction_loss(q - h)) / (2 * h), rel=1e-6)
+
+
+@pytest.mark.parametrize(("q", "mu", "eps"), [(1.9, MU, EPS), (0.3, MU, EPS), (4.0, MU, 1e-2), (1.9, 1e-4, 0.0),
+                                              (0.01, 5.0, EPS)])
+def test_curvature_bound_covers_the_rate_curvature(q, mu, eps):
+    """``M`` bounds a central second difference of ``dQ/dt`` across the ride's interval, and is within 2x of it
+    (turbulent smooth to rough, and laminar: 5 Pa s at 0.01 m3/s is Re = 2)."""
+    line = PipelineFlow(load_profile("crude_trunkline"), RHO, mu, eps, 1.0e6, pump=Pump(1000.0, 74.0, 3.0e5))
+    fun = line._rhs(5.0e5)
+    a, jac, _, _ = fun(q)
+    bound = line._curvature_bound(q, a, jac, 5.0e5)
+    h = 1e-2 * q
+    curvatures = [abs(fun(x + h)[0] - 2.0 * fun(x)[0] + fun(x - h)[0]) / (h * h)
+                  for x in (q * (1.0 + s * RIDE_RADIUS) for s in (-1.0, -0.5, 0.0, 0.5, 1.0))]
+    assert max(curvatures) <= bound * (1.0 + SECOND_DIFFERENCE_ERROR) and bound <= 2.0 * min(curvatures)
+
+
+def _rk4(fun, q: float, span: float, steps: int) -> float:
+    """Classical Runge-Kutta reference: ``steps`` equal steps of ``dQ/dt = fun(Q)[0]`` over ``span`` [s]."""
+    h = span / steps
+    for _ in range(steps):
+        k1 = fun(q)[0]
+        k2 = fun(q + 0.5 * h * k1)[0]
+        k3 = fun(q + 0.5 * h * k2)[0]
+        q += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + fun(q + h * k3)[0])
+    return q
+
+
+def test_rides_stay_within_their_error_bound():
+    """Along a load with survey-like jitter, each ride (steps without a friction factor) stays within its
+    stated bound of a Runge-Kutta reference started at its anchor; a state taken mid-ride restores bit-identically."""
+    line = _line(pump=Pump(1000.0, 74.0, 3.0e5))
+    line.initialise(5.0e5)
+    rng = random.Random(3)
+    loads = [5.0e5 + 2.0e3 * math.sin(k / 50.0) + rng.gauss(0.0, 50.0) for k in range(400)]
+    ref, rides, worst = line.flow_rate, 0, 0.0
+    for k, load in enumerate(loads):
+        ref = _rk4(line._rhs(load), ref, 1.0, 20)
+        line.advance(float(k), 1.0, load)
+        if k == 200:
+            state, rest = line.get_state(), []
+        if k > 200:
+            rest.append(line.flow_rate)
+        if line._spent > 0.0:
+            rides += 1
+            worst = max(worst, abs(line.flow_rate - ref) / line._spent)
+            assert abs(line.flow_rate - ref) <= line._spent + RIDE_ROUNDOFF
+        else:
+            ref = line.flow_rate  # a new anchor: the next ride starts here
+    assert rides > 200 and worst > 0.1  # rides happen, and their bound is not vacuous
+    line.set_state(state)
+    for k, load in enumerate(loads[201:], start=201):
+        line.advance(float(k), 1.0, load)
+        assert line.flow_rate == rest[k - 201]
