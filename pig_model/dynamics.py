@@ -25,7 +25,7 @@ spare the integrator on long steps: with the same inputs as the last step
 and the PIG on its equilibrium (or held), only the position moves; and a
 moving PIG whose inputs changed, on a step many time constants long, jumps
 to its new equilibrium speed with the distance of the relaxation integrated
-in ``v`` (:meth:`PigDynamics._relax`). At ``x = pipe_length`` (the receiver)
+in ``v`` (:meth:`PigDynamics.relax`, its quadrature cached per equilibrium). At ``x = pipe_length`` (the receiver)
 the PIG stops and ``arrived`` becomes true; it is then in the receiver trap,
 out of the flow, so its forces and pressure drop are zero; later calls
 change nothing. At ``x = 0`` (the launcher) a PIG that reverse flow pushes
@@ -44,7 +44,6 @@ same-input and equilibrium shortcuts start afresh.
 from __future__ import annotations
 
 import math
-from bisect import bisect_left, bisect_right
 from dataclasses import dataclass
 
 from .checks import check_number
@@ -52,7 +51,7 @@ from .contact import ContactFriction
 from .forcemap import ForceMap
 from .forces import GRAVITY
 from .parameters import FRICTION_COEFFICIENT, PIG_MASS, PIPE_LENGTH, SEAL_CONTACT_FORCE, STATIC_FRICTION_COEFFICIENT
-from .relaxation import relax
+from .relaxation import Relaxation, equilibrium
 from .solver import MIN_STEP, IntegrationError, Segment, integrate
 from .state import Stateful
 
@@ -254,6 +253,7 @@ class PigDynamics(Stateful):
         self._key = None  # inputs (U, d, alpha) of the last full evaluation
         self._equilibrium = None  # (d, direction, weight, slip w*, fun(v*)) of the last relaxation
         self._static_extra = 0.0  # f_cs - (mu_s / mu_k) f_ck of the contact table at the bore [N]
+        self._table = self._table_key = None  # cached Relaxation and its key (not state: rebuilt from state)
         self._medium = (0.0, 0.0)  # (density, bore) of the last set_medium; 0: the map's
         self._configure(0.0, 0.0)
         self._applied = self._medium  # what self.map is configured for (not state: a restore may differ)
@@ -343,43 +343,56 @@ class PigDynamics(Stateful):
                 return True
         return False
 
-    def relax(self, step: float, u: float, d: float, weight: float, fun=None, ev0: tuple | None = None) -> bool:
-        """A moving PIG takes the exact relaxation of :func:`pig_model.relaxation.relax`, if valid here.
+    def relax(self, step: float, u: float, d: float, weight: float) -> bool:
+        """A moving PIG takes the exact relaxation of :class:`pig_model.relaxation.Relaxation`, if valid here.
 
-        Newton starts from the equilibrium slip of the last relaxation (exact while ``d``
-        and the inclination are unchanged: ``v* = U - w*``, no evaluation). ``fun`` and
-        ``ev0`` are :func:`motion_rhs` and its value at the current speed, if known. Sets the state and the outputs and
-        returns True; returns False (nothing changed) if the relaxation does not apply or
-        the receiver is reached.
+        Sets the state and the outputs and returns True; returns False (nothing changed but the
+        cached equilibrium) if the relaxation does not apply or the receiver is reached.
         """
         v = self.speed
         direction = 1.0 if v > 0.0 else -1.0
-        fun = fun or self._rhs(d, u, weight, direction)
-        ev0 = ev0 or fun(v)
-        guess = None
-        eq = self._equilibrium
-        if eq is not None and eq[0] == d and eq[1] == direction:
-            e = eq[4]  # A depends on u - v and, additively, on the weight
-            guess = (u - eq[3], ((e[0] * self._m + eq[2] - weight) / self._m, e[1], e[2], e[3]))
-        done = relax(fun, step, v, ev0, direction, self.atol + self.rtol * abs(v), guess,
-                     lambda lo, hi: self._kinks(u, d, lo, hi), u,
-                     lambda v1, v2: motion_accel(self.map, d, u, weight, direction, self._m, u - 0.5 * (v1 + v2)))
+        table = self._relaxation(u, d, weight, direction)
+        done = None if table is None else table.step(step, v, self.atol + self.rtol * abs(v), shift=u)
         if done is None or not (0.0 <= self.position + done[1] < self.params.pipe_length):
             return False
         v_end, distance, v_eval, ev = done
-        self._equilibrium = (d, direction, weight, u - v_eval, ev)
         self.position += distance
         self.speed = v_end
         if abs(v_end - v_eval) > OUTPUT_LINEAR_SPEED:
-            v_eval, ev = v_end, fun(v_end)
+            v_eval, ev = v_end, table.fun(v_end - u)
         self._moving_outputs(v_end - v_eval, ev)
         return True
 
-    def _kinks(self, u: float, d: float, lo: float, hi: float) -> list[float]:
-        """Speeds in ``(lo, hi)`` [m/s] where the slip ``u - v`` is on a kink of the map at ``d`` [m]."""
-        w = self.map.slip_kinks(d)  # ascending slips; lo < u - w < hi
-        first, end = bisect_right(w, u - hi), bisect_left(w, u - lo)
-        return [u - w[k] for k in range(first, end)] if first < end else []
+    def _relaxation(self, u: float, d: float, weight: float, direction: float):
+        """The :class:`~pig_model.relaxation.Relaxation` towards the equilibrium at these inputs, or ``None``.
+
+        In the fluid's frame (speeds ``v - U``) the motion depends on ``U`` only through the slip, so
+        one instance serves every ``U`` at the same ``d``, direction, weight and medium: it is cached,
+        built from the cached equilibrium (state, so a restored state builds the same one). A new one
+        needs Newton (:func:`~pig_model.relaxation.equilibrium`), from the cached equilibrium's slip if
+        only the weight changed (``A`` depends on it additively).
+        """
+        eq = self._equilibrium
+        if eq is None or eq[0] != d or eq[1] != direction or eq[2] != weight:
+            fun = self._rhs(d, u, weight, direction)
+            guess = None
+            if eq is not None and eq[0] == d and eq[1] == direction:
+                e = eq[4]
+                guess = (u - eq[3], ((e[0] * self._m + eq[2] - weight) / self._m, e[1], e[2], e[3]))
+            root = equilibrium(fun, *(guess or (self.speed, fun(self.speed))))
+            if root is None:
+                return None
+            eq = self._equilibrium = (d, direction, weight, u - root[1], root[2])
+        key = (*eq[:4], self._applied)
+        if key != self._table_key:
+            ev = eq[4]
+            root = (-eq[3] - ev[0] / ev[1], -eq[3], ev)
+            fmap, m = self.map, self._m
+            self._table = Relaxation(motion_rhs(fmap, d, 0.0, weight, direction, m), root, direction,
+                                     [-w for w in fmap.slip_kinks(d)], 0.0,
+                                     lambda v1, v2: motion_accel(fmap, d, 0.0, weight, direction, m, -0.5 * (v1 + v2)))
+            self._table_key = key
+        return self._table
 
     def _moving_outputs(self, dv: float, ev: tuple) -> None:
         """Outputs of a moving PIG from an evaluation ``ev`` at ``speed - dv`` (linear in ``dv``).
@@ -395,15 +408,13 @@ class PigDynamics(Stateful):
         self.clamped = self.clamped or clamped
         self.stuck = self.at_launcher = False
 
-    def integrate(self, time: float, step: float, u: float, d: float, weight: float, start=None) -> None:
+    def integrate(self, time: float, step: float, u: float, d: float, weight: float) -> None:
         """Adaptive integration over the step, segment by segment between stops and break-outs.
 
         Each segment is one :func:`pig_model.solver.integrate` call in one direction of
         travel; :meth:`events` applies how it ended. The position is its trapezoidal quadrature.
-        ``start`` is ``(A, dA/dv)`` at the current speed if known (a refused relaxation's).
         """
         left, h = step, self.substep
-        a0, jac = start or (None, None)
         for _ in range(MAX_SEGMENTS):
             v = self.speed
             if v == 0.0:
@@ -416,8 +427,7 @@ class PigDynamics(Stateful):
                 direction = 1.0 if v > 0.0 else -1.0
             seg = integrate(self._rhs(d, u, weight, direction), v, left, h, self.rtol, self.atol,
                             direction=direction, zero_tol=STOP_SPEED,
-                            limits=(-self.position, self.params.pipe_length - self.position), a0=a0, jac=jac)
-            a0 = jac = None
+                            limits=(-self.position, self.params.pipe_length - self.position))
             h = self.events(seg, time + step - left)
             left -= seg.elapsed
             if seg.event in (None, "stall", "low", "high") or left <= MIN_STEP:
@@ -486,11 +496,7 @@ class PigDynamics(Stateful):
         u, d = fluid_velocity, bypass_diameter
         weight = self._m * GRAVITY * math.sin(inclination)
         self._key = (u, d, inclination)
-        start = None
-        if v != 0.0:
-            fun = self._rhs(d, u, weight, 1.0 if v > 0.0 else -1.0)
-            start = fun(v)
-            if self.relax(step, u, d, weight, fun, start):
-                return
-        self.integrate(time, step, u, d, weight, start and start[:2])
+        if v != 0.0 and self.relax(step, u, d, weight):
+            return
+        self.integrate(time, step, u, d, weight)
         self.update_outputs(u, d, inclination)

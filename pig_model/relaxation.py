@@ -29,8 +29,8 @@ Write ``delta = v - v*`` and ``A = s(delta) delta`` with the secant slope
 * **Composite quadrature for large jumps.** The time and distance are
   ``t = int d delta / (-s delta)`` and ``int delta dt = int d delta / (-s)``.
   Near ``v*`` (the *tail piece* ``[0, delta_a]``, as far as ``s`` varies by
-  :data:`TAIL_VARIATION` and short of the first kink and of half the way to
-  the singular point) both are taken by 4-point Gauss-Legendre in ``delta``
+  :data:`TAIL_VARIATION`, found by probing inward from the first kink or half
+  the way to the singular point, :func:`_tail_span`) both are taken by 4-point Gauss-Legendre in ``delta``
   itself, the time with its logarithm ``ln(delta_a/delta)/(-J)`` subtracted
   so that the integrand ``(1/(-s) - 1/(-J))/delta`` is smooth at 0 (the
   singularity subtracted and integrated by hand: Acton, *Numerical Methods
@@ -47,6 +47,13 @@ Write ``delta = v - v*`` and ``A = s(delta) delta`` with the secant slope
   :data:`QUADRATURE_PIECE` long, and graded geometrically (:data:`GRADE`)
   towards the *singular point*, where the power laws of the slip are not
   analytic (zero slip).
+* **Built once per equilibrium.** The tail piece and the pieces (laid from
+  ``delta_a`` outward, :func:`next_node`) depend on ``v*``, the kinks and the
+  singular point, not on the start: :class:`Relaxation` cumulates them on
+  first need, so a later start on the same equilibrium costs one partial
+  piece from the piece end below it (3 evaluations) and the tail's closed
+  form. The PIG's equation depends on ``U`` only through the slip, so one
+  instance serves every flow at the same diameter, weight and medium.
 
 :func:`relax` returns ``None`` whenever a condition for this is not met; the
 caller then integrates (:func:`pig_model.solver.integrate`). Pure functions:
@@ -55,11 +62,11 @@ caller then integrates (:func:`pig_model.solver.integrate`). Pure functions:
 
 from __future__ import annotations
 
-import itertools
 import math
+from bisect import bisect_right
 
-__all__ = ["equilibrium", "relax", "bernoulli", "NEWTON_ITERATIONS", "NEWTON_SKIP", "SPEED_FLOOR",
-           "QUADRATURE_PIECE", "GRADE", "SINGULAR_END", "TAIL_VARIATION"]
+__all__ = ["equilibrium", "relax", "Relaxation", "next_node", "bernoulli", "NEWTON_ITERATIONS", "NEWTON_SKIP",
+           "SPEED_FLOOR", "QUADRATURE_PIECE", "GRADE", "SINGULAR_END", "TAIL_VARIATION", "MAX_PIECES"]
 
 NEWTON_ITERATIONS = 8
 """Most Newton iterations [1] for ``v*``; more means the start is not in its basin: integrate instead."""
@@ -85,6 +92,19 @@ TAIL_VARIATION = 0.2
 (estimated linearly from ``s0``): with 4 Gauss nodes the distance and time errors there are about
 3e-11 m and 3e-11 s at ``|s/J - 1| = 0.19`` on the crude map at the PIG's slip (8e-10 at 0.26, where
 3 nodes give 4e-8)."""
+
+TAIL_CAP = 1.0
+"""Widest tail piece [m/s] tried where no kink or singular point limits it (then :data:`TAIL_VARIATION` does)."""
+TAIL_PROBES = 6
+"""Most evaluations [1] of the search for the tail piece's end (:func:`_tail_span`); none found: refused."""
+TAIL_AIM = 0.8
+"""Share [1] of :data:`TAIL_VARIATION` that search aims at, so that it ends within the bound (aiming at
+the bound itself approaches it from above without reaching it)."""
+TAIL_SHRINK = 0.1
+"""Smallest factor [1] by which one probe of that search narrows the tail piece."""
+MAX_PIECES = 400
+"""Most pieces [1] cumulated on one side of an equilibrium (about 20 span the map's slips at
+:data:`QUADRATURE_PIECE`, some 10 more grade towards the singular point): bounds the work and memory."""
 
 TAIL_EXPONENT_MAX = 1.0
 """Largest ``x = J (left - G)`` [1] the tail's closed form takes ``e^x`` of. Any ``x > 0`` puts the end
@@ -130,54 +150,114 @@ def bernoulli(d0: float, s0: float, jac: float, h: float) -> tuple[float, float]
     return jac * d0 * (1.0 + em1) / (s0 - k * (1.0 + em1)), -d0 * math.log1p(x) / k
 
 
-def _graded(a: float, b: float, z) -> list[tuple[float, float]]:
-    """``[a, b]`` in pieces at most :data:`QUADRATURE_PIECE` long and, towards a singular point ``z``
-    outside ``(a, b)``, at most :data:`GRADE` times their far end's distance from it (a geometric
-    grading); within :data:`SINGULAR_END` of ``z`` one last piece."""
-    if z is None or a < z < b:
-        n = max(1, math.ceil((b - a) / QUADRATURE_PIECE))
-        return [(a + (b - a) * i / n, a + (b - a) * (i + 1) / n) for i in range(n)]
-    up = z >= b
-    x, end, out = (a, b, []) if up else (-b, -a, [])
-    z = z if up else -z
-    while x < end:
-        y = min(end, x + min(QUADRATURE_PIECE, GRADE * (z - x)))
-        if z - y < SINGULAR_END:
-            y = end
-        out.append((x, y) if up else (-y, -x))
-        x = y
-    return out if up else out[::-1]
+def _gauss_piece(acc, vs: float, sign: float, a: float, b: float):
+    """``(t [s], int delta dt [m])`` over ``l = ln|delta|`` in ``[a, b]`` by 3-point Gauss, or ``None``.
 
-
-def _pieces(lo: float, hi: float, cuts, z=None) -> list[list[tuple[float, float]]]:
-    """``[lo, hi]`` split at ``cuts`` inside it into segments, each a list of :func:`_graded` pieces towards ``z``."""
-    edges = [lo, *sorted(c for c in cuts if lo < c < hi), hi]
-    return [_graded(a, b, z) for a, b in itertools.pairwise(edges)]
-
-
-def _nonlinear_part(vs: float, d0: float, d1: float, shape):
-    """``(t, int delta dt)`` from ``delta0`` to ``delta1`` by composite Gauss in ``ln|delta|``, or ``None``.
-
-    ``None`` if ``A`` does not point towards ``v*`` at a node (another root on the way).
+    ``acc(v) -> A`` valid on the piece, ``sign`` the sign of ``delta``. ``None`` if ``A`` does not
+    point towards ``v*`` at a node (another root on the way).
     """
-    breaks, singular, accel = shape
-    sign = 1.0 if d0 > 0.0 else -1.0
-    lo, hi = (vs + d1, vs + d0) if sign > 0.0 else (vs + d0, vs + d1)
-    cuts = [math.log(sign * (b - vs)) for b in breaks(lo, hi)]
-    dz = None if singular is None else (singular - vs) * sign
+    mid, half = 0.5 * (a + b), 0.5 * (b - a)
     t = x = 0.0
-    for segment in _pieces(math.log(abs(d1)), math.log(abs(d0)), cuts, math.log(dz) if dz and dz > 0.0 else None):
-        acc = accel(vs + sign * math.exp(segment[0][0]), vs + sign * math.exp(segment[-1][1]))
-        for a, b in segment:
-            mid, half = 0.5 * (a + b), 0.5 * (b - a)
-            for node, weight in _GAUSS3:
-                delta = sign * math.exp(mid + half * node)
-                s = acc(vs + delta) / delta
-                if not s < 0.0:
-                    return None
-                t -= weight * half / s
-                x -= weight * half * delta / s
+    for node, weight in _GAUSS3:
+        delta = sign * math.exp(mid + half * node)
+        s = acc(vs + delta) / delta
+        if not s < 0.0:
+            return None
+        t -= weight * half / s
+        x -= weight * half * delta / s
     return t, x
+
+
+def next_node(a: float, end: float, z) -> float:
+    """The far end of the composite rule's piece that starts at ``l = a`` [1] in a segment ending at ``end``.
+
+    At most :data:`QUADRATURE_PIECE` long and, towards the singular point ``z`` (``None`` if it is not
+    on this side), at most :data:`GRADE` times its far end's distance from it (a geometric grading),
+    with one piece within :data:`SINGULAR_END` of ``z`` (below it: the piece ending the segment there;
+    beyond it: the first piece). ``end`` may be ``inf`` (beyond the last kink).
+    """
+    if z is None or a < z < end:
+        return min(end, a + QUADRATURE_PIECE)
+    if z >= end:  # below the singular point, towards it
+        b = min(end, a + min(QUADRATURE_PIECE, GRADE * (z - a)))
+        return end if z - b < SINGULAR_END else b
+    return min(end, a + QUADRATURE_PIECE, max(z + SINGULAR_END, (a - GRADE * z) / (1.0 - GRADE)))
+
+
+class _Side:
+    """One side (the sign of ``delta``) of a :class:`Relaxation`: its tail piece and the pieces beyond, cumulated.
+
+    ``nodes[i]`` are the piece ends in ``l = ln|delta|`` from the tail piece's end outward; ``t[i]``
+    and ``x[i]`` the time [s] and ``int delta dt`` [m] from ``nodes[i]`` down to the tail piece; piece
+    ``i`` (from ``nodes[i]`` to ``nodes[i + 1]``) lies in kink-free segment ``segment[i]``. Extended on
+    demand, each piece once; the tail piece on first need (:meth:`ready`).
+    """
+
+    def __init__(self, owner: Relaxation, sign: float):
+        self.sign, self._owner, self._laws = sign, owner, {}
+        vs = owner.vs
+        kinks = sorted(abs(k - vs) for k in owner.kinks if (k - vs) * sign > 0.0)
+        dz = None if owner.singular is None else (owner.singular - vs) * sign
+        self.z = math.log(dz) if dz is not None and dz > 0.0 else None
+        self.kink = kinks[0] if kinks else math.inf  # the nearest kink's distance from v* [m/s]
+        self.cuts = [math.log(k) for k in kinks]
+        self._cap = min(self.kink, 0.5 * dz if self.z is not None else math.inf, TAIL_CAP)
+        self.da = self.tail = None
+        self.nodes, self.t, self.x, self.segment = [], [0.0], [0.0], []
+
+    def ready(self) -> bool:
+        """Find the tail piece on first need (:func:`_tail_span`, :func:`_tail`); False if there is none."""
+        if not self.nodes and self.da is None:
+            vs, jac = self._owner.vs, self._owner.jac
+            self.da = _tail_span(self.law(0), vs, jac, self.sign * self._cap) or 0.0
+            self.tail = _tail(self.law(0), vs, jac, self.da) if self.da else None
+            if self.tail is not None:
+                self.nodes.append(math.log(abs(self.da)))
+        return self.tail is not None
+
+    def law(self, k: int):
+        """``v -> A`` on kink-free segment ``k`` (``0``: from ``v*`` to the nearest kink)."""
+        law = self._laws.get(k)
+        if law is None:
+            cuts, vs, sign = self.cuts, self._owner.vs, self.sign
+            lo = 0.0 if k == 0 else math.exp(cuts[k - 1])
+            hi = math.exp(cuts[k]) if k < len(cuts) else lo + 1.0
+            law = self._laws[k] = self._owner.accel(vs + sign * lo, vs + sign * hi)
+        return law
+
+    def extend(self, l0: float) -> bool:
+        """Pieces up to ``l0`` at least; False if a piece is refused or :data:`MAX_PIECES` would not reach."""
+        nodes, cuts = self.nodes, self.cuts
+        while nodes[-1] < l0:
+            if len(nodes) > MAX_PIECES:
+                return False
+            a = nodes[-1]
+            k = bisect_right(cuts, a)
+            b = next_node(a, cuts[k] if k < len(cuts) else math.inf, self.z)
+            part = _gauss_piece(self.law(k), self._owner.vs, self.sign, a, b)
+            if part is None:
+                return False
+            nodes.append(b)
+            self.t.append(self.t[-1] + part[0])
+            self.x.append(self.x[-1] + part[1])
+            self.segment.append(k)
+        return True
+
+
+def _tail_span(acc, vs: float, jac: float, cap: float):
+    """``delta_a`` [m/s]: as far from ``v*`` as ``|s/J - 1| <= TAIL_VARIATION``, at most ``cap``; ``None`` if not found.
+
+    From ``cap`` inward, each trial scaled by ``TAIL_AIM TAIL_VARIATION / |s/J - 1|`` (the secant
+    slope's change taken as linear in ``delta``), at most :data:`TAIL_PROBES` evaluations.
+    """
+    da = cap
+    for _ in range(TAIL_PROBES):
+        s = acc(vs + da) / da
+        r = abs(s / jac - 1.0) if s < 0.0 else math.inf
+        if r <= TAIL_VARIATION:
+            return da
+        da *= max(TAIL_AIM * TAIL_VARIATION / r, TAIL_SHRINK)
+    return None
 
 
 def _tail(acc, vs: float, jac: float, da: float):
@@ -230,31 +310,89 @@ def _tail_end(da: float, jac: float, tail: tuple, left: float, tol: float):
     return dh, big - rest
 
 
-def _large_jump(step, vs, jac, d0, s0, tol, shape):
-    """Quadrature of the nonlinear part down to the tail piece, then the tail piece; ``None`` if not valid.
+class Relaxation:
+    """Every relaxation towards one equilibrium ``v*``, its composite quadrature built once (issue 11).
 
-    The tail piece reaches from ``v*`` as far as the secant slope is estimated to vary by
-    :data:`TAIL_VARIATION` (linearly from ``s0``), and not beyond the first kink.
+    The pieces of ``ln|delta|`` depend only on ``v*``, the kinks and the singular point, not on the
+    start: built from the tail piece outward on first need and cumulated, they serve every later start
+    on the same equilibrium, which then costs one partial piece (3 evaluations) and the tail's closed
+    form. A motion whose ``A`` depends on the speed only through ``v - shift`` (the PIG's slip, with
+    ``shift`` the fluid velocity) is the same motion shifted: one instance serves every ``shift``.
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(v) -> (A [m/s2], dA/dv [1/s], flag, info)``, pure, at ``shift = 0``.
+    root : tuple
+        ``(v*, v_eval, fun(v_eval))`` of :func:`equilibrium`.
+    direction : float
+        +1 or -1, the direction of travel; starts and ``v*`` must both lie that way.
+    kinks : sequence of float
+        Every speed [m/s] where ``A`` has a kink (map nodes where its law changes).
+    singular : float, optional
+        The speed [m/s] where ``A`` is not analytic (zero slip); pieces are graded towards it.
+    accel : callable, optional
+        ``accel(v1, v2) -> (v -> A)``: ``A`` alone, valid between two speeds with no kink between
+        (a cheaper form for the quadrature); default ``fun(v)[0]``.
     """
-    breaks, singular, accel = shape
-    r0 = abs((s0 - jac) / jac)
-    da = d0 if r0 <= TAIL_VARIATION else d0 * (TAIL_VARIATION / r0)
-    if singular is not None and 0.0 < (singular - vs) / da < 2.0:  # half way to the singular point at most
-        da = 0.5 * (singular - vs)
-    kinks = breaks(*sorted((vs, vs + da)))
-    if kinks:
-        da = (min(kinks) if d0 > 0.0 else max(kinks)) - vs
-    tail = _tail(accel(vs, vs + da), vs, jac, da)
-    if tail is None:
-        return None
-    t_up = x_up = 0.0
-    if da != d0:
-        part = _nonlinear_part(vs, d0, da, shape)
+
+    def __init__(self, fun, root: tuple, direction: float, kinks=(), singular=None, accel=None):
+        self.fun, self.direction, self.kinks, self.singular = fun, direction, kinks, singular
+        self.vs, self.v_eval, self.ev = root
+        self.jac = self.ev[1]
+        self.accel = accel or (lambda v1, v2: lambda v: fun(v)[0])
+        self._sides = {}
+
+    def step(self, step: float, v0: float, tol: float, shift: float = 0.0, ev0: tuple | None = None):
+        """The exact motion over ``step`` [s] from ``v0`` [m/s] at ``shift`` [m/s], or ``None``.
+
+        ``tol`` [m/s] bounds the closed forms' neglected terms; ``ev0`` is ``fun(v0 - shift)`` if known.
+        Returns ``(v_end, distance [m], v_eval, ev_eval)`` as :func:`relax`.
+        """
+        vs = self.vs + shift
+        if self.direction * vs <= SPEED_FLOOR or self.direction * v0 <= 0.0:
+            return None
+        v = v0 - shift
+        d0 = v - self.vs
+        if d0 == 0.0:
+            return vs, vs * step, self.v_eval + shift, self.ev
+        sign = 1.0 if d0 > 0.0 else -1.0
+        side = self._sides.get(sign) or self._sides.setdefault(sign, _Side(self, sign))
+        if abs(d0) < side.kink:
+            done = self._near(step, d0, ev0 or self.fun(v), tol, side)
+        else:
+            done = self._far(step, d0, tol, side)
+        if done is None:
+            return None
+        return vs + done[0], vs * step + done[1], self.v_eval + shift, self.ev
+
+    def _near(self, step: float, d0: float, ev0: tuple, tol: float, side: _Side):
+        """No kink between the start and ``v*``: the Bernoulli closed form if its neglected term is within
+        ``tol``, else the tail piece (to the start, if that lies within it) or :meth:`_far`."""
+        s0, jac = ev0[0] / d0, self.jac
+        if not s0 < 0.0:  # A(v0) must point towards v*
+            return None
+        if abs((ev0[1] - 2.0 * s0 + jac) * d0 / jac) <= tol and ev0[1] < 0.0:
+            return bernoulli(d0, s0, jac, step)
+        if not side.ready() or abs(d0) > abs(side.da):
+            return self._far(step, d0, tol, side, checked=True)
+        tail = _tail(side.law(0), self.vs, jac, d0)
+        return None if tail is None else _tail_end(d0, jac, tail, step, tol)
+
+    def _far(self, step: float, d0: float, tol: float, side: _Side, checked: bool = False):
+        """From the start down to the tail piece by the cumulated pieces and one partial piece, then the tail."""
+        l0 = math.log(abs(d0))
+        if not side.ready() or l0 <= side.nodes[0] or not side.extend(l0):
+            return None
+        i = min(bisect_right(side.nodes, l0), len(side.nodes) - 1) - 1
+        law = side.law(side.segment[i])
+        if not (checked or law(self.vs + d0) / d0 < 0.0):  # A(v0) must point towards v*
+            return None
+        part = _gauss_piece(law, self.vs, side.sign, side.nodes[i], l0)
         if part is None:
             return None
-        t_up, x_up = part
-    end = _tail_end(da, jac, tail, step - t_up, tol)
-    return None if end is None else (end[0], x_up + end[1])
+        end = _tail_end(side.da, self.jac, side.tail, step - side.t[i] - part[0], tol)
+        return None if end is None else (end[0], side.x[i] + part[1] + end[1])
 
 
 def relax(fun, step: float, v0: float, ev0: tuple, direction: float, tol: float, guess=None,
@@ -288,20 +426,4 @@ def relax(fun, step: float, v0: float, ev0: tuple, direction: float, tol: float,
     root = equilibrium(fun, *(guess or (v0, ev0)))
     if root is None:
         return None
-    vs, v_eval, ev = root
-    jac = ev[1]
-    if direction * vs <= SPEED_FLOOR or direction * v0 <= 0.0:
-        return None
-    d0 = v0 - vs
-    if d0 == 0.0:
-        return vs, vs * step, v_eval, ev
-    s0 = ev0[0] / d0
-    if not s0 < 0.0:  # A(v0) must point towards v*
-        return None
-    cubic = ev0[1] - 2.0 * s0 + jac
-    small = abs(cubic * d0 / jac) <= tol and ev0[1] < 0.0 and not breaks(min(v0, vs), max(v0, vs))
-    shape = (breaks, singular, accel or (lambda v1, v2: lambda v: fun(v)[0]))
-    done = bernoulli(d0, s0, jac, step) if small else _large_jump(step, vs, jac, d0, s0, tol, shape)
-    if done is None:
-        return None
-    return vs + done[0], vs * step + done[1], v_eval, ev
+    return Relaxation(fun, root, direction, breaks(-math.inf, math.inf), singular, accel).step(step, v0, tol, ev0=ev0)

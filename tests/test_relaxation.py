@@ -1,6 +1,5 @@
 """pig_model.relaxation: the closed form, the composite quadrature, and each refusal (then the integrator runs)."""
 
-import itertools
 import math
 
 import pytest
@@ -11,14 +10,17 @@ from pig_model.relaxation import (
     QUADRATURE_PIECE,
     SINGULAR_END,
     SPEED_FLOOR,
-    _pieces,
+    Relaxation,
     bernoulli,
     equilibrium,
+    next_node,
     relax,
 )
 from pig_model.solver import integrate, ros23_step
 
 TOL = 1e-9
+ROUNDING = 1e-12
+"""Largest difference [m/s] or [m] put down to rounding (shifted speeds differ in their last bits)."""
 
 
 def _fine(fun, v, t, n=20000):
@@ -70,7 +72,7 @@ def test_bernoulli_closed_form():
 @pytest.mark.parametrize(("step", "v0"), [(0.01, 2.001), (0.2, 1.999), (5.0, 2.0004)])
 def test_small_jump_closed_form_matches_fine_integration(step, v0):
     fun = _power(2.0)
-    v_end, dist, _, _ = _relax(fun, step, v0)
+    v_end, dist, _, _ = _relax(fun, step, v0, singular=2.8)
     v_ref, x_ref = _fine(fun, v0, step)
     assert v_end == pytest.approx(v_ref, abs=TOL)
     assert dist == pytest.approx(x_ref, abs=1e-9)
@@ -107,7 +109,7 @@ def test_large_jump_composite_quadrature_matches_fine_integration(v0):
 def test_medium_jump_tail_piece_matches_fine_integration(v0, step):
     """Jumps of 0.12 to 0.14 m/s (too large for the closed form): the tail piece alone, ending inside it at 0.3 s."""
     fun = _power(2.0)
-    v_end, dist, _, _ = _relax(fun, step, v0)
+    v_end, dist, _, _ = _relax(fun, step, v0, singular=2.8)
     v_ref, x_ref = _fine(fun, v0, step, n=100000)
     assert v_end == pytest.approx(v_ref, abs=TOL)
     assert dist == pytest.approx(x_ref, abs=1e-9)
@@ -133,19 +135,56 @@ def test_jump_across_zero_slip_graded_to_the_singular_point(v0):
     assert dist == pytest.approx(x_ref, abs=1e-8)
 
 
-def test_pieces_cover_the_range_graded_towards_the_singular_point():
-    for lo, hi, z in ((-6.0, 0.3, 0.5), (-1.0, 1.0, -1.0), (-3.0, -0.2, -0.2), (-2.0, 2.0, None)):
-        segments = _pieces(lo, hi, [0.0], z)
-        assert len(segments) == (2 if lo < 0.0 < hi else 1)
-        pieces = [piece for segment in segments for piece in segment]
-        assert pieces[0][0] == lo and pieces[-1][1] == hi
-        assert all(a == b for (_, a), (b, _) in itertools.pairwise(pieces))
-        for a, b in pieces:
-            assert b - a <= QUADRATURE_PIECE + 1e-12
-            if z in (a, b):  # the last piece at the singular point: shorter than SINGULAR_END / (1 - GRADE)
-                assert b - a < SINGULAR_END / (1.0 - GRADE)
-            elif z is not None and not a < z < b:
-                assert b - a <= GRADE * max(abs(z - a), abs(z - b)) + 1e-12
+def _signed_table(root, shift=0.0):
+    """A :class:`Relaxation` of :func:`_signed` in a frame moving at ``shift`` [m/s]."""
+    fun = _signed(root - shift)
+    vs, v_eval, ev = equilibrium(fun, root - shift, fun(root - shift))
+    return Relaxation(fun, (vs, v_eval, ev), 1.0, [root + 0.65 - shift], root + 0.65 - shift)
+
+
+def test_cached_pieces_give_every_start_what_a_fresh_build_gives():
+    """Order independence of the cache: a start after others on the same equilibrium, bit for bit as on its own."""
+    starts = [3.2, 1.2, 2.7, 3.05, 1.6, 2.9, 1.0]
+    shared = _signed_table(2.0)
+    for v0 in starts:
+        assert shared.step(1.0, v0, TOL) == _signed_table(2.0).step(1.0, v0, TOL), v0
+
+
+@pytest.mark.parametrize("v0", [3.2, 2.7, 1.2])
+def test_one_instance_serves_every_fluid_velocity(v0):
+    """Built in the fluid's frame (the motion at 0.5 m/s less), stepped at a shift of 0.5 m/s: the motion itself."""
+    fun = _signed(2.0)
+    direct = relax(fun, 1.0, v0, fun(v0), 1.0, TOL, breaks=lambda lo, hi: [2.65] if lo < 2.65 < hi else [],
+                   singular=2.65)
+    shifted = _signed_table(2.0, shift=0.5).step(1.0, v0, TOL, shift=0.5)
+    for a, b, what in zip(direct[:2], shifted[:2], ("end speed", "distance"), strict=True):
+        assert a == pytest.approx(b, abs=ROUNDING), what
+
+
+def _chain(a, end, z):
+    """The pieces :func:`next_node` lays from ``a`` to ``end``."""
+    pieces = []
+    while a < end:
+        b = next_node(a, end, z)
+        assert b > a
+        pieces.append((a, b))
+        a = b
+    return pieces
+
+
+@pytest.mark.parametrize(("a", "end", "z"), [(-6.0, 0.3, 0.3), (-6.0, 0.3, 0.5), (-1.0, 1.0, -1.0),
+                                             (-0.2, 3.0, -0.2), (-2.0, 2.0, None)])
+def test_pieces_cover_the_segment_graded_towards_the_singular_point(a, end, z):
+    pieces = _chain(a, end, z)
+    assert pieces[0][0] == a and pieces[-1][1] == end
+    for lo, hi in pieces:
+        assert hi - lo <= QUADRATURE_PIECE + 1e-12
+        if z is None or lo < z < hi:
+            continue
+        if z in (lo, hi) or min(abs(z - lo), abs(z - hi)) < SINGULAR_END:  # the one piece at the singular point
+            assert hi - lo < SINGULAR_END / (1.0 - GRADE)
+        else:
+            assert hi - lo <= GRADE * max(abs(z - lo), abs(z - hi)) + 1e-12
 
 
 def test_equilibrium_newton_from_a_guess():
