@@ -116,15 +116,16 @@ class PipelineFlow(Fmi2Slave):
         return line
 
     def _publish(self):
+        """Copy the line's state into the outputs (``line_length`` is fixed: set once by ``_start``)."""
         line = self._line
-        bore, self.inclination_at_pig = line.profile.local(self.pig_position)
+        bore, self.inclination_at_pig = self._local(self.pig_position)
         self.flow_rate = q = line.flow_rate
         self.inlet_pressure = line.inlet_pressure
-        self.line_length = line.profile.length
         self.fluid_velocity_at_pig = q / (0.7853981633974483 * bore * bore)
 
     def _start(self, line):
-        self._line = line
+        self._line, self._local = line, line.profile.local
+        self.line_length = line.profile.length
         self._publish()
 
     do_step = fmu_support.do_step  # fmi2DoStep itself, without a frame of its own

@@ -396,12 +396,14 @@ def set_real(slave, vrs, values):
     """``fmi2SetReal`` through the index (assign as a class attribute): inputs, and parameters before init."""
     s = slave._real_set
     try:
-        for vr, value in zip(vrs, values, strict=True):
+        if len(vrs) != len(values):  # checked here: zip's own strict check costs more than two setters
+            raise ValueError(f"{len(vrs)} value references but {len(values)} values")
+        for vr, value in zip(vrs, values, strict=False):
             s[vr](value)
     except KeyError as exc:
         refuse(slave, "fmi2SetReal", _why_not(slave, exc.args[0], Real, True))
     except Exception as exc:
-        refuse(slave, "fmi2SetReal", f"unexpected {type(exc).__name__}: {exc}")
+        refuse(slave, "fmi2SetReal", exc if isinstance(exc, ValueError) else f"unexpected {type(exc).__name__}: {exc}")
 
 
 def get_boolean(slave, vrs):

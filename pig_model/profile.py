@@ -74,7 +74,8 @@ class PipelineProfile:
             if self.distance[k] <= self.distance[k - 1]:
                 raise ProfileError(f"profile {self.name!r}, row {k + 1}: distance [m] = {self.distance[k]!r} "
                                    f"does not exceed the previous {self.distance[k - 1]!r}")
-        object.__setattr__(self, "_cache", [0])
+        object.__setattr__(self, "_cache", [0, None])  # [segment hint, local()'s segment constants]
+        self._cache[1] = self._segment_constants(0)
 
     @property
     def length(self) -> float:
@@ -96,12 +97,22 @@ class PipelineProfile:
         return math.atan2(Z[k + 1] - Z[k], X[k + 1] - X[k])
 
     def local(self, x: float) -> tuple[float, float]:
-        """``(bore [m], inclination [rad])`` at ``x`` [m] with one segment look-up (see :meth:`bore`)."""
-        x = min(max(x, 0.0), self.length)
-        k = self._segment(x)
+        """``(bore [m], inclination [rad])`` at ``x`` [m] (see :meth:`bore`, :meth:`inclination`).
+
+        Within the segment of the last call, from that segment's constants: no look-up, no
+        ``atan2``; the same arithmetic as :meth:`bore`, so the same floats.
+        """
+        x0, x1, d0, dd, dx, inclination = self._cache[1]
+        if not x0 <= x <= x1:
+            x = min(max(x, 0.0), self.length)
+            x0, x1, d0, dd, dx, inclination = self._cache[1] = self._segment_constants(self._segment(x))
+        return d0 + (x - x0) / dx * dd, inclination
+
+    def _segment_constants(self, k: int) -> tuple:
+        """Segment ``k``'s ``(start, end, bore at start, bore change, length)`` [m] and inclination [rad]."""
         X, Z, D = self.distance, self.elevation, self.inner_diameter
         dx = X[k + 1] - X[k]
-        return D[k] + (x - X[k]) / dx * (D[k + 1] - D[k]), math.atan2(Z[k + 1] - Z[k], dx)
+        return X[k], X[k + 1], D[k], D[k + 1] - D[k], dx, math.atan2(Z[k + 1] - Z[k], dx)
 
     def _linear(self, x: float, column: tuple) -> float:
         x = min(max(x, 0.0), self.length)

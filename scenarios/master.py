@@ -621,7 +621,7 @@ def _derived_columns(trace: dict, scenario: Scenario) -> None:
     pl = scenario.pipeline
     prof = load_profile(pl.profile)
     x = trace["position"]
-    z = np.array([prof.elevation_at(float(xi)) for xi in x])
+    z = np.interp(x, prof.distance, prof.elevation)  # [m], linear between stations as elevation_at, held beyond
     length, z0, z_end = prof.length, prof.elevation[0], prof.elevation[-1]
     trace["elevation"] = z
     trace["receiver_pressure"] = np.full(len(x), pl.receiver_pressure)

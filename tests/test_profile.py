@@ -37,3 +37,11 @@ def test_bore_is_continuous_across_a_station():
     below, above = LINE.local(300.0 - 1e-9), LINE.local(300.0 + 1e-9)
     assert below[0] == pytest.approx(above[0], abs=1e-11)
     assert (below[1], above[1]) == (0.0, pytest.approx(-math.atan(0.15)))
+
+
+def test_local_from_a_segment_cache_is_the_same_float_as_a_fresh_look_up():
+    """Walking along the line (hits of the cached segment) or jumping about (misses) changes no bit."""
+    xs = [k * 0.37 for k in range(1500)] + [137.0, 12.5, 499.0, 3.0, -1.0, 320.0]
+    for x in xs:
+        fresh = PipelineProfile(LINE.distance, LINE.elevation, LINE.inner_diameter)
+        assert LINE.local(x) == fresh.local(x) == (LINE.bore(x), LINE.inclination(x))
