@@ -254,6 +254,7 @@ class PigDynamics(Stateful):
         self._equilibrium = None  # (d, direction, weight, slip w*, fun(v*)) of the last relaxation
         self._static_extra = 0.0  # f_cs - (mu_s / mu_k) f_ck of the contact table at the bore [N]
         self._table = self._table_key = None  # cached Relaxation and its key (not state: rebuilt from state)
+        self._kinks = self._kinks_key = None  # cached _frame_kinks and their (d, medium)
         self._medium = (0.0, 0.0)  # (density, bore) of the last set_medium; 0: the map's
         self._configure(0.0, 0.0)
         self._applied = self._medium  # what self.map is configured for (not state: a restore may differ)
@@ -372,27 +373,35 @@ class PigDynamics(Stateful):
         needs Newton (:func:`~pig_model.relaxation.equilibrium`), from the cached equilibrium's slip if
         only the weight changed (``A`` depends on it additively).
         """
-        eq = self._equilibrium
+        eq, fmap, m = self._equilibrium, self.map, self._m
+        fun = None
         if eq is None or eq[0] != d or eq[1] != direction or eq[2] != weight:
-            fun = self._rhs(d, u, weight, direction)
-            guess = None
+            fun = motion_rhs(fmap, d, 0.0, weight, direction, m)
             if eq is not None and eq[0] == d and eq[1] == direction:
                 e = eq[4]
-                guess = (u - eq[3], ((e[0] * self._m + eq[2] - weight) / self._m, e[1], e[2], e[3]))
-            root = equilibrium(fun, *(guess or (self.speed, fun(self.speed))))
+                guess = (-eq[3], ((e[0] * m + eq[2] - weight) / m, e[1], e[2], e[3]))
+            else:
+                guess = (self.speed - u, fun(self.speed - u))
+            root = equilibrium(fun, *guess)
             if root is None:
                 return None
-            eq = self._equilibrium = (d, direction, weight, u - root[1], root[2])
+            eq = self._equilibrium = (d, direction, weight, -root[1], root[2])
         key = (*eq[:4], self._applied)
         if key != self._table_key:
             ev = eq[4]
             root = (-eq[3] - ev[0] / ev[1], -eq[3], ev)
-            fmap, m = self.map, self._m
-            self._table = Relaxation(motion_rhs(fmap, d, 0.0, weight, direction, m), root, direction,
-                                     [-w for w in fmap.slip_kinks(d)], 0.0,
+            self._table = Relaxation(fun or motion_rhs(fmap, d, 0.0, weight, direction, m), root, direction,
+                                     self._frame_kinks(d), 0.0,
                                      lambda v1, v2: motion_accel(fmap, d, 0.0, weight, direction, m, -0.5 * (v1 + v2)))
             self._table_key = key
         return self._table
+
+    def _frame_kinks(self, d: float) -> list[float]:
+        """The map's kinks at ``d`` [m] as ascending speeds in the fluid's frame, ``-w`` [m/s]; cached per medium."""
+        if self._kinks_key != (d, self._applied):
+            self._kinks = [-w for w in reversed(self.map.slip_kinks(d))]
+            self._kinks_key = (d, self._applied)
+        return self._kinks
 
     def _moving_outputs(self, dv: float, ev: tuple) -> None:
         """Outputs of a moving PIG from an evaluation ``ev`` at ``speed - dv`` (linear in ``dv``).

@@ -63,7 +63,7 @@ caller then integrates (:func:`pig_model.solver.integrate`). Pure functions:
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
+from bisect import bisect_left, bisect_right
 
 __all__ = ["equilibrium", "relax", "Relaxation", "next_node", "bernoulli", "NEWTON_ITERATIONS", "NEWTON_SKIP",
            "SPEED_FLOOR", "QUADRATURE_PIECE", "GRADE", "SINGULAR_END", "TAIL_VARIATION", "MAX_PIECES"]
@@ -194,23 +194,25 @@ class _Side:
     """
 
     def __init__(self, owner: Relaxation, sign: float):
-        self.sign, self._owner, self._laws = sign, owner, {}
-        vs = owner.vs
-        kinks = sorted(abs(k - vs) for k in owner.kinks if (k - vs) * sign > 0.0)
-        dz = None if owner.singular is None else (owner.singular - vs) * sign
-        self.z = math.log(dz) if dz is not None and dz > 0.0 else None
-        self.kink = kinks[0] if kinks else math.inf  # the nearest kink's distance from v* [m/s]
-        self.cuts = [math.log(k) for k in kinks]
-        self._cap = min(self.kink, 0.5 * dz if self.z is not None else math.inf, TAIL_CAP)
-        self.da = self.tail = None
+        self.sign, self._laws = sign, {}
+        self.vs, self.jac, self._singular, self._accel = owner.vs, owner.jac, owner.singular, owner.accel  # no cycle
+        kinks, vs = owner.kinks, owner.vs
+        self._beyond = kinks[bisect_right(kinks, vs):] if sign > 0.0 else kinks[:bisect_left(kinks, vs)][::-1]
+        self.da = self.tail = self.cuts = None
         self.nodes, self.t, self.x, self.segment = [], [0.0], [0.0], []
 
     def ready(self) -> bool:
-        """Find the tail piece on first need (:func:`_tail_span`, :func:`_tail`); False if there is none."""
-        if not self.nodes and self.da is None:
-            vs, jac = self._owner.vs, self._owner.jac
-            self.da = _tail_span(self.law(0), vs, jac, self.sign * self._cap) or 0.0
-            self.tail = _tail(self.law(0), vs, jac, self.da) if self.da else None
+        """Lay out the cuts and find the tail piece on first need (:func:`_tail_span`, :func:`_tail`);
+        False if there is no tail piece."""
+        if self.cuts is None:
+            vs, jac, sign = self.vs, self.jac, self.sign
+            self.cuts = [math.log(abs(k - vs)) for k in self._beyond]
+            dz = None if self._singular is None else (self._singular - vs) * sign
+            self.z = math.log(dz) if dz is not None and dz > 0.0 else None
+            kink = abs(self._beyond[0] - vs) if self._beyond else math.inf
+            cap = min(kink, 0.5 * dz if self.z is not None else math.inf, TAIL_CAP)
+            self.da = _tail_span(self.law(0), vs, jac, sign * cap)
+            self.tail = None if self.da is None else _tail(self.law(0), vs, jac, self.da)
             if self.tail is not None:
                 self.nodes.append(math.log(abs(self.da)))
         return self.tail is not None
@@ -219,10 +221,10 @@ class _Side:
         """``v -> A`` on kink-free segment ``k`` (``0``: from ``v*`` to the nearest kink)."""
         law = self._laws.get(k)
         if law is None:
-            cuts, vs, sign = self.cuts, self._owner.vs, self.sign
+            cuts, vs, sign = self.cuts, self.vs, self.sign
             lo = 0.0 if k == 0 else math.exp(cuts[k - 1])
             hi = math.exp(cuts[k]) if k < len(cuts) else lo + 1.0
-            law = self._laws[k] = self._owner.accel(vs + sign * lo, vs + sign * hi)
+            law = self._laws[k] = self._accel(vs + sign * lo, vs + sign * hi)
         return law
 
     def extend(self, l0: float) -> bool:
@@ -234,7 +236,7 @@ class _Side:
             a = nodes[-1]
             k = bisect_right(cuts, a)
             b = next_node(a, cuts[k] if k < len(cuts) else math.inf, self.z)
-            part = _gauss_piece(self.law(k), self._owner.vs, self.sign, a, b)
+            part = _gauss_piece(self.law(k), self.vs, self.sign, a, b)
             if part is None:
                 return False
             nodes.append(b)
@@ -327,8 +329,8 @@ class Relaxation:
         ``(v*, v_eval, fun(v_eval))`` of :func:`equilibrium`.
     direction : float
         +1 or -1, the direction of travel; starts and ``v*`` must both lie that way.
-    kinks : sequence of float
-        Every speed [m/s] where ``A`` has a kink (map nodes where its law changes).
+    kinks : list of float
+        Every speed [m/s] where ``A`` has a kink (map nodes where its law changes), ascending.
     singular : float, optional
         The speed [m/s] where ``A`` is not analytic (zero slip); pieces are graded towards it.
     accel : callable, optional
@@ -342,6 +344,15 @@ class Relaxation:
         self.jac = self.ev[1]
         self.accel = accel or (lambda v1, v2: lambda v: fun(v)[0])
         self._sides = {}
+        i, j = bisect_right(kinks, self.vs), bisect_left(kinks, self.vs)
+        self._clear = (kinks[i] - self.vs if i < len(kinks) else math.inf,  # kink-free [m/s] above v*
+                       self.vs - kinks[j - 1] if j else math.inf)  # and below
+
+    def _side(self, sign: float) -> _Side:
+        side = self._sides.get(sign)
+        if side is None:
+            side = self._sides[sign] = _Side(self, sign)
+        return side
 
     def step(self, step: float, v0: float, tol: float, shift: float = 0.0, ev0: tuple | None = None):
         """The exact motion over ``step`` [s] from ``v0`` [m/s] at ``shift`` [m/s], or ``None``.
@@ -357,16 +368,15 @@ class Relaxation:
         if d0 == 0.0:
             return vs, vs * step, self.v_eval + shift, self.ev
         sign = 1.0 if d0 > 0.0 else -1.0
-        side = self._sides.get(sign) or self._sides.setdefault(sign, _Side(self, sign))
-        if abs(d0) < side.kink:
-            done = self._near(step, d0, ev0 or self.fun(v), tol, side)
+        if abs(d0) < self._clear[sign < 0.0]:
+            done = self._near(step, d0, ev0 or self.fun(v), tol, sign)
         else:
-            done = self._far(step, d0, tol, side)
+            done = self._far(step, d0, tol, self._side(sign))
         if done is None:
             return None
         return vs + done[0], vs * step + done[1], self.v_eval + shift, self.ev
 
-    def _near(self, step: float, d0: float, ev0: tuple, tol: float, side: _Side):
+    def _near(self, step: float, d0: float, ev0: tuple, tol: float, sign: float):
         """No kink between the start and ``v*``: the Bernoulli closed form if its neglected term is within
         ``tol``, else the tail piece (to the start, if that lies within it) or :meth:`_far`."""
         s0, jac = ev0[0] / d0, self.jac
@@ -374,6 +384,7 @@ class Relaxation:
             return None
         if abs((ev0[1] - 2.0 * s0 + jac) * d0 / jac) <= tol and ev0[1] < 0.0:
             return bernoulli(d0, s0, jac, step)
+        side = self._side(sign)
         if not side.ready() or abs(d0) > abs(side.da):
             return self._far(step, d0, tol, side, checked=True)
         tail = _tail(side.law(0), self.vs, jac, d0)
@@ -426,4 +437,5 @@ def relax(fun, step: float, v0: float, ev0: tuple, direction: float, tol: float,
     root = equilibrium(fun, *(guess or (v0, ev0)))
     if root is None:
         return None
-    return Relaxation(fun, root, direction, breaks(-math.inf, math.inf), singular, accel).step(step, v0, tol, ev0=ev0)
+    kinks = sorted(breaks(-math.inf, math.inf))
+    return Relaxation(fun, root, direction, kinks, singular, accel).step(step, v0, tol, ev0=ev0)
