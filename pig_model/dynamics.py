@@ -44,6 +44,7 @@ same-input and equilibrium shortcuts start afresh.
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from dataclasses import dataclass
 
 from .checks import check_number
@@ -56,7 +57,7 @@ from .solver import MIN_STEP, IntegrationError, Segment, integrate
 from .state import Stateful
 
 __all__ = ["PigParameters", "PigDynamics", "STATIC_FRICTION_COEFFICIENT", "check_inputs", "motion_accel",
-           "motion_rhs", "same_inputs"]
+           "motion_law", "motion_rhs", "same_inputs"]
 
 _HALF_PI = math.pi / 2
 
@@ -188,6 +189,30 @@ def motion_accel(fmap: ForceMap, d: float, u: float, weight: float, direction: f
     return accel
 
 
+def motion_law(law: tuple, face: float, u: float, weight: float, direction: float, mass: float,
+               clamped: bool = False):
+    """:func:`motion_rhs` on one power-law piece of the map, without a look-up.
+
+    ``law`` is :meth:`~pig_model.forcemap.ForceMap.slip_law` of the piece, ``face`` the face area [m2]
+    (:meth:`~pig_model.forcemap.ForceMap.face_area_at`), ``clamped`` the flag to report (the diameter's).
+    Valid for slips inside the piece (not on its kinks, not beyond the map), where it gives
+    :func:`motion_rhs`'s values to rounding.
+    """
+    c_f, n_f, c_n, n_n, f2 = law
+    inv_m, inv_face = 1.0 / mass, 1.0 / face
+
+    def fun(v):
+        s = u - v
+        a = s if s > 0.0 else -s
+        F, N = c_f * a**n_f, c_n * a**n_n
+        dF, dN = F * n_f / s, N * n_n / s
+        f = N + f2
+        return ((F - direction * f - weight) * inv_m, (direction * dN - dF) * inv_m, clamped,
+                (F, f, F * inv_face, dF, dN))
+
+    return fun
+
+
 def same_inputs(key, fluid_velocity: float, bypass_diameter: float, inclination: float) -> bool:
     """True if the inputs equal ``key`` ``(U, d, alpha)`` within :data:`SAME_INPUT`."""
     return (key is not None
@@ -255,6 +280,7 @@ class PigDynamics(Stateful):
         self._static_extra = 0.0  # f_cs - (mu_s / mu_k) f_ck of the contact table at the bore [N]
         self._table = self._table_key = None  # cached Relaxation and its key (not state: rebuilt from state)
         self._kinks = self._kinks_key = None  # cached _frame_kinks and their (d, medium)
+        self._pieces = None  # cached _piece and its (d, medium)
         self._medium = (0.0, 0.0)  # (density, bore) of the last set_medium; 0: the map's
         self._configure(0.0, 0.0)
         self._applied = self._medium  # what self.map is configured for (not state: a restore may differ)
@@ -360,7 +386,7 @@ class PigDynamics(Stateful):
         self.position += distance
         self.speed = v_end
         if abs(v_end - v_eval) > OUTPUT_LINEAR_SPEED:
-            v_eval, ev = v_end, table.fun(v_end - u)
+            v_eval, ev = v_end, table.near(v_end - u)
         self._moving_outputs(v_end - v_eval, ev)
         return True
 
@@ -373,28 +399,57 @@ class PigDynamics(Stateful):
         needs Newton (:func:`~pig_model.relaxation.equilibrium`), from the cached equilibrium's slip if
         only the weight changed (``A`` depends on it additively).
         """
-        eq, fmap, m = self._equilibrium, self.map, self._m
-        fun = None
+        eq, near = self._equilibrium, None
         if eq is None or eq[0] != d or eq[1] != direction or eq[2] != weight:
-            fun = motion_rhs(fmap, d, 0.0, weight, direction, m)
-            if eq is not None and eq[0] == d and eq[1] == direction:
-                e = eq[4]
-                guess = (-eq[3], ((e[0] * m + eq[2] - weight) / m, e[1], e[2], e[3]))
-            else:
-                guess = (self.speed - u, fun(self.speed - u))
-            root = equilibrium(fun, *guess)
+            root, near = self._newton(u, d, weight, direction)
             if root is None:
                 return None
             eq = self._equilibrium = (d, direction, weight, -root[1], root[2])
         key = (*eq[:4], self._applied)
         if key != self._table_key:
-            ev = eq[4]
+            ev, fmap, m = eq[4], self.map, self._m
             root = (-eq[3] - ev[0] / ev[1], -eq[3], ev)
-            self._table = Relaxation(fun or motion_rhs(fmap, d, 0.0, weight, direction, m), root, direction,
-                                     self._frame_kinks(d), 0.0,
+            if near is None:
+                law, face = self._piece(d, root[0])[2:]
+                near = motion_law(law, face, 0.0, weight, direction, m, ev[2])
+            self._table = Relaxation(near, root, direction, self._frame_kinks(d), 0.0,
                                      lambda v1, v2: motion_accel(fmap, d, 0.0, weight, direction, m, -0.5 * (v1 + v2)))
             self._table_key = key
         return self._table
+
+    def _newton(self, u: float, d: float, weight: float, direction: float):
+        """``(root, near)``: the equilibrium ``(v*, v_eval, fun(v_eval))`` in the fluid's frame (:func:`equilibrium`;
+        ``None`` if none) and the :func:`motion_law` it was found on (``None`` if it took the look-ups).
+
+        From the cached equilibrium's slip if only the weight changed (``A`` depends on it additively),
+        on the power law of its piece while the root stays inside that piece.
+        """
+        eq, m = self._equilibrium, self._m
+        if eq is not None and eq[0] == d and eq[1] == direction:
+            e, v = eq[4], -eq[3]
+            guess = (v, ((e[0] * m + eq[2] - weight) / m, e[1], e[2], e[3]))
+            lo, hi, law, face = self._piece(d, v)
+            near = motion_law(law, face, 0.0, weight, direction, m, e[2])
+            root = equilibrium(near, *guess)
+            if root is not None and lo < root[0] < hi and lo < root[1] < hi:
+                return root, near
+        else:
+            v = self.speed - u
+            guess = None
+        fun = motion_rhs(self.map, d, 0.0, weight, direction, m)
+        return equilibrium(fun, *(guess or (v, fun(v)))), None
+
+    def _piece(self, d: float, v: float) -> tuple:
+        """``(lo, hi, law, face)``: the power-law piece of the map at ``d`` [m] holding frame speed ``v`` [m/s]
+        (between the kinks ``lo`` and ``hi`` [m/s]), its :meth:`~pig_model.forcemap.ForceMap.slip_law` and face
+        area [m2]; cached while it holds ``v`` at the same ``d`` and medium."""
+        piece = self._pieces
+        if piece is None or piece[0] != (d, self._applied) or not piece[1] < v < piece[2]:
+            kinks = self._frame_kinks(d)
+            i = bisect_right(kinks, v)
+            lo, hi = kinks[i - 1] if i else -math.inf, kinks[i] if i < len(kinks) else math.inf
+            piece = self._pieces = ((d, self._applied), lo, hi, self.map.slip_law(d, -v), self.map.face_area_at(d))
+        return piece[1:]
 
     def _frame_kinks(self, d: float) -> list[float]:
         """The map's kinks at ``d`` [m] as ascending speeds in the fluid's frame, ``-w`` [m/s]; cached per medium."""

@@ -383,6 +383,12 @@ class ForceMap:
             dN = mu * N1 * s_n / w
         return F, mu * (N1 + self.seal_contact_force), F / self._face_area, dF, dN, clamped
 
+    def face_area_at(self, d: float) -> float:
+        """The face area [m2] at bypass diameter ``d`` [m] (clamped like :meth:`evaluate`): ``dp = F_drive / face``."""
+        if d != self._d_key:
+            self._at_diameter(d)
+        return self._face_area
+
     def slip_law(self, d: float, w: float) -> tuple[float, float, float, float, float]:
         """The forces at bypass diameter ``d`` [m] as power laws of the slip, on the cell holding ``w`` [m/s].
 

@@ -336,10 +336,14 @@ class Relaxation:
     accel : callable, optional
         ``accel(v1, v2) -> (v -> A)``: ``A`` alone, valid between two speeds with no kink between
         (a cheaper form for the quadrature); default ``fun(v)[0]``.
+    near : callable, optional
+        ``fun`` in a cheaper form valid between the kinks either side of ``v*`` (where every end
+        speed lies); default ``fun``.
     """
 
-    def __init__(self, fun, root: tuple, direction: float, kinks=(), singular=None, accel=None):
+    def __init__(self, fun, root: tuple, direction: float, kinks=(), singular=None, accel=None, near=None):
         self.fun, self.direction, self.kinks, self.singular = fun, direction, kinks, singular
+        self.near = near or fun
         self.vs, self.v_eval, self.ev = root
         self.jac = self.ev[1]
         self.accel = accel or (lambda v1, v2: lambda v: fun(v)[0])
@@ -369,7 +373,7 @@ class Relaxation:
             return vs, vs * step, self.v_eval + shift, self.ev
         sign = 1.0 if d0 > 0.0 else -1.0
         if abs(d0) < self._clear[sign < 0.0]:
-            done = self._near(step, d0, ev0 or self.fun(v), tol, sign)
+            done = self._near(step, d0, ev0 or self.near(v), tol, sign)
         else:
             done = self._far(step, d0, tol, self._side(sign))
         if done is None:

@@ -5,7 +5,7 @@ import math
 import pytest
 
 from pig_model import load_map
-from pig_model.dynamics import PigDynamics, PigParameters, check_inputs, motion_accel, motion_rhs
+from pig_model.dynamics import PigDynamics, PigParameters, check_inputs, motion_accel, motion_law, motion_rhs
 from pig_model.forces import GRAVITY
 from pig_model.steady import steady_speed
 
@@ -223,3 +223,15 @@ def test_motion_accel_is_motion_rhs_on_its_piece(crude):
         accel = motion_accel(crude, 0.3, 2.8, weight, direction, 4000.0, 1.0)
         for v in (2.79, 2.0, 0.5, -2.19):
             assert accel(v) == pytest.approx(fun(v)[0], rel=1e-12, abs=1e-12)
+
+
+def test_motion_law_is_motion_rhs_on_its_piece(crude):
+    """The look-up-free form of the whole right-hand side (Newton's and the outputs'), across a kink-free piece."""
+    fmap = crude.copy(density=900.0)
+    for direction, weight in ((1.0, 0.0), (1.0, 2.1e4), (-1.0, -3e3)):
+        fun = motion_rhs(fmap, 0.3, 2.8, weight, direction, 4000.0)
+        law = motion_law(fmap.slip_law(0.3, 1.0), fmap.face_area_at(0.3), 2.8, weight, direction, 4000.0)
+        for v in (2.79, 2.0, 0.5, -2.19):
+            (a, j, flag, forces), (a_l, j_l, flag_l, forces_l) = fun(v), law(v)
+            assert (a_l, j_l, *forces_l) == pytest.approx((a, j, *forces), rel=1e-12, abs=1e-12)
+            assert flag_l == flag
