@@ -39,7 +39,7 @@ import math
 import os
 import sys
 from functools import partial, wraps
-from operator import attrgetter, le
+from operator import attrgetter
 from pathlib import Path
 
 import pythonfmu
@@ -340,8 +340,8 @@ def ready(slave, **kwargs):
     slave._input_bounds = tuple((v.name, *slave.BOUNDS.get(v.name, (None, None)))
                                 for v in reals.values() if v.causality is IN)
     slave._input_values = _tuple_getter([name for name, _, _ in slave._input_bounds])
-    slave._input_low = tuple(-math.inf if lo is None else lo for _, lo, _ in slave._input_bounds)
-    slave._input_high = tuple(math.inf if hi is None else hi for _, _, hi in slave._input_bounds)
+    slave._input_ranges = tuple((-math.inf if lo is None else lo, math.inf if hi is None else hi)
+                                for _, lo, hi in slave._input_bounds)
 
 
 def _why_not(slave, vr, kind, setting: bool) -> str:
@@ -523,12 +523,15 @@ def _step_refusal(slave, t, h):
     comparison); only a step it does not pass goes through :func:`_step_problem`.
     """
     expected = slave._t_next
-    values = slave._input_values(slave)
     if (slave._phase is STEPPING and slave._error is None and t - t == 0.0 and 0.0 < h < math.inf
             and (expected is None or abs(t - expected) <= STEP_JOIN_TOLERANCE * (h + (slave._h_last or 0.0))
-                 + 4.0 * math.ulp(expected))
-            and all(map(le, slave._input_low, values)) and all(map(le, values, slave._input_high))):
-        return None
+                 + 4.0 * math.ulp(expected))):
+        # not strict: a single input's getter gives its value twice (see _tuple_getter)
+        for (low, high), value in zip(slave._input_ranges, slave._input_values(slave), strict=False):
+            if not low <= value <= high:  # also a NaN
+                break
+        else:
+            return None
     return _step_problem(slave, t, h)
 
 

@@ -29,6 +29,8 @@ __all__ = ["PipelineProfile", "ProfileError", "load_profile", "BUNDLED_PROFILES"
 
 BUNDLED_PROFILES = ("crude_trunkline", "hilly_stall", "study_line")
 _COLUMNS = {"distance": "m", "elevation": "m", "inner_diameter": "m"}
+SEGMENT_WINDOW = 8
+"""Segments [1] a look-up walks from the last one before it bisects the profile (``PipelineProfile._look_up``)."""
 
 
 class ProfileError(ValueError):
@@ -75,7 +77,7 @@ class PipelineProfile:
                 raise ProfileError(f"profile {self.name!r}, row {k + 1}: distance [m] = {self.distance[k]!r} "
                                    f"does not exceed the previous {self.distance[k - 1]!r}")
         object.__setattr__(self, "_cache", [0, None])  # [segment hint, local()'s segment constants]
-        self._cache[1] = self._segment_constants(0)
+        self._segment_constants(0.0, 0)
 
     @property
     def length(self) -> float:
@@ -86,9 +88,24 @@ class PipelineProfile:
         X = self.distance
         k = self._cache[0]
         if not (X[k] <= x <= X[k + 1]):
-            k = min(max(bisect_right(X, x) - 1, 0), len(X) - 2)
-            self._cache[0] = k
+            k = self._cache[0] = self._look_up(x, k)
         return k
+
+    def _look_up(self, x: float, k: int) -> int:
+        """The segment holding ``x`` [m] (the end ones beyond the ends; either one at a station), found by
+        walking up to ``SEGMENT_WINDOW`` segments from segment ``k``, else by bisection: a PIG moves a few
+        stations a step, and bisecting a large profile visits scattered floats (1.1 us a step at 100 000 points).
+        """
+        X = self.distance
+        last = len(X) - 2
+        for _ in range(SEGMENT_WINDOW):
+            if x > X[k + 1] and k < last:
+                k += 1
+            elif x < X[k] and k > 0:
+                k -= 1
+            else:
+                return k
+        return min(max(bisect_right(X, x) - 1, 0), last)
 
     def inclination(self, x: float) -> float:
         """Inclination at ``x`` [m] as ``atan(dz/dx)`` [rad], positive uphill; ends extend the end segments."""
@@ -104,15 +121,23 @@ class PipelineProfile:
         """
         x0, x1, d0, dd, dx, inclination = self._cache[1]
         if not x0 <= x <= x1:
-            x = min(max(x, 0.0), self.length)
-            x0, x1, d0, dd, dx, inclination = self._cache[1] = self._segment_constants(self._segment(x))
+            x0, x1, d0, dd, dx, inclination = self._segment_constants(x)
+            if x < x0:  # before the first station or beyond the last: held there, as bore() holds it
+                x = x0
+            elif x > x1:
+                x = x1
         return d0 + (x - x0) / dx * dd, inclination
 
-    def _segment_constants(self, k: int) -> tuple:
-        """Segment ``k``'s ``(start, end, bore at start, bore change, length)`` [m] and inclination [rad]."""
+    def _segment_constants(self, x: float, k: int | None = None) -> tuple:
+        """The ``(start, end, bore at start, bore change, length)`` [m] and inclination [rad] of segment ``k``
+        (default: the one holding ``x`` [m], within the line), kept as :meth:`local`'s and the segment hint."""
         X, Z, D = self.distance, self.elevation, self.inner_diameter
+        if k is None:
+            k = self._look_up(x, self._cache[0])
         dx = X[k + 1] - X[k]
-        return X[k], X[k + 1], D[k], D[k + 1] - D[k], dx, math.atan2(Z[k + 1] - Z[k], dx)
+        self._cache[0] = k
+        self._cache[1] = (X[k], X[k + 1], D[k], D[k + 1] - D[k], dx, math.atan2(Z[k + 1] - Z[k], dx))
+        return self._cache[1]
 
     def _linear(self, x: float, column: tuple) -> float:
         x = min(max(x, 0.0), self.length)

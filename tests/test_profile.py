@@ -1,6 +1,7 @@
 """PipelineProfile.local: bore and inclination at a position, against the closed form of a hand-made line."""
 
 import math
+import random
 
 import pytest
 
@@ -45,3 +46,21 @@ def test_local_from_a_segment_cache_is_the_same_float_as_a_fresh_look_up():
     for x in xs:
         fresh = PipelineProfile(LINE.distance, LINE.elevation, LINE.inner_diameter)
         assert LINE.local(x) == fresh.local(x) == (LINE.bore(x), LINE.inclination(x))
+
+
+def test_segment_look_up_from_any_hint_finds_the_segment_holding_the_position():
+    """Walking from a nearby hint or bisecting from a far one: the segment with ``X[k] <= x <= X[k + 1]``
+    (at a station either neighbour), the end segments beyond the ends, on a 2 000-station profile."""
+    rng = random.Random(5)
+    xs = [0.0]
+    for _ in range(1999):
+        xs.append(xs[-1] + rng.uniform(0.5, 20.0))
+    prof = PipelineProfile(tuple(xs), tuple(0.0 for _ in xs), tuple(1.0 for _ in xs))
+    last = len(xs) - 2
+    for _ in range(3000):
+        k = rng.randrange(last + 1)
+        x = rng.choice([rng.uniform(-50.0, xs[-1] + 50.0), xs[max(0, min(k + rng.randrange(-9, 10), last + 1))],
+                        xs[k] + rng.uniform(-60.0, 60.0)])
+        j = prof._look_up(x, k)
+        clamped = min(max(x, 0.0), xs[-1])
+        assert 0 <= j <= last and xs[j] <= clamped <= xs[j + 1]
