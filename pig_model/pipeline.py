@@ -354,10 +354,11 @@ class PipelineFlow(Stateful):
         a0 = self._rate - (pig_pressure_drop - self._key) / self.inertance
         growth = math.expm1(jac * step)
         q1 = q + a0 * growth / jac
-        d = max(abs(q - qa), abs(q1 - qa))
-        spent = self._spent + 0.5 * m * d * d * step
+        d0, d1 = (q - qa) * (q - qa), (q1 - qa) * (q1 - qa)
+        d2 = d0 if d0 > d1 else d1  # the larger end's (Q - Q_a)^2 [m6/s2]
+        spent = self._spent + 0.5 * m * d2 * step
         tol = EXPONENTIAL_SHARE * (ATOL + RTOL * qa)
-        if not (spent <= tol and d <= RIDE_RADIUS * qa):
+        if not (spent <= tol and d2 <= (RIDE_RADIUS * qa) ** 2):
             return False
         if 2.0 * spent - self._spent > tol:  # the next step, spending as much, would not fit: re-anchor
             a1, jac1, _, _ = self._rhs(pig_pressure_drop)(q1)
