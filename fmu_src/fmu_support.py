@@ -524,7 +524,8 @@ def _step_refusal(slave, t, h):
     """
     expected = slave._t_next
     if (slave._phase is STEPPING and slave._error is None and t - t == 0.0 and 0.0 < h < math.inf
-            and (expected is None or abs(t - expected) <= STEP_JOIN_TOLERANCE * (h + (slave._h_last or 0.0))
+            and (t == expected or expected is None  # exact: the common case, no slack to work out
+                 or abs(t - expected) <= STEP_JOIN_TOLERANCE * (h + (slave._h_last or 0.0))
                  + 4.0 * math.ulp(expected))):
         # not strict: a single input's getter gives its value twice (see _tuple_getter)
         for (low, high), value in zip(slave._input_ranges, slave._input_values(slave), strict=False):
