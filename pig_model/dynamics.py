@@ -201,7 +201,7 @@ def motion_law(law: tuple, face: float, u: float, weight: float, direction: floa
     c_f, n_f, c_n, n_n, f2 = law
     inv_m, inv_face = 1.0 / mass, 1.0 / face
 
-    def fun(v):
+    def law(v):
         s = u - v
         a = s if s > 0.0 else -s
         F, N = c_f * a**n_f, c_n * a**n_n
@@ -210,7 +210,7 @@ def motion_law(law: tuple, face: float, u: float, weight: float, direction: floa
         return ((F - direction * f - weight) * inv_m, (direction * dN - dF) * inv_m, clamped,
                 (F, f, F * inv_face, dF, dN))
 
-    return fun
+    return law
 
 
 def same_inputs(key, fluid_velocity: float, bypass_diameter: float, inclination: float) -> bool:

@@ -23,7 +23,7 @@ def bench_cache(tmp_path_factory):
 
 @pytest.mark.parametrize(("script", "args", "summary"), [
     ("step_cost.py", ["--steps", "400", "--rounds", "1"], "step_cost: ratio"),
-    ("profile_step.py", ["--steps", "50", "--top", "3"], "profile_step: sine flow"),
+    ("profile_step.py", ["--steps", "50", "--top", "3", "--survey-points", "101"], "profile_step: sine flow"),
     ("transit.py", ["--scenario", "paper_water", "--rounds", "1", "--survey-points", "101", "--sizes", "10", "1000",
                     "--size-stop", "100"], "transit: wall"),
     ("accuracy.py", ["--scenario", "paper_water", "--steps", "5", "10"], "accuracy: spread"),
