@@ -69,7 +69,8 @@ def _survey_inputs(points: int):
         length = load_profile(path).length
         sc = dataclasses.replace(sc, pipeline=dataclasses.replace(sc.pipeline, profile=str(path)))
         trace = run_scenario(sc, step=1.0, fmu_dir=ensure_built(), progress=None).trace
-    inputs = list(zip(trace["fluid_velocity"], trace["bypass_diameter"], trace["inclination"], strict=True))
+    inputs = [tuple(map(float, row)) for row in zip(trace["fluid_velocity"], trace["bypass_diameter"],
+                                                     trace["inclination"], strict=True)]
     pg = sc.pig
     params = PigParameters(mass=pg.mass, friction_coefficient=pg.friction_coefficient,
                            static_friction_coefficient=pg.static_friction_coefficient,

@@ -57,7 +57,7 @@ from .solver import MIN_STEP, IntegrationError, Segment, integrate
 from .state import Stateful
 
 __all__ = ["PigParameters", "PigDynamics", "STATIC_FRICTION_COEFFICIENT", "check_inputs", "motion_accel",
-           "motion_law", "motion_rhs", "same_inputs"]
+           "motion_curvature", "motion_law", "motion_rhs", "same_inputs"]
 
 _HALF_PI = math.pi / 2
 
@@ -211,6 +211,16 @@ def motion_law(law: tuple, face: float, u: float, weight: float, direction: floa
                 (F, f, F * inv_face, dF, dN))
 
     return law
+
+
+def motion_curvature(law: tuple, w: float, direction: float, mass: float) -> float:
+    """``d2(dv/dt)/dv2`` [1/(m s)] of :func:`motion_law` at slip ``w`` [m/s] (not 0) on its piece ``law``.
+
+    ``|w|^n`` has second derivative ``n (n - 1) |w|^n / w^2`` (in ``w``, and so in ``v = U - w``).
+    """
+    c_f, n_f, c_n, n_n, _ = law
+    a = w if w > 0.0 else -w
+    return (n_f * (n_f - 1.0) * c_f * a**n_f - direction * n_n * (n_n - 1.0) * c_n * a**n_n) / (mass * w * w)
 
 
 def same_inputs(key, fluid_velocity: float, bypass_diameter: float, inclination: float) -> bool:
@@ -409,11 +419,11 @@ class PigDynamics(Stateful):
         if key != self._table_key:
             ev, fmap, m = eq[4], self.map, self._m
             root = (-eq[3] - ev[0] / ev[1], -eq[3], ev)
-            if near is None:
-                law, face = self._piece(d, root[0])[2:]
-                near = motion_law(law, face, 0.0, weight, direction, m, ev[2])
+            lo, hi, law, face = self._piece(d, root[0])
+            near = near or motion_law(law, face, 0.0, weight, direction, m, ev[2])
             self._table = Relaxation(near, root, direction, self._frame_kinks(d), 0.0,
-                                     lambda v1, v2: motion_accel(fmap, d, 0.0, weight, direction, m, -0.5 * (v1 + v2)))
+                                     lambda v1, v2: motion_accel(fmap, d, 0.0, weight, direction, m, -0.5 * (v1 + v2)),
+                                     curvature=motion_curvature(law, eq[3], direction, m), clear=(hi, lo))
             self._table_key = key
         return self._table
 

@@ -17,7 +17,9 @@ Write ``delta = v - v*`` and ``A = s(delta) delta`` with the secant slope
 
   For ``s0 = J`` this is the exact linearised step ``v* + delta0 e^(J h)``
   (the exponential Euler step, Hochbruck and Ostermann, "Exponential
-  integrators", Acta Numerica 19, 2010, section 2.1, doi:10.1017/S0962492910000048).
+  integrators", Acta Numerica 19, 2010, section 2.1, doi:10.1017/S0962492910000048),
+  taken without evaluating ``A(v0)`` where the curvature at ``v*`` bounds the
+  quadratic term it drops (:data:`LINEAR_SHARE`).
   The neglected cubic term ``c delta^2`` of ``s`` is measured by the slope
   at the start: ``c delta0^2 = A'(v0) - 2 s0 + J``; it changes the speed by
   at most ``|delta0 c delta0^2 / (2 J)|``. The closed form is used when that
@@ -93,6 +95,10 @@ TAIL_VARIATION = 0.2
 3e-11 m and 3e-11 s at ``|s/J - 1| = 0.19`` on the crude map at the PIG's slip (8e-10 at 0.26, where
 3 nodes give 4e-8)."""
 
+LINEAR_SHARE = 0.1
+"""Share [1] of the speed tolerance the exact linearised step ``v* + delta0 e^(J h)`` may take for the
+quadratic term it drops, ``|k| delta0^2 / (4 |J|)`` (``s = J + k delta``, ``k = A''(v*)/2``: the Bernoulli
+solution minus the linear one is ``k delta0^2 E (1 - E) / J`` to first order, ``E (1 - E) <= 1/4``)."""
 TAIL_CAP = 1.0
 """Widest tail piece [m/s] tried where no kink or singular point limits it (then :data:`TAIL_VARIATION` does)."""
 TAIL_PROBES = 6
@@ -339,23 +345,51 @@ class Relaxation:
     near : callable, optional
         ``fun`` in a cheaper form valid between the kinks either side of ``v*`` (where every end
         speed lies); default ``fun``.
+    curvature : float, optional
+        ``A''(v*)`` [1/(m s)]: with it, a start so close to ``v*`` that the quadratic term of ``A``
+        changes the end speed by at most :data:`LINEAR_SHARE` of the tolerance takes the exact
+        linearised step without evaluating ``A`` there.
+    clear : tuple, optional
+        ``(above, below)``: the nearest kinks [m/s] above and below ``v*`` if known (else looked up).
     """
 
-    def __init__(self, fun, root: tuple, direction: float, kinks=(), singular=None, accel=None, near=None):
+    __slots__ = (
+        "_clear",
+        "_k",
+        "_linear",
+        "_sides",
+        "accel",
+        "direction",
+        "ev",
+        "fun",
+        "jac",
+        "kinks",
+        "near",
+        "singular",
+        "v_eval",
+        "vs",
+    )
+
+    def __init__(self, fun, root: tuple, direction: float, kinks=(), singular=None, accel=None, near=None,
+                 curvature=None, clear=None):
         self.fun, self.direction, self.kinks, self.singular = fun, direction, kinks, singular
         self.near = near or fun
-        self.vs, self.v_eval, self.ev = root
-        self.jac = self.ev[1]
+        vs, self.v_eval, self.ev = root
+        self.vs, self.jac = vs, self.ev[1]
+        # |k| and 4 LINEAR_SHARE |J| of the linear step's test |k| d0^2 <= 4 LINEAR_SHARE |J| tol (never if unknown)
+        self._k, self._linear = (0.5 * abs(curvature), -4.0 * LINEAR_SHARE * self.jac) if curvature else (1.0, 0.0)
         self.accel = accel or (lambda v1, v2: lambda v: fun(v)[0])
-        self._sides = {}
-        i, j = bisect_right(kinks, self.vs), bisect_left(kinks, self.vs)
-        self._clear = (kinks[i] - self.vs if i < len(kinks) else math.inf,  # kink-free [m/s] above v*
-                       self.vs - kinks[j - 1] if j else math.inf)  # and below
+        self._sides = [None, None]  # above and below v*
+        if clear is None:
+            i, j = bisect_right(kinks, vs), bisect_left(kinks, vs)
+            clear = (kinks[i] if i < len(kinks) else math.inf, kinks[j - 1] if j else -math.inf)
+        self._clear = (clear[0] - vs, vs - clear[1])  # kink-free [m/s] above and below v*
 
     def _side(self, sign: float) -> _Side:
-        side = self._sides.get(sign)
+        k = 0 if sign > 0.0 else 1
+        side = self._sides[k]
         if side is None:
-            side = self._sides[sign] = _Side(self, sign)
+            side = self._sides[k] = _Side(self, sign)
         return side
 
     def step(self, step: float, v0: float, tol: float, shift: float = 0.0, ev0: tuple | None = None):
@@ -371,6 +405,9 @@ class Relaxation:
         d0 = v - self.vs
         if d0 == 0.0:
             return vs, vs * step, self.v_eval + shift, self.ev
+        if self._k * d0 * d0 <= self._linear * tol and abs(d0) < self._clear[0 if d0 > 0.0 else 1]:  # linear
+            done = bernoulli(d0, self.jac, self.jac, step)
+            return vs + done[0], vs * step + done[1], self.v_eval + shift, self.ev
         sign = 1.0 if d0 > 0.0 else -1.0
         if abs(d0) < self._clear[sign < 0.0]:
             done = self._near(step, d0, ev0 or self.near(v), tol, sign)

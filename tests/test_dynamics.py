@@ -5,7 +5,15 @@ import math
 import pytest
 
 from pig_model import load_map
-from pig_model.dynamics import PigDynamics, PigParameters, check_inputs, motion_accel, motion_law, motion_rhs
+from pig_model.dynamics import (
+    PigDynamics,
+    PigParameters,
+    check_inputs,
+    motion_accel,
+    motion_curvature,
+    motion_law,
+    motion_rhs,
+)
 from pig_model.forces import GRAVITY
 from pig_model.steady import steady_speed
 
@@ -235,3 +243,15 @@ def test_motion_law_is_motion_rhs_on_its_piece(crude):
             (a, j, flag, forces), (a_l, j_l, flag_l, forces_l) = fun(v), law(v)
             assert (a_l, j_l, *forces_l) == pytest.approx((a, j, *forces), rel=1e-12, abs=1e-12)
             assert flag_l == flag
+
+
+def test_motion_curvature_is_the_slope_of_motion_laws_slope(crude):
+    """A'' of the power-law piece against a central difference of its A' (w from 0.2 to 3 m/s, both directions)."""
+    law = crude.slip_law(0.3, 1.0)
+    face = crude.face_area_at(0.3)
+    h = 1e-5
+    for direction, w in ((1.0, 0.2), (1.0, 1.0), (-1.0, 3.0), (1.0, -0.4)):
+        fun = motion_law(law, face, 2.8, 0.0, direction, 4000.0)
+        v = 2.8 - w
+        expected = (fun(v + h)[1] - fun(v - h)[1]) / (2.0 * h)
+        assert motion_curvature(law, w, direction, 4000.0) == pytest.approx(expected, rel=1e-6)

@@ -6,6 +6,7 @@ import pytest
 
 from pig_model.relaxation import (
     GRADE,
+    LINEAR_SHARE,
     NEWTON_SKIP,
     QUADRATURE_PIECE,
     SINGULAR_END,
@@ -159,6 +160,22 @@ def test_one_instance_serves_every_fluid_velocity(v0):
     shifted = _signed_table(2.0, shift=0.5).step(1.0, v0, TOL, shift=0.5)
     for a, b, what in zip(direct[:2], shifted[:2], ("end speed", "distance"), strict=True):
         assert a == pytest.approx(b, abs=ROUNDING), what
+
+
+@pytest.mark.parametrize(("v0", "evaluated"), [(2.0 + 3e-6, False), (2.0 - 2e-5, False), (2.0 + 2e-3, True)])
+def test_a_tiny_jump_takes_the_linear_step_without_evaluating(v0, evaluated):
+    """With the curvature at v* given, a start within the linear step's bound costs no evaluation, and is right."""
+    power = _power(2.0)
+    calls = []
+    fun = lambda v: calls.append(v) or power(v)  # noqa: E731
+    n, k, w = 1.8, 5.3e4, 0.8
+    curvature = k * n * (n - 1.0) * w ** (n - 2.0) / 4000.0  # A'' at v* = 2 (slip w)
+    root = equilibrium(power, 2.0, power(2.0))
+    v_end, dist, _, _ = Relaxation(fun, root, 1.0, [], 2.8, curvature=curvature).step(0.3, v0, TOL)
+    assert bool(calls) == evaluated
+    v_ref, x_ref = _fine(power, v0, 0.3)
+    assert v_end == pytest.approx(v_ref, abs=LINEAR_SHARE * TOL)
+    assert dist == pytest.approx(x_ref, abs=1e-10)  # the reference's trapezoidal distance is good to ~1e-11 m
 
 
 def _chain(a, end, z):
