@@ -205,9 +205,11 @@ class PipelineFlow(Stateful):
         self.flow_rate = 0.0
         self.inlet_pressure = 0.0
         self.substep = 1.0
+        # _key None: no pump-mode step yet, and _rate, _jac mean nothing; they are finite all the same
+        # (0.0), since a restored state holding NaN or inf is refused as corrupt (fmu_support)
         self._key = None  # dp_pig of the last full pump-mode step [Pa]
-        self._rate = math.inf  # dQ/dt at the end of that step [m3/s2]
-        self._jac = math.nan  # d(dQ/dt)/dQ there [1/s]
+        self._rate = 0.0  # dQ/dt at the end of that step [m3/s2]
+        self._jac = 0.0  # d(dQ/dt)/dQ there [1/s]
         self._anchor = 0.0  # the flow of that evaluation [m3/s], the rides' anchor (see _ride)
         self._curv = 0.0  # bound on |d2(dQ/dt)/dQ2| around it [1/(m3 s)]; 0: no ride
         self._spent = 0.0  # the rides' error bound [m3/s] since the anchor

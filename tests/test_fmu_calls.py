@@ -245,6 +245,52 @@ def test_own_state_restores_and_the_next_step_may_start_there(pig_fmu):
         s.close()
 
 
+EARLY_RUN = {  # per FMU: the inputs of step k of the run continuing from a restored state (a transient, not a rest)
+    "PigTransit": lambda k: {"fluid_velocity": 2.8 + 0.05 * k},
+    "PipelineFlow": lambda k: {"pig_position": 3.0 * k, "pig_pressure_drop": 8e5},
+    "SpeedController": lambda k: {"speed": 1.5 + 0.1 * k},
+    "CompressibleLine": lambda k: {"pig_position": 100.0 + 3.0 * k, "pig_speed": 3.0, "pig_pressure_drop": 5e4},
+}
+
+
+def _early_run(slave, fmu):
+    """From t = 0, eight 1 s steps with the inputs of ``EARLY_RUN``; every Real output after each, as hex."""
+    vrs = [v.valueReference for v in slave.md.modelVariables if v.type == "Real" and v.causality == "output"]
+    slave.time, trace = 0.0, []
+    for k in range(8):
+        slave.step(1.0, **EARLY_RUN[fmu](k))
+        trace.append([x.hex() for x in slave.fmu.getReal(vrs)])  # bit for bit (NaN arrival_time included)
+    return trace
+
+
+@pytest.mark.parametrize("fmu", list(EARLY_RUN))
+def test_state_taken_before_the_first_step_restores_and_continues_bit_identically(fmu_dir, fmu):
+    """A state taken right after initialisation, set at once, set through its bytes and set again after
+    eight steps, each time gives the run of an instance never restored, bit for bit.
+
+    Before, PipelineFlow held ``_rate = inf`` and ``_jac = nan`` until its first step, so its own early
+    state was refused ("the state holds NaN or infinite values", fmi2Error) and so were its bytes.
+    """
+    path = fmu_dir / f"{fmu}.fmu"
+    reference, s = Slave(path), Slave(path)
+    try:
+        early = s.fmu.getFMUstate()
+        data = s.fmu.serializeFMUstate(early)
+        s.fmu.setFMUstate(early)
+        s.fmu.setFMUstate(s.fmu.deSerializeFMUstate(data))
+        expected = _early_run(reference, fmu)
+        assert expected[0] != expected[-1]  # the outputs move: the continuation is worked out, not held
+        assert _early_run(s, fmu) == expected
+        s.fmu.setFMUstate(early)
+        assert _early_run(s, fmu) == expected
+        s.fmu.setFMUstate(s.fmu.deSerializeFMUstate(data))
+        assert _early_run(s, fmu) == expected
+        assert not [m for st, m in s.messages if st >= ERROR]
+    finally:
+        reference.close()
+        s.close()
+
+
 RELATIONAL = {  # at its min alone, refused because another parameter bounds it (FMI bounds are per variable)
     ("PigTransit", "static_friction_coefficient"): "must be at least friction_coefficient",
     ("SpeedController", "d_max"): "must exceed d_min", ("SpeedController", "d_initial"): "must lie in [d_min, d_max]",
