@@ -213,14 +213,17 @@ def motion_law(law: tuple, face: float, u: float, weight: float, direction: floa
     return law
 
 
-def motion_curvature(law: tuple, w: float, direction: float, mass: float) -> float:
-    """``d2(dv/dt)/dv2`` [1/(m s)] of :func:`motion_law` at slip ``w`` [m/s] (not 0) on its piece ``law``.
+def motion_curvature(law: tuple, w: float, direction: float, mass: float) -> tuple[float, float]:
+    """``(d2A/dv2 [1/(m s)], d3A/dv3 [1/m^2])`` of :func:`motion_law`'s ``A = dv/dt`` at slip ``w`` [m/s] (not 0).
 
-    ``|w|^n`` has second derivative ``n (n - 1) |w|^n / w^2`` (in ``w``, and so in ``v = U - w``).
+    ``|w|^n`` has derivatives ``n (n - 1) |w|^n / w^2`` and ``n (n - 1) (n - 2) |w|^n / w^3`` in ``w``;
+    ``v = U - w`` flips the sign of the odd one.
     """
     c_f, n_f, c_n, n_n, _ = law
     a = w if w > 0.0 else -w
-    return (n_f * (n_f - 1.0) * c_f * a**n_f - direction * n_n * (n_n - 1.0) * c_n * a**n_n) / (mass * w * w)
+    F, N = n_f * (n_f - 1.0) * c_f * a**n_f, direction * n_n * (n_n - 1.0) * c_n * a**n_n
+    scale = 1.0 / (mass * w * w)
+    return (F - N) * scale, -((n_f - 2.0) * F - (n_n - 2.0) * N) * scale / w
 
 
 def same_inputs(key, fluid_velocity: float, bypass_diameter: float, inclination: float) -> bool:
@@ -419,7 +422,7 @@ class PigDynamics(Stateful):
         if key != self._table_key:
             ev, fmap, m = eq[4], self.map, self._m
             root = (-eq[3] - ev[0] / ev[1], -eq[3], ev)
-            lo, hi, law, face = self._piece(d, root[0])
+            _, lo, hi, law, face = self._piece(d, root[0])
             near = near or motion_law(law, face, 0.0, weight, direction, m, ev[2])
             self._table = Relaxation(near, root, direction, self._frame_kinks(d), 0.0,
                                      lambda v1, v2: motion_accel(fmap, d, 0.0, weight, direction, m, -0.5 * (v1 + v2)),
@@ -438,7 +441,7 @@ class PigDynamics(Stateful):
         if eq is not None and eq[0] == d and eq[1] == direction:
             e, v = eq[4], -eq[3]
             guess = (v, ((e[0] * m + eq[2] - weight) / m, e[1], e[2], e[3]))
-            lo, hi, law, face = self._piece(d, v)
+            _, lo, hi, law, face = self._piece(d, v)
             near = motion_law(law, face, 0.0, weight, direction, m, e[2])
             root = equilibrium(near, *guess)
             if root is not None and lo < root[0] < hi and lo < root[1] < hi:
@@ -450,16 +453,16 @@ class PigDynamics(Stateful):
         return equilibrium(fun, *(guess or (v, fun(v)))), None
 
     def _piece(self, d: float, v: float) -> tuple:
-        """``(lo, hi, law, face)``: the power-law piece of the map at ``d`` [m] holding frame speed ``v`` [m/s]
-        (between the kinks ``lo`` and ``hi`` [m/s]), its :meth:`~pig_model.forcemap.ForceMap.slip_law` and face
-        area [m2]; cached while it holds ``v`` at the same ``d`` and medium."""
+        """``(key, lo, hi, law, face)``: the power-law piece of the map at ``d`` [m] holding frame speed ``v``
+        [m/s] (between the kinks ``lo`` and ``hi`` [m/s]), its :meth:`~pig_model.forcemap.ForceMap.slip_law` and
+        face area [m2]; cached while it holds ``v`` at the same ``d`` and medium (``key``)."""
         piece = self._pieces
-        if piece is None or piece[0] != (d, self._applied) or not piece[1] < v < piece[2]:
+        if piece is None or not piece[1] < v < piece[2] or piece[0] != (d, self._applied):
             kinks = self._frame_kinks(d)
             i = bisect_right(kinks, v)
             lo, hi = kinks[i - 1] if i else -math.inf, kinks[i] if i < len(kinks) else math.inf
             piece = self._pieces = ((d, self._applied), lo, hi, self.map.slip_law(d, -v), self.map.face_area_at(d))
-        return piece[1:]
+        return piece
 
     def _frame_kinks(self, d: float) -> list[float]:
         """The map's kinks at ``d`` [m] as ascending speeds in the fluid's frame, ``-w`` [m/s]; cached per medium."""

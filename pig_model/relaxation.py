@@ -17,9 +17,10 @@ Write ``delta = v - v*`` and ``A = s(delta) delta`` with the secant slope
 
   For ``s0 = J`` this is the exact linearised step ``v* + delta0 e^(J h)``
   (the exponential Euler step, Hochbruck and Ostermann, "Exponential
-  integrators", Acta Numerica 19, 2010, section 2.1, doi:10.1017/S0962492910000048),
-  taken without evaluating ``A(v0)`` where the curvature at ``v*`` bounds the
-  quadratic term it drops (:data:`LINEAR_SHARE`).
+  integrators", Acta Numerica 19, 2010, section 2.1, doi:10.1017/S0962492910000048).
+  Near ``v*`` the closed form needs no evaluation at all: with the derivatives
+  at ``v*`` given, ``s0 = J + A''(v*) delta0 / 2``, and the neglected cubic
+  term is bounded by ``|A'''(v*)|`` (:data:`CURVATURE_SHARE`).
   The neglected cubic term ``c delta^2`` of ``s`` is measured by the slope
   at the start: ``c delta0^2 = A'(v0) - 2 s0 + J``; it changes the speed by
   at most ``|delta0 c delta0^2 / (2 J)|``. The closed form is used when that
@@ -95,10 +96,11 @@ TAIL_VARIATION = 0.2
 3e-11 m and 3e-11 s at ``|s/J - 1| = 0.19`` on the crude map at the PIG's slip (8e-10 at 0.26, where
 3 nodes give 4e-8)."""
 
-LINEAR_SHARE = 0.1
-"""Share [1] of the speed tolerance the exact linearised step ``v* + delta0 e^(J h)`` may take for the
-quadratic term it drops, ``|k| delta0^2 / (4 |J|)`` (``s = J + k delta``, ``k = A''(v*)/2``: the Bernoulli
-solution minus the linear one is ``k delta0^2 E (1 - E) / J`` to first order, ``E (1 - E) <= 1/4``)."""
+CURVATURE_SHARE = 0.1
+"""Share [1] of the speed tolerance the closed form on the derivatives at ``v*`` (``s0 = J + A''(v*) delta0 / 2``,
+no evaluation at the start) may take for the cubic term ``c delta^2`` of ``s`` it drops: ``|c| |delta0|^3 / (2 |J|)``
+with ``c = A'''(v*) / 6`` (as for the measured cubic term); the share leaves room for ``A'''`` to vary over the
+jump."""
 TAIL_CAP = 1.0
 """Widest tail piece [m/s] tried where no kink or singular point limits it (then :data:`TAIL_VARIATION` does)."""
 TAIL_PROBES = 6
@@ -345,18 +347,19 @@ class Relaxation:
     near : callable, optional
         ``fun`` in a cheaper form valid between the kinks either side of ``v*`` (where every end
         speed lies); default ``fun``.
-    curvature : float, optional
-        ``A''(v*)`` [1/(m s)]: with it, a start so close to ``v*`` that the quadratic term of ``A``
-        changes the end speed by at most :data:`LINEAR_SHARE` of the tolerance takes the exact
-        linearised step without evaluating ``A`` there.
+    curvature : tuple, optional
+        ``(A''(v*) [1/(m s)], A'''(v*) [1/m^2])``: with them, a start so close to ``v*`` that the cubic
+        term of ``s`` changes the end speed by at most :data:`CURVATURE_SHARE` of the tolerance takes
+        the closed form without evaluating ``A`` there.
     clear : tuple, optional
         ``(above, below)``: the nearest kinks [m/s] above and below ``v*`` if known (else looked up).
     """
 
     __slots__ = (
+        "_c",
         "_clear",
+        "_cubic",
         "_k",
-        "_linear",
         "_sides",
         "accel",
         "direction",
@@ -376,8 +379,9 @@ class Relaxation:
         self.near = near or fun
         vs, self.v_eval, self.ev = root
         self.vs, self.jac = vs, self.ev[1]
-        # |k| and 4 LINEAR_SHARE |J| of the linear step's test |k| d0^2 <= 4 LINEAR_SHARE |J| tol (never if unknown)
-        self._k, self._linear = (0.5 * abs(curvature), -4.0 * LINEAR_SHARE * self.jac) if curvature else (1.0, 0.0)
+        # k = A''/2, |c| = |A'''|/6 and 2 CURVATURE_SHARE |J| of the test |c| |d0|^3 <= 2 CURVATURE_SHARE |J| tol
+        a2, a3 = curvature or (0.0, math.inf)
+        self._k, self._c, self._cubic = 0.5 * a2, abs(a3) / 6.0, -2.0 * CURVATURE_SHARE * self.jac
         self.accel = accel or (lambda v1, v2: lambda v: fun(v)[0])
         self._sides = [None, None]  # above and below v*
         if clear is None:
@@ -405,8 +409,9 @@ class Relaxation:
         d0 = v - self.vs
         if d0 == 0.0:
             return vs, vs * step, self.v_eval + shift, self.ev
-        if self._k * d0 * d0 <= self._linear * tol and abs(d0) < self._clear[0 if d0 > 0.0 else 1]:  # linear
-            done = bernoulli(d0, self.jac, self.jac, step)
+        a = d0 if d0 > 0.0 else -d0
+        if self._c * a * a * a <= self._cubic * tol and a < self._clear[0 if d0 > 0.0 else 1]:  # no evaluation
+            done = bernoulli(d0, self.jac + self._k * d0, self.jac, step)
             return vs + done[0], vs * step + done[1], self.v_eval + shift, self.ev
         sign = 1.0 if d0 > 0.0 else -1.0
         if abs(d0) < self._clear[sign < 0.0]:

@@ -245,13 +245,16 @@ def test_motion_law_is_motion_rhs_on_its_piece(crude):
             assert flag_l == flag
 
 
-def test_motion_curvature_is_the_slope_of_motion_laws_slope(crude):
-    """A'' of the power-law piece against a central difference of its A' (w from 0.2 to 3 m/s, both directions)."""
+def test_motion_curvature_is_the_slope_of_motion_laws_slope_and_its_own(crude):
+    """A'' and A''' of the power-law piece against central differences (w from -0.4 to 3 m/s, both directions)."""
     law = crude.slip_law(0.3, 1.0)
     face = crude.face_area_at(0.3)
     h = 1e-5
     for direction, w in ((1.0, 0.2), (1.0, 1.0), (-1.0, 3.0), (1.0, -0.4)):
         fun = motion_law(law, face, 2.8, 0.0, direction, 4000.0)
         v = 2.8 - w
-        expected = (fun(v + h)[1] - fun(v - h)[1]) / (2.0 * h)
-        assert motion_curvature(law, w, direction, 4000.0) == pytest.approx(expected, rel=1e-6)
+        a2, a3 = motion_curvature(law, w, direction, 4000.0)
+        assert a2 == pytest.approx((fun(v + h)[1] - fun(v - h)[1]) / (2.0 * h), rel=1e-6)
+        a2_plus, a2_minus = motion_curvature(law, w - h, direction, 4000.0)[0], motion_curvature(law, w + h, direction,
+                                                                                                 4000.0)[0]
+        assert a3 == pytest.approx((a2_plus - a2_minus) / (2.0 * h), rel=1e-6)  # v + h is slip w - h

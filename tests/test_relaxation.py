@@ -5,8 +5,8 @@ import math
 import pytest
 
 from pig_model.relaxation import (
+    CURVATURE_SHARE,
     GRADE,
-    LINEAR_SHARE,
     NEWTON_SKIP,
     QUADRATURE_PIECE,
     SINGULAR_END,
@@ -162,19 +162,22 @@ def test_one_instance_serves_every_fluid_velocity(v0):
         assert a == pytest.approx(b, abs=ROUNDING), what
 
 
-@pytest.mark.parametrize(("v0", "evaluated"), [(2.0 + 3e-6, False), (2.0 - 2e-5, False), (2.0 + 2e-3, True)])
-def test_a_tiny_jump_takes_the_linear_step_without_evaluating(v0, evaluated):
-    """With the curvature at v* given, a start within the linear step's bound costs no evaluation, and is right."""
+@pytest.mark.parametrize(("v0", "evaluated"), [(2.0 + 3e-6, False), (2.0 - 2e-5, False), (2.0 - 1e-3, False),
+                                               (2.0 + 2.5e-3, True)])
+def test_a_jump_within_the_derivatives_bound_takes_the_closed_form_without_evaluating(v0, evaluated):
+    """With A'' and A''' at v* given, a start within the bound of the cubic term costs no evaluation, and is right
+    (the bound is |A'''| |delta0|^3 / 12 <= CURVATURE_SHARE |J| tol: about 1.7e-3 m/s here)."""
     power = _power(2.0)
     calls = []
     fun = lambda v: calls.append(v) or power(v)  # noqa: E731
     n, k, w = 1.8, 5.3e4, 0.8
-    curvature = k * n * (n - 1.0) * w ** (n - 2.0) / 4000.0  # A'' at v* = 2 (slip w)
+    a2 = k * n * (n - 1.0) * w ** (n - 2.0) / 4000.0  # A'' at v* = 2 (slip w)
+    a3 = -k * n * (n - 1.0) * (n - 2.0) * w ** (n - 3.0) / 4000.0  # A''' (d/dv = -d/dw)
     root = equilibrium(power, 2.0, power(2.0))
-    v_end, dist, _, _ = Relaxation(fun, root, 1.0, [], 2.8, curvature=curvature).step(0.3, v0, TOL)
+    v_end, dist, _, _ = Relaxation(fun, root, 1.0, [], 2.8, curvature=(a2, a3)).step(0.3, v0, TOL)
     assert bool(calls) == evaluated
     v_ref, x_ref = _fine(power, v0, 0.3)
-    assert v_end == pytest.approx(v_ref, abs=LINEAR_SHARE * TOL)
+    assert v_end == pytest.approx(v_ref, abs=CURVATURE_SHARE * TOL)
     assert dist == pytest.approx(x_ref, abs=1e-10)  # the reference's trapezoidal distance is good to ~1e-11 m
 
 
