@@ -334,8 +334,9 @@ def test_same_inputs_new_density_is_not_held(crude):
 
 @pytest.mark.xfail(strict=True, reason="ForceMap.evaluate_slopes at a grid node of w uses whichever cell it "
                    "cached last (W[j] <= w <= W[j+1] holds for both cells), so the same (d, w) gives different "
-                   "last bits after a different history; a restored PIG held at a node slip (U = 2.8 m/s) then "
-                   "differs in the last bits of its outputs")
+                   "last bits after a different history (water, d = 0.3 m, w = 2.8 m/s: dF/dw 289930.137572421 after "
+                   "w = 2.75, 289930.13757242134 after w = 2.85); a restored PIG held at a node slip then differs "
+                   "in the last bits of its outputs (next test)")
 @pytest.mark.parametrize("case", ["water", "crude_oil"])
 def test_evaluation_at_a_node_does_not_depend_on_history(case):
     fmap = _map(case)
