@@ -360,3 +360,22 @@ def test_restored_pig_held_at_a_node_slip_gives_the_same_bits(water):
         pig.advance(1.0, 1.0, 0.4, 0.3, 0.0)
     assert p.stuck and q.stuck
     assert json.dumps(q.get_state()) == json.dumps(p.get_state())
+
+
+NEWTON_SKIP_NEAR_ZERO_SLIP = (
+    "Newton stops at |c| <= NEWTON_SKIP = 1e-6 m/s and takes v* = v_eval - c with J = A'(v_eval); its error "
+    "~ |A''/(2 A')| c^2 is 1e-12 m/s at slips of 1 m/s but |A''/A'| ~ (n - 1)/|w*|: at w* = 1e-5 m/s (crude, "
+    "4000 kg, downhill 37.7 deg) v* is off by 5.3e-8 m/s and J by 12 %, and the relaxed speed after 1000 s by "
+    "1.8e-7 m/s (tolerance 3e-8), the distance by 1.2e-4 m; at w* = -1e-6 m/s after 1e4 s by 1.5e-7 m/s and 1.4e-3 m")
+
+
+@pytest.mark.xfail(strict=True, reason=NEWTON_SKIP_NEAR_ZERO_SLIP)
+@pytest.mark.parametrize(("case", "slip", "share", "h"), [
+    ("crude_oil", 1e-5, 0.3, 1e3), ("crude_oil", -1e-6, -0.9, 1e4), ("water", -1e-6, -0.9, 1e4)])
+def test_equilibrium_a_hair_from_zero_slip(case, slip, share, h):
+    """As :func:`test_equilibrium_near_zero_slip`, ``v*`` within 1e-5 m/s of the fluid, long steps: the start
+    ``share`` of the slip from ``v*`` (towards the fluid if positive)."""
+    fmap = _map(case)
+    alpha = _slope_for_slip(_pig(fmap, mass=4000.0), 0.3, slip)
+    p = _pig(fmap, mass=4000.0, initial_speed=2.0 - slip + share * slip)
+    assert _check_step(p, fmap, (0.0, h, 2.0, 0.3, alpha), _twin(p, fmap))
