@@ -379,3 +379,16 @@ def test_equilibrium_a_hair_from_zero_slip(case, slip, share, h):
     alpha = _slope_for_slip(_pig(fmap, mass=4000.0), 0.3, slip)
     p = _pig(fmap, mass=4000.0, initial_speed=2.0 - slip + share * slip)
     assert _check_step(p, fmap, (0.0, h, 2.0, 0.3, alpha), _twin(p, fmap))
+
+
+@pytest.mark.xfail(strict=True, reason="the same root cause through the cached equilibrium (state, shared by every U): "
+                   "three roots within 3e-6 m/s of zero slip (crude, 4000 kg, downhill 37.7 deg: stable w = -2.3e-7, "
+                   "unstable 1e-6, stable 2.9e-6 m/s); a first relaxation from w = -1e-6 takes one Newton step "
+                   "(|c| = 5.5e-7 <= NEWTON_SKIP) as the root, w* = -4.5e-7 m/s, and the next start, 1615 s at "
+                   "w = -6.5e-8, relaxes to it: speed off by 2.7e-7 m/s (tolerance 3e-8), distance by 3.3e-4 m")
+def test_cached_equilibrium_near_zero_slip_with_three_roots(crude):
+    alpha = _slope_for_slip(_pig(crude, mass=4000.0), 0.3, 1e-6)
+    p = _pig(crude, mass=4000.0, initial_speed=2.0 + 1e-6)
+    assert _advance(p, 0.0, 10.0, 2.0, 0.3, alpha)
+    u = p.speed - 6.48e-8  # the fluid's new velocity: slip -6.48e-8 m/s, same d, weight and direction
+    assert _check_step(p, crude, (10.0, 1615.0, u, 0.3, alpha), _twin(p, crude))
