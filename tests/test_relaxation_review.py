@@ -27,6 +27,9 @@ REFERENCE_SPEED = 1e-10
 DISTANCE_TOL = 1e-7
 """Distance [m] by which a relaxed step may differ from the reference: the composite quadrature's error
 (the relaxation module: about 5e-9 m per jump) and the reference's trapezoidal rule, with margin."""
+POSITION_ROUNDING = 1e-13
+"""Relative rounding [1] of a position: the reference sums thousands of sub-step distances (3.8e-7 m at 5e6 m
+after a 1e6 s step)."""
 ACCEL_TOL = 1e-6
 """Acceleration [m/s2] by which a relaxed step's output may differ: ``|J|`` (about 20 1/s) times the
 speed tolerance, plus the outputs' linear carry (relative ``(dv / w)^2``)."""
@@ -100,7 +103,8 @@ def _check_step(p, fmap, args, start) -> bool:
     assert not fine.arrived and not fine.stuck
     tol = p.atol + p.rtol * abs(p.speed) + REFERENCE_SPEED
     assert abs(p.speed - fine.speed) <= tol, (args, p.speed, fine.speed)
-    assert abs(p.position - fine.position) <= DISTANCE_TOL, (args, p.position - fine.position)
+    assert abs(p.position - fine.position) <= DISTANCE_TOL + POSITION_ROUNDING * abs(fine.position), (
+        args, p.position - fine.position)
     assert abs(p.acceleration - fine.acceleration) <= ACCEL_TOL, (args, p.acceleration, fine.acceleration)
     scale = FORCE_RTOL * max(abs(fine.driving_force), fine.friction_force)
     assert abs(p.driving_force - fine.driving_force) <= scale, (args, p.driving_force, fine.driving_force)
@@ -231,6 +235,19 @@ def test_reverse_travel_into_the_launcher(crude):
         assert p.position >= 0.0
         if x0 < 20.0:
             assert p.position == 0.0 and p.speed == 0.0 and p.at_launcher
+
+
+@pytest.mark.parametrize("case", ["water", "crude_oil"])
+def test_starts_beyond_the_maps_edge(case):
+    """Slips beyond the map's 5 m/s (constant forces there, ``clamped``), both directions, steps from 1e-6 to
+    1e6 s: the relaxation crosses the map-end kink or refuses; ``clamped`` as the reference's."""
+    fmap, relaxed = _map(case), 0
+    for u in (5.1, 6.5, -7.0):
+        for v0 in (0.05, 1.0, 4.5, 8.0):
+            for h in (1e-6, 0.1, 3.0, 100.0, 1e6):
+                p = _pig(fmap, mass=4000.0, initial_speed=math.copysign(v0, u))
+                relaxed += _check_step(p, fmap, (0.0, h, u, 0.3, 0.0), _twin(p, fmap))
+    assert relaxed >= 10
 
 
 # -- the cache is not state: restored, reordered or re-media'd, the same bits ---------------------------
