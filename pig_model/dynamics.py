@@ -443,14 +443,14 @@ class PigDynamics(Stateful):
             guess = (v, ((e[0] * m + eq[2] - weight) / m, e[1], e[2], e[3]))
             _, lo, hi, law, face = self._piece(d, v)
             near = motion_law(law, face, 0.0, weight, direction, m, e[2])
-            root = equilibrium(near, *guess)
+            root = equilibrium(near, *guess, 0.0)
             if root is not None and lo < root[0] < hi and lo < root[1] < hi:
                 return root, near
         else:
             v = self.speed - u
             guess = None
         fun = motion_rhs(self.map, d, 0.0, weight, direction, m)
-        return equilibrium(fun, *(guess or (v, fun(v)))), None
+        return equilibrium(fun, *(guess or (v, fun(v))), 0.0), None
 
     def _piece(self, d: float, v: float) -> tuple:
         """``(key, lo, hi, law, face)``: the power-law piece of the map at ``d`` [m] holding frame speed ``v``

@@ -367,7 +367,7 @@ class ForceMap:
         if w == 0.0:
             return 0.0, mu * self.seal_contact_force, 0.0, 0.0, 0.0, clamped
         j = self._j
-        if not (W[j] <= w <= W[j + 1]):
+        if not (W[j] <= w < W[j + 1]):  # half-open, as _cell: a node belongs to the cell above it
             j = self._j = _cell(W, w)
         law = self._row[j]
         if law is None:

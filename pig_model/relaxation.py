@@ -69,6 +69,7 @@ import math
 from bisect import bisect_left, bisect_right
 
 __all__ = ["equilibrium", "relax", "Relaxation", "next_node", "bernoulli", "NEWTON_ITERATIONS", "NEWTON_SKIP",
+           "NEWTON_SKIP_SLIP",
            "SPEED_FLOOR", "QUADRATURE_PIECE", "GRADE", "SINGULAR_END", "TAIL_VARIATION", "MAX_PIECES"]
 
 NEWTON_ITERATIONS = 8
@@ -77,6 +78,11 @@ NEWTON_SKIP = 1e-6
 """Newton correction [m/s] below which the root is taken as ``v - c`` without a new evaluation:
 its error ``~ |A''/(2 A')| c^2``, about 1e-12 m/s at the PIG's slips (``|A''/A'| ~ 1/w``), is
 four decades below the speed tolerance."""
+NEWTON_SKIP_SLIP = 3e-6
+"""Largest ``|c| / |w*|`` [1] (``w*`` the slip: the root's distance from the singular point) with which
+the root is taken as ``v - c``: near zero slip ``|A''/A'| ~ (n - 1)/|w|`` grows, so the skip shrinks
+with the slip. The root is then off by at most ``(n - 1) c^2 / (2 |w*|) <= 1.5e-6 |c|`` (1.5e-12 m/s) and
+``J = A'(v_eval)`` by at most 3e-6 relative, at every slip what :data:`NEWTON_SKIP` gives at 0.3 m/s."""
 SPEED_FLOOR = 1e-3
 """Relaxation only for ``direction * v* > SPEED_FLOOR`` [m/s]: clear of a stop (the integrator's job)."""
 QUADRATURE_PIECE = 0.5
@@ -126,19 +132,20 @@ _GAUSS4 = ((-0.8611363115940526, 0.34785484513745385), (-0.33998104358485626, 0.
 """4-point Gauss-Legendre nodes and weights on [-1, 1] (Abramowitz and Stegun, table 25.4)."""
 
 
-def equilibrium(fun, v: float, ev: tuple):
+def equilibrium(fun, v: float, ev: tuple, singular: float | None = None):
     """Newton's method from ``v`` (with ``ev = fun(v)``) for a stable root of ``A``.
 
     Returns ``(v*, v_eval, ev_eval)``: the root, and the last point evaluated with its
-    evaluation (``v* = v_eval - c``, ``|c| <= NEWTON_SKIP``); ``None`` if ``A'`` is not
-    negative at an iterate (no stable equilibrium) or :data:`NEWTON_ITERATIONS` do not converge.
+    evaluation (``v* = v_eval - c``, ``|c| <= NEWTON_SKIP`` and, with the ``singular`` speed [m/s]
+    given, ``|c| <= NEWTON_SKIP_SLIP |v* - singular|``); ``None`` if ``A'`` is not negative at an
+    iterate (no stable equilibrium) or :data:`NEWTON_ITERATIONS` do not converge.
     """
     for _ in range(NEWTON_ITERATIONS):
         a, j = ev[0], ev[1]
         if not j < 0.0:
             return None
         c = a / j
-        if abs(c) <= NEWTON_SKIP:
+        if abs(c) <= NEWTON_SKIP and (singular is None or abs(c) <= NEWTON_SKIP_SLIP * abs(v - c - singular)):
             return v - c, v, ev
         v -= c
         ev = fun(v)
@@ -480,7 +487,7 @@ def relax(fun, step: float, v0: float, ev0: tuple, direction: float, tol: float,
         ``(v_end, distance [m], v_eval, ev_eval)``: end speed, distance covered, and the
         evaluation nearest the end (at the equilibrium) for the outputs.
     """
-    root = equilibrium(fun, *(guess or (v0, ev0)))
+    root = equilibrium(fun, *(guess or (v0, ev0)), singular)
     if root is None:
         return None
     kinks = sorted(breaks(-math.inf, math.inf))

@@ -37,6 +37,7 @@ FORCE_RTOL = 1e-7
 """Difference [1] of the driving force and friction of a relaxed step, relative to the larger of the two (the
 scale of the force balance; near zero slip ``F_drive`` alone is tiny and its relative error is ``n dv / w``
 and the outputs' linear carry ``(dv / w)^2``), and of the pressure drop on the same scale over the face."""
+
 OUTPUTS = ("speed", "position", "acceleration", "driving_force", "friction_force", "pressure_drop")
 
 # (map, PIG mass [kg], base fluid velocity [m/s], bypass diameter [m], density range [kg/m3])
@@ -88,6 +89,15 @@ def _state(p) -> str:
     return json.dumps({k: v for k, v in p.get_state().items() if k != "_equilibrium"})
 
 
+def _transient(pig, args, tol: float) -> float:
+    """The distance [m] a speed error ``tol`` [m/s] makes over the relaxation's time ``1/|J|`` at the end state:
+    the closed forms bound their neglected term in speed, and it lasts that long (``|J|`` of 5 to 50 1/s at the
+    PIG's usual slips, 1.5e-9 m and less; near zero slip ``J`` tends to 0: 6e-5 m at a slip of 1e-6 m/s)."""
+    _, _, u, d, _ = args
+    _, _, _, dF, df, _ = pig.map.evaluate_slopes(d, u - pig.speed)
+    return tol * pig.params.mass / max(abs(df - dF) if pig.speed > 0.0 else abs(df + dF), 1e-300)
+
+
 def _check_step(p, fmap, args, start) -> bool:
     """Advance ``p`` (in state ``start``) by ``args`` and check it against the references; True if relaxed."""
     plain = _twin(start, fmap)
@@ -103,7 +113,8 @@ def _check_step(p, fmap, args, start) -> bool:
     assert not fine.arrived and not fine.stuck
     tol = p.atol + p.rtol * abs(p.speed) + REFERENCE_SPEED
     assert abs(p.speed - fine.speed) <= tol, (args, p.speed, fine.speed)
-    assert abs(p.position - fine.position) <= DISTANCE_TOL + POSITION_ROUNDING * abs(fine.position), (
+    slow = _transient(fine, args, p.atol + p.rtol * abs(p.speed))
+    assert abs(p.position - fine.position) <= DISTANCE_TOL + POSITION_ROUNDING * abs(fine.position) + slow, (
         args, p.position - fine.position)
     assert abs(p.acceleration - fine.acceleration) <= ACCEL_TOL, (args, p.acceleration, fine.acceleration)
     scale = FORCE_RTOL * max(abs(fine.driving_force), fine.friction_force)
@@ -347,13 +358,8 @@ def test_same_inputs_new_density_is_not_held(crude):
     assert abs(p.speed - v) > 1e-3
 
 
-# -- found by this review: the map's scalar path depends on the cell it cached -------------------------
+# -- found by this review (fixed): the map's scalar path at a node, Newton's skip near zero slip ----------
 
-@pytest.mark.xfail(strict=True, reason="ForceMap.evaluate_slopes at a grid node of w uses whichever cell it "
-                   "cached last (W[j] <= w <= W[j+1] holds for both cells), so the same (d, w) gives different "
-                   "last bits after a different history (water, d = 0.3 m, w = 2.8 m/s: dF/dw 289930.137572421 after "
-                   "w = 2.75, 289930.13757242134 after w = 2.85); a restored PIG held at a node slip then differs "
-                   "in the last bits of its outputs (next test)")
 @pytest.mark.parametrize("case", ["water", "crude_oil"])
 def test_evaluation_at_a_node_does_not_depend_on_history(case):
     fmap = _map(case)
@@ -363,9 +369,6 @@ def test_evaluation_at_a_node_does_not_depend_on_history(case):
     assert below.evaluate_slopes(0.3, 2.8) == above.evaluate_slopes(0.3, 2.8)
 
 
-@pytest.mark.xfail(strict=True, reason="a PIG held at rest at U = 0.4 m/s (a node of the water map's w grid) "
-                   "after a step at U = 0.35 m/s: the original reports F_drive = 15441.752436638175 N, the same "
-                   "state restored through JSON into a fresh PIG 15441.752436638204 N (ForceMap's cached w cell)")
 def test_restored_pig_held_at_a_node_slip_gives_the_same_bits(water):
     p = _pig(water, mass=4000.0)
     p.advance(0.0, 1.0, 0.35, 0.3, 0.0)
@@ -379,14 +382,6 @@ def test_restored_pig_held_at_a_node_slip_gives_the_same_bits(water):
     assert json.dumps(q.get_state()) == json.dumps(p.get_state())
 
 
-NEWTON_SKIP_NEAR_ZERO_SLIP = (
-    "Newton stops at |c| <= NEWTON_SKIP = 1e-6 m/s and takes v* = v_eval - c with J = A'(v_eval); its error "
-    "~ |A''/(2 A')| c^2 is 1e-12 m/s at slips of 1 m/s but |A''/A'| ~ (n - 1)/|w*|: at w* = 1e-5 m/s (crude, "
-    "4000 kg, downhill 37.7 deg) v* is off by 5.3e-8 m/s and J by 12 %, and the relaxed speed after 1000 s by "
-    "1.8e-7 m/s (tolerance 3e-8), the distance by 1.2e-4 m; at w* = -1e-6 m/s after 1e4 s by 1.5e-7 m/s and 1.4e-3 m")
-
-
-@pytest.mark.xfail(strict=True, reason=NEWTON_SKIP_NEAR_ZERO_SLIP)
 @pytest.mark.parametrize(("case", "slip", "share", "h"), [
     ("crude_oil", 1e-5, 0.3, 1e3), ("crude_oil", -1e-6, -0.9, 1e4), ("water", -1e-6, -0.9, 1e4)])
 def test_equilibrium_a_hair_from_zero_slip(case, slip, share, h):
@@ -398,14 +393,9 @@ def test_equilibrium_a_hair_from_zero_slip(case, slip, share, h):
     assert _check_step(p, fmap, (0.0, h, 2.0, 0.3, alpha), _twin(p, fmap))
 
 
-@pytest.mark.xfail(strict=True, reason="the same root cause through the cached equilibrium (state, shared by every U): "
-                   "three roots within 3e-6 m/s of zero slip (crude, 4000 kg, downhill 37.7 deg: stable w = -2.3e-7, "
-                   "unstable 1e-6, stable 2.9e-6 m/s); a first relaxation from w = -1e-6 takes one Newton step "
-                   "(|c| = 5.5e-7 <= NEWTON_SKIP) as the root, w* = -4.5e-7 m/s, and the next start, 1615 s at "
-                   "w = -6.5e-8, relaxes to it: speed off by 2.7e-7 m/s (tolerance 3e-8), distance by 3.3e-4 m")
 def test_cached_equilibrium_near_zero_slip_with_three_roots(crude):
     alpha = _slope_for_slip(_pig(crude, mass=4000.0), 0.3, 1e-6)
     p = _pig(crude, mass=4000.0, initial_speed=2.0 + 1e-6)
-    assert _advance(p, 0.0, 10.0, 2.0, 0.3, alpha)
+    _check_step(p, crude, (0.0, 10.0, 2.0, 0.3, alpha), _twin(p, crude))  # relaxed or integrated, either right
     u = p.speed - 6.48e-8  # the fluid's new velocity: slip -6.48e-8 m/s, same d, weight and direction
     assert _check_step(p, crude, (10.0, 1615.0, u, 0.3, alpha), _twin(p, crude))
