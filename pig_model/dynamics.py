@@ -25,8 +25,9 @@ spare the integrator on long steps: with the same inputs as the last step
 and the PIG on its equilibrium (or held), only the position moves; and a
 moving PIG whose inputs changed, on a step many time constants long, jumps
 to its new equilibrium speed with the distance of the relaxation integrated
-in ``v`` (:meth:`PigDynamics.relax`, its quadrature cached per equilibrium). At ``x = pipe_length`` (the receiver)
-the PIG stops and ``arrived`` becomes true; it is then in the receiver trap,
+in ``v`` (:meth:`PigDynamics.relax`, its quadrature cached per equilibrium).
+At ``x = pipe_length`` (the receiver) the PIG stops and ``arrived`` becomes
+true; it is then in the receiver trap,
 out of the flow, so its forces and pressure drop are zero; later calls
 change nothing. At ``x = 0`` (the launcher) a PIG that reverse flow pushes
 back is held by the launcher's closure: it stops there, counts as ``stuck``
@@ -289,7 +290,7 @@ class PigDynamics(Stateful):
         self.at_launcher = False
         self.substep = 1e-3
         self._key = None  # inputs (U, d, alpha) of the last full evaluation
-        self._equilibrium = None  # (d, direction, weight, slip w*, fun(v*)) of the last relaxation
+        self._equilibrium = None  # (d, direction, weight, slip at v_eval, fun(v_eval)) of the last Newton
         self._static_extra = 0.0  # f_cs - (mu_s / mu_k) f_ck of the contact table at the bore [N]
         self._table = self._table_key = None  # cached Relaxation and its key (not state: rebuilt from state)
         self._kinks = self._kinks_key = None  # cached _frame_kinks and their (d, medium)
@@ -399,7 +400,7 @@ class PigDynamics(Stateful):
         self.position += distance
         self.speed = v_end
         if abs(v_end - v_eval) > OUTPUT_LINEAR_SPEED:
-            v_eval, ev = v_end, table.near(v_end - u)
+            v_eval, ev = v_end, table.fun(v_end - u)
         self._moving_outputs(v_end - v_eval, ev)
         return True
 
@@ -412,9 +413,9 @@ class PigDynamics(Stateful):
         needs Newton (:func:`~pig_model.relaxation.equilibrium`), from the cached equilibrium's slip if
         only the weight changed (``A`` depends on it additively).
         """
-        eq, near = self._equilibrium, None
+        eq, law_fun = self._equilibrium, None
         if eq is None or eq[0] != d or eq[1] != direction or eq[2] != weight:
-            root, near = self._newton(u, d, weight, direction)
+            root, law_fun = self._newton(u, d, weight, direction)
             if root is None:
                 return None
             eq = self._equilibrium = (d, direction, weight, -root[1], root[2])
@@ -423,15 +424,15 @@ class PigDynamics(Stateful):
             ev, fmap, m = eq[4], self.map, self._m
             root = (-eq[3] - ev[0] / ev[1], -eq[3], ev)
             _, lo, hi, law, face = self._piece(d, root[0])
-            near = near or motion_law(law, face, 0.0, weight, direction, m, ev[2])
-            self._table = Relaxation(near, root, direction, self._frame_kinks(d), 0.0,
+            law_fun = law_fun or motion_law(law, face, 0.0, weight, direction, m, ev[2])
+            self._table = Relaxation(law_fun, root, direction, self._frame_kinks(d), 0.0,
                                      lambda v1, v2: motion_accel(fmap, d, 0.0, weight, direction, m, -0.5 * (v1 + v2)),
                                      curvature=motion_curvature(law, eq[3], direction, m), clear=(hi, lo))
             self._table_key = key
         return self._table
 
     def _newton(self, u: float, d: float, weight: float, direction: float):
-        """``(root, near)``: the equilibrium ``(v*, v_eval, fun(v_eval))`` in the fluid's frame (:func:`equilibrium`;
+        """``(root, law_fun)``: the equilibrium ``(v*, v_eval, fun(v_eval))`` in the fluid's frame (:func:`equilibrium`;
         ``None`` if none) and the :func:`motion_law` it was found on (``None`` if it took the look-ups).
 
         From the cached equilibrium's slip if only the weight changed (``A`` depends on it additively),
@@ -442,10 +443,10 @@ class PigDynamics(Stateful):
             e, v = eq[4], -eq[3]
             guess = (v, ((e[0] * m + eq[2] - weight) / m, e[1], e[2], e[3]))
             _, lo, hi, law, face = self._piece(d, v)
-            near = motion_law(law, face, 0.0, weight, direction, m, e[2])
-            root = equilibrium(near, *guess, 0.0)
+            law_fun = motion_law(law, face, 0.0, weight, direction, m, e[2])
+            root = equilibrium(law_fun, *guess, 0.0)
             if root is not None and lo < root[0] < hi and lo < root[1] < hi:
-                return root, near
+                return root, law_fun
         else:
             v = self.speed - u
             guess = None

@@ -69,8 +69,8 @@ import math
 from bisect import bisect_left, bisect_right
 
 __all__ = ["equilibrium", "relax", "Relaxation", "next_node", "bernoulli", "NEWTON_ITERATIONS", "NEWTON_SKIP",
-           "NEWTON_SKIP_SLIP",
-           "SPEED_FLOOR", "QUADRATURE_PIECE", "GRADE", "SINGULAR_END", "TAIL_VARIATION", "MAX_PIECES"]
+           "NEWTON_SKIP_SLIP", "SPEED_FLOOR", "QUADRATURE_PIECE", "GRADE", "SINGULAR_END", "TAIL_VARIATION",
+           "CURVATURE_SHARE", "MAX_PIECES"]
 
 NEWTON_ITERATIONS = 8
 """Most Newton iterations [1] for ``v*``; more means the start is not in its basin: integrate instead."""
@@ -213,7 +213,7 @@ class _Side:
         self.vs, self.jac, self._singular, self._accel = owner.vs, owner.jac, owner.singular, owner.accel  # no cycle
         kinks, vs = owner.kinks, owner.vs
         self._beyond = kinks[bisect_right(kinks, vs):] if sign > 0.0 else kinks[:bisect_left(kinks, vs)][::-1]
-        self.da = self.tail = self.cuts = None
+        self.da = self.tail = self.cuts = self.z = None
         self.nodes, self.t, self.x, self.segment = [], [0.0], [0.0], []
 
     def ready(self) -> bool:
@@ -339,7 +339,9 @@ class Relaxation:
     Parameters
     ----------
     fun : callable
-        ``fun(v) -> (A [m/s2], dA/dv [1/s], flag, info)``, pure, at ``shift = 0``.
+        ``fun(v) -> (A [m/s2], dA/dv [1/s], flag, info)``, pure, at ``shift = 0``; evaluated only between
+        the kinks either side of ``v*`` (the start of a small jump, and where every end speed lies), so a
+        form valid there alone will do (the PIG's: the power law of ``v*``'s map piece).
     root : tuple
         ``(v*, v_eval, fun(v_eval))`` of :func:`equilibrium`.
     direction : float
@@ -351,9 +353,6 @@ class Relaxation:
     accel : callable, optional
         ``accel(v1, v2) -> (v -> A)``: ``A`` alone, valid between two speeds with no kink between
         (a cheaper form for the quadrature); default ``fun(v)[0]``.
-    near : callable, optional
-        ``fun`` in a cheaper form valid between the kinks either side of ``v*`` (where every end
-        speed lies); default ``fun``.
     curvature : tuple, optional
         ``(A''(v*) [1/(m s)], A'''(v*) [1/m^2])``: with them, a start so close to ``v*`` that the cubic
         term of ``s`` changes the end speed by at most :data:`CURVATURE_SHARE` of the tolerance takes
@@ -374,16 +373,14 @@ class Relaxation:
         "fun",
         "jac",
         "kinks",
-        "near",
         "singular",
         "v_eval",
         "vs",
     )
 
-    def __init__(self, fun, root: tuple, direction: float, kinks=(), singular=None, accel=None, near=None,
-                 curvature=None, clear=None):
+    def __init__(self, fun, root: tuple, direction: float, kinks=(), singular=None, accel=None, curvature=None,
+                 clear=None):
         self.fun, self.direction, self.kinks, self.singular = fun, direction, kinks, singular
-        self.near = near or fun
         vs, self.v_eval, self.ev = root
         self.vs, self.jac = vs, self.ev[1]
         # k = A''/2, |c| = |A'''|/6 and 2 CURVATURE_SHARE |J| of the test |c| |d0|^3 <= 2 CURVATURE_SHARE |J| tol
@@ -415,18 +412,17 @@ class Relaxation:
         v = v0 - shift
         d0 = v - self.vs
         if d0 == 0.0:
-            return vs, vs * step, self.v_eval + shift, self.ev
-        a = d0 if d0 > 0.0 else -d0
-        if self._c * a * a * a <= self._cubic * tol and a < self._clear[0 if d0 > 0.0 else 1]:  # no evaluation
-            done = bernoulli(d0, self.jac + self._k * d0, self.jac, step)
-            return vs + done[0], vs * step + done[1], self.v_eval + shift, self.ev
-        sign = 1.0 if d0 > 0.0 else -1.0
-        if abs(d0) < self._clear[sign < 0.0]:
-            done = self._near(step, d0, ev0 or self.near(v), tol, sign)
+            done = (0.0, 0.0)
         else:
-            done = self._far(step, d0, tol, self._side(sign))
-        if done is None:
-            return None
+            sign, a = (1.0, d0) if d0 > 0.0 else (-1.0, -d0)
+            if a >= self._clear[sign < 0.0]:
+                done = self._far(step, d0, tol, self._side(sign))
+            elif self._c * a * a * a <= self._cubic * tol:  # the closed form on the derivatives: no evaluation
+                done = bernoulli(d0, self.jac + self._k * d0, self.jac, step)
+            else:
+                done = self._near(step, d0, ev0 or self.fun(v), tol, sign)
+            if done is None:
+                return None
         return vs + done[0], vs * step + done[1], self.v_eval + shift, self.ev
 
     def _near(self, step: float, d0: float, ev0: tuple, tol: float, sign: float):
