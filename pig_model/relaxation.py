@@ -86,21 +86,20 @@ with the slip. The root is then off by at most ``(n - 1) c^2 / (2 |w*|) <= 1.5e-
 SPEED_FLOOR = 1e-3
 """Relaxation only for ``direction * v* > SPEED_FLOOR`` [m/s]: clear of a stop (the integrator's job)."""
 QUADRATURE_PIECE = 0.5
-"""Longest piece [1] of ``ln|delta|`` for one 3-point Gauss rule (a factor 1.65 in ``delta``):
-distance error about 5e-9 m on a PIG-like 0.4 m/s jump (1.0 gives 2e-7 m)."""
+"""Longest piece [1] of ``ln|delta|`` for one 3-point Gauss rule (a factor 1.65 in ``delta``).
+``tests/test_relaxation.py`` holds jumps of 0.5 to 1 m/s across kinks within 1e-7 m of a fine
+integration, and ``tests/test_relaxation_review.py`` random PIG steps on the bundled maps within 1e-7 m."""
 GRADE = 0.3
 """Largest ratio [1] of a piece's length to its far end's distance from the singular point (in ``ln|delta|``):
-on random flow jumps of up to 1.5 m/s across zero slip (4,000 kg PIG, crude map) the distance per step
-stays within 5e-9 m of a fine quadrature (0.4 gives 1.4e-8 m, 0.5 gives 1e-7 m)."""
+the geometric grading towards zero slip, where the power laws of the slip are not analytic
+(``tests/test_relaxation.py`` holds jumps across zero slip within 1e-8 m of a fine integration)."""
 SINGULAR_END = 0.05
 """Distance [1] in ``ln|delta|`` from the singular point within which one piece ends the grading (about
-5 % of the slip): the power laws ``|w|^n`` (``n ~ 1.6-1.75``) are ``C^1`` there; a finer end (0.01)
-moves the worst distance error on the same jumps from 4.9e-9 m to 3.6e-9 m."""
+5 % of the slip): the power laws ``|w|^n`` (``n ~ 1.6-1.75``) are ``C^1`` there."""
 TAIL_VARIATION = 0.2
 """Largest relative change ``|s/J - 1|`` [1] of the secant slope over the tail piece ``[0, delta_a]``
-(estimated linearly from ``s0``): with 4 Gauss nodes the distance and time errors there are about
-3e-11 m and 3e-11 s at ``|s/J - 1| = 0.19`` on the crude map at the PIG's slip (8e-10 at 0.26, where
-3 nodes give 4e-8)."""
+(probed, :func:`_tail_span`), where its 4-point Gauss rule applies (``tests/test_relaxation.py`` holds
+jumps that end inside the tail piece within 1e-9 m and 1e-9 m/s of a fine integration)."""
 
 CURVATURE_SHARE = 0.1
 """Share [1] of the speed tolerance the closed form on the derivatives at ``v*`` (``s0 = J + A''(v*) delta0 / 2``,
