@@ -92,7 +92,7 @@ def _state(p) -> str:
 def _transient(pig, args, tol: float) -> float:
     """The distance [m] a speed error ``tol`` [m/s] makes over the relaxation's time ``1/|J|`` at the end state:
     the closed forms bound their neglected term in speed, and it lasts that long (``|J|`` of 5 to 50 1/s at the
-    PIG's usual slips, 1.5e-9 m and less; near zero slip ``J`` tends to 0: 6e-5 m at a slip of 1e-6 m/s)."""
+    PIG's usual slips: a few 1e-9 m; near zero slip ``J`` tends to 0 and the bound grows)."""
     _, _, u, d, _ = args
     _, _, _, dF, df, _ = pig.map.evaluate_slopes(d, u - pig.speed)
     return tol * pig.params.mass / max(abs(df - dF) if pig.speed > 0.0 else abs(df + dF), 1e-300)
