@@ -54,9 +54,7 @@ def _run(dyn, inputs):
 
 def _survey_inputs(points: int):
     """``(make_pig, inputs)``: the PIG of ``crude_trunkline`` and its inputs on a ``points``-point survey profile."""
-    import dataclasses
-
-    from transit import survey_profile
+    from transit import _with_profile, survey_profile
 
     from pig_model.profile import load_profile
     from pig_transit.config import load_scenario
@@ -67,7 +65,7 @@ def _survey_inputs(points: int):
     with tempfile.TemporaryDirectory() as tmp:
         path = survey_profile(load_profile(sc.pipeline.profile), points, Path(tmp) / "survey.csv")
         length = load_profile(path).length
-        sc = dataclasses.replace(sc, pipeline=dataclasses.replace(sc.pipeline, profile=str(path)))
+        sc = _with_profile(sc, path)
         trace = run_scenario(sc, step=1.0, fmu_dir=ensure_built(), progress=None).trace
     inputs = [tuple(map(float, row)) for row in zip(trace["fluid_velocity"], trace["bypass_diameter"],
                                                      trace["inclination"], strict=True)]
