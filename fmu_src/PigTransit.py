@@ -138,9 +138,6 @@ class PigTransit(Fmi2Slave):
         p = self._pig
         return p.arrival_time if p.arrived else 0.0
 
-    def _inputs(self):
-        return self.fluid_velocity, self.bypass_diameter, self.inclination
-
     def _medium(self, dyn):
         """Check the inputs against the local bore and set the PIG's medium (density, bore) from them."""
         bore = self.pipe_inner_diameter
@@ -174,7 +171,7 @@ class PigTransit(Fmi2Slave):
             initial_position=self.initial_position, initial_speed=self.initial_speed)
         dyn = PigDynamics(fmap, params, contact=contact)
         self._medium(dyn)
-        dyn.update_outputs(*self._inputs())
+        dyn.update_outputs(self.fluid_velocity, self.bypass_diameter, self.inclination)
         return dyn
 
     def _start(self, dyn):
