@@ -397,6 +397,7 @@ def _schedule_points(st: _Table, key: str = "points", low=None, high=None) -> tu
                             f"got {times[bad]!r} then {times[bad + 1]!r} (points {bad + 1} and {bad + 2})")
     out = next((v for _, v in pts if (low is not None and v < low) or (high is not None and v > high)), None)
     if out is not None:
+        low, high = -math.inf if low is None else low, math.inf if high is None else high  # one bound: open
         raise ScenarioError(f"{path}: {where}: value {out!r} outside [{low:g}, {high:g}]")
     return tuple((float(t), float(v)) for t, v in pts)
 

@@ -288,3 +288,16 @@ def test_progress_is_a_callback_after_every_step(fmu_dir):
     tr = res.trace
     assert len(calls) == len(tr["time"]) - 1  # every step, none for the launch row
     assert calls[-1] == (tr["time"][-1], tr["position"][-1])
+
+
+@pytest.mark.parametrize(("limits", "value", "shown"), [((0.0, None), -1.0, "[0, inf]"),
+                                                         ((None, 1.0), 2.0, "[-inf, 1]")])
+def test_schedule_value_beyond_a_single_bound_is_refused_naming_the_range(tmp_path, limits, value, shown):
+    """A schedule checked against one bound only: the message shows the open side as infinite (it raised a
+    TypeError formatting ``None``)."""
+    from pig_transit.config import _schedule_points, _Table
+
+    table = _Table(tmp_path / "s.toml", "pipeline.flow_schedule", {"points": [[0.0, 0.5], [1.0, value]]})
+    with pytest.raises(ScenarioError, match=rf"s.toml: pipeline.flow_schedule.points: value {value!r} outside "
+                                            + shown.replace("[", r"\[").replace("]", r"\]") + "$"):
+        _schedule_points(table, "points", *limits)
