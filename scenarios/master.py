@@ -16,8 +16,8 @@ as an SSP archive).
 
 Each trace column is bound by name to an FMU variable or a master value in
 :data:`TRACE_BINDINGS`; the columns the FMUs do not output (pressures either
-side of the PIG, elevation, receiver pressure) are derived after the run by
-:func:`_derived_columns`. The run stops when the PIG arrives at the receiver
+side of the PIG on a rigid line, elevation, receiver pressure) are derived after
+the run by :func:`_derived_columns`. The run stops when the PIG arrives at the receiver
 or at the stop time. Values move through ctypes arrays, one
 ``fmi2SetReal``/``fmi2GetReal`` call per FMU, kind and step; the arrays are
 laid out from the names, so no position has to line up by hand.
@@ -136,7 +136,7 @@ COMPRESSIBLE_TRACE_BINDINGS = (
     *((f"pressure_profile_{k:02d}", "Pa", f"line.pressure_profile_{k:02d}") for k in range(PRESSURE_PROBES)),
 )
 """A compressible line's columns: the pressures either side of the PIG from the line FMU itself
-(replacing :func:`_derived_columns`' rigid-column values), then the extra columns, after
+(in place of :func:`_rigid_column_pressures`' rigid-column values), then the extra columns, after
 :data:`TRACE_COLUMNS`; ``pressure_profile_kk`` is the pressure at ``x = kk L / (PRESSURE_PROBES - 1)``."""
 
 
@@ -601,8 +601,20 @@ def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress,
     return rows, bool(wiring.value("pig.arrived"))
 
 
-def _derived_columns(trace: dict, scenario: Scenario) -> None:
-    """Add the pressures either side of the PIG, the receiver pressure and the elevation to ``trace``.
+def _derived_columns(trace: dict, scenario: Scenario, compressible: bool) -> None:
+    """Add the elevation and the receiver pressure to ``trace``, and on a rigid line the pressures either side
+    of the PIG (:func:`_rigid_column_pressures`); a compressible line's FMU outputs these itself."""
+    pl = scenario.pipeline
+    prof = load_profile(pl.profile)
+    x = trace["position"]
+    trace["elevation"] = np.interp(x, prof.distance, prof.elevation)  # [m], linear as elevation_at, held beyond
+    trace["receiver_pressure"] = np.full(len(x), pl.receiver_pressure)
+    if not compressible:
+        _rigid_column_pressures(trace, pl, prof)
+
+
+def _rigid_column_pressures(trace: dict, pl, prof) -> None:
+    """Add the pressures either side of the PIG on the rigid line ``pl`` of profile ``prof`` to ``trace``.
 
     The line is one incompressible column at one flow ``Q``: with one bore,
     wall friction and column inertia ``I dQ/dt`` are the same per metre
@@ -618,13 +630,8 @@ def _derived_columns(trace: dict, scenario: Scenario) -> None:
     line of varying bore that share depends on the friction factor of each
     bore, which the line FMU does not output: both columns are NaN then.
     """
-    pl = scenario.pipeline
-    prof = load_profile(pl.profile)
-    x = trace["position"]
-    z = np.interp(x, prof.distance, prof.elevation)  # [m], linear between stations as elevation_at, held beyond
+    x, z = trace["position"], trace["elevation"]
     length, z0, z_end = prof.length, prof.elevation[0], prof.elevation[-1]
-    trace["elevation"] = z
-    trace["receiver_pressure"] = np.full(len(x), pl.receiver_pressure)
     bores = prof.inner_diameter
     if max(bores) - min(bores) > UNIFORM_BORE * max(bores):
         trace["pressure_downstream"] = trace["pressure_upstream"] = np.full(len(x), math.nan)
@@ -643,9 +650,7 @@ def _trace(rows: list, scenario: Scenario) -> dict:
     table = np.array(rows, dtype=float)
     bound = [name for name, _, source in bindings if source]
     trace = {name: table[:, j].copy() for j, name in enumerate(bound)}
-    own = {k: trace[k] for k in ("pressure_upstream", "pressure_downstream") if compressible}
-    _derived_columns(trace, scenario)
-    trace.update(own)
+    _derived_columns(trace, scenario, compressible)
     return {name: trace[name] for name, _, _ in bindings}
 
 
