@@ -42,6 +42,8 @@ from pathlib import Path
 
 import numpy as np
 
+from pig_model.checks import check_number
+
 from .config import EXCLUSIVE_KEYS, TABLE_KEYS, ScenarioError, read_scenario_data, read_toml, scenario_from_data
 
 __all__ = ["SweepError", "Sweep", "load_sweep", "design", "set_key", "scenario_for", "flatten_summary"]
@@ -104,14 +106,14 @@ def _forms(table: str) -> list[tuple]:
 
 
 def _number(path: Path, where: str, value, *, integer=False, low=None, low_open=False) -> float:
-    """``value`` checked as a finite number (an integer if asked) above ``low``; errors name file and key."""
-    kinds = (int,) if integer else (int, float)
-    ok = isinstance(value, kinds) and not isinstance(value, bool) and math.isfinite(value)
-    if ok and low is not None:
-        ok = value > low if low_open else value >= low
-    if not ok:
-        bound = "" if low is None else f" {'>' if low_open else '>='} {low:g}"
-        raise SweepError(f"{path}: {where} = {value!r}: must be a finite {'integer' if integer else 'number'}{bound}")
+    """``value`` checked as a finite number (an integer if asked) above ``low`` (:func:`check_number`);
+    errors name file and key."""
+    if isinstance(value, bool) or not isinstance(value, (int,) if integer else (int, float)):
+        raise SweepError(f"{path}: {where} = {value!r}: must be {'an integer' if integer else 'a number'}")
+    try:
+        check_number(where, value, low=low, low_open=low_open)
+    except ValueError as exc:
+        raise SweepError(f"{path}: {exc}") from None
     return value
 
 
@@ -143,11 +145,11 @@ def _distribution(path: Path, key: str, spec: dict) -> tuple:
     values = {p: float(_number(path, f"{where}.{p}", spec[p])) for p in params}
     spread = {"normal": "sd", "lognormal": "sigma"}.get(dist)
     if spread:
-        _number(path, f"{where}.{spread}", values[spread], low=0.0, low_open=True)
+        _number(path, f"{where}.{spread}", values[spread], low=0, low_open=True)
     if dist == "uniform" and not values["low"] < values["high"]:
         raise SweepError(f"{path}: {where}: low = {values['low']!r} must be < high = {values['high']!r}")
     if dist == "lognormal":
-        _number(path, f"{where}.median", values["median"], low=0.0, low_open=True)
+        _number(path, f"{where}.median", values["median"], low=0, low_open=True)
     return key, dist, values
 
 
@@ -194,7 +196,7 @@ def _factors(path: Path, data: dict) -> tuple[tuple, tuple]:
 
 def _sampling(path: Path, sw: dict, random: tuple) -> dict:
     """``samples``, ``seed``, ``sampling`` and the optional run settings of ``[sweep]``."""
-    out = {k: float(_number(path, f"sweep.{k}", sw[k], low=0.0, low_open=True))
+    out = {k: float(_number(path, f"sweep.{k}", sw[k], low=0, low_open=True))
            for k in ("stop_time", "step", "timeout") if k in sw}
     out["samples"] = _number(path, "sweep.samples", sw.get("samples", 1), integer=True, low=1)
     if out["samples"] > 1 and not random:

@@ -237,6 +237,16 @@ def test_setting_a_bypass_diameter_replaces_the_target_speed(tmp_path):
     ('[sweep]\nbase = "everest"\n[grid]\npig.mass = {values = [1.0]}',
      r"sweep.toml: sweep.base: scenario '.*everest': not a bundled scenario"),
     ('[sweep]\nbase = "paper_water"\n[extra]\n', r"sweep.toml: unknown table \[extra\]; allowed: \[sweep\]"),
+    ('[sweep]\nbase = "paper_water"\n[grid]\npig.mass = {start = 1.0, stop = 2.0, num = 0}',
+     r"sweep.toml: grid.pig.mass.num = 0.0 : must be finite and >= 1$"),
+    ('[sweep]\nbase = "paper_water"\n[grid]\npig.mass = {start = 1.0, stop = 2.0, num = 1.5}',
+     r"sweep.toml: grid.pig.mass.num = 1.5: must be an integer$"),
+    ('[sweep]\nbase = "paper_water"\n[grid]\npig.mass = {start = nan, stop = 2.0, num = 2}',
+     r"sweep.toml: grid.pig.mass.start = nan : must be finite$"),
+    ('[sweep]\nbase = "paper_water"\n[random]\npig.mass = {dist = "normal", mean = 1.0, sd = -1.0}',
+     r"sweep.toml: random.pig.mass.sd = -1.0 : must be finite and > 0$"),
+    ('[sweep]\nbase = "paper_water"\nstep = true\n[grid]\npig.mass = {values = [1.0]}',
+     r"sweep.toml: sweep.step = True: must be a number$"),
 ])
 def test_bad_sweep_files_are_refused_with_file_key_and_what_is_allowed(tmp_path, text, message):
     with pytest.raises(SweepError, match=message):
