@@ -329,7 +329,9 @@ class PipelineFlow(Stateful):
             return
         fun = self._rhs(pig_pressure_drop)
         if key is not None and q != self._anchor:  # after rides the rate at q is the model's: evaluate it
-            self._anchor_at(q, *fun(q)[:2], pig_pressure_drop)
+            self._rate, self._jac, _, _ = fun(q)
+            self._key = pig_pressure_drop
+            self._anchor, self._spent, self._curv = q, 0.0, 0.0  # no ride until the step's end re-anchors
         q, a, jac = self._exponential_step(fun, q, step, pig_pressure_drop)
         if q is None:
             seg = integrate(fun, self.flow_rate, step, self.substep, RTOL, ATOL)
