@@ -94,7 +94,8 @@ class PipelineProfile:
     def _look_up(self, x: float, k: int) -> int:
         """The segment holding ``x`` [m] (the end ones beyond the ends; either one at a station), found by
         walking up to ``SEGMENT_WINDOW`` segments from segment ``k``, else by bisection: a PIG moves a few
-        stations a step, and bisecting a large profile visits scattered floats (1.1 us a step at 100 000 points).
+        stations a step, and bisecting a large profile visits scattered floats (bench/transit.py's profile-size case
+        prints the cost per step at 10 and 100 000 stations).
         """
         X = self.distance
         last = len(X) - 2

@@ -156,13 +156,13 @@ LAUNCH_FRACTION = 0.95
 FINE_ACCELERATION = 1.0
 """``|acceleration|`` [m/s2] of the PIG above which it counts as in a transient (stopping, breaking out,
 surging): with ``run.held_step`` the master steps at ``held_step`` then, as while the PIG is held. Our
-assumption: 100 times the PIG's accelerations in steady travel on a gas line (about 0.01 m/s2 as it crosses
-cells); the Jacobi exchange of a slow PIG with a small bypass in gas diverges at 0.5 s steps as a held one does."""
+assumption: 100 times the PIG's accelerations in steady travel on a gas line (at most 0.012 m/s2 as it crosses
+cells, between 3500 and 3900 s of ``pig-transit run gas_surge``); the Jacobi exchange of a slow PIG with a
+small bypass in gas diverges at 0.5 s steps as a held one does."""
 FINE_HOLD = 5.0
 """Time [s] the master keeps stepping at ``run.held_step`` after the PIG was last held or in a transient: our
 assumption, ten acoustic times of a 200 m gas cell (``dx / a``, 0.54 s), so the line's answer to a stop, a
-break-out or a bore change has settled before the steps grow (a step of 0.25 s right after the surge's onset
-kicked the PIG's pressure drop to twice its peak)."""
+break-out or a bore change has settled before the steps grow."""
 UNIFORM_BORE = 1e-12
 """Relative bore spread [1] below which a line counts as one bore (pressures either side of the PIG exact)."""
 

@@ -53,8 +53,8 @@ FAILED_STATUSES = ("refused", "error", "stalled", "timeout")
 """Run statuses counted as failed; the others are ``ok`` (arrived) and ``not_arrived`` (moving at the stop)."""
 TASK_SECONDS = 2.0
 """Wall time [s] a task aims at by default, from the median wall time of the runs done so far: results are
-saved and progress shown per task, and Dask's own cost, some 20 ms of CPU per task over the driver, the
-scheduler and the worker (bench/sweep.py), stays about 1 % of it."""
+saved and progress shown per task, and Dask's own cost per task (driver, scheduler, worker) stays small
+beside it: bench/sweep.py prints a sweep's CPU per run against an in-process run."""
 GUIDED = 2
 """By default a task takes at most the runs left over ``GUIDED`` times the workers (guided self-scheduling,
 Polychronopoulos and Kuck, IEEE Transactions on Computers 36(12), 1987): long tasks while many runs are left,
@@ -66,8 +66,8 @@ RECENT_RUNS = 64
 
 WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
 """Dask settings of the local pool's workers. Dask's statistical profiler samples every worker thread's
-stack every 10 ms and keeps the samples: a worker's memory grew by 10 kB per run with it (1000 paper_water
-runs) and by 0.8 kB per run over the last 500 without it (bench/sweep.py), and it takes CPU from the runs.
+stack every 10 ms and keeps the samples: memory that grows with the runs, and CPU taken from them
+(bench/sweep.py prints a worker's memory per run, with the profiler off).
 A cluster of your own: set ``distributed.worker.profile.enabled: false`` in its Dask configuration."""
 
 _WORKER: dict = {}
