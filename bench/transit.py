@@ -24,7 +24,6 @@ number of steps (the floor), interleaved, medians of ``--rounds``. Cases:
 """
 
 import argparse
-import bisect
 import dataclasses
 import itertools
 import random
@@ -40,7 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from common import build_clone, finish, machine
 
-from pig_model.profile import load_profile
+from pig_model.profile import PipelineProfile, load_profile
 from pig_transit.config import load_scenario
 from pig_transit.master import run_scenario
 from pig_transit_fmu.build import ensure_built
@@ -79,12 +78,10 @@ def same_geometry_profiles(base, sizes, tmp: Path) -> list[Path]:
         zs.append(zs[-1] + grade * (b - a))
     spacing = max(1, round(length / (fine - 1)))
     stations = sorted(set(range(0, length + 1, spacing)) | set(xs))
+    coarse = PipelineProfile(tuple(xs), tuple(zs), (1.0,) * n)  # exact grades: its interpolation is exact
     paths = []
     for name, pts in (("coarse", xs), ("fine", stations)):
-        rows = ["distance [m],elevation [m]"]
-        for x in pts:
-            k = min(max(bisect.bisect_right(xs, x) - 1, 0), n - 2)
-            rows.append(f"{x!r},{zs[k] + (zs[k + 1] - zs[k]) / (xs[k + 1] - xs[k]) * (x - xs[k])!r}")
+        rows = ["distance [m],elevation [m]"] + [f"{x!r},{coarse.elevation_at(x)!r}" for x in pts]
         paths.append(tmp / f"same_{name}.csv")
         paths[-1].write_text("\n".join(rows) + "\n")
     return paths
