@@ -262,6 +262,15 @@ def refuse(slave, call: str, reason) -> None:
     raise RefusedCallError(message)
 
 
+def _reason_of(exc: Exception) -> str:
+    """The reason a refusal or a discard gives for ``exc``.
+
+    A ``ValueError`` carries a message worded for the user (a refused value); any other
+    exception is a fault of ours: ``unexpected <type>: <message>``.
+    """
+    return str(exc) if isinstance(exc, ValueError) else f"unexpected {type(exc).__name__}: {exc}"
+
+
 def guarded(call: str, phases=None):
     """Decorate a slave method pythonfmu calls: refuse outside ``phases``; any exception -> :func:`refuse`."""
     def wrap(method):
@@ -274,7 +283,7 @@ def guarded(call: str, phases=None):
             except RefusedCallError:
                 raise
             except Exception as exc:
-                refuse(slave, call, exc if isinstance(exc, ValueError) else f"unexpected {type(exc).__name__}: {exc}")
+                refuse(slave, call, _reason_of(exc))
         return run
     return wrap
 
@@ -389,7 +398,7 @@ def get_real(slave, vrs):
     except KeyError as exc:
         refuse(slave, "fmi2GetReal", _why_not(slave, exc.args[0], Real, False))
     except Exception as exc:
-        refuse(slave, "fmi2GetReal", f"unexpected {type(exc).__name__}: {exc}")
+        refuse(slave, "fmi2GetReal", _reason_of(exc))
 
 
 def set_real(slave, vrs, values):
@@ -403,7 +412,7 @@ def set_real(slave, vrs, values):
     except KeyError as exc:
         refuse(slave, "fmi2SetReal", _why_not(slave, exc.args[0], Real, True))
     except Exception as exc:
-        refuse(slave, "fmi2SetReal", exc if isinstance(exc, ValueError) else f"unexpected {type(exc).__name__}: {exc}")
+        refuse(slave, "fmi2SetReal", _reason_of(exc))
 
 
 def get_boolean(slave, vrs):
@@ -414,7 +423,7 @@ def get_boolean(slave, vrs):
     except KeyError as exc:
         refuse(slave, "fmi2GetBoolean", _why_not(slave, exc.args[0], Boolean, False))
     except Exception as exc:
-        refuse(slave, "fmi2GetBoolean", f"unexpected {type(exc).__name__}: {exc}")
+        refuse(slave, "fmi2GetBoolean", _reason_of(exc))
 
 
 @guarded("fmi2GetString")
@@ -498,7 +507,7 @@ def exit_initialization_mode(slave):
         check_bounds(slave, settable)
         model = slave._build()
     except Exception as exc:
-        slave._error = str(exc) if isinstance(exc, ValueError) else f"unexpected {type(exc).__name__}: {exc}"
+        slave._error = _reason_of(exc)
         raise ValueError(f"{slave._error}; every step will be discarded") from None
     slave._error = None
     slave._start(model)
@@ -566,10 +575,8 @@ def do_step(slave, current_time, step_size) -> bool:
         if reason is not None:
             return _discard(slave, current_time, reason)
         slave._advance(current_time, step_size)
-    except ValueError as exc:
-        return _discard(slave, current_time, exc)
     except Exception as exc:
-        return _discard(slave, current_time, f"unexpected {type(exc).__name__}: {exc}")
+        return _discard(slave, current_time, _reason_of(exc))
     slave._t_next, slave._h_last = current_time + step_size, step_size
     return True
 
