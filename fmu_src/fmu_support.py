@@ -346,11 +346,10 @@ def ready(slave, **kwargs):
                               if v.causality in (IN, PAR)}
     slave._input_set = {vr: s for vr, s in slave._before_init_set.items() if reals[vr].causality is IN}
     slave._real_set = slave._before_init_set
-    slave._input_bounds = tuple((v.name, *slave.BOUNDS.get(v.name, (None, None)))
-                                for v in reals.values() if v.causality is IN)
-    slave._input_values = _tuple_getter([name for name, _, _ in slave._input_bounds])
+    slave._input_names = tuple(v.name for v in reals.values() if v.causality is IN)
+    slave._input_values = _tuple_getter(slave._input_names)
     slave._input_ranges = tuple((-math.inf if lo is None else lo, math.inf if hi is None else hi)
-                                for _, lo, hi in slave._input_bounds)
+                                for lo, hi in (slave.BOUNDS.get(name, (None, None)) for name in slave._input_names))
 
 
 def _why_not(slave, vr, kind, setting: bool) -> str:
@@ -533,9 +532,7 @@ def _step_refusal(slave, t, h):
     """
     expected = slave._t_next
     if (slave._phase is STEPPING and slave._error is None and t - t == 0.0 and 0.0 < h < math.inf
-            and (t == expected or expected is None  # exact: the common case, no slack to work out
-                 or abs(t - expected) <= STEP_JOIN_TOLERANCE * (h + (slave._h_last or 0.0))
-                 + 4.0 * math.ulp(expected))):
+            and (t == expected or expected is None or _joins(slave, t, h, expected))):  # exact: the common case
         # not strict: a single input's getter gives its value twice (see _tuple_getter)
         for (low, high), value in zip(slave._input_ranges, slave._input_values(slave), strict=False):
             if not low <= value <= high:  # also a NaN
@@ -556,16 +553,18 @@ def _step_problem(slave, t, h):
     if not (h > 0.0 and math.isfinite(h)):
         return f"communicationStepSize = {h!r} s: must be finite and > 0"
     expected = slave._t_next
-    if expected is not None:
-        slack = STEP_JOIN_TOLERANCE * (h + (slave._h_last or 0.0)) + 4.0 * math.ulp(expected)
-        if abs(t - expected) > slack:
-            return (f"currentCommunicationPoint = {t!r} s does not continue the last step, "
-                    f"which ended at {expected!r} s")
-    for name, lo, hi in slave._input_bounds:
-        value = getattr(slave, name)
-        if not ((lo is None or value >= lo) and (hi is None or value <= hi)) or value != value:
-            check_bounds(slave, (name,))
+    if expected is not None and not _joins(slave, t, h, expected):
+        return f"currentCommunicationPoint = {t!r} s does not continue the last step, which ended at {expected!r} s"
+    check_bounds(slave, slave._input_names)  # raises for the input the fast test refused
     return None
+
+
+def _joins(slave, t, h, expected) -> bool:
+    """Whether a step from ``t`` [s] over ``h`` [s] continues the last one, which ended at ``expected`` [s].
+
+    The slack is :data:`STEP_JOIN_TOLERANCE` of the two steps, and 4 ulps of ``expected``.
+    """
+    return abs(t - expected) <= STEP_JOIN_TOLERANCE * (h + (slave._h_last or 0.0)) + 4.0 * math.ulp(expected)
 
 
 def do_step(slave, current_time, step_size) -> bool:
