@@ -633,6 +633,9 @@ static const char *null_array(size_t n, const void *a, const void *b, const void
     return n && (!a || !b || !d) ? why : NULL;
 }
 
+/* `a` if it is a reason, else `b`: the first of two checks that fails. */
+static const char *first(const char *a, const char *b) { return a ? a : b; }
+
 /* `why` if one of the n strings of `s` is NULL (pythonfmu copies each into a string), else NULL. */
 static const char *null_string(size_t n, const fmi2String s[], const char *why)
 {
@@ -738,8 +741,8 @@ FORWARD_REFUSAL(fmi2SerializeFMUstate, !s ? STATE : NULL_IS(b, BUFFER),
 FORWARD_REFUSAL(fmi2DeSerializeFMUstate, !b ? BUFFER : NULL_IS(s, STATE_PTR),
                 (fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *s), (c, b, n, s))
 FORWARD(fmi2GetDirectionalDerivative,
-        nu ? null_array(nu, vu, du, du, "vUnknown_ref[] or dvUnknown[] is NULL with nUnknown > 0")
-           : null_array(nk, vk, dk, dk, "vKnown_ref[] or dvKnown[] is NULL with nKnown > 0"),
+        first(null_array(nu, vu, du, du, "vUnknown_ref[] or dvUnknown[] is NULL with nUnknown > 0"),
+              null_array(nk, vk, dk, dk, "vKnown_ref[] or dvKnown[] is NULL with nKnown > 0")),
         (fmi2Component c, vrs vu, size_t nu, vrs vk, size_t nk, const fmi2Real dk[], fmi2Real du[]),
         (c, vu, nu, vk, nk, dk, du))
 FORWARD(fmi2SetRealInputDerivatives, null_array(n, vr, o, v, "vr[], order[] or value[] is NULL with nvr > 0"),
