@@ -368,6 +368,8 @@ static int load_real(const char *self, const fmi2CallbackFunctions *f, fmi2Strin
  * head, or the location is no file URI, a warning says so. */
 #define GUID_HEAD_MAX 8192 /* bytes read [B]: the root element's guid is within the first 200 of ours */
 #define GUID_MAX 256       /* longest guid value accepted [B] (ours: 36) */
+#define STRINGIFY(x) #x
+#define DECIMAL(x) STRINGIFY(x) /* a number macro as a string literal */
 
 static int hex_digit(char c)
 {
@@ -455,7 +457,7 @@ static const char *file_guid(const char *file, char *out, size_t n)
         len += (size_t)got;
     close(fd);
     head[len] = '\0';
-    return root_guid(head, out, n) ? NULL : "has no guid attribute in its first 8192 bytes";
+    return root_guid(head, out, n) ? NULL : "has no guid attribute in its first " DECIMAL(GUID_HEAD_MAX) " bytes";
 }
 
 /* 0 after reporting that `guid` is not this FMU's; 1 if it is, or if that cannot be checked: a
@@ -686,6 +688,10 @@ EXPORT void fmi2FreeInstance(fmi2Component c)
     __sync_lock_release(&start_lock);
 }
 
+#define STATE_PTR "the FMUstate pointer is NULL"
+#define STATE "the FMUstate is NULL"
+#define BUFFER "serializedState[] is NULL"
+
 /* FMI 2.0: a NULL state is ignored, and the freed state's pointer is set to NULL. */
 EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s)
 {
@@ -696,7 +702,7 @@ EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s)
     if (!p || !c)
         return fmi2Error;
     if (!s)
-        return refuse(self, "fmi2FreeFMUstate", "the FMUstate pointer is NULL");
+        return refuse(self, "fmi2FreeFMUstate", STATE_PTR);
     if (!*s)
         return fmi2OK;
     fmi2Status status = refusal(p(self->real, s));
@@ -705,9 +711,6 @@ EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s)
     return status;
 }
 
-#define STATE_PTR "the FMUstate pointer is NULL"
-#define STATE "the FMUstate is NULL"
-#define BUFFER "serializedState[] is NULL"
 FORWARD(fmi2SetDebugLogging, n && !cat ? "categories[] is NULL with nCategories > 0"
                                        : null_string(n, cat, "categories[] holds a NULL string"),
         (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]), (c, on, n, cat))
