@@ -404,7 +404,7 @@ def set_real(slave, vrs, values):
     """``fmi2SetReal`` through the index (assign as a class attribute): inputs, and parameters before init."""
     s = slave._real_set
     try:
-        if len(vrs) != len(values):  # checked here: zip's own strict check costs more than two setters
+        if len(vrs) != len(values):  # a reason naming both counts (zip's strict error names neither)
             raise ValueError(f"{len(vrs)} value references but {len(values)} values")
         for vr, value in zip(vrs, values, strict=False):
             s[vr](value)
