@@ -333,7 +333,7 @@ static int ensure_python(const char *self, const fmi2CallbackFunctions *f, fmi2S
     return ok;
 }
 
-static void release_at_exit(void);
+static void release_py_state(void);
 
 /* dlopen <model>_py.so next to this library; 0 after reporting why not. */
 static int load_real(const char *self, const fmi2CallbackFunctions *f, fmi2String inst)
@@ -351,7 +351,7 @@ static int load_real(const char *self, const fmi2CallbackFunctions *f, fmi2Strin
     if (!real_lib)
         report(f, inst, "cannot load the FMU's Python library %s: %s. %s", path, dlerror(), fix_hint());
     else if (dlopen(self, RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE)) /* this library stays, as its handler */
-        atexit(release_at_exit); /* registered after the library's exit handlers: runs before them */
+        atexit(release_py_state); /* registered after the library's exit handlers: runs before them */
     return real_lib != NULL;
 }
 
@@ -568,28 +568,24 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, 
  * createInstance builds the instance from its fmu_data copy before storing pyState in that copy, so
  * instances hold no reference. Releasing it therefore ends the PyState (its worker thread), never
  * Python: a PyState only finalises a Python it started, and here the loader or the host started it.
- * The next fmi2Instantiate makes a new PyState. */
+ * The next fmi2Instantiate makes a new PyState.
+ *
+ * A host that exits with instances alive (a Python script that just ends, without fmi2FreeInstance)
+ * never gets there, and met the same double release at exit (valgrind: finalizePythonInterpreter
+ * reads the PyState block the static destructor freed; "corrupted double-linked list" aborts now and
+ * then). exit() runs handlers last registered first, so this function, registered as a handler just
+ * after the dlopen that registered pythonfmu's static destructor, empties the global before it: both
+ * then find nothing to release. Python is untouched (PyState only finalises a Python it started, never here: its thread
+ * has already ended, and the join returns), so it is safe after a Python host's Py_Finalize; instances
+ * still alive are neither freed nor called.
+ * This library is then kept loaded (RTLD_NODELETE, like <model>_py.so) so the handler outlives a host's
+ * dlclose: zig's atexit, unlike gcc's, does not run it at dlclose. Both callers run only once real_lib
+ * is loaded (load_real registers the handler after its dlopen succeeded). */
 static void release_py_state(void)
 {
     void (*release)(void) = (void (*)(void))dlsym(real_lib, "finalizePythonInterpreter");
     if (release)
         release();
-}
-
-/* A host that exits with instances alive (a Python script that just ends, without fmi2FreeInstance)
- * never gets there, and met the same double release at exit (valgrind: finalizePythonInterpreter
- * reads the PyState block the static destructor freed; "corrupted double-linked list" aborts now and
- * then). exit() runs handlers last registered first, so this one, registered just after the dlopen
- * that registered pythonfmu's static destructor, empties the global before it: both then find nothing
- * to release. Python is untouched (PyState only finalises a Python it started, never here: its thread
- * has already ended, and the join returns), so it is safe after a Python host's Py_Finalize; instances
- * still alive are neither freed nor called.
- * This library is then kept loaded (RTLD_NODELETE, like <model>_py.so) so the handler outlives a host's
- * dlclose: zig's atexit, unlike gcc's, does not run it at dlclose. */
-static void release_at_exit(void)
-{
-    if (real_lib)
-        release_py_state();
 }
 
 EXPORT const char *fmi2GetTypesPlatform(void) { return "default"; }
