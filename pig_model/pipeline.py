@@ -405,8 +405,8 @@ class PipelineFlow(Stateful):
     def _exponential_step(self, fun, q: float, step: float, pig_pressure_drop: float):
         """The exponential Euler step, if its error estimate is within the tolerance.
 
-        ``dQ/dt`` at the start follows from the last step's end without an evaluation (the
-        PIG's load enters additively; the slope does not change). Returns ``(Q, dQ/dt,
+        ``dQ/dt`` at the start follows from the last step's end, or from the evaluation after rides,
+        without an evaluation (the PIG's load enters additively; the slope does not change). Returns ``(Q, dQ/dt,
         slope)`` at the end, or ``(None, None, None)`` (the adaptive integrator's turn).
         """
         if (self._key is None or not math.isfinite(self._rate) or not self._jac < 0.0
