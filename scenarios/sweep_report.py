@@ -19,6 +19,10 @@ import numpy as np
 from .outputs import atomic_file
 from .sweep_run import FAILED_STATUSES, RunStore
 
+TRANSIT_STATUSES = ("ok", "not_arrived", "stalled")
+"""Statuses of a run that has a transit (a trace, a summary): the others failed before or during it."""
+_NO_TRANSIT = ", ".join(s for s in FAILED_STATUSES if s not in TRANSIT_STATUSES)
+
 __all__ = ["results_table", "write_results", "redraw", "answer", "find_column", "IN_WINDOW"]
 
 IN_WINDOW = 0.99
@@ -87,7 +91,7 @@ def _numbers(table: dict, key: str | None) -> np.ndarray:
 def _run_facts(table: dict) -> dict[str, np.ndarray]:
     """Per run: share in window, stalled at all, arrival time [s], peak speed [m/s] (NaN for a failed run)."""
     status = np.array(table["status"])
-    done = np.isin(status, ("ok", "not_arrived", "stalled"))
+    done = np.isin(status, TRANSIT_STATUSES)
     stalls = _numbers(table, find_column(table, "stall_events", "stalls"))
     stalled = (status == "stalled") | (np.nan_to_num(stalls) > 0)
     return {"fraction": np.where(done, _numbers(table, find_column(table, "fraction_in_speed_window")), math.nan),
@@ -162,7 +166,7 @@ def answer(meta: dict, table: dict) -> str:
         missing = planned - int(np.sum(rows))
         worst = f"{100 * np.nanmin(facts['fraction'][done]):.1f} %" if done.any() else "-"
         lines.append(f"  {key} = {v:g}: {kept}/{planned} runs kept in the window, {stalls} stalled, "
-                     f"{failed} failed without a transit (refused, error, timeout)"
+                     f"{failed} failed without a transit ({_NO_TRANSIT})"
                      + (f", {missing} not run yet" if missing else "") + f"; worst {worst} of the time in the window")
         if kept == planned:
             good.append(f"{v:g}")

@@ -172,6 +172,7 @@ def test_resume_does_only_missing_runs(tmp_path, fmu_dir, scheduler):
     partial = (out / "answer.txt").read_text()
     assert "partial sweep: 2 of 4 runs not run yet; run the sweep again with the same --out" in partial
     assert "not run yet; worst" in partial  # a grid value with runs missing says so, not "none kept"
+    assert "0 failed without a transit (refused, error, timeout), " in partial  # stalled runs have a transit
     with (out / "runs.jsonl").open("a") as fh:  # a crash while writing the next record
         fh.write('{"run": 3, "inputs": {"pig.bypass')
     second = run_sweep(sweep, out, scheduler=scheduler, fmu_dir=fmu_dir, progress=False)
