@@ -32,6 +32,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from common import finish
+from fmpy import read_model_description
 
 from pig_transit_fmu.build import c_compiler, ensure_built
 
@@ -40,12 +41,12 @@ OUTPUTS = {"PigTransit": "speed", "PipelineFlow": "fluid_velocity_at_pig"}
 
 
 def _host_args(fmu: Path, folder: Path, variable: str) -> list[str]:
+    """The C host's LIBRARY URI GUID VR for ``fmu``, extracted into ``folder``."""
     with zipfile.ZipFile(fmu) as z:
         z.extractall(folder)
-    xml = (folder / "modelDescription.xml").read_text()
-    vr = re.search(rf'name="{variable}" valueReference="(\d+)"', xml).group(1)
-    guid = re.search(r'guid="([^"]+)"', xml).group(1)
-    return [str(folder / "binaries" / "linux64" / f"{fmu.stem}.so"), (folder / "resources").as_uri(), guid, vr]
+    md = read_model_description(str(folder))
+    vr = next(v.valueReference for v in md.modelVariables if v.name == variable)
+    return [str(folder / "binaries" / "linux64" / f"{fmu.stem}.so"), (folder / "resources").as_uri(), md.guid, str(vr)]
 
 
 PYTHON_HOST = """

@@ -46,21 +46,20 @@ def _extract(fmu: Path, folder: Path) -> Path:
     return folder
 
 
-def _vr(folder: Path, name: str) -> int:
-    xml = (folder / "modelDescription.xml").read_text()
-    return int(re.search(rf'name="{name}" valueReference="(\d+)"', xml).group(1))
-
-
 def _guid(folder: Path) -> str:
-    return re.search(r'guid="([^"]+)"', (folder / "modelDescription.xml").read_text()).group(1)
+    from fmpy import read_model_description
+
+    return read_model_description(str(folder)).guid
 
 
 def _fmu_args(folder: Path, variable: str, guid: str | None = None) -> list[str]:
     """The C host's LIBRARY URI GUID VR for the FMU extracted in ``folder`` (its own GUID unless ``guid``)."""
-    model = next((folder / "binaries" / "linux64").glob("*_py.so")).name.removesuffix("_py.so")
-    lib = folder / "binaries" / "linux64" / f"{model}.so"
-    return [str(lib), (folder / "resources").as_uri(), _guid(folder) if guid is None else guid,
-            str(_vr(folder, variable))]
+    from fmpy import read_model_description
+
+    md = read_model_description(str(folder))
+    lib = folder / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
+    vr = next(v.valueReference for v in md.modelVariables if v.name == variable)
+    return [str(lib), (folder / "resources").as_uri(), md.guid if guid is None else guid, str(vr)]
 
 
 def _run_host(exe, folder: Path, rounds=1, steps=5, variable=SPEED_VR, env=None, threaded=False, more=(),
