@@ -246,6 +246,8 @@ def _other_calls() -> dict:
             f.component, vrs, 1, order, None)),
         "fmi2GetDirectionalDerivative(df NULL)": (True, None, lambda f, vr: f.fmi2GetDirectionalDerivative(
             f.component, vrs, 1, vrs, 1, real, None)),
+        "fmi2GetDirectionalDerivative(known NULL, nUnknown 1)": (True, None, lambda f, vr:
+            f.fmi2GetDirectionalDerivative(f.component, vrs, 1, None, 1, None, real)),
     }
     for fn, kind in (("fmi2GetStatus", PENDING_STATUS), ("fmi2GetRealStatus", LAST_SUCCESSFUL_TIME),
                      ("fmi2GetIntegerStatus", LAST_SUCCESSFUL_TIME), ("fmi2GetBooleanStatus", TERMINATED),
