@@ -387,13 +387,19 @@ class PigDynamics(Stateful):
     def relax(self, step: float, u: float, d: float, weight: float) -> bool:
         """A moving PIG takes the exact relaxation of :class:`pig_model.relaxation.Relaxation`, if valid here.
 
-        Sets the state and the outputs and returns True; returns False (nothing changed but the
-        cached equilibrium) if the relaxation does not apply or the receiver is reached.
+        A changed weight first tries the cached equilibrium's :meth:`~pig_model.relaxation.Relaxation.moved`
+        (no Newton, no new instance), then a new equilibrium. Sets the state and the outputs and returns
+        True; returns False (nothing changed but the cached equilibrium) if the relaxation does not apply
+        or the receiver is reached.
         """
         v = self.speed
         direction = 1.0 if v > 0.0 else -1.0
-        table = self._relaxation(u, d, weight, direction)
-        done = None if table is None else table.step(step, v, self.atol + self.rtol * abs(v), shift=u)
+        tol = self.atol + self.rtol * abs(v)
+        eps, table = self._moved(d, weight, direction)
+        done = None if table is None else table.moved(step, v, tol, u, eps)
+        if done is None:
+            eps, table = 0.0, self._relaxation(u, d, weight, direction)
+            done = None if table is None else table.step(step, v, tol, shift=u)
         if done is None or not (0.0 <= self.position + done[1] < self.params.pipe_length):
             return False
         v_end, distance, v_eval, ev = done
@@ -401,17 +407,24 @@ class PigDynamics(Stateful):
         self.speed = v_end
         if abs(v_end - v_eval) > OUTPUT_LINEAR_SPEED:
             v_eval, ev = v_end, table.fun(v_end - u)
+        if eps:  # ev is for the cached weight: A moves by -eps, its slope does not
+            ev = (ev[0] - eps, *ev[1:])
         self._moving_outputs(v_end - v_eval, ev)
         return True
+
+    def _moved(self, d: float, weight: float, direction: float):
+        """``(eps [m/s2], table)``: the cached equilibrium's :class:`~pig_model.relaxation.Relaxation` and
+        ``A``'s change ``-eps`` if only the weight [N] changed (``A`` depends on it additively), else ``(0, None)``."""
+        eq = self._equilibrium
+        if eq is None or eq[2] == weight or eq[0] != d or eq[1] != direction:
+            return 0.0, None
+        return (weight - eq[2]) / self._m, self._table_of(eq)
 
     def _relaxation(self, u: float, d: float, weight: float, direction: float):
         """The :class:`~pig_model.relaxation.Relaxation` towards the equilibrium at these inputs, or ``None``.
 
-        In the fluid's frame (speeds ``v - U``) the motion depends on ``U`` only through the slip, so
-        one instance serves every ``U`` at the same ``d``, direction, weight and medium: it is cached,
-        built from the cached equilibrium (state, so a restored state builds the same one). A new one
-        needs Newton (:func:`~pig_model.relaxation.equilibrium`), from the cached equilibrium's slip if
-        only the weight changed (``A`` depends on it additively).
+        A new one needs Newton (:func:`~pig_model.relaxation.equilibrium`), from the cached equilibrium's
+        slip if only the weight changed (``A`` depends on it additively).
         """
         eq, law_fun = self._equilibrium, None
         if eq is None or eq[0] != d or eq[1] != direction or eq[2] != weight:
@@ -419,15 +432,26 @@ class PigDynamics(Stateful):
             if root is None:
                 return None
             eq = self._equilibrium = (d, direction, weight, -root[1], root[2])
+        return self._table_of(eq, law_fun)
+
+    def _table_of(self, eq: tuple, law_fun=None):
+        """The :class:`~pig_model.relaxation.Relaxation` of the equilibrium ``eq`` (``_equilibrium``'s form).
+
+        In the fluid's frame (speeds ``v - U``) the motion depends on ``U`` only through the slip, so
+        one instance serves every ``U`` at the same ``d``, direction, weight and medium: it is cached,
+        built from the cached equilibrium alone (state, so a restored state builds the same one).
+        ``law_fun`` is its :func:`motion_law` if known.
+        """
         key = (*eq[:4], self._applied)
         if key != self._table_key:
-            ev, fmap, m = eq[4], self.map, self._m
-            root = (-eq[3] - ev[0] / ev[1], -eq[3], ev)
+            d, direction, weight, w, ev = eq
+            fmap, m = self.map, self._m
+            root = (-w - ev[0] / ev[1], -w, ev)
             _, lo, hi, law, face = self._piece(d, root[0])
             law_fun = law_fun or motion_law(law, face, 0.0, weight, direction, m, ev[2])
             self._table = Relaxation(law_fun, root, direction, self._frame_kinks(d), 0.0,
                                      lambda v1, v2: motion_accel(fmap, d, 0.0, weight, direction, m, -0.5 * (v1 + v2)),
-                                     curvature=motion_curvature(law, eq[3], direction, m), clear=(hi, lo))
+                                     curvature=motion_curvature(law, w, direction, m), clear=(hi, lo))
             self._table_key = key
         return self._table
 

@@ -424,6 +424,35 @@ class Relaxation:
                 return None
         return vs + done[0], vs * step + done[1], self.v_eval + shift, self.ev
 
+    def moved(self, step: float, v0: float, tol: float, shift: float, eps: float):
+        """The motion over ``step`` [s] from ``v0`` [m/s] for ``A - eps`` (``eps`` [m/s2]: a new weight), or ``None``.
+
+        On the derivatives at ``v*``, no evaluation: with ``delta = v - v*``, ``delta' = -eps + J delta +
+        k delta^2`` (a Riccati equation) has the stable root ``delta_s = -2 eps / (sqrt(D) - J)``,
+        ``D = J^2 + 4 k eps``, and about it ``eta = delta - delta_s`` obeys the Bernoulli equation
+        ``eta' = -sqrt(D) eta + k eta^2`` (:func:`bernoulli`). Taken only if no kink lies within the
+        reach ``r = max(|delta0|, |delta_s|)`` of ``v*`` and the dropped cubic term, at most ``|c| r^3``
+        in ``A``, moves the end speed by at most ``|c| r^3 / sqrt(D)`` <= :data:`CURVATURE_SHARE` of
+        ``tol`` (a contracting motion at rate ``sqrt(D)`` perturbed by a bounded term). Returns
+        ``(v_end, distance [m], v_eval, ev_eval)`` as :meth:`step`, ``ev_eval`` for ``A`` (not ``A - eps``).
+        """
+        vs, jac, k = self.vs, self.jac, self._k
+        disc = jac * jac + 4.0 * k * eps
+        if not (disc > 0.0 and self.direction * v0 > 0.0):
+            return None
+        root = math.sqrt(disc)
+        ds = -2.0 * eps / (root - jac)
+        d0 = v0 - shift - vs
+        above, below = self._clear
+        reach = max(abs(d0), abs(ds))
+        e0 = d0 - ds
+        if (self.direction * (vs + ds + shift) <= SPEED_FLOOR or not -below < min(d0, ds) <= max(d0, ds) < above
+                or self._c * reach * reach * reach > CURVATURE_SHARE * root * tol or not k * e0 < root):
+            return None
+        done = bernoulli(e0, k * e0 - root, -root, step) if e0 != 0.0 else (0.0, 0.0)
+        vm = vs + ds + shift
+        return vm + done[0], vm * step + done[1], self.v_eval + shift, self.ev
+
     def _near(self, step: float, d0: float, ev0: tuple, tol: float, sign: float):
         """No kink between the start and ``v*``: the Bernoulli closed form if its neglected term is within
         ``tol``, else the tail piece (to the start, if that lies within it) or :meth:`_far`."""

@@ -240,3 +240,42 @@ def test_refusals_then_the_integrator_is_right(name, fun, v0, step):
     v_ref, x_ref = _fine(fun, v0, step, n=200000)
     assert seg.y == pytest.approx(v_ref, rel=1e-7, abs=1e-6), name
     assert seg.quadrature == pytest.approx(x_ref, rel=1e-6, abs=1e-6), name
+
+
+def _moved_table(calls, kinks=(1.0, 2.8)):
+    """The :func:`_power` equilibrium at ``v* = 2`` with ``A''`` and ``A'''`` given, its evaluations recorded."""
+    power = _power(2.0)
+    n, k, w = 1.8, 5.3e4, 0.8
+    a2 = k * n * (n - 1.0) * w ** (n - 2.0) / 4000.0
+    a3 = -k * n * (n - 1.0) * (n - 2.0) * w ** (n - 3.0) / 4000.0
+    fun = lambda v: calls.append(v) or power(v)  # noqa: E731
+    return Relaxation(fun, equilibrium(power, 2.0, power(2.0)), 1.0, list(kinks), 2.8, curvature=(a2, a3)), power
+
+
+@pytest.mark.parametrize(("eps", "d0", "h"), [(1e-4, 0.0, 1.0), (-3e-3, 2e-5, 0.3), (2e-2, -4e-4, 0.05),
+                                              (-2e-2, 1e-4, 3.0), (5e-3, 5e-4, 1e-3)])
+def test_a_changed_weight_moves_the_equilibrium_without_evaluating(eps, d0, h):
+    """``A - eps`` (a new weight) from the cached equilibrium's derivatives: the Riccati closed form about the
+    moved root, no evaluation, within CURVATURE_SHARE of the tolerance of a fine integration of ``A - eps``."""
+    calls = []
+    table, power = _moved_table(calls)
+    moved = lambda v: (power(v)[0] - eps, *power(v)[1:])  # noqa: E731
+    for shift in (0.0, 0.7):
+        v_end, dist, _, _ = table.moved(h, 2.0 + d0 + shift, TOL, shift, eps)
+        v_ref, x_ref = _fine(moved, 2.0 + d0, h)
+        assert v_end - shift == pytest.approx(v_ref, abs=CURVATURE_SHARE * TOL + ROUNDING)
+        # the moved root carries the dropped term's speed error for the whole step; 1e-10 m: the trapezoid
+        assert dist - shift * h == pytest.approx(x_ref, abs=CURVATURE_SHARE * TOL * h + 1e-10 + ROUNDING)
+    assert not calls
+
+
+@pytest.mark.parametrize(("eps", "d0", "kinks", "why"), [
+    (0.5, 0.0, (1.0, 2.8), "the moved root's cubic term exceeds the bound"),
+    (0.0, 3e-3, (1.0, 2.8), "the start's cubic term exceeds the bound"),
+    (-4e-4, 0.0, (1.0, 2.0 + 1e-5), "the moved root (2e-5 m/s above) lies beyond the kink"),
+    (1e-6, -2e-5, (2.0 - 1e-5, 2.8), "the start lies beyond the kink"),
+    (-60.0, 0.0, (1.0, 2.8), "no root nearby: J^2 + 4 k eps < 0")])
+def test_a_weight_change_beyond_the_derivatives_bound_is_refused(eps, d0, kinks, why):
+    table, _ = _moved_table([], kinks)
+    assert table.moved(1.0, 2.0 + d0, TOL, 0.0, eps) is None, why
+    assert table.moved(1.0, 2.0, TOL, 0.0, 1e-6) is not None  # the same table takes a tiny change

@@ -399,3 +399,19 @@ def test_cached_equilibrium_near_zero_slip_with_three_roots(crude):
     _check_step(p, crude, (0.0, 10.0, 2.0, 0.3, alpha), _twin(p, crude))  # relaxed or integrated, either right
     u = p.speed - 6.48e-8  # the fluid's new velocity: slip -6.48e-8 m/s, same d, weight and direction
     assert _check_step(p, crude, (10.0, 1615.0, u, 0.3, alpha), _twin(p, crude))
+
+
+def test_survey_noise_grades_move_the_cached_equilibrium_and_match_the_reference(crude, monkeypatch):
+    """A survey profile's grade noise (about 1e-3) and a slightly changing flow at every step: the cached
+    equilibrium's derivatives serve the new weights (Relaxation.moved, no Newton), every step as the reference."""
+    from pig_model.relaxation import Relaxation
+
+    taken, moved = [], Relaxation.moved
+    monkeypatch.setattr(Relaxation, "moved", lambda *a: taken.append(moved(*a)) or taken[-1])
+    rng = random.Random(31)
+    p = _pig(crude, mass=4000.0, initial_speed=2.0)
+    p.advance(0.0, 100.0, 2.8, 0.3, 0.01)
+    for k in range(40):
+        args = (100.0 + k, 1.0, 2.8 + rng.gauss(0.0, 1e-4), 0.3, 0.01 + rng.gauss(0.0, 1e-3))
+        assert _check_step(p, crude, args, _twin(p, crude)), args
+    assert sum(t is not None for t in taken) >= 30  # of 40: most new weights need no new equilibrium
