@@ -260,7 +260,7 @@ class PigDynamics(Stateful):
 
     STATE = ("position", "speed", "acceleration", "driving_force", "friction_force", "pressure_drop",
              "stuck", "arrived", "arrival_time", "clamped", "at_launcher", "substep", "_key", "_equilibrium",
-             "_medium")
+             "_moved_ev", "_medium")
     FINITE = ("position", "speed", "substep")
     SAME_INPUT = SAME_INPUT
     STEADY = STEADY
@@ -291,8 +291,10 @@ class PigDynamics(Stateful):
         self.substep = 1e-3
         self._key = None  # inputs (U, d, alpha) of the last full evaluation
         self._equilibrium = None  # (d, direction, weight, slip at v_eval, fun(v_eval)) of the last Newton
+        self._moved_ev = None  # (weight, *_equilibrium[:4], frame speed, ev) of the last moved step's outputs
         self._static_extra = 0.0  # f_cs - (mu_s / mu_k) f_ck of the contact table at the bore [N]
         self._table = self._table_key = None  # cached Relaxation and its key (not state: rebuilt from state)
+        self._table_eq = self._table_medium = None  # the _equilibrium and _applied objects it was last asked for
         self._kinks = self._kinks_key = None  # cached _frame_kinks and their (d, medium)
         self._pieces = None  # cached _piece and its (d, medium)
         self._medium = (0.0, 0.0)  # (density, bore) of the last set_medium; 0: the map's
@@ -384,18 +386,19 @@ class PigDynamics(Stateful):
                 return True
         return False
 
-    def relax(self, step: float, u: float, d: float, weight: float) -> bool:
+    def relax(self, step: float, u: float, d: float, weight: float, repeat: bool = False) -> bool:
         """A moving PIG takes the exact relaxation of :class:`pig_model.relaxation.Relaxation`, if valid here.
 
         A changed weight first tries the cached equilibrium's :meth:`~pig_model.relaxation.Relaxation.moved`
-        (no Newton, no new instance), then a new equilibrium. Sets the state and the outputs and returns
-        True; returns False (nothing changed but the cached equilibrium) if the relaxation does not apply
-        or the receiver is reached.
+        (no Newton, no new instance), unless the inputs ``repeat`` the last step's: then a new equilibrium,
+        on which the next steps can :meth:`hold` (the moved root is only within the tolerance). Sets the
+        state and the outputs and returns True; returns False (nothing changed but the cached
+        equilibrium) if the relaxation does not apply or the receiver is reached.
         """
         v = self.speed
         direction = 1.0 if v > 0.0 else -1.0
         tol = self.atol + self.rtol * abs(v)
-        eps, table = self._moved(d, weight, direction)
+        eps, table = (0.0, None) if repeat else self._moved(d, weight, direction)
         done = None if table is None else table.moved(step, v, tol, u, eps)
         if done is None:
             eps, table = 0.0, self._relaxation(u, d, weight, direction)
@@ -405,12 +408,25 @@ class PigDynamics(Stateful):
         v_end, distance, v_eval, ev = done
         self.position += distance
         self.speed = v_end
-        if abs(v_end - v_eval) > OUTPUT_LINEAR_SPEED:
+        if eps:
+            v_eval, ev = self._moved_output(table, u, v_end, weight, eps)
+        elif abs(v_end - v_eval) > OUTPUT_LINEAR_SPEED:
             v_eval, ev = v_end, table.fun(v_end - u)
-        if eps:  # ev is for the cached weight: A moves by -eps, its slope does not
-            ev = (ev[0] - eps, *ev[1:])
         self._moving_outputs(v_end - v_eval, ev)
         return True
+
+    def _moved_output(self, table, u: float, v_end: float, weight: float, eps: float):
+        """``(v_eval, ev)`` for the outputs of a moved step ending at ``v_end`` [m/s]: the last moved step's
+        evaluation (state: ``_moved_ev``) if it is at this weight on this equilibrium and within
+        :data:`OUTPUT_LINEAR_SPEED`, else a new one (``A`` moves by ``-eps`` [m/s2], its slope does not)."""
+        last, eq = self._moved_ev, self._equilibrium
+        if (last is not None and last[0] == weight and last[1:5] == eq[:4]
+                and abs(v_end - u - last[5]) <= OUTPUT_LINEAR_SPEED):
+            return last[5] + u, last[6]
+        ev = table.fun(v_end - u)
+        ev = (ev[0] - eps, *ev[1:])
+        self._moved_ev = (weight, *eq[:4], v_end - u, ev)
+        return v_end, ev
 
     def _moved(self, d: float, weight: float, direction: float):
         """``(eps [m/s2], table)``: the cached equilibrium's :class:`~pig_model.relaxation.Relaxation` and
@@ -442,6 +458,9 @@ class PigDynamics(Stateful):
         built from the cached equilibrium alone (state, so a restored state builds the same one).
         ``law_fun`` is its :func:`motion_law` if known.
         """
+        if eq is self._table_eq and self._applied is self._table_medium:
+            return self._table  # the common case: the same objects (set_medium replaces a changed medium)
+        self._table_eq, self._table_medium = eq, self._applied
         key = (*eq[:4], self._applied)
         if key != self._table_key:
             d, direction, weight, w, ev = eq
@@ -597,8 +616,8 @@ class PigDynamics(Stateful):
         self.clamped = False
         u, d = fluid_velocity, bypass_diameter
         weight = self._m * GRAVITY * math.sin(inclination)
-        self._key = (u, d, inclination)
-        if v != 0.0 and self.relax(step, u, d, weight):
+        repeat, self._key = self._key == (u, d, inclination), (u, d, inclination)
+        if v != 0.0 and self.relax(step, u, d, weight, repeat):
             return
         self.integrate(time, step, u, d, weight)
         self.update_outputs(u, d, inclination)

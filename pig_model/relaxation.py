@@ -438,19 +438,19 @@ class Relaxation:
         """
         vs, jac, k = self.vs, self.jac, self._k
         disc = jac * jac + 4.0 * k * eps
-        if not (disc > 0.0 and self.direction * v0 > 0.0):
+        if not disc > 0.0:
             return None
         root = math.sqrt(disc)
         ds = -2.0 * eps / (root - jac)
-        d0 = v0 - shift - vs
-        above, below = self._clear
-        reach = max(abs(d0), abs(ds))
+        d0, vm = v0 - shift - vs, vs + ds + shift
+        lo, hi = (d0, ds) if d0 < ds else (ds, d0)
+        reach = hi if hi > -lo else -lo
         e0 = d0 - ds
-        if (self.direction * (vs + ds + shift) <= SPEED_FLOOR or not -below < min(d0, ds) <= max(d0, ds) < above
-                or self._c * reach * reach * reach > CURVATURE_SHARE * root * tol or not k * e0 < root):
+        if (self.direction * vm <= SPEED_FLOOR or self.direction * v0 <= 0.0 or not -self._clear[1] < lo
+                or not hi < self._clear[0] or self._c * reach * reach * reach > CURVATURE_SHARE * root * tol
+                or not k * e0 < root):
             return None
         done = bernoulli(e0, k * e0 - root, -root, step) if e0 != 0.0 else (0.0, 0.0)
-        vm = vs + ds + shift
         return vm + done[0], vm * step + done[1], self.v_eval + shift, self.ev
 
     def _near(self, step: float, d0: float, ev0: tuple, tol: float, sign: float):

@@ -401,17 +401,42 @@ def test_cached_equilibrium_near_zero_slip_with_three_roots(crude):
     assert _check_step(p, crude, (10.0, 1615.0, u, 0.3, alpha), _twin(p, crude))
 
 
+def _survey_noise(seed, n, t0=100.0):
+    """``n`` one-second steps of a survey profile's grade noise (about 1e-3) and a slightly changing flow."""
+    rng = random.Random(seed)
+    return [(t0 + k, 1.0, 2.8 + rng.gauss(0.0, 1e-4), 0.3, 0.01 + rng.gauss(0.0, 1e-3)) for k in range(n)]
+
+
+def _noisy_pig(crude):
+    p = _pig(crude, mass=4000.0, initial_speed=2.0)
+    p.advance(0.0, 100.0, 2.8, 0.3, 0.01)
+    return p
+
+
 def test_survey_noise_grades_move_the_cached_equilibrium_and_match_the_reference(crude, monkeypatch):
-    """A survey profile's grade noise (about 1e-3) and a slightly changing flow at every step: the cached
-    equilibrium's derivatives serve the new weights (Relaxation.moved, no Newton), every step as the reference."""
+    """New weights at every step: the cached equilibrium's derivatives serve them (Relaxation.moved, no Newton),
+    and every step is as the reference."""
     from pig_model.relaxation import Relaxation
 
     taken, moved = [], Relaxation.moved
     monkeypatch.setattr(Relaxation, "moved", lambda *a: taken.append(moved(*a)) or taken[-1])
-    rng = random.Random(31)
-    p = _pig(crude, mass=4000.0, initial_speed=2.0)
-    p.advance(0.0, 100.0, 2.8, 0.3, 0.01)
-    for k in range(40):
-        args = (100.0 + k, 1.0, 2.8 + rng.gauss(0.0, 1e-4), 0.3, 0.01 + rng.gauss(0.0, 1e-3))
+    p = _noisy_pig(crude)
+    for args in _survey_noise(31, 40):
         assert _check_step(p, crude, args, _twin(p, crude)), args
     assert sum(t is not None for t in taken) >= 30  # of 40: most new weights need no new equilibrium
+
+
+def test_survey_noise_restored_mid_way_continues_bit_identically(crude):
+    """The moved steps' output evaluation (``_moved_ev``) is state: a restored PIG, caches empty, gives the same
+    bits, with each grade held for two steps (the second step carries the outputs from the first's evaluation)."""
+    pairs = [(s, s[:2] + (s[2] + 1e-8,) + s[3:]) for s in _survey_noise(32, 30)]
+    steps = [(100.0 + k, *s[1:]) for k, s in enumerate(s for pair in pairs for s in pair)]
+    p = _noisy_pig(crude)
+    for args in steps[:31]:
+        p.advance(*args)
+    q = _pig(crude, mass=4000.0)
+    q.set_state(json.loads(json.dumps(p.get_state())))
+    for args in steps[31:]:
+        p.advance(*args)
+        q.advance(*args)
+        assert json.dumps(q.get_state()) == json.dumps(p.get_state()), args
