@@ -429,7 +429,7 @@ def test_survey_noise_grades_move_the_cached_equilibrium_and_match_the_reference
 def test_survey_noise_restored_mid_way_continues_bit_identically(crude):
     """The moved steps' output evaluation (``_moved_ev``) is state: a restored PIG, caches empty, gives the same
     bits, with each grade held for two steps (the second step carries the outputs from the first's evaluation)."""
-    pairs = [(s, s[:2] + (s[2] + 1e-8,) + s[3:]) for s in _survey_noise(32, 30)]
+    pairs = [(s, (*s[:2], s[2] + 1e-8, *s[3:])) for s in _survey_noise(32, 30)]
     steps = [(100.0 + k, *s[1:]) for k, s in enumerate(s for pair in pairs for s in pair)]
     p = _noisy_pig(crude)
     for args in steps[:31]:
