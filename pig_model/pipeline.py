@@ -65,6 +65,10 @@ RIDE_RADIUS = 1e-3
 :meth:`PipelineFlow._curvature_bound` bounds the curvature of ``dQ/dt``."""
 
 
+_NO_RIDE_MODEL = (None,)
+"""The rides' constants before they are computed for an anchor and a step (``PipelineFlow._ride_model_for``)."""
+
+
 class ScheduleError(ValueError):
     """A flow schedule is malformed."""
 
@@ -213,8 +217,13 @@ class PipelineFlow(Stateful):
         self._anchor = 0.0  # the flow of that evaluation [m3/s], the rides' anchor (see _ride)
         self._curv = 0.0  # bound on |d2(dQ/dt)/dQ2| around it [1/(m3 s)]; 0: no ride
         self._spent = 0.0  # the rides' error bound [m3/s] since the anchor
+        self._ride_model = _NO_RIDE_MODEL  # the rides' constants at the anchor (_ride_model_for)
         # per bore: the flow [m3/s] of the laminar transition (friction_factor's switch)
         self._transitions = tuple(LAMINAR_TRANSITION_PIPE / re_per_q for re_per_q, _, _ in self._groups)
+        # the pump's constants, for pump_pressure's arithmetic without attribute chains or calls
+        self._rho_g = self.rho * GRAVITY
+        if pump is not None:
+            self._p_suction, self._h0, self._k = pump.suction_pressure, pump.shutoff_head, pump.coefficient
 
     # -- physics ------------------------------------------------------------------
     def friction_loss(self, q: float) -> float:
@@ -352,32 +361,48 @@ class PipelineFlow(Stateful):
         (``EXPONENTIAL_SHARE`` of the tolerance); once the next step would exceed it, the flow is evaluated
         and becomes the anchor. Returns whether the step was taken.
         """
-        qa, m, jac = self._anchor, self._curv, self._jac
+        m = self._curv
         if not m > 0.0:
             return False
+        c = self._ride_model
+        if c[0] != step:
+            c = self._ride_model_for(step)
+        _, growth, grown, half_m, tol, reach = c
+        qa = self._anchor
         a0 = self._rate - (pig_pressure_drop - self._key) / self.inertance
-        growth = math.expm1(jac * step)
-        q1 = q + a0 * growth / jac
+        q1 = q + a0 * growth / self._jac
         d0, d1 = (q - qa) * (q - qa), (q1 - qa) * (q1 - qa)
         d2 = d0 if d0 > d1 else d1  # the larger end's (Q - Q_a)^2 [m6/s2]
-        spent = self._spent + 0.5 * m * d2 * step
-        tol = EXPONENTIAL_SHARE * (ATOL + RTOL * qa)
-        if not (spent <= tol and d2 <= (RIDE_RADIUS * qa) ** 2):
+        spent = self._spent + half_m * d2 * step
+        if not (spent <= tol and d2 <= reach):
             return False
         if 2.0 * spent - self._spent > tol:  # the next step, spending as much, would not fit: re-anchor
             a1, jac1, _, _ = self._rhs(pig_pressure_drop)(q1)
             self._anchor_at(q1, a1, jac1, pig_pressure_drop)
         else:
-            self.flow_rate, self._rate, self._key, self._spent = q1, a0 * (1.0 + growth), pig_pressure_drop, spent
-            self.inlet_pressure = self.pump_pressure(q1)
+            self.flow_rate, self._rate, self._key, self._spent = q1, a0 * grown, pig_pressure_drop, spent
+            self.inlet_pressure = self._p_suction + self._rho_g * (self._h0 - self._k * q1 * abs(q1))
         return True
+
+    def _ride_model_for(self, step: float) -> tuple:
+        """The rides' constants at the anchor for ``step`` [s], kept until the anchor or the step changes:
+        ``(step, e^(J h) - 1, e^(J h), M/2, the rides' tolerance [m3/s], (RIDE_RADIUS Q_a)^2 [m6/s2])``."""
+        qa, growth = self._anchor, math.expm1(self._jac * step)
+        self._ride_model = (step, growth, 1.0 + growth, 0.5 * self._curv, EXPONENTIAL_SHARE * (ATOL + RTOL * qa),
+                            (RIDE_RADIUS * qa) ** 2)
+        return self._ride_model
+
+    def set_state(self, state: dict) -> None:
+        """Restore a state (see :meth:`Stateful.set_state`); the rides' constants follow from it anew."""
+        super().set_state(state)
+        self._ride_model = _NO_RIDE_MODEL
 
     def _anchor_at(self, q: float, a: float, jac: float, pig_pressure_drop: float) -> None:
         """Set the flow ``q`` [m3/s], where ``dQ/dt = a`` [m3/s2] with slope ``jac`` [1/s] was just evaluated
         under ``dp_pig`` [Pa], as the state and as the anchor of the next rides."""
         self.flow_rate, self._rate, self._jac, self._key = q, a, jac, pig_pressure_drop
         self.inlet_pressure = self.pump_pressure(q)
-        self._anchor, self._spent = q, 0.0
+        self._anchor, self._spent, self._ride_model = q, 0.0, _NO_RIDE_MODEL
         self._curv = self._curvature_bound(q, a, jac, pig_pressure_drop)
 
     def _curvature_bound(self, q: float, a: float, jac: float, pig_pressure_drop: float) -> float:

@@ -7,7 +7,15 @@ import pytest
 from fluids.friction import friction_factor
 
 from pig_model.forces import GRAVITY
-from pig_model.pipeline import RIDE_RADIUS, FlowSchedule, PipelineFlow, Pump, ScheduleError, load_schedule
+from pig_model.pipeline import (
+    _NO_RIDE_MODEL,
+    RIDE_RADIUS,
+    FlowSchedule,
+    PipelineFlow,
+    Pump,
+    ScheduleError,
+    load_schedule,
+)
 from pig_model.profile import PipelineProfile, ProfileError, load_profile
 
 RHO, MU, EPS = 850.0, 0.02, 4.5e-5
@@ -205,3 +213,31 @@ def test_rides_stay_within_their_error_bound():
     for k, load in enumerate(loads[201:], start=201):
         line.advance(float(k), 1.0, load)
         assert line.flow_rate == rest[k - 201]
+
+
+def test_kept_ride_constants_are_the_floats_computed_afresh():
+    """The rides' constants kept between steps (``expm1(J h)``, the tolerance, the reach) give the same floats
+    as computed afresh at every step, across step-size changes and states restored from other anchors; a
+    ride's inlet pressure is :meth:`PipelineFlow.pump_pressure`'s float."""
+    kept, fresh = (_line(pump=Pump(1000.0, 74.0, 3.0e5)) for _ in range(2))
+    kept.initialise(5.0e5)
+    fresh.initialise(5.0e5)
+    rng = random.Random(5)
+    states, t, rides, restores = [], 0.0, 0, 0
+    for k in range(600):
+        load, step = 5.0e5 + 2.0e3 * math.sin(k / 40.0) + rng.gauss(0.0, 50.0), (1.0, 1.0, 0.5, 1.0, 0.25)[k % 5]
+        if k % 97 == 96:  # back to the state of an older step, most likely of another anchor
+            old = states[k // 2]
+            restores += old["_anchor"] != kept._anchor
+            kept.set_state(old)
+            fresh.set_state(old)
+            t = old["time"]
+        fresh._ride_model = _NO_RIDE_MODEL
+        kept.advance(t, step, load)
+        fresh.advance(t, step, load)
+        t += step
+        rides += kept._spent > 0.0
+        assert (kept.flow_rate, kept.inlet_pressure) == (fresh.flow_rate, fresh.inlet_pressure)
+        assert kept.inlet_pressure == kept.pump_pressure(kept.flow_rate)
+        states.append(kept.get_state())
+    assert rides > 300 and restores >= 3
