@@ -330,26 +330,33 @@ def ready(slave, **kwargs):
 
     pythonfmu's own accessors look up and type-check every variable on every call;
     these do one dict lookup, and a list of outputs a host reads again costs one
-    C-level ``attrgetter`` call (:func:`get_real`). Settable before initialisation:
-    inputs and parameters; after it, inputs only (C-level ``setattr`` partials).
+    C-level ``attrgetter`` call (:func:`get_real`). Settable before
+    initialisation: inputs and parameters; after it, inputs only (:func:`set_real`).
     """
     check_own_class(slave, kwargs.get("resources"))
     slave._phase = INSTANTIATED
     slave._error = "not initialised"
     slave._t_next = slave._h_last = None
+    slave._clear_to_step = False  # see do_step
     slave._logger_address = kwargs.get("logger")
     reals = {vr: v for vr, v in slave.vars.items() if isinstance(v, Real)}
     slave._real_get = {vr: v.source for vr, v in reals.items()}
-    slave._real_reads = {}
     slave._bool_get = {vr: v.getter for vr, v in slave.vars.items() if isinstance(v, Boolean)}
-    slave._before_init_set = {vr: partial(setattr, slave, v.name) for vr, v in reals.items()
-                              if v.causality in (IN, PAR)}
-    slave._input_set = {vr: s for vr, s in slave._before_init_set.items() if reals[vr].causality is IN}
+    slave._real_reads, slave._real_writes = {}, {}
+    settable = {vr: v.name for vr, v in reals.items() if v.causality in (IN, PAR)}
+    slave._before_init_set = settable
+    slave._input_set = {vr: name for vr, name in settable.items() if reals[vr].causality is IN}
     slave._real_set = slave._before_init_set
+    slave._ranges = {vr: _range(slave, name) for vr, name in settable.items()}
     slave._input_names = tuple(v.name for v in reals.values() if v.causality is IN)
     slave._input_values = _tuple_getter(slave._input_names)
-    slave._input_ranges = tuple((-math.inf if lo is None else lo, math.inf if hi is None else hi)
-                                for lo, hi in (slave.BOUNDS.get(name, (None, None)) for name in slave._input_names))
+    slave._input_ranges = tuple(_range(slave, name) for name in slave._input_names)
+
+
+def _range(slave, name) -> tuple[float, float]:
+    """``(min, max)`` of the variable ``name`` from the slave's ``BOUNDS``, -inf or inf where it names none."""
+    lo, hi = slave.BOUNDS.get(name, (None, None))
+    return -math.inf if lo is None else lo, math.inf if hi is None else hi
 
 
 def _why_not(slave, vr, kind, setting: bool) -> str:
@@ -369,7 +376,8 @@ def _why_not(slave, vr, kind, setting: bool) -> str:
 
 
 READERS_KEPT = 32
-"""How many distinct value-reference lists :func:`get_real` keeps a reader for (a host reads a few, every step)."""
+"""How many distinct value-reference lists :func:`get_real` and :func:`set_real` each keep a reader or a
+writer for (a host reads and writes a few, every step)."""
 
 
 def _tuple_getter(paths):
@@ -379,20 +387,24 @@ def _tuple_getter(paths):
     return attrgetter(*paths) if len(paths) > 1 else attrgetter(paths[0], paths[0])
 
 
-def _reals_reader(slave, vrs):
-    """``(attrgetter of the variables' sources, count)`` for ``vrs``, kept for the next call with them."""
-    paths = [slave._real_get[vr] for vr in vrs]  # KeyError: no such Real
-    read = (_tuple_getter(paths), len(paths))
-    if len(slave._real_reads) >= READERS_KEPT:
-        slave._real_reads.clear()
-    slave._real_reads[tuple(vrs)] = read
-    return read
+def _keep(cache: dict, vrs, entry):
+    """Keep ``entry`` in ``cache`` under the value references ``vrs`` (at most :data:`READERS_KEPT`)."""
+    if len(cache) >= READERS_KEPT:
+        cache.clear()
+    cache[tuple(vrs)] = entry
+    return entry
+
+
+def _reader(sources: dict, cache: dict, vrs):
+    """``(attrgetter of the variables' sources, count)`` for ``vrs``, kept in ``cache`` for the next call."""
+    paths = [sources[vr] for vr in vrs]  # KeyError: no such variable of this type
+    return _keep(cache, vrs, (_tuple_getter(paths), len(paths)))
 
 
 def get_real(slave, vrs):
     """``fmi2GetReal`` through the index (assign as a class attribute); a list, as pythonfmu's C++ layer needs."""
     try:
-        getter, n = slave._real_reads.get(tuple(vrs)) or _reals_reader(slave, vrs)
+        getter, n = slave._real_reads.get(tuple(vrs)) or _reader(slave._real_get, slave._real_reads, vrs)
         return list(getter(slave)[:n])
     except KeyError as exc:
         refuse(slave, "fmi2GetReal", _why_not(slave, exc.args[0], Real, False))
@@ -400,14 +412,37 @@ def get_real(slave, vrs):
         refuse(slave, "fmi2GetReal", _reason_of(exc))
 
 
+def _first_write(slave, vrs, values) -> None:
+    """Write ``values`` one by one as :func:`set_real`'s first call with ``vrs`` (a ``KeyError`` at the first
+    that cannot be set now, the earlier ones written), then keep ``(name, min, max)`` of each for the next.
+
+    The values are left for ``fmi2DoStep`` to check.
+    """
+    slave._clear_to_step = False
+    names = slave._real_set
+    for vr, value in zip(vrs, values, strict=False):
+        setattr(slave, names[vr], value)
+    _keep(slave._real_writes, vrs, tuple((names[vr], *slave._ranges[vr]) for vr in vrs))
+
+
 def set_real(slave, vrs, values):
-    """``fmi2SetReal`` through the index (assign as a class attribute): inputs, and parameters before init."""
-    s = slave._real_set
+    """``fmi2SetReal`` through the index (assign as a class attribute): inputs, and parameters before init.
+
+    A value outside ``BOUNDS`` (or NaN) makes the next ``fmi2DoStep`` check every input (see :func:`do_step`).
+    """
     try:
         if len(vrs) != len(values):  # a reason naming both counts (zip's strict error names neither)
             raise ValueError(f"{len(vrs)} value references but {len(values)} values")
-        for vr, value in zip(vrs, values, strict=False):
-            s[vr](value)
+        write = slave._real_writes.get(tuple(vrs))
+        if write is None:
+            return _first_write(slave, vrs, values)
+        for (name, low, high), value in zip(write, values, strict=False):  # lengths checked above
+            setattr(slave, name, value)
+            try:
+                if not low <= value <= high:  # also a NaN
+                    slave._clear_to_step = False
+            except TypeError:  # not a number (only from Python): the step's check gives the reason, as before
+                slave._clear_to_step = False
     except KeyError as exc:
         refuse(slave, "fmi2SetReal", _why_not(slave, exc.args[0], Real, True))
     except Exception as exc:
@@ -500,7 +535,7 @@ def check_bounds(slave, names) -> None:
 def exit_initialization_mode(slave):
     """Build the model from the parameters; an unusable one is refused and every step then discarded."""
     slave._phase = STEPPING
-    slave._real_set = slave._input_set
+    _settable(slave, slave._input_set)
     settable = [v.name for v in slave.vars.values() if v.causality in (IN, PAR) and isinstance(v, Real)]
     try:
         check_bounds(slave, settable)
@@ -512,11 +547,18 @@ def exit_initialization_mode(slave):
     slave._start(model)
 
 
+def _settable(slave, index: dict) -> None:
+    """From now on :func:`set_real` writes the Reals of ``index`` (value reference -> name) only."""
+    slave._real_set = index
+    slave._real_writes.clear()
+    slave._clear_to_step = False
+
+
 @guarded("fmi2Terminate", (STEPPING,))
 def terminate(slave):
     """End the run: from now on only the getters answer."""
     slave._phase = TERMINATED
-    slave._real_set = {}
+    _settable(slave, {})
 
 
 def _discard(slave, current_time, reason) -> bool:
@@ -525,10 +567,11 @@ def _discard(slave, current_time, reason) -> bool:
 
 
 def _step_refusal(slave, t, h):
-    """Why a step from ``t`` [s] over ``h`` [s] cannot be taken now, or None.
+    """Why a step from ``t`` [s] over ``h`` [s] cannot be taken now, or None (then the instance is clear
+    to step, see :func:`do_step`).
 
-    The common case is one test without building any message (NaN fails every
-    comparison); only a step it does not pass goes through :func:`_step_problem`.
+    One test without building any message (NaN fails every comparison); only a step it
+    does not pass goes through :func:`_step_problem`.
     """
     expected = slave._t_next
     if (slave._phase is STEPPING and slave._error is None and t - t == 0.0 and 0.0 < h < math.inf
@@ -538,8 +581,11 @@ def _step_refusal(slave, t, h):
             if not low <= value <= high:  # also a NaN
                 break
         else:
+            slave._clear_to_step = True
             return None
-    return _step_problem(slave, t, h)
+    reason = _step_problem(slave, t, h)
+    slave._clear_to_step = reason is None
+    return reason
 
 
 def _step_problem(slave, t, h):
@@ -568,11 +614,20 @@ def _joins(slave, t, h, expected) -> bool:
 
 
 def do_step(slave, current_time, step_size) -> bool:
-    """``fmi2DoStep``: check the call and the inputs, run ``_advance``; discard (and keep the state) on a problem."""
+    """``fmi2DoStep``: check the call and the inputs, run ``_advance``; discard (and keep the state) on a problem.
+
+    ``_clear_to_step`` says the instance is stepping, initialised without error, and every input
+    was set, since :func:`_step_refusal` found them all within ``BOUNDS``, only to values within
+    them (:func:`set_real` clears it otherwise, as do every change of phase, a restored state and
+    the first write of a list of inputs). Then a step that starts exactly where the last one ended
+    is taken on the test of the communication point and step size alone.
+    """
     try:
-        reason = _step_refusal(slave, current_time, step_size)
-        if reason is not None:
-            return _discard(slave, current_time, reason)
+        if not (slave._clear_to_step and current_time == slave._t_next and current_time - current_time == 0.0
+                and 0.0 < step_size < math.inf):
+            reason = _step_refusal(slave, current_time, step_size)
+            if reason is not None:
+                return _discard(slave, current_time, reason)
         slave._advance(current_time, step_size)
     except Exception as exc:
         return _discard(slave, current_time, _reason_of(exc))
@@ -632,6 +687,7 @@ def set_fmu_state(slave, state):
     if reason is not None:
         raise ValueError(reason)
     by_name = {v.name: v for v in slave.vars.values()}
+    slave._clear_to_step = False  # the restored inputs are checked by the next step
     for name, value in state["inputs"].items():
         by_name[name].setter(value)
     if state["state"] is not None and slave._error is None:

@@ -42,6 +42,99 @@ def test_bad_input_discards_step_and_keeps_state(pig_fmu, name, value, match):
         s.close()
 
 
+PIG_INPUTS = {"fluid_velocity": 2.8, "bypass_diameter": 0.3, "inclination": 0.0}
+"""The PIG's inputs a coupled host sets in one fmi2SetReal every step, with good values."""
+
+
+def set_list(slave, values: dict) -> None:
+    """One fmi2SetReal of ``values`` (name -> value), as a master sets its coupled inputs."""
+    slave.fmu.setReal([slave.vars[n].valueReference for n in values], [float(v) for v in values.values()])
+
+
+def discarded(slave, match, kept=("position", "speed")) -> None:
+    """Assert that a step from the slave's time is discarded with ``match`` in the reason, ``kept`` unchanged."""
+    before = slave.get(*kept)
+    slave.messages.clear()
+    with pytest.raises(FMICallException) as exc:
+        slave.fmu.doStep(slave.time, 1.0)
+    assert exc.value.status == DISCARD
+    assert any(st == DISCARD and match in msg for st, msg in slave.messages), slave.messages
+    assert slave.get(*kept) == before and slave.all_reals_finite()
+
+
+@pytest.mark.parametrize(("name", "value", "match"), [
+    ("fluid_velocity", NAN, "fluid_velocity = nan m/s"),
+    ("fluid_velocity", 30.5, "fluid_velocity = 30.5 m/s: must be finite and >= -30.0 and <= 30.0"),
+    ("fluid_velocity", -INF, "fluid_velocity = -inf m/s"),
+    ("bypass_diameter", NAN, "bypass_diameter = nan m"),
+    ("bypass_diameter", 5e-4, "bypass_diameter = 0.0005 m: must be finite and >= 0.001"),
+    ("inclination", NAN, "inclination = nan rad"),
+    ("inclination", -1.6, "inclination = -1.6 rad: must be finite and >= -1.57"),
+])
+def test_bad_input_in_a_list_set_before_with_good_values(pig_fmu, name, value, match):
+    """Issue 11: the FMU keeps a list of inputs it was set before and checks its values as they are set;
+    a bad value in it discards every step while it is held, also after another input alone is set
+    again, until the list is set good."""
+    s = Slave(pig_fmu)
+    try:
+        for _ in range(3):
+            set_list(s, PIG_INPUTS)
+            s.step(1.0)
+        set_list(s, PIG_INPUTS | {name: value})
+        discarded(s, match)
+        discarded(s, match)
+        other = next(n for n in PIG_INPUTS if n != name)
+        s.set(**{other: PIG_INPUTS[other]})
+        discarded(s, match)
+        set_list(s, PIG_INPUTS)
+        position = s.get("position")
+        s.step(1.0)
+        assert s.get("position") > position
+    finally:
+        s.close()
+
+
+@pytest.mark.parametrize(("name", "value", "match"), [
+    ("pig_position", NAN, "pig_position = nan m"),
+    ("pig_position", -1.0, "pig_position = -1.0 m: must be finite and >= 0.0"),
+    ("pig_pressure_drop", 2e8, "pig_pressure_drop = 200000000.0 Pa: must be finite and >= -100000000.0"),
+])
+def test_bad_line_input_in_a_list_set_before_with_good_values(line_fmu, name, value, match):
+    """As :func:`test_bad_input_in_a_list_set_before_with_good_values`, for PipelineFlow."""
+    s = Slave(line_fmu)
+    good = {"pig_position": 100.0, "pig_pressure_drop": 1.0e4}
+    try:
+        set_list(s, good)
+        s.step(1.0)
+        set_list(s, good | {name: value})
+        discarded(s, match, ("flow_rate", "inlet_pressure"))
+        set_list(s, good)
+        s.step(1.0)
+        assert s.all_reals_finite()
+    finally:
+        s.close()
+
+
+def test_restored_input_out_of_bounds_discards_the_step(pig_fmu):
+    """Issue 11: a state holding a finite input outside BOUNDS (taken after its step was discarded) is
+    restored into an instance that stepped with good inputs: its next step is discarded."""
+    a, b = Slave(pig_fmu), Slave(pig_fmu)
+    try:
+        for s in (a, b):
+            set_list(s, PIG_INPUTS)
+            s.step(1.0)
+        set_list(a, PIG_INPUTS | {"fluid_velocity": 31.0})
+        discarded(a, "fluid_velocity = 31.0 m/s")
+        b.fmu.setFMUstate(a.fmu.getFMUstate())
+        discarded(b, "fluid_velocity = 31.0 m/s")
+        set_list(b, PIG_INPUTS)
+        b.step(1.0)
+        assert b.all_reals_finite()
+    finally:
+        a.close()
+        b.close()
+
+
 @pytest.mark.parametrize(("start", "match"), [
     ({"force_map": "honey"}, "force_map 'honey': not a bundled map (water, crude_oil) and no such file"),
     ({"force_map": "/no/such/map.csv"}, "force_map '/no/such/map.csv': not a bundled map"),
