@@ -29,6 +29,15 @@ Write ``delta = v - v*`` and ``A = s(delta) delta`` with the secant slope
   one power law of the slip (:mod:`pig_model.forcemap`), so ``A'`` changes
   sign at most once there (a ratio of two power laws is monotone), and with
   ``A'(v0) < 0`` and ``J < 0`` ``A`` is monotone between: no other root.
+* **A moved equilibrium without a new root.** A changed weight moves ``A`` by a
+  constant, ``A - eps``: on the derivatives at the cached ``v*``, ``delta' = -eps +
+  J delta + k delta^2`` is a Riccati equation with constant coefficients; its
+  stable root ``delta_s`` is a particular solution, and ``eta = delta - delta_s``
+  obeys the Bernoulli equation above with slope ``-sqrt(J^2 + 4 k eps)``
+  (Boyce and DiPrima, section 2.4, the Riccati equation reduced by a known
+  solution). Its dropped cubic term is bounded as for the closed form
+  (:meth:`Relaxation.moved`): a survey profile's grade noise then needs no
+  Newton and no new instance.
 * **Composite quadrature for large jumps.** The time and distance are
   ``t = int d delta / (-s delta)`` and ``int delta dt = int d delta / (-s)``.
   Near ``v*`` (the *tail piece* ``[0, delta_a]``, as far as ``s`` varies by
