@@ -34,8 +34,8 @@ Write ``delta = v - v*`` and ``A = s(delta) delta`` with the secant slope
   J delta + k delta^2`` is a Riccati equation with constant coefficients; its
   stable root ``delta_s`` is a particular solution, and ``eta = delta - delta_s``
   obeys the Bernoulli equation above with slope ``-sqrt(J^2 + 4 k eps)``
-  (Boyce and DiPrima, section 2.4, the Riccati equation reduced by a known
-  solution). Its dropped cubic term is bounded as for the closed form
+  (Boyce and DiPrima, chapter 2's Riccati equation, reduced to Bernoulli by a
+  known solution). Its dropped cubic term is bounded as for the closed form
   (:meth:`Relaxation.moved`): a survey profile's grade noise then needs no
   Newton and no new instance.
 * **Composite quadrature for large jumps.** The time and distance are
