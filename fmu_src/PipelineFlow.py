@@ -131,8 +131,14 @@ class PipelineFlow(Fmi2Slave):
     do_step = fmu_support.do_step  # fmi2DoStep itself, without a frame of its own
 
     def _advance(self, current_time, step_size):
-        self._line.advance(current_time, step_size, self.pig_pressure_drop)
-        self._publish()
+        """Advance the line over the step and copy its state into the outputs (:meth:`_publish`'s copy, inlined:
+        one frame less a step, issue 11)."""
+        line = self._line
+        line.advance(current_time, step_size, self.pig_pressure_drop)
+        bore, self.inclination_at_pig = self._local(self.pig_position)
+        self.flow_rate = q = line.flow_rate
+        self.inlet_pressure = line.inlet_pressure
+        self.fluid_velocity_at_pig = q / (0.7853981633974483 * bore * bore)
 
     def _model_state(self):
         return self._line.get_state()

@@ -371,7 +371,8 @@ class PipelineFlow(Stateful):
         qa = self._anchor
         a0 = self._rate - (pig_pressure_drop - self._key) / self.inertance
         q1 = q + a0 * growth / self._jac
-        d0, d1 = (q - qa) * (q - qa), (q1 - qa) * (q1 - qa)
+        e0, e1 = q - qa, q1 - qa
+        d0, d1 = e0 * e0, e1 * e1
         d2 = d0 if d0 > d1 else d1  # the larger end's (Q - Q_a)^2 [m6/s2]
         spent = self._spent + half_m * d2 * step
         if not (spent <= tol and d2 <= reach):
@@ -381,7 +382,8 @@ class PipelineFlow(Stateful):
             self._anchor_at(q1, a1, jac1, pig_pressure_drop)
         else:
             self.flow_rate, self._rate, self._key, self._spent = q1, a0 * grown, pig_pressure_drop, spent
-            self.inlet_pressure = self._p_suction + self._rho_g * (self._h0 - self._k * q1 * abs(q1))
+            # pump_pressure(q1) inlined, the same arithmetic (|q1| = q1: a ride keeps Q within RIDE_RADIUS of Q_a > 0)
+            self.inlet_pressure = self._p_suction + self._rho_g * (self._h0 - self._k * q1 * q1)
         return True
 
     def _ride_model_for(self, step: float) -> tuple:
