@@ -310,8 +310,10 @@ def real(slave, name, causality, variability, text, source=None):
 
 def boolean(slave, name, text, source):
     """Register a discrete Boolean output read from the dotted attribute ``source``."""
-    slave.register_variable(Boolean(name, causality=OUT, variability=DISC, description=text, initial=CALC,
-                                    getter=reader(slave, source)))
+    var = Boolean(name, causality=OUT, variability=DISC, description=text, initial=CALC,
+                  getter=reader(slave, source))
+    var.source = source  # the attribute path fmi2GetBoolean reads (see ready)
+    slave.register_variable(var)
 
 
 def string(slave, name, text):
@@ -330,7 +332,7 @@ def ready(slave, **kwargs):
 
     pythonfmu's own accessors look up and type-check every variable on every call;
     these do one dict lookup, and a list of outputs a host reads again costs one
-    C-level ``attrgetter`` call (:func:`get_real`). Settable before
+    C-level ``attrgetter`` call (:func:`get_real`, :func:`get_boolean`). Settable before
     initialisation: inputs and parameters; after it, inputs only (:func:`set_real`).
     """
     check_own_class(slave, kwargs.get("resources"))
@@ -341,8 +343,8 @@ def ready(slave, **kwargs):
     slave._logger_address = kwargs.get("logger")
     reals = {vr: v for vr, v in slave.vars.items() if isinstance(v, Real)}
     slave._real_get = {vr: v.source for vr, v in reals.items()}
-    slave._bool_get = {vr: v.getter for vr, v in slave.vars.items() if isinstance(v, Boolean)}
-    slave._real_reads, slave._real_writes = {}, {}
+    slave._bool_get = {vr: v.source for vr, v in slave.vars.items() if isinstance(v, Boolean)}
+    slave._real_reads, slave._bool_reads, slave._real_writes = {}, {}, {}
     settable = {vr: v.name for vr, v in reals.items() if v.causality in (IN, PAR)}
     slave._before_init_set = settable
     slave._input_set = {vr: name for vr, name in settable.items() if reals[vr].causality is IN}
@@ -376,8 +378,8 @@ def _why_not(slave, vr, kind, setting: bool) -> str:
 
 
 READERS_KEPT = 32
-"""How many distinct value-reference lists :func:`get_real` and :func:`set_real` each keep a reader or a
-writer for (a host reads and writes a few, every step)."""
+"""How many distinct value-reference lists :func:`get_real`, :func:`get_boolean` and :func:`set_real` each
+keep a reader or a writer for (a host reads and writes a few, every step)."""
 
 
 def _tuple_getter(paths):
@@ -396,16 +398,18 @@ def _keep(cache: dict, vrs, entry):
 
 
 def _reader(sources: dict, cache: dict, vrs):
-    """``(attrgetter of the variables' sources, count)`` for ``vrs``, kept in ``cache`` for the next call."""
+    """``(getter, many)`` for ``vrs``, kept in ``cache`` for the next call: ``getter(slave)`` is the tuple of
+    the variables' values (from their ``sources`` attribute paths) if ``many``, else the one value."""
     paths = [sources[vr] for vr in vrs]  # KeyError: no such variable of this type
-    return _keep(cache, vrs, (_tuple_getter(paths), len(paths)))
+    many = len(paths) != 1
+    return _keep(cache, vrs, (_tuple_getter(paths) if many else attrgetter(paths[0]), many))
 
 
 def get_real(slave, vrs):
     """``fmi2GetReal`` through the index (assign as a class attribute); a list, as pythonfmu's C++ layer needs."""
     try:
-        getter, n = slave._real_reads.get(tuple(vrs)) or _reader(slave._real_get, slave._real_reads, vrs)
-        return list(getter(slave)[:n])
+        getter, many = slave._real_reads.get(tuple(vrs)) or _reader(slave._real_get, slave._real_reads, vrs)
+        return list(getter(slave)) if many else [getter(slave)]
     except KeyError as exc:
         refuse(slave, "fmi2GetReal", _why_not(slave, exc.args[0], Real, False))
     except Exception as exc:
@@ -450,10 +454,10 @@ def set_real(slave, vrs, values):
 
 
 def get_boolean(slave, vrs):
-    """``fmi2GetBoolean`` through the index (assign as a class attribute)."""
-    g = slave._bool_get
+    """``fmi2GetBoolean`` through the index (assign as a class attribute), as :func:`get_real`."""
     try:
-        return [bool(g[vr]()) for vr in vrs]
+        getter, many = slave._bool_reads.get(tuple(vrs)) or _reader(slave._bool_get, slave._bool_reads, vrs)
+        return list(map(bool, getter(slave))) if many else [bool(getter(slave))]
     except KeyError as exc:
         refuse(slave, "fmi2GetBoolean", _why_not(slave, exc.args[0], Boolean, False))
     except Exception as exc:
