@@ -99,13 +99,24 @@ class PipelineProfile:
         """
         X = self.distance
         last = len(X) - 2
-        for _ in range(SEGMENT_WINDOW):
-            if x > X[k + 1] and k < last:
+        if x > X[k + 1]:  # ahead, as a PIG moves on
+            stop = k + SEGMENT_WINDOW if k + SEGMENT_WINDOW < last else last
+            while k < stop:
                 k += 1
-            elif x < X[k] and k > 0:
-                k -= 1
-            else:
+                if x <= X[k + 1]:
+                    return k
+            if k == last:
                 return k
+        elif x < X[k]:
+            stop = k - SEGMENT_WINDOW if k > SEGMENT_WINDOW else 0
+            while k > stop:
+                k -= 1
+                if x >= X[k]:
+                    return k
+            if k == 0:
+                return k
+        else:
+            return k
         return min(max(bisect_right(X, x) - 1, 0), last)
 
     def inclination(self, x: float) -> float:
@@ -132,13 +143,14 @@ class PipelineProfile:
     def _segment_constants(self, x: float, k: int | None = None) -> tuple:
         """The ``(start, end, bore at start, bore change, length)`` [m] and inclination [rad] of segment ``k``
         (default: the one holding ``x`` [m], within the line), kept as :meth:`local`'s and the segment hint."""
-        X, Z, D = self.distance, self.elevation, self.inner_diameter
+        X, Z, D, cache = self.distance, self.elevation, self.inner_diameter, self._cache
         if k is None:
-            k = self._look_up(x, self._cache[0])
-        dx = X[k + 1] - X[k]
-        self._cache[0] = k
-        self._cache[1] = (X[k], X[k + 1], D[k], D[k + 1] - D[k], dx, math.atan2(Z[k + 1] - Z[k], dx))
-        return self._cache[1]
+            k = self._look_up(x, cache[0])
+        x0, x1 = X[k], X[k + 1]
+        dx = x1 - x0
+        cache[0] = k
+        constants = cache[1] = (x0, x1, D[k], D[k + 1] - D[k], dx, math.atan2(Z[k + 1] - Z[k], dx))
+        return constants
 
     def _linear(self, x: float, column: tuple) -> float:
         x = min(max(x, 0.0), self.length)
