@@ -146,9 +146,8 @@ class PigTransit(Fmi2Slave):
         dyn.set_medium(self.fluid_density, bore)
 
     def _warn_map(self):
+        """Warn once when the PIG leaves the map or is pushed into the launcher; re-arm when it is back."""
         dyn = self._pig
-        if not (dyn.clamped or dyn.at_launcher or self._warned_map or self._warned_launcher):
-            return  # the common case: nothing to say, nothing to reset
         if dyn.clamped and not self._warned_map:
             m = dyn.map
             note(self, f"inputs left the force map (d in {m.d_range} m, w = U - v in {m.w_range} m/s): "
@@ -184,7 +183,8 @@ class PigTransit(Fmi2Slave):
         dyn = self._pig
         self._medium(dyn)
         dyn.advance(current_time, step_size, self.fluid_velocity, self.bypass_diameter, self.inclination)
-        self._warn_map()
+        if dyn.clamped or dyn.at_launcher or self._warned_map or self._warned_launcher:
+            self._warn_map()  # not in the common case: nothing to say, nothing to reset
 
     def _model_state(self):
         return {"pig": self._pig.get_state(), "warned": (self._warned_map, self._warned_launcher)}
