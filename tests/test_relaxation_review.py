@@ -440,3 +440,35 @@ def test_survey_noise_restored_mid_way_continues_bit_identically(crude):
         p.advance(*args)
         q.advance(*args)
         assert json.dumps(q.get_state()) == json.dumps(p.get_state()), args
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_survey_noise_on_every_map_both_ways_matches_the_reference(case, sign, monkeypatch):
+    """The moved equilibrium on each bundled map, forwards and in reverse travel (direction -1)."""
+    from pig_model.relaxation import Relaxation
+
+    taken, moved = [], Relaxation.moved
+    monkeypatch.setattr(Relaxation, "moved", lambda *a: taken.append(moved(*a)) or taken[-1])
+    name, mass, u, d, _ = CASES[case]
+    fmap = _map(name)
+    p = _pig(fmap, mass=mass, initial_speed=sign * 0.5 * u)
+    p.advance(0.0, 100.0, sign * u, d, 0.01)
+    for args in _survey_noise(33, 30):
+        args = (args[0], args[1], sign * (u + (args[2] - 2.8)), d, args[4])
+        assert _check_step(p, fmap, args, _twin(p, fmap)), args
+    assert sum(t is not None for t in taken) >= 20  # of 30
+
+
+@pytest.mark.parametrize("slip", [1e-4, 1e-3, -1e-3, 0.01])
+def test_survey_noise_near_zero_slip_matches_the_reference(crude, slip):
+    """Grade noise about a slope where gravity balances the seal friction: ``v*`` a hair from the fluid's
+    speed, where ``A'''`` grows as ``1/w^3`` (the moved root's bound must refuse what it cannot hold)."""
+    mass, d, u = 4000.0, 0.3, 2.0
+    alpha = _slope_for_slip(_pig(crude, mass=mass), d, slip)
+    p = _pig(crude, mass=mass, initial_speed=u - slip)
+    p.advance(0.0, 100.0, u, d, alpha)
+    rng = random.Random(34)
+    for k in range(30):  # most of these steps are the integrator's (the relaxations refuse so near zero slip)
+        args = (100.0 + k, 1.0, u, d, alpha + rng.gauss(0.0, 1e-3) * rng.choice((1.0, 1e-3)))
+        _check_step(p, crude, args, _twin(p, crude))
