@@ -317,7 +317,7 @@ class PigDynamics(Stateful):
             self._applied = medium
         if medium != self._medium:
             self._medium = medium
-            self._key = self._equilibrium = None
+            self._key = self._equilibrium = self._moved_ev = None
 
     def _configure(self, density: float, bore: float) -> None:
         """Set the map's density and bore and the contact friction at that bore (see :meth:`set_medium`)."""
