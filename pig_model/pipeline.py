@@ -218,6 +218,7 @@ class PipelineFlow(Stateful):
         self._curv = 0.0  # bound on |d2(dQ/dt)/dQ2| around it [1/(m3 s)]; 0: no ride
         self._spent = 0.0  # the rides' error bound [m3/s] since the anchor
         self._ride_model = _NO_RIDE_MODEL  # the rides' constants at the anchor (_ride_model_for)
+        self._held_loss = (None, 0.0)  # (Q [m3/s], friction_loss(Q) [Pa]) of inlet_pressure_for's last call
         # per bore: the flow [m3/s] of the laminar transition (friction_factor's switch)
         self._transitions = tuple(LAMINAR_TRANSITION_PIPE / re_per_q for re_per_q, _, _ in self._groups)
         # the pump's constants, for pump_pressure's arithmetic without attribute chains or calls
@@ -292,9 +293,14 @@ class PipelineFlow(Stateful):
         return brenth(g, 0.0, hi, xtol=1e-12, rtol=1e-14)
 
     def inlet_pressure_for(self, q: float, dqdt: float, pig_pressure_drop: float) -> float:
-        """Inlet pressure [Pa] the balance needs for flow ``q`` and ``dQ/dt`` [m3/s2]."""
-        return (self.p_out + self.static_head + self.friction_loss(q) + pig_pressure_drop
-                + self.inertance * dqdt)
+        """Inlet pressure [Pa] the balance needs for flow ``q`` and ``dQ/dt`` [m3/s2].
+
+        The friction loss of the last ``q`` is kept: a schedule holds its flow over most steps.
+        """
+        held = self._held_loss
+        if q != held[0]:
+            held = self._held_loss = (q, self.friction_loss(q))
+        return self.p_out + self.static_head + held[1] + pig_pressure_drop + self.inertance * dqdt
 
     # -- state ---------------------------------------------------------------------
     def initialise(self, pig_pressure_drop: float = 0.0) -> None:

@@ -241,3 +241,21 @@ def test_kept_ride_constants_are_the_floats_computed_afresh():
         assert kept.inlet_pressure == kept.pump_pressure(kept.flow_rate)
         states.append(kept.get_state())
     assert rides > 300 and restores >= 3
+
+
+def test_held_friction_loss_gives_a_fresh_lines_inlet_pressure():
+    """Along a schedule's holds and ramps, under a changing load, the inlet pressure with the last flow's friction
+    loss kept is the balance with the friction loss evaluated at the step's flow, to the bit."""
+    schedule = FlowSchedule((0.0, 100.0, 150.0, 250.0, 260.0), (1.5, 1.5, 0.4, 0.4, 2.0))
+    line = _line(schedule=schedule)
+    line.initialise(5.0e5)
+    held = 0
+    for k in range(320):
+        load = 5.0e5 + 1.0e3 * math.sin(k / 7.0)
+        before = line.flow_rate
+        line.advance(float(k), 1.0, load)
+        q, dq = schedule.at(k + 1.0)
+        held += q == before
+        assert line.inlet_pressure == (line.p_out + line.static_head + line.friction_loss(q) + load
+                                       + line.inertance * dq)
+    assert held > 150
