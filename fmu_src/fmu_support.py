@@ -346,6 +346,7 @@ def ready(slave, **kwargs):
     slave._bool_get = {vr: v.source for vr, v in slave.vars.items() if isinstance(v, Boolean)}
     slave._real_reads, slave._bool_reads, slave._real_writes = {}, {}, {}
     settable = {vr: v.name for vr, v in reals.items() if v.causality in (IN, PAR)}
+    _check_plain(slave, settable.values())
     slave._before_init_set = settable
     slave._input_set = {vr: name for vr, name in settable.items() if reals[vr].causality is IN}
     slave._real_set = slave._before_init_set
@@ -359,6 +360,14 @@ def _range(slave, name) -> tuple[float, float]:
     """``(min, max)`` of the variable ``name`` from the slave's ``BOUNDS``, -inf or inf where it names none."""
     lo, hi = slave.BOUNDS.get(name, (None, None))
     return -math.inf if lo is None else lo, math.inf if hi is None else hi
+
+
+def _check_plain(slave, names) -> None:
+    """Raise ``TypeError`` if a settable variable is a data descriptor (a property) of the slave's class:
+    :func:`set_real` writes into the instance's ``__dict__``, which would bypass it."""
+    for name in names:
+        if hasattr(getattr(type(slave), name, None), "__set__"):
+            raise TypeError(f"{type(slave).__name__}.{name} is a settable variable and a data descriptor")
 
 
 def _why_not(slave, vr, kind, setting: bool) -> str:
@@ -440,8 +449,9 @@ def set_real(slave, vrs, values):
         write = slave._real_writes.get(tuple(vrs))
         if write is None:
             return _first_write(slave, vrs, values)
+        own = slave.__dict__  # as setattr: no settable variable is a data descriptor (_check_plain)
         for (name, low, high), value in zip(write, values, strict=False):  # lengths checked above
-            setattr(slave, name, value)
+            own[name] = value
             try:
                 if not low <= value <= high:  # also a NaN
                     slave._clear_to_step = False

@@ -7,6 +7,7 @@ Discard. Every test goes on using the instance after the refusal.
 """
 
 import math
+from typing import ClassVar
 
 import pytest
 from fmpy.fmi1 import FMICallException
@@ -343,3 +344,25 @@ def test_null_arrays_and_states_refused_by_the_loader_with_the_argument_named(pi
     assert f.fmi2FreeFMUstate(f.component, byref(c_void_p())) == 0
     pig.step(1.0)
     assert pig.get("position") > 0 and pig.all_reals_finite()
+
+
+def test_a_settable_property_is_refused_at_instantiation():
+    """Issue 11: fmi2SetReal writes inputs into the instance's ``__dict__``, which a property would bypass;
+    a slave whose settable variable is one fails to instantiate instead."""
+    from pythonfmu import Fmi2Slave
+
+    from pig_transit_fmu import fmu_support
+
+    class Knob(Fmi2Slave):
+        BOUNDS: ClassVar[dict] = {}
+        gain = property(lambda self: 1.0, lambda self, value: None)
+
+        def __init__(self, **kwargs):
+            super().__init__(**kwargs)
+            fmu_support.real(self, "gain", fmu_support.IN, fmu_support.CONT, "gain [1]")
+            fmu_support.ready(self, **kwargs)
+
+        do_step = fmu_support.do_step
+
+    with pytest.raises(TypeError, match=r"Knob\.gain is a settable variable and a data descriptor"):
+        Knob(instance_name="knob")
