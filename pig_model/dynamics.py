@@ -58,7 +58,7 @@ from .solver import MIN_STEP, IntegrationError, Segment, integrate
 from .state import Stateful
 
 __all__ = ["PigParameters", "PigDynamics", "STATIC_FRICTION_COEFFICIENT", "check_inputs", "motion_accel",
-           "motion_curvature", "motion_law", "motion_rhs", "same_inputs"]
+           "motion_curvature", "motion_law", "motion_rhs"]
 
 _HALF_PI = math.pi / 2
 
@@ -227,14 +227,6 @@ def motion_curvature(law: tuple, w: float, direction: float, mass: float) -> tup
     return (F - N) * scale, -((n_f - 2.0) * F - (n_n - 2.0) * N) * scale / w
 
 
-def same_inputs(key, fluid_velocity: float, bypass_diameter: float, inclination: float) -> bool:
-    """True if the inputs equal ``key`` ``(U, d, alpha)`` within :data:`SAME_INPUT`."""
-    return (key is not None
-            and abs(fluid_velocity - key[0]) <= SAME_INPUT * (abs(key[0]) + INPUT_SCALE_FLOOR)
-            and abs(bypass_diameter - key[1]) <= SAME_INPUT * key[1]
-            and abs(inclination - key[2]) <= SAME_INPUT * (abs(key[2]) + INPUT_SCALE_FLOOR))
-
-
 class PigDynamics(Stateful):
     """State of one PIG and its time stepping.
 
@@ -375,7 +367,11 @@ class PigDynamics(Stateful):
 
         The integrator would return the same speed. Returns False (nothing changed) otherwise.
         """
-        if not same_inputs(self._key, fluid_velocity, bypass_diameter, inclination):
+        key = self._key  # the same inputs within SAME_INPUT
+        if not (key is not None
+                and abs(fluid_velocity - key[0]) <= SAME_INPUT * (abs(key[0]) + INPUT_SCALE_FLOOR)
+                and abs(bypass_diameter - key[1]) <= SAME_INPUT * key[1]
+                and abs(inclination - key[2]) <= SAME_INPUT * (abs(key[2]) + INPUT_SCALE_FLOOR)):
             return False
         if self.stuck:
             return True
@@ -389,17 +385,21 @@ class PigDynamics(Stateful):
     def relax(self, step: float, u: float, d: float, weight: float, repeat: bool = False) -> bool:
         """A moving PIG takes the exact relaxation of :class:`pig_model.relaxation.Relaxation`, if valid here.
 
-        A changed weight first tries the cached equilibrium's :meth:`~pig_model.relaxation.Relaxation.moved`
-        (no Newton, no new instance), unless the inputs ``repeat`` the last step's: then a new equilibrium,
-        on which the next steps can :meth:`hold` (the moved root is only within the tolerance). Sets the
+        A changed weight alone (``A`` depends on it additively: it moves by ``-eps``) first tries the cached
+        equilibrium's :meth:`~pig_model.relaxation.Relaxation.moved` (no Newton, no new instance), unless the
+        inputs ``repeat`` the last step's: then a new equilibrium, on which the next steps can :meth:`hold`
+        (the moved root is only within the tolerance). Sets the
         state and the outputs and returns True; returns False (nothing changed but the cached
         equilibrium) if the relaxation does not apply or the receiver is reached.
         """
         v = self.speed
         direction = 1.0 if v > 0.0 else -1.0
         tol = self.atol + self.rtol * abs(v)
-        eps, table = (0.0, None) if repeat else self._moved(d, weight, direction)
-        done = None if table is None else table.moved(step, v, tol, u, eps)
+        eq, done = self._equilibrium, None
+        if not repeat and eq is not None and eq[2] != weight and eq[0] == d and eq[1] == direction:
+            eps = (weight - eq[2]) / self._m  # only the weight changed: A moves by -eps
+            table = self._table_of(eq)
+            done = table.moved(step, v, tol, u, eps)
         if done is None:
             eps, table = 0.0, self._relaxation(u, d, weight, direction)
             done = None if table is None else table.step(step, v, tol, shift=u)
@@ -427,14 +427,6 @@ class PigDynamics(Stateful):
         ev = (ev[0] - eps, *ev[1:])
         self._moved_ev = (weight, *eq[:4], v_end - u, ev)
         return v_end, ev
-
-    def _moved(self, d: float, weight: float, direction: float):
-        """``(eps [m/s2], table)``: the cached equilibrium's :class:`~pig_model.relaxation.Relaxation` and
-        ``A``'s change ``-eps`` if only the weight [N] changed (``A`` depends on it additively), else ``(0, None)``."""
-        eq = self._equilibrium
-        if eq is None or eq[2] == weight or eq[0] != d or eq[1] != direction:
-            return 0.0, None
-        return (weight - eq[2]) / self._m, self._table_of(eq)
 
     def _relaxation(self, u: float, d: float, weight: float, direction: float):
         """The :class:`~pig_model.relaxation.Relaxation` towards the equilibrium at these inputs, or ``None``.
