@@ -303,6 +303,9 @@ class PigDynamics(Stateful):
             Naming the value, for a negative or non-finite density or bore, or a bore the map cannot
             be scaled to (not above its largest bypass diameter).
         """
+        a, m = self._applied, self._medium
+        if density == a[0] == m[0] and bore == a[1] == m[1]:
+            return  # the common case: nothing changed (a NaN fails it and is refused below)
         medium = (density, bore)
         if medium != self._applied:
             self._configure(density, bore)
