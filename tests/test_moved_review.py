@@ -361,16 +361,17 @@ def _flat_third_derivative(mass=4000.0, d=0.6493):
 @pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
     "Relaxation.moved bounds the dropped terms by |A'''(v*)|/6 r^3, which is 0 where F''' = N''': a 1e-4 rad "
     "grade change is accepted with a speed error of 6.5e4 tol (1.9e-3 m/s) and 0.08 m after 100 s"))
-def test_moved_where_the_third_derivative_vanishes(moved):
+def test_moved_where_the_third_derivative_vanishes():
     """A survey's grade noise (1e-4 rad) about that equilibrium: the moved step is taken (no Newton) and must be
     as the reference. Within 0.1 % of that slip the error still exceeds the tolerance (measured 6 tol), 1 % away
-    0.19 tol. The Lagrange remainder with ``max |A'''|`` over the reach would bound it (each power law's
-    ``|w|^(n-3)`` is largest at the reach's smallest slip: ``(|F'''| + |N'''|) / m`` there)."""
+    0.19 tol. The Lagrange remainder with ``max |A'''|`` over the reach bounds it: each power law's ``|w|^(n-3)``
+    is largest at the reach's smallest slip, so ``(|F'''| + |N'''|) / m`` at ``v*`` times ``2^(3 - n)`` with the
+    reach within half the slip. Tried as a patch: this file, test_relaxation.py and test_relaxation_review.py pass
+    (these two xfails too), the largest accepted grade change shrinking from 6.0e-3 to 3.7e-3 rad (crude oil),
+    1.7e-2 to 1.0e-2 (water), 1.5e-2 to 1.1e-2 (gas)."""
     p, fmap, alpha = _flat_third_derivative()
     args = (100.0, 100.0, 2.0, 0.6493, alpha + 1e-4)
-    _twin_relaxing(p, fmap).advance(*args)
-    assert _accepted(moved) == 1  # the moved step takes it
-    _check_step(p, fmap, args, _twin(p, fmap))
+    _check_step(p, fmap, args, _twin(p, fmap))  # refused (integrated) or within the tolerance
 
 
 @pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
@@ -379,8 +380,7 @@ def test_moved_where_the_third_derivative_vanishes(moved):
 def test_flow_step_where_the_third_derivative_vanishes():
     p, fmap, alpha = _flat_third_derivative()
     args = (100.0, 300.0, 2.0 - 2.4e-3, 0.6493, alpha)
-    assert _advance(_twin_relaxing(p, fmap), *args)  # the relaxation takes it
-    _check_step(p, fmap, args, _twin(p, fmap))
+    _check_step(p, fmap, args, _twin(p, fmap))  # refused (integrated) or within the tolerance
 
 
 def test_tiny_grade_changes_carry_the_outputs_at_their_own_weight(crude, moved):
@@ -415,7 +415,7 @@ def test_repeated_inputs_after_a_moved_step_take_newton_then_hold(crude, moved):
     assert _advance(p, 200.0, 10.0, 2.8, 0.3, alpha) and _accepted(moved) == 1
     fine.advance(200.0, 10.0, 2.8, 0.3, alpha)
     off = abs(p.speed - fine.speed)
-    assert off > 1e-9  # the moved root's error is visible
+    assert off > 1e-11  # the moved root's error is visible (above what Newton leaves)
     assert _advance(p, 210.0, 10.0, 2.8, 0.3, alpha) and len(moved) == 1  # the standard path, not moved
     assert abs(p.speed - fine.speed) <= 1e-12 < off
     state = p.get_state()
