@@ -53,12 +53,12 @@ from .contact import ContactFriction
 from .forcemap import ForceMap
 from .forces import GRAVITY
 from .parameters import FRICTION_COEFFICIENT, PIG_MASS, PIPE_LENGTH, SEAL_CONTACT_FORCE, STATIC_FRICTION_COEFFICIENT
-from .relaxation import Relaxation, equilibrium
+from .relaxation import CURVATURE_REACH, Relaxation, equilibrium
 from .solver import MIN_STEP, IntegrationError, Segment, integrate
 from .state import Stateful
 
 __all__ = ["PigParameters", "PigDynamics", "STATIC_FRICTION_COEFFICIENT", "check_inputs", "motion_accel",
-           "motion_curvature", "motion_law", "motion_rhs"]
+           "motion_cubic_bound", "motion_curvature", "motion_law", "motion_rhs"]
 
 _HALF_PI = math.pi / 2
 
@@ -225,6 +225,22 @@ def motion_curvature(law: tuple, w: float, direction: float, mass: float) -> tup
     F, N = n_f * (n_f - 1.0) * c_f * a**n_f, direction * n_n * (n_n - 1.0) * c_n * a**n_n
     scale = 1.0 / (mass * w * w)
     return (F - N) * scale, -((n_f - 2.0) * F - (n_n - 2.0) * N) * scale / w
+
+
+def motion_cubic_bound(law: tuple, w: float, mass: float) -> float:
+    """``max |d3A/dv3|`` [1/m^2] of :func:`motion_law`'s ``A`` over the slips within :data:`CURVATURE_REACH` of
+    ``|w|`` [m/s] (not 0), for the closed forms on the derivatives (the Lagrange remainder of their Taylor model).
+
+    Each power law's third derivative ``n (n - 1) (n - 2) c |w|^(n - 3)`` is bounded by magnitude (drive and seal
+    terms may cancel at ``w``, not over the reach) at the reach's end where ``|w|^(n - 3)`` is largest.
+    """
+    c_f, n_f, c_n, n_n, _ = law
+    a = w if w > 0.0 else -w
+    total = 0.0
+    for c, n in ((c_f, n_f), (c_n, n_n)):
+        end = a * (1.0 - CURVATURE_REACH if n < 3.0 else 1.0 + CURVATURE_REACH)
+        total += abs(n * (n - 1.0) * (n - 2.0) * c) * end ** (n - 3.0)
+    return total / mass
 
 
 class PigDynamics(Stateful):
@@ -463,9 +479,10 @@ class PigDynamics(Stateful):
             root = (-w - ev[0] / ev[1], -w, ev)
             _, lo, hi, law, face = self._piece(d, root[0])
             law_fun = law_fun or motion_law(law, face, 0.0, weight, direction, m, ev[2])
+            curvature = (motion_curvature(law, w, direction, m)[0], motion_cubic_bound(law, w, m))
             self._table = Relaxation(law_fun, root, direction, self._frame_kinks(d), 0.0,
                                      lambda v1, v2: motion_accel(fmap, d, 0.0, weight, direction, m, -0.5 * (v1 + v2)),
-                                     curvature=motion_curvature(law, w, direction, m), clear=(hi, lo))
+                                     curvature=curvature, clear=(hi, lo))
             self._table_key = key
         return self._table
 

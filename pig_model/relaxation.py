@@ -79,7 +79,7 @@ from bisect import bisect_left, bisect_right
 
 __all__ = ["equilibrium", "relax", "Relaxation", "next_node", "bernoulli", "NEWTON_ITERATIONS", "NEWTON_SKIP",
            "NEWTON_SKIP_SLIP", "SPEED_FLOOR", "QUADRATURE_PIECE", "GRADE", "SINGULAR_END", "TAIL_VARIATION",
-           "CURVATURE_SHARE", "MAX_PIECES"]
+           "CURVATURE_SHARE", "CURVATURE_REACH", "MAX_PIECES"]
 
 NEWTON_ITERATIONS = 8
 """Most Newton iterations [1] for ``v*``; more means the start is not in its basin: integrate instead."""
@@ -110,11 +110,15 @@ TAIL_VARIATION = 0.2
 (probed, :func:`_tail_span`), where its 4-point Gauss rule applies (``tests/test_relaxation.py`` holds
 jumps that end inside the tail piece within 1e-9 m and 1e-9 m/s of a fine integration)."""
 
+CURVATURE_REACH = 0.5
+"""Largest share [1] of the slip (``v*``'s distance from the singular point) that a closed form on the derivatives
+at ``v*`` reaches: its bound on ``|A'''|`` holds there (:func:`pig_model.dynamics.motion_cubic_bound`: each power
+law's ``|w|^(n - 3)`` is largest at the reach's smallest slip)."""
 CURVATURE_SHARE = 0.1
 """Share [1] of the speed tolerance the closed form on the derivatives at ``v*`` (``s0 = J + A''(v*) delta0 / 2``,
 no evaluation at the start) may take for the cubic term ``c delta^2`` of ``s`` it drops: ``|c| |delta0|^3 / (2 |J|)``
-with ``c = A'''(v*) / 6`` (as for the measured cubic term); the share leaves room for ``A'''`` to vary over the
-jump."""
+with ``|c|`` the bound on ``|A'''| / 6`` over the reach (:data:`CURVATURE_REACH`; the Lagrange remainder); the share
+leaves room for the higher orders of that estimate."""
 TAIL_CAP = 1.0
 """Widest tail piece [m/s] tried where no kink or singular point limits it (then :data:`TAIL_VARIATION` does)."""
 TAIL_PROBES = 6
@@ -362,9 +366,10 @@ class Relaxation:
         ``accel(v1, v2) -> (v -> A)``: ``A`` alone, valid between two speeds with no kink between
         (a cheaper form for the quadrature); default ``fun(v)[0]``.
     curvature : tuple, optional
-        ``(A''(v*) [1/(m s)], A'''(v*) [1/m^2])``: with them, a start so close to ``v*`` that the cubic
-        term of ``s`` changes the end speed by at most :data:`CURVATURE_SHARE` of the tolerance takes
-        the closed form without evaluating ``A`` there.
+        ``(A''(v*) [1/(m s)], max |A'''| [1/m^2])``, the maximum over the speeds within :data:`CURVATURE_REACH`
+        of the slip from ``v*`` (all of them without a ``singular`` speed): with them, a start so close to
+        ``v*`` that the cubic term of ``s`` changes the end speed by at most :data:`CURVATURE_SHARE` of the
+        tolerance takes the closed form without evaluating ``A`` there, and :meth:`moved` applies.
     clear : tuple, optional
         ``(above, below)``: the nearest kinks [m/s] above and below ``v*`` if known (else looked up).
     """
@@ -374,6 +379,7 @@ class Relaxation:
         "_clear",
         "_cubic",
         "_k",
+        "_reach",
         "_sides",
         "accel",
         "direction",
@@ -394,6 +400,7 @@ class Relaxation:
         # k = A''/2, |c| = |A'''|/6 and 2 CURVATURE_SHARE |J| of the test |c| |d0|^3 <= 2 CURVATURE_SHARE |J| tol
         a2, a3 = curvature or (0.0, math.inf)
         self._k, self._c, self._cubic = 0.5 * a2, abs(a3) / 6.0, -2.0 * CURVATURE_SHARE * self.jac
+        self._reach = math.inf if singular is None else CURVATURE_REACH * abs(vs - singular)  # where a3 holds
         self.accel = accel or (lambda v1, v2: lambda v: fun(v)[0])
         self._sides = [None, None]  # above and below v*
         if clear is None:
@@ -425,7 +432,7 @@ class Relaxation:
             sign, a = (1.0, d0) if d0 > 0.0 else (-1.0, -d0)
             if a >= self._clear[sign < 0.0]:
                 done = self._far(step, d0, tol, self._side(sign))
-            elif self._c * a * a * a <= self._cubic * tol:  # the closed form on the derivatives: no evaluation
+            elif a <= self._reach and self._c * a * a * a <= self._cubic * tol:  # on the derivatives: no evaluation
                 done = bernoulli(d0, self.jac + self._k * d0, self.jac, step)
             else:
                 done = self._near(step, d0, ev0 or self.fun(v), tol, sign)
@@ -440,9 +447,10 @@ class Relaxation:
         k delta^2`` (a Riccati equation) has the stable root ``delta_s = -2 eps / (sqrt(D) - J)``,
         ``D = J^2 + 4 k eps``, and about it ``eta = delta - delta_s`` obeys the Bernoulli equation
         ``eta' = -sqrt(D) eta + k eta^2`` (:func:`bernoulli`). Taken only if no kink lies within the
-        reach ``r = max(|delta0|, |delta_s|)`` of ``v*`` and the dropped cubic term, at most ``|c| r^3``
-        in ``A``, moves the end speed by at most ``|c| r^3 / sqrt(D)`` <= :data:`CURVATURE_SHARE` of
-        ``tol`` (a contracting motion at rate ``sqrt(D)`` perturbed by a bounded term). Returns
+        reach ``r = max(|delta0|, |delta_s|)`` of ``v*``, ``r`` is within :data:`CURVATURE_REACH` of the slip,
+        and the dropped term, at most ``|c| r^3`` in ``A`` (the Lagrange remainder), moves the end speed by
+        at most ``|c| r^3 / mu`` <= :data:`CURVATURE_SHARE` of ``tol``: the motion contracts at least at
+        ``mu = -J - 2 |k| r`` over the reach, a contraction perturbed by a bounded term. Returns
         ``(v_end, distance [m], v_eval, ev_eval)`` as :meth:`step`, ``ev_eval`` for ``A`` (not ``A - eps``).
         """
         vs, jac, k = self.vs, self.jac, self._k
@@ -454,10 +462,10 @@ class Relaxation:
         d0, vm = v0 - shift - vs, vs + ds + shift
         lo, hi = (d0, ds) if d0 < ds else (ds, d0)
         reach = hi if hi > -lo else -lo
-        e0 = d0 - ds
+        e0, mu = d0 - ds, -jac - 2.0 * (k if k > 0.0 else -k) * reach
         if (self.direction * vm <= SPEED_FLOOR or self.direction * v0 <= 0.0 or not -self._clear[1] < lo
-                or not hi < self._clear[0] or self._c * reach * reach * reach > CURVATURE_SHARE * root * tol
-                or not k * e0 < root):
+                or not hi < self._clear[0] or not reach <= self._reach or not mu > 0.0
+                or self._c * reach * reach * reach > CURVATURE_SHARE * mu * tol or not k * e0 < root):
             return None
         done = bernoulli(e0, k * e0 - root, -root, step) if e0 != 0.0 else (0.0, 0.0)
         return vm + done[0], vm * step + done[1], self.v_eval + shift, self.ev

@@ -10,11 +10,13 @@ from pig_model.dynamics import (
     PigParameters,
     check_inputs,
     motion_accel,
+    motion_cubic_bound,
     motion_curvature,
     motion_law,
     motion_rhs,
 )
 from pig_model.forces import GRAVITY
+from pig_model.relaxation import CURVATURE_REACH
 from pig_model.steady import steady_speed
 
 
@@ -258,3 +260,18 @@ def test_motion_curvature_is_the_slope_of_motion_laws_slope_and_its_own(crude):
         a2_plus, a2_minus = motion_curvature(law, w - h, direction, 4000.0)[0], motion_curvature(law, w + h, direction,
                                                                                                  4000.0)[0]
         assert a3 == pytest.approx((a2_plus - a2_minus) / (2.0 * h), rel=1e-6)  # v + h is slip w - h
+
+
+@pytest.mark.parametrize("name", ["water", "crude_oil"])
+def test_motion_cubic_bound_bounds_the_third_derivative_over_the_reach(name):
+    """``motion_cubic_bound`` is at least ``|A'''|`` (``motion_curvature``) at 401 slips across the reach
+    (``CURVATURE_REACH`` of ``|w|`` either side), in both directions, also where drive and seal terms cancel."""
+    fmap = load_map(name)
+    for d in (0.1, 0.3, 0.55, 0.6493):
+        for w in (2.5e-3, 0.05, 0.4, 1.5, -0.3):
+            law = fmap.slip_law(d, w)
+            bound = motion_cubic_bound(law, w, 4000.0)
+            for k in range(401):
+                x = w * (1.0 - CURVATURE_REACH + 2.0 * CURVATURE_REACH * k / 400)
+                for direction in (1.0, -1.0):
+                    assert abs(motion_curvature(law, x, direction, 4000.0)[1]) <= bound * (1.0 + 1e-12), (d, w, x)

@@ -358,26 +358,19 @@ def _flat_third_derivative(mass=4000.0, d=0.6493):
     return p, fmap, alpha
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "Relaxation.moved bounds the dropped terms by |A'''(v*)|/6 r^3, which is 0 where F''' = N''': a 1e-4 rad "
-    "grade change is accepted with a speed error of 6.5e4 tol (1.9e-3 m/s) and 0.08 m after 100 s"))
 def test_moved_where_the_third_derivative_vanishes():
-    """A survey's grade noise (1e-4 rad) about that equilibrium: the moved step is taken (no Newton) and must be
-    as the reference. Within 0.1 % of that slip the error still exceeds the tolerance (measured 6 tol), 1 % away
-    0.19 tol. The Lagrange remainder with ``max |A'''|`` over the reach bounds it: each power law's ``|w|^(n-3)``
-    is largest at the reach's smallest slip, so ``(|F'''| + |N'''|) / m`` at ``v*`` times ``2^(3 - n)`` with the
-    reach within half the slip. Tried as a patch: this file, test_relaxation.py and test_relaxation_review.py pass
-    (these two xfails too), the largest accepted grade change shrinking from 6.0e-3 to 3.7e-3 rad (crude oil),
-    1.7e-2 to 1.0e-2 (water), 1.5e-2 to 1.1e-2 (gas)."""
+    """A survey's grade noise (1e-4 rad) about an equilibrium where drive and seal terms of ``A'''`` cancel:
+    the bound on ``|A'''|`` is taken over the reach and by magnitude (:func:`pig_model.dynamics.motion_cubic_bound`),
+    so the moved step is refused or within the tolerance. With ``A'''(v*)`` alone (the first version) this step
+    was accepted 6.5e4 tolerances (1.9e-3 m/s) off, 0.08 m after 100 s."""
     p, fmap, alpha = _flat_third_derivative()
     args = (100.0, 100.0, 2.0, 0.6493, alpha + 1e-4)
     _check_step(p, fmap, args, _twin(p, fmap))  # refused (integrated) or within the tolerance
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "Relaxation.step's closed form on the derivatives (no evaluation) has the same bound: a flow drop of 2.4 mm/s "
-    "is accepted with a speed error of 314 tol (9.4e-6 m/s) and 1.8 mm after 300 s"))
 def test_flow_step_where_the_third_derivative_vanishes():
+    """The same for a flow drop of 2.4 mm/s through :meth:`Relaxation.step`'s closed form on the derivatives
+    (accepted 314 tolerances, 9.4e-6 m/s, off with ``A'''(v*)`` alone)."""
     p, fmap, alpha = _flat_third_derivative()
     args = (100.0, 300.0, 2.0 - 2.4e-3, 0.6493, alpha)
     _check_step(p, fmap, args, _twin(p, fmap))  # refused (integrated) or within the tolerance

@@ -5,6 +5,7 @@ import math
 import pytest
 
 from pig_model.relaxation import (
+    CURVATURE_REACH,
     CURVATURE_SHARE,
     GRADE,
     NEWTON_SKIP,
@@ -166,13 +167,14 @@ def test_one_instance_serves_every_fluid_velocity(v0):
                                                (2.0 + 2.5e-3, True)])
 def test_a_jump_within_the_derivatives_bound_takes_the_closed_form_without_evaluating(v0, evaluated):
     """With A'' and A''' at v* given, a start within the bound of the cubic term costs no evaluation, and is right
-    (the bound is |A'''| |delta0|^3 / 12 <= CURVATURE_SHARE |J| tol: about 1.7e-3 m/s here)."""
+    (the bound is max |A'''| |delta0|^3 / 12 <= CURVATURE_SHARE |J| tol: about 1.3e-3 m/s here)."""
     power = _power(2.0)
     calls = []
     fun = lambda v: calls.append(v) or power(v)  # noqa: E731
     n, k, w = 1.8, 5.3e4, 0.8
     a2 = k * n * (n - 1.0) * w ** (n - 2.0) / 4000.0  # A'' at v* = 2 (slip w)
     a3 = -k * n * (n - 1.0) * (n - 2.0) * w ** (n - 3.0) / 4000.0  # A''' (d/dv = -d/dw)
+    a3 *= (1.0 - CURVATURE_REACH) ** (n - 3.0)  # its largest magnitude over the reach: at the smallest slip
     root = equilibrium(power, 2.0, power(2.0))
     v_end, dist, _, _ = Relaxation(fun, root, 1.0, [], 2.8, curvature=(a2, a3)).step(0.3, v0, TOL)
     assert bool(calls) == evaluated
@@ -248,6 +250,7 @@ def _moved_table(calls, kinks=(1.0, 2.8)):
     n, k, w = 1.8, 5.3e4, 0.8
     a2 = k * n * (n - 1.0) * w ** (n - 2.0) / 4000.0
     a3 = -k * n * (n - 1.0) * (n - 2.0) * w ** (n - 3.0) / 4000.0
+    a3 *= (1.0 - CURVATURE_REACH) ** (n - 3.0)  # its largest magnitude over the reach: at the smallest slip
     fun = lambda v: calls.append(v) or power(v)  # noqa: E731
     return Relaxation(fun, equilibrium(power, 2.0, power(2.0)), 1.0, list(kinks), 2.8, curvature=(a2, a3)), power
 
