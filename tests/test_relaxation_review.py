@@ -16,7 +16,7 @@ import pytest
 from pig_model import load_map
 from pig_model.dynamics import PigDynamics, PigParameters
 from pig_model.forces import GRAVITY
-from pig_model.relaxation import SPEED_FLOOR
+from pig_model.relaxation import CURVATURE_SHARE, SPEED_FLOOR
 
 GAS_MAP = Path(__file__).resolve().parents[1] / "scenarios" / "gas_surge_map.csv"
 
@@ -114,6 +114,7 @@ def _check_step(p, fmap, args, start) -> bool:
     tol = p.atol + p.rtol * abs(p.speed) + REFERENCE_SPEED
     assert abs(p.speed - fine.speed) <= tol, (args, p.speed, fine.speed)
     slow = _transient(fine, args, p.atol + p.rtol * abs(p.speed))
+    slow += CURVATURE_SHARE * (p.atol + p.rtol * abs(p.speed)) * args[1]  # a moved root's error, the whole step
     assert abs(p.position - fine.position) <= DISTANCE_TOL + POSITION_ROUNDING * abs(fine.position) + slow, (
         args, p.position - fine.position)
     assert abs(p.acceleration - fine.acceleration) <= ACCEL_TOL, (args, p.acceleration, fine.acceleration)
