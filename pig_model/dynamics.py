@@ -628,7 +628,8 @@ class PigDynamics(Stateful):
         self.clamped = False
         u, d = fluid_velocity, bypass_diameter
         weight = self._m * GRAVITY * math.sin(inclination)
-        repeat, self._key = self._key == (u, d, inclination), (u, d, inclination)
+        key = (u, d, inclination)
+        repeat, self._key = self._key == key, key
         if v != 0.0 and self.relax(step, u, d, weight, repeat):
             return
         self.integrate(time, step, u, d, weight)
