@@ -17,6 +17,7 @@ from test_relaxation_review import (
     CASES,
     DISTANCE_TOL,
     FINE,
+    REFERENCE_SPEED,
     _advance,
     _check_step,
     _equilibrium_slip,
@@ -214,11 +215,10 @@ def _edge(p, fmap, u, d, base, sign, taken) -> float:
 
 def test_moved_root_at_the_edge_of_its_bound(moved):
     """A grade change just inside what the cubic bound accepts, steps of 1 and 100 s on each map: the moved root's
-    speed error is what the bound admits (first order ``|c| r^3 / sqrt(D)`` = CURVATURE_SHARE of the tolerance;
-    measured 0.03 to 0.105 of it) and it lasts the whole step, so the distance error grows with ``h``: bounded
-    by twice CURVATURE_SHARE tol h (the share's room for the higher orders: measured 1.05 times the share) plus
-    the reference's DISTANCE_TOL. (``_check_step``'s distance bound, DISTANCE_TOL, does not allow for this:
-    measured 3.4e-7 m at 100 s.)"""
+    speed error is what the bound admits (``|c| r^3 / mu`` <= CURVATURE_SHARE of the tolerance, ``|c|`` bounding
+    ``|A'''| / 6`` over the reach, ``mu`` the slowest contraction there) and it lasts the whole step, so the
+    distance error grows with ``h``: CURVATURE_SHARE tol h plus the reference's DISTANCE_TOL (as ``_check_step``
+    allows)."""
     for case in ("crude_oil", "water", "gas"):
         name, mass, u, d, _ = CASES[case]
         fmap = _map(name)
@@ -232,8 +232,8 @@ def test_moved_root_at_the_edge_of_its_bound(moved):
                 assert _advance(q, 200.0, h, u, d, sign * lo)
                 fine.advance(200.0, h, u, d, sign * lo)
                 tol = q.atol + q.rtol * abs(q.speed)
-                assert abs(q.speed - fine.speed) <= 2.0 * CURVATURE_SHARE * tol, (case, sign, h)
-                assert abs(q.position - fine.position) <= 2.0 * CURVATURE_SHARE * tol * h + DISTANCE_TOL, (case, h)
+                assert abs(q.speed - fine.speed) <= CURVATURE_SHARE * tol + REFERENCE_SPEED, (case, sign, h)
+                assert abs(q.position - fine.position) <= CURVATURE_SHARE * tol * h + DISTANCE_TOL, (case, h)
 
 
 @pytest.mark.parametrize("room", [0.3, 1.0, 30.0])
