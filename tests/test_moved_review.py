@@ -322,8 +322,7 @@ def test_drift_over_ten_thousand_noisy_steps(crude, moved):
     errors add up instead of cancelling), with flow noise. Against the adaptive integrator alone the position
     may drift by the moved root's speed error, CURVATURE_SHARE of the tolerance at the edge, over the whole
     time (not more: the cached equilibrium stays the reference, so the errors do not compound; the motion
-    contracts towards each root); measured 1.3e-5 m of the 3.1e-5 m bound over 10,000 s (28 km), the end speeds
-    8e-10 m/s apart."""
+    contracts towards each root)."""
     base, u, d = 0.01, 2.8, 0.3
     p = _settled(crude, base, u, d)
     edge = _edge(p, crude, u, d, base, 1.0, moved)
@@ -399,8 +398,8 @@ def test_tiny_grade_changes_carry_the_outputs_at_their_own_weight(crude, moved):
 
 def test_repeated_inputs_after_a_moved_step_take_newton_then_hold(crude, moved):
     """A grade change at the edge of the moved bound leaves the speed off the true root by up to CURVATURE_SHARE
-    of the tolerance (measured 2.7e-9 m/s); the same inputs again take Newton's root (within 1e-12 m/s, the error
-    of its skip, :data:`pig_model.relaxation.NEWTON_SKIP`; measured 4e-16), and from then on the step is held:
+    of the tolerance; the same inputs again take Newton's root (within 1e-12 m/s, the error of its skip,
+    :data:`pig_model.relaxation.NEWTON_SKIP`), and from then on the step is held:
     only the position moves."""
     p = _settled(crude, 0.01)
     alpha = 0.01 + 0.95 * _edge(p, crude, 2.8, 0.3, 0.01, 1.0, moved)
