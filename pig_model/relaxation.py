@@ -400,7 +400,9 @@ class Relaxation:
         # k = A''/2, |c| = |A'''|/6 and 2 CURVATURE_SHARE |J| of the test |c| |d0|^3 <= 2 CURVATURE_SHARE |J| tol
         a2, a3 = curvature or (0.0, math.inf)
         self._k, self._c, self._cubic = 0.5 * a2, abs(a3) / 6.0, -2.0 * CURVATURE_SHARE * self.jac
-        self._reach = math.inf if singular is None else CURVATURE_REACH * abs(vs - singular)  # where a3 holds
+        # where a3 holds: within CURVATURE_REACH of v_eval's slip (motion_cubic_bound's centre), from v* or v_eval
+        self._reach = math.inf if singular is None else (CURVATURE_REACH * abs(self.v_eval - singular)
+                                                          - abs(vs - self.v_eval))
         self.accel = accel or (lambda v1, v2: lambda v: fun(v)[0])
         self._sides = [None, None]  # above and below v*
         if clear is None:
@@ -443,32 +445,34 @@ class Relaxation:
     def moved(self, step: float, v0: float, tol: float, shift: float, eps: float):
         """The motion over ``step`` [s] from ``v0`` [m/s] for ``A - eps`` (``eps`` [m/s2]: a new weight), or ``None``.
 
-        On the derivatives at ``v*``, no evaluation: with ``delta = v - v*``, ``delta' = -eps + J delta +
-        k delta^2`` (a Riccati equation) has the stable root ``delta_s = -2 eps / (sqrt(D) - J)``,
-        ``D = J^2 + 4 k eps``, and about it ``eta = delta - delta_s`` obeys the Bernoulli equation
+        On the derivatives at ``v_eval`` (where ``A``, ``J`` and ``k`` are the evaluation's, exactly), no
+        evaluation: with ``delta = v - v_eval`` and ``e = eps - A(v_eval)``, ``delta' = -e + J delta +
+        k delta^2`` (a Riccati equation) has the stable root ``delta_s = -2 e / (sqrt(D) - J)``,
+        ``D = J^2 + 4 k e``, and about it ``eta = delta - delta_s`` obeys the Bernoulli equation
         ``eta' = -sqrt(D) eta + k eta^2`` (:func:`bernoulli`). Taken only if no kink lies within the
-        reach ``r = max(|delta0|, |delta_s|)`` of ``v*``, ``r`` is within :data:`CURVATURE_REACH` of the slip,
-        and the dropped term, at most ``|c| r^3`` in ``A`` (the Lagrange remainder), moves the end speed by
-        at most ``|c| r^3 / mu`` <= :data:`CURVATURE_SHARE` of ``tol``: the motion contracts at least at
+        reach ``r = max(|delta0|, |delta_s|)`` of ``v_eval``, ``r`` is within :data:`CURVATURE_REACH` of the
+        slip, and the dropped term, at most ``|c| r^3`` in ``A`` (the Lagrange remainder), moves the end speed
+        by at most ``|c| r^3 / mu`` <= :data:`CURVATURE_SHARE` of ``tol``: the motion contracts at least at
         ``mu = -J - 2 |k| r`` over the reach, a contraction perturbed by a bounded term. Returns
         ``(v_end, distance [m], v_eval, ev_eval)`` as :meth:`step`, ``ev_eval`` for ``A`` (not ``A - eps``).
         """
-        vs, jac, k = self.vs, self.jac, self._k
+        ve, jac, k = self.v_eval, self.jac, self._k
+        eps -= self.ev[0]
         disc = jac * jac + 4.0 * k * eps
         if not disc > 0.0:
             return None
         root = math.sqrt(disc)
         ds = -2.0 * eps / (root - jac)
-        d0, vm = v0 - shift - vs, vs + ds + shift
+        d0, vm, off = v0 - shift - ve, ve + ds + shift, self.vs - ve  # off: the clear distances are from v*
         lo, hi = (d0, ds) if d0 < ds else (ds, d0)
         reach = hi if hi > -lo else -lo
         e0, mu = d0 - ds, -jac - 2.0 * (k if k > 0.0 else -k) * reach
-        if (self.direction * vm <= SPEED_FLOOR or self.direction * v0 <= 0.0 or not -self._clear[1] < lo
-                or not hi < self._clear[0] or not reach <= self._reach or not mu > 0.0
+        if (self.direction * vm <= SPEED_FLOOR or self.direction * v0 <= 0.0 or not off - self._clear[1] < lo
+                or not hi < self._clear[0] + off or not reach <= self._reach or not mu > 0.0
                 or self._c * reach * reach * reach > CURVATURE_SHARE * mu * tol or not k * e0 < root):
             return None
         done = bernoulli(e0, k * e0 - root, -root, step) if e0 != 0.0 else (0.0, 0.0)
-        return vm + done[0], vm * step + done[1], self.v_eval + shift, self.ev
+        return vm + done[0], vm * step + done[1], ve + shift, self.ev
 
     def _near(self, step: float, d0: float, ev0: tuple, tol: float, sign: float):
         """No kink between the start and ``v*``: the Bernoulli closed form if its neglected term is within

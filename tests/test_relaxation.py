@@ -1,6 +1,7 @@
 """pig_model.relaxation: the closed form, the composite quadrature, and each refusal (then the integrator runs)."""
 
 import math
+import random
 
 import pytest
 
@@ -282,3 +283,59 @@ def test_a_weight_change_beyond_the_derivatives_bound_is_refused(eps, d0, kinks,
     table, _ = _moved_table([], kinks)
     assert table.moved(1.0, 2.0 + d0, TOL, 0.0, eps) is None, why
     assert table.moved(1.0, 2.0, TOL, 0.0, 1e-6) is not None  # the same table takes a tiny change
+
+
+SYNTHETIC_LAWS = [(2.0, 2.0), (2.0, 1.0), (1.0, 1.0), (1.749, 1.62), (3.0, 2.0), (4.0, 1.5), (5.0, 2.0), (2.5, 3.5)]
+"""Drive and seal exponents ``(n_F, n_N)`` of synthetic power laws: quadratic drag, exponents where ``A'''`` is
+small or zero (the cubic test then does not limit the reach), the bundled maps' (1.749, 1.62), and above 3."""
+
+
+def _synthetic_table(rng, n_f, n_n):
+    """A Relaxation as :meth:`pig_model.dynamics.PigDynamics._table_of` builds it (``None`` if Newton finds no
+    stable root) for a random power law of these exponents (root at slip ``w0``, Newton started off it), the law
+    and its weight [N]."""
+    from pig_model.dynamics import motion_cubic_bound, motion_curvature, motion_law
+
+    w0 = rng.uniform(0.05, 1.0)
+    c_f = 10.0 ** rng.uniform(2.0, 5.0)
+    c_n = c_f * rng.uniform(0.0, 0.9) * w0 ** (n_f - n_n)  # A' < 0 at the root
+    law, weight = (c_f, n_f, c_n, n_n, 0.0), c_f * w0**n_f - c_n * w0**n_n
+    fun = motion_law(law, 0.05, 0.0, weight, 1.0, 4000.0)
+    v = -w0 * (1.0 - rng.choice((0.0, 1e-3, 1e-2)))
+    root = equilibrium(fun, v, fun(v), 0.0)
+    if root is None:  # A' not negative on Newton's way (a seal law steeper than the drive's): no table
+        return None, law, weight
+    vs, v_eval, ev = root
+    curvature = (motion_curvature(law, -v_eval, 1.0, 4000.0)[0], motion_cubic_bound(law, -v_eval, 4000.0))
+    table = Relaxation(fun, (vs, v_eval, ev), 1.0, [], 0.0, curvature=curvature, clear=(math.inf, -math.inf))
+    return table, law, weight
+
+
+@pytest.mark.parametrize(("n_f", "n_n"), SYNTHETIC_LAWS)
+def test_moved_on_synthetic_power_laws_within_its_bound(n_f, n_n):
+    """``Relaxation.moved`` on random power laws, weight changes, starts and steps, against a DOP853 integration
+    (rtol 1e-13) of ``A - eps``: every accepted step within CURVATURE_SHARE of the tolerance in speed, and that
+    for the whole step in distance. The first version expanded about ``v*`` with ``v_eval``'s derivatives and
+    was 13 tolerances off on the (2, 1) law."""
+    from scipy.integrate import solve_ivp
+
+    from pig_model.dynamics import motion_law
+
+    rng, accepted = random.Random(int(100 * n_f + 10 * n_n)), 0
+    for _ in range(60):
+        table, law, weight = _synthetic_table(rng, n_f, n_n)
+        if table is None:
+            continue
+        eps = rng.choice((1.0, -1.0)) * 10.0 ** rng.uniform(-6.0, 0.0) * abs(table.jac) * abs(table.vs)
+        tol, h, u = 1e-8 * (1.0 + abs(table.vs)), 10.0 ** rng.uniform(-2.0, 2.0), 3.0
+        v0 = table.vs + rng.choice((0.0, rng.uniform(-1.0, 1.0) * 10.0 ** rng.uniform(-6.0, -1.0))) * table.vs + u
+        done = table.moved(h, v0, tol, u, eps)
+        if done is None:
+            continue
+        accepted += 1
+        moved = motion_law(law, 0.05, 0.0, weight + 4000.0 * eps, 1.0, 4000.0)
+        ref = solve_ivp(lambda t, y, f=moved: [f(y[0])[0], y[0]], (0.0, h), [v0 - u, 0.0], method="DOP853",
+                        rtol=1e-13, atol=1e-15).y[:, -1]
+        assert abs(done[0] - u - ref[0]) <= CURVATURE_SHARE * tol + ROUNDING, (n_f, n_n, eps, h)
+        assert abs(done[1] - u * h - ref[1]) <= CURVATURE_SHARE * tol * h + 1e-9 * h, (n_f, n_n, eps, h)
+    assert accepted >= 10  # of 60
