@@ -31,6 +31,7 @@ from pig_transit_fmu.fmu_support import (
 fmu_support.forget_stale("pig_model")  # before importing it: see forget_stale
 
 from pig_model import __version__, parameters
+from pig_model.geometry import circle_area
 from pig_model.pipeline import PipelineFlow as LineFlow
 from pig_model.pipeline import Pump, load_schedule
 from pig_model.profile import load_profile
@@ -121,7 +122,7 @@ class PipelineFlow(Fmi2Slave):
         bore, self.inclination_at_pig = self._local(self.pig_position)
         self.flow_rate = q = line.flow_rate
         self.inlet_pressure = line.inlet_pressure
-        self.fluid_velocity_at_pig = q / (0.7853981633974483 * bore * bore)
+        self.fluid_velocity_at_pig = q / circle_area(bore)
 
     def _start(self, line):
         self._line, self._local = line, line.profile.local
@@ -131,14 +132,9 @@ class PipelineFlow(Fmi2Slave):
     do_step = fmu_support.do_step  # fmi2DoStep itself, without a frame of its own
 
     def _advance(self, current_time, step_size):
-        """Advance the line over the step and copy its state into the outputs (:meth:`_publish`'s copy, inlined:
-        one frame less a step, issue 11)."""
-        line = self._line
-        line.advance(current_time, step_size, self.pig_pressure_drop)
-        bore, self.inclination_at_pig = self._local(self.pig_position)
-        self.flow_rate = q = line.flow_rate
-        self.inlet_pressure = line.inlet_pressure
-        self.fluid_velocity_at_pig = q / (0.7853981633974483 * bore * bore)
+        """Advance the line over the step and copy its state into the outputs."""
+        self._line.advance(current_time, step_size, self.pig_pressure_drop)
+        self._publish()
 
     def _model_state(self):
         return self._line.get_state()

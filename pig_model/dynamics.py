@@ -471,7 +471,6 @@ class PigDynamics(Stateful):
         """
         if eq is self._table_eq and self._applied is self._table_medium:
             return self._table  # the common case: the same objects (set_medium replaces a changed medium)
-        self._table_eq, self._table_medium = eq, self._applied
         key = (*eq[:4], self._applied)
         if key != self._table_key:
             d, direction, weight, w, ev = eq
@@ -484,6 +483,7 @@ class PigDynamics(Stateful):
                                      lambda v1, v2: motion_accel(fmap, d, 0.0, weight, direction, m, -0.5 * (v1 + v2)),
                                      curvature=curvature, clear=(hi, lo))
             self._table_key = key
+        self._table_eq, self._table_medium = eq, self._applied  # after the build: a failed one is not cached
         return self._table
 
     def _newton(self, u: float, d: float, weight: float, direction: float):

@@ -117,8 +117,8 @@ law's ``|w|^(n - 3)`` is largest at the reach's smallest slip)."""
 CURVATURE_SHARE = 0.1
 """Share [1] of the speed tolerance the closed form on the derivatives at ``v*`` (``s0 = J + A''(v*) delta0 / 2``,
 no evaluation at the start) may take for the cubic term ``c delta^2`` of ``s`` it drops: ``|c| |delta0|^3 / (2 |J|)``
-with ``|c|`` the bound on ``|A'''| / 6`` over the reach (:data:`CURVATURE_REACH`; the Lagrange remainder); the share
-leaves room for the higher orders of that estimate."""
+with ``|c|`` the bound on ``|A'''| / 6`` over the reach (:data:`CURVATURE_REACH`; the Lagrange remainder), so that
+the closed forms' error stays a tenth of the step's tolerance."""
 TAIL_CAP = 1.0
 """Widest tail piece [m/s] tried where no kink or singular point limits it (then :data:`TAIL_VARIATION` does)."""
 TAIL_PROBES = 6
