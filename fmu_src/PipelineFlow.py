@@ -120,12 +120,14 @@ class PipelineFlow(Fmi2Slave):
         """Copy the line's state into the outputs (``line_length`` is fixed: set once by ``_start``)."""
         line = self._line
         bore, self.inclination_at_pig = self._local(self.pig_position)
+        if bore != self._bore:  # the bore's area, kept while the PIG stays in one bore
+            self._bore, self._area = bore, circle_area(bore)
         self.flow_rate = q = line.flow_rate
         self.inlet_pressure = line.inlet_pressure
-        self.fluid_velocity_at_pig = q / circle_area(bore)
+        self.fluid_velocity_at_pig = q / self._area
 
     def _start(self, line):
-        self._line, self._local = line, line.profile.local
+        self._line, self._local, self._bore = line, line.profile.local, None
         self.line_length = line.profile.length
         self._publish()
 
