@@ -164,13 +164,13 @@ def _event(y, y_new, a_new, hs, direction, zero_tol):
     return None
 
 
-def integrate(fun, y: float, span: float, h: float, rtol: float, atol: float, *, a0=None, jac=None,
+def integrate(fun, y: float, span: float, h: float, rtol: float, atol: float, *,
               direction: float = 0.0, zero_tol: float = 0.0,
               limits: tuple[float, float] = (-math.inf, math.inf)) -> Segment:
     """Integrate ``dy/dt = a(y)`` over ``span`` [s] from ``y`` with the adaptive Rosenbrock pair.
 
     ``fun(y) -> (a, da/dy, flag, info)`` is pure; ``h`` the first trial step [s]; ``rtol``, ``atol``
-    the tolerance per sub-step (units of ``y``); ``a0``, ``jac`` = ``fun(y)`` if known.
+    the tolerance per sub-step (units of ``y``).
     ``direction`` 0: no sign events; +1 or -1: ``y`` moves that way and stops at zero. A
     step crossing zero by more than ``zero_tol`` is shortened (secant), one ending within
     ``zero_tol`` of zero and still decelerating ends the segment at ``y = 0`` ("stop"); from
@@ -184,8 +184,7 @@ def integrate(fun, y: float, span: float, h: float, rtol: float, atol: float, *,
         If the step falls below :data:`MIN_STEP` or :data:`MAX_ATTEMPTS` is exceeded.
     """
     flag = False
-    if a0 is None:
-        a0, jac, _, _ = fun(y)
+    a0, jac, _, _ = fun(y)
     left, q, attempts = span, 0.0, 0
     while left > 0.0:
         attempts += 1
