@@ -301,8 +301,8 @@ class PigDynamics(Stateful):
         self._equilibrium = None  # (d, direction, weight, slip at v_eval, fun(v_eval)) of the last Newton
         self._moved_ev = None  # (weight, *_equilibrium[:4], frame speed, ev) of the last moved step's outputs
         self._static_extra = 0.0  # f_cs - (mu_s / mu_k) f_ck of the contact table at the bore [N]
-        self._table = self._table_key = None  # cached Relaxation and its key (not state: rebuilt from state)
-        self._table_eq = self._table_medium = None  # the _equilibrium and _applied objects it was last asked for
+        self._table = None  # cached Relaxation (not state: rebuilt from state)
+        self._table_eq = self._table_medium = None  # the _equilibrium and _applied objects it was built for
         self._kinks = self._kinks_key = None  # cached _frame_kinks and their (d, medium)
         self._pieces = None  # cached _piece and its (d, medium)
         self._medium = (0.0, 0.0)  # (density, bore) of the last set_medium; 0: the map's
@@ -466,13 +466,11 @@ class PigDynamics(Stateful):
 
         In the fluid's frame (speeds ``v - U``) the motion depends on ``U`` only through the slip, so
         one instance serves every ``U`` at the same ``d``, direction, weight and medium: it is cached,
-        built from the cached equilibrium alone (state, so a restored state builds the same one).
+        built from the cached equilibrium alone (state, so a restored state builds the same one): kept while
+        ``eq`` and the medium are the same objects (a new equilibrium or medium is a new tuple).
         ``law_fun`` is its :func:`motion_law` if known.
         """
-        if eq is self._table_eq and self._applied is self._table_medium:
-            return self._table  # the common case: the same objects (set_medium replaces a changed medium)
-        key = (*eq[:4], self._applied)
-        if key != self._table_key:
+        if eq is not self._table_eq or self._applied is not self._table_medium:
             d, direction, weight, w, ev = eq
             fmap, m = self.map, self._m
             root = (-w - ev[0] / ev[1], -w, ev)
@@ -482,8 +480,7 @@ class PigDynamics(Stateful):
             self._table = Relaxation(law_fun, root, direction, self._frame_kinks(d), 0.0,
                                      lambda v1, v2: motion_accel(fmap, d, 0.0, weight, direction, m, -0.5 * (v1 + v2)),
                                      curvature=curvature, clear=(hi, lo))
-            self._table_key = key
-        self._table_eq, self._table_medium = eq, self._applied  # after the build: a failed one is not cached
+            self._table_eq, self._table_medium = eq, self._applied  # after the build: a failed one is not kept
         return self._table
 
     def _newton(self, u: float, d: float, weight: float, direction: float):
