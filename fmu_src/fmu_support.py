@@ -351,9 +351,9 @@ def ready(slave, **kwargs):
     slave._input_set = {vr: name for vr, name in settable.items() if reals[vr].causality is IN}
     slave._real_set = slave._before_init_set
     slave._ranges = {vr: _range(slave, name) for vr, name in settable.items()}
-    slave._input_names = tuple(v.name for v in reals.values() if v.causality is IN)
+    slave._input_names = tuple(slave._input_set.values())
     slave._input_values = _tuple_getter(slave._input_names)
-    slave._input_ranges = tuple(_range(slave, name) for name in slave._input_names)
+    slave._input_ranges = tuple(slave._ranges[vr] for vr in slave._input_set)
 
 
 def _range(slave, name) -> tuple[float, float]:
@@ -550,9 +550,8 @@ def exit_initialization_mode(slave):
     """Build the model from the parameters; an unusable one is refused and every step then discarded."""
     slave._phase = STEPPING
     _settable(slave, slave._input_set)
-    settable = [v.name for v in slave.vars.values() if v.causality in (IN, PAR) and isinstance(v, Real)]
     try:
-        check_bounds(slave, settable)
+        check_bounds(slave, list(slave._before_init_set.values()))
         model = slave._build()
     except Exception as exc:
         slave._error = _reason_of(exc)
