@@ -77,7 +77,7 @@ class PipelineProfile:
                 raise ProfileError(f"profile {self.name!r}, row {k + 1}: distance [m] = {self.distance[k]!r} "
                                    f"does not exceed the previous {self.distance[k - 1]!r}")
         object.__setattr__(self, "_cache", [0, None])  # [segment hint, local()'s segment constants]
-        self._segment_constants(0.0, 0)
+        self._segment_constants(0.0)
 
     @property
     def length(self) -> float:
@@ -129,7 +129,8 @@ class PipelineProfile:
         """``(bore [m], inclination [rad])`` at ``x`` [m] (see :meth:`bore`, :meth:`inclination`).
 
         Within the segment of the last call, from that segment's constants: no look-up, no
-        ``atan2``; the same arithmetic as :meth:`bore`, so the same floats.
+        ``atan2``; inside a segment the same arithmetic as :meth:`bore`, so the same floats (at a station,
+        where two segments meet, the one of the last call: its inclination may be the neighbour's).
         """
         x0, x1, d0, dd, dx, inclination = self._cache[1]
         if not x0 <= x <= x1:
@@ -140,12 +141,11 @@ class PipelineProfile:
                 x = x1
         return d0 + (x - x0) / dx * dd, inclination
 
-    def _segment_constants(self, x: float, k: int | None = None) -> tuple:
-        """The ``(start, end, bore at start, bore change, length)`` [m] and inclination [rad] of segment ``k``
-        (default: the one holding ``x`` [m], within the line), kept as :meth:`local`'s and the segment hint."""
+    def _segment_constants(self, x: float) -> tuple:
+        """The ``(start, end, bore at start, bore change, length)`` [m] and inclination [rad] of the segment
+        holding ``x`` [m] (within the line), kept as :meth:`local`'s and the segment hint."""
         X, Z, D, cache = self.distance, self.elevation, self.inner_diameter, self._cache
-        if k is None:
-            k = self._look_up(x, cache[0])
+        k = self._look_up(x, cache[0])
         x0, x1 = X[k], X[k + 1]
         dx = x1 - x0
         cache[0] = k
