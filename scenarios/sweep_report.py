@@ -17,10 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from .outputs import atomic_file
-from .sweep_run import FAILED_STATUSES, RunStore
+from .sweep_run import FAILED_STATUSES, TRANSIT_STATUSES, RunStore
 
-TRANSIT_STATUSES = ("ok", "not_arrived", "stalled")
-"""Statuses of a run that has a transit (a trace, a summary): the others failed before or during it."""
 _NO_TRANSIT = ", ".join(s for s in FAILED_STATUSES if s not in TRANSIT_STATUSES)
 
 __all__ = ["results_table", "write_results", "redraw", "answer", "find_column", "IN_WINDOW"]

@@ -51,6 +51,9 @@ TRACE_POINTS = 500
 """At most this many samples of a run's trace are kept with ``traces`` (every n-th and the last)."""
 FAILED_STATUSES = ("refused", "error", "stalled", "timeout")
 """Run statuses counted as failed; the others are ``ok`` (arrived) and ``not_arrived`` (moving at the stop)."""
+TRANSIT_STATUSES = ("ok", "not_arrived", "stalled")
+"""Statuses of a run that has a transit (a trace, a summary): ``stalled`` failed during it, the other failed
+statuses before or without one."""
 TASK_SECONDS = 2.0
 """Wall time [s] a task aims at by default, from the median wall time of the runs done so far: results are
 saved and progress shown per task, and Dask's own cost per task (driver, scheduler, worker) stays small
