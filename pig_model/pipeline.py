@@ -221,6 +221,10 @@ class PipelineFlow(Stateful):
         self._held_loss = (None, 0.0)  # (Q [m3/s], friction_loss(Q) [Pa]) of inlet_pressure_for's last call
         # per bore: the flow [m3/s] of the laminar transition (friction_factor's switch)
         self._transitions = tuple(LAMINAR_TRANSITION_PIPE / re_per_q for re_per_q, _, _ in self._groups)
+        # the pump's constants, for pump_pressure's arithmetic without attribute chains or calls
+        self._rho_g = self.rho * GRAVITY
+        if pump is not None:
+            self._p_suction, self._h0, self._k = pump.suction_pressure, pump.shutoff_head, pump.coefficient
 
     # -- physics ------------------------------------------------------------------
     def friction_loss(self, q: float) -> float:
@@ -384,7 +388,8 @@ class PipelineFlow(Stateful):
             self._anchor_at(q1, a1, jac1, pig_pressure_drop)
         else:
             self.flow_rate, self._rate, self._key, self._spent = q1, a0 * grown, pig_pressure_drop, spent
-            self.inlet_pressure = self.pump_pressure(q1)
+            # pump_pressure(q1) inlined, the same arithmetic (|q1| = q1: a ride keeps Q within RIDE_RADIUS of Q_a > 0)
+            self.inlet_pressure = self._p_suction + self._rho_g * (self._h0 - self._k * q1 * q1)
         return True
 
     def _ride_model_for(self, step: float) -> tuple:
