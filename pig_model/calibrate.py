@@ -1,8 +1,9 @@
 """Calibrate the force laws to the published points and regenerate the bundled maps.
 
 ``python -m pig_model.calibrate`` rewrites ``pig_model/data/water.csv`` and
-``crude_oil.csv`` byte for byte from ``pig_model/data/published_points.csv``;
-``--check`` only compares and exits 1 on a difference; ``--out DIR`` writes
+``crude_oil.csv`` from ``pig_model/data/published_points.csv``; ``--check`` only
+compares (:func:`map_difference`: the text the same but for numbers within
+:data:`REPRODUCIBLE_REL`) and exits 1 on a difference; ``--out DIR`` writes
 elsewhere; ``--report`` prints the map against every published value and
 slope.
 
@@ -45,12 +46,16 @@ from .parameters import FLOW_VELOCITY  # of the published points [m/s]
 from .tables import parse_label, read_rows
 
 __all__ = ["PublishedPoint", "read_published_points", "fit_laws", "CalibratedLaws", "build_map",
-           "MAP_D_GRID", "MAP_W_GRID", "main"]
+           "MAP_D_GRID", "MAP_W_GRID", "REPRODUCIBLE_REL", "map_difference", "main"]
 
 MAP_D_GRID = np.round(0.05 + 0.01 * np.arange(61), 10)
 """Bundled map bypass diameters, 0.05 to 0.65 m every 0.01 m [m]."""
 MAP_W_GRID = np.round(0.1 * np.arange(-50, 51), 10)
 """Bundled map slip velocities, -5 to +5 m/s every 0.1 m/s [m/s]."""
+REPRODUCIBLE_REL = 1e-12
+"""Relative difference [1] a regenerated map value may have from the bundled one: numpy's exp and power are
+dispatched to the CPU's SIMD kernels, which differ in the last bits (4 ulps, 9e-16, seen between two machines
+of this project), so a regenerated map is the same map, not the same bytes, on another CPU."""
 SOURCE = ("pig-transit calibration (pig_model/calibrate.py) of the water CFD driving forces and "
           "friction forces of Measurement and Control 2020, doi 10.1177/0020294020947123 "
           "(docs/references.md)")
@@ -207,6 +212,32 @@ def report(points: list[PublishedPoint] | None = None) -> str:
     return "\n".join(lines)
 
 
+def map_difference(text: str, bundled: str) -> str | None:
+    """The first difference of the map ``text`` from ``bundled`` (both :func:`map_texts` form), or ``None``.
+
+    Lines must be the same but for numeric fields, which may differ by :data:`REPRODUCIBLE_REL` of the
+    larger magnitude.
+    """
+    ours, theirs = text.splitlines(), bundled.splitlines()
+    if len(ours) != len(theirs):
+        return f"{len(ours)} lines, the bundled map {len(theirs)}"
+    for lineno, (a, b) in enumerate(zip(ours, theirs, strict=True), 1):
+        fa, fb = a.split(","), b.split(",")
+        if a != b and (len(fa) != len(fb) or not all(map(_same_number, fa, fb))):
+            return f"line {lineno}: {a!r}, the bundled map {b!r}"
+    return None
+
+
+def _same_number(a: str, b: str) -> bool:
+    if a == b:
+        return True
+    try:
+        x, y = float(a), float(b)
+    except ValueError:
+        return False
+    return abs(x - y) <= REPRODUCIBLE_REL * max(abs(x), abs(y))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command line: regenerate (default), ``--check``, ``--report`` or ``--out DIR``."""
     ap = argparse.ArgumentParser(prog="python -m pig_model.calibrate", description=__doc__.split("\n")[0])
@@ -225,9 +256,9 @@ def main(argv: list[str] | None = None) -> int:
     for name, text in map_texts().items():
         target = bundled_map_path(name) if args.out is None else args.out / f"{name}.csv"
         if args.check:
-            same = target.is_file() and target.read_text(encoding="utf-8") == text
-            print(f"{target}: {'identical' if same else 'DIFFERS'}")
-            status |= 0 if same else 1
+            why = map_difference(text, target.read_text(encoding="utf-8")) if target.is_file() else "missing"
+            print(f"{target}: " + ("the same map" if why is None else f"DIFFERS ({why})"))
+            status |= 0 if why is None else 1
         else:
             target.parent.mkdir(parents=True, exist_ok=True)
             target.write_text(text, encoding="utf-8")

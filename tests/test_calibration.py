@@ -10,7 +10,7 @@ import math
 
 import pytest
 
-from pig_model.calibrate import fit_laws, map_texts, read_published_points
+from pig_model.calibrate import REPRODUCIBLE_REL, fit_laws, map_difference, map_texts, read_published_points
 from pig_model.mapio import bundled_map_path
 
 U = 2.8  # doi 10.1177/0020294020947123, "Flow conditions" [m/s]
@@ -99,4 +99,23 @@ def test_fitted_coefficients_are_physical():
 
 @pytest.mark.parametrize("name", ["water", "crude_oil"])
 def test_regenerated_maps_equal_bundled(name):
-    assert map_texts()[name] == bundled_map_path(name).read_text(encoding="utf-8")
+    assert map_difference(map_texts()[name], bundled_map_path(name).read_text(encoding="utf-8")) is None
+
+
+def _one_value_scaled(text: str, factor: float) -> str:
+    """``text`` with the last field of its last line multiplied by ``factor``."""
+    *head, last = text.splitlines()
+    fields = last.split(",")
+    fields[-1] = repr(float(fields[-1]) * factor)
+    return "\n".join([*head, ",".join(fields)]) + "\n"
+
+
+def test_map_difference_allows_last_bits_and_names_a_real_change():
+    bundled = bundled_map_path("water").read_text(encoding="utf-8")
+    lines = len(bundled.splitlines())
+    assert map_difference(_one_value_scaled(bundled, 1.0 + 4 * 2.0 ** -52), bundled) is None  # 4 ulps
+    changed = _one_value_scaled(bundled, 1.0 + 100 * REPRODUCIBLE_REL)
+    assert map_difference(changed, bundled).startswith(f"line {lines}: ")
+    assert map_difference(bundled.replace("0.05,", "0.050,", 1), bundled) is None  # the same number
+    assert map_difference(bundled + "0.1,0.1,1,1,1\n", bundled) == f"{lines + 1} lines, the bundled map {lines}"
+    assert map_difference(bundled.replace("#", "# x", 1), bundled).startswith("line 1: ")
