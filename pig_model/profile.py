@@ -17,13 +17,14 @@ Bundled profiles (``pig_model/data/profiles``):
 from __future__ import annotations
 
 import math
+import operator
 from bisect import bisect_right
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
 from .geometry import REFERENCE_GEOMETRY
-from .tables import read_columns
+from .tables import file_bytes, read_columns
 
 __all__ = ["PipelineProfile", "ProfileError", "load_profile", "BUNDLED_PROFILES"]
 
@@ -31,6 +32,27 @@ BUNDLED_PROFILES = ("crude_trunkline", "hilly_stall", "study_line")
 _COLUMNS = {"distance": "m", "elevation": "m", "inner_diameter": "m"}
 SEGMENT_WINDOW = 8
 """Segments [1] a look-up walks from the last one before it bisects the profile (``PipelineProfile._look_up``)."""
+
+
+def _all_finite_and_bored(distance, elevation, bore) -> bool:
+    """Whether every value is finite and every bore > 0, in three sums and a ``min``.
+
+    A sum is finite only if every term is. ``False`` is not an error: the sum may overflow, or refuse a value,
+    and the rows are then checked one by one (:meth:`PipelineProfile._check_rows`) as they always were.
+    """
+    try:
+        return math.isfinite(sum(distance) + sum(elevation) + sum(bore)) and min(bore) > 0
+    except Exception:
+        return False
+
+
+def _ascending(distance) -> bool:
+    """Whether every station exceeds the one before it (``False`` also when the comparison fails; the
+    stations are then checked one by one, :meth:`PipelineProfile._check_ascending`)."""
+    try:
+        return all(map(operator.lt, distance, distance[1:]))
+    except Exception:
+        return False
 
 
 class ProfileError(ValueError):
@@ -64,20 +86,30 @@ class PipelineProfile:
             raise ProfileError(f"profile {self.name!r}: needs at least 2 rows, got {n}")
         if len(self.elevation) != n or len(self.inner_diameter) != n:
             raise ProfileError(f"profile {self.name!r}: columns differ in length")
+        if not _all_finite_and_bored(self.distance, self.elevation, self.inner_diameter):
+            self._check_rows()  # raises for the first bad row
+        if self.distance[0] != 0.0:
+            raise ProfileError(f"profile {self.name!r}: distance [m] must start at 0, got {self.distance[0]!r}")
+        if not _ascending(self.distance):
+            self._check_ascending()  # raises for the first station that does not exceed the previous one
+        object.__setattr__(self, "_cache", [0, None])  # [segment hint, local()'s segment constants]
+        self._segment_constants(0.0)
+
+    def _check_rows(self) -> None:
+        """Raise :class:`ProfileError` for the first row with a value that is not finite or a bore <= 0."""
         for k, (x, z, dia) in enumerate(zip(self.distance, self.elevation, self.inner_diameter, strict=True)):
             for label, v in (("distance", x), ("elevation", z), ("inner_diameter", dia)):
                 if not math.isfinite(v):
                     raise ProfileError(f"profile {self.name!r}, row {k + 1}: {label} [m] = {v!r} is not finite")
             if dia <= 0:
                 raise ProfileError(f"profile {self.name!r}, row {k + 1}: inner_diameter [m] = {dia!r}: must be > 0")
-        if self.distance[0] != 0.0:
-            raise ProfileError(f"profile {self.name!r}: distance [m] must start at 0, got {self.distance[0]!r}")
-        for k in range(1, n):
+
+    def _check_ascending(self) -> None:
+        """Raise :class:`ProfileError` for the first station that does not exceed the one before it."""
+        for k in range(1, len(self.distance)):
             if self.distance[k] <= self.distance[k - 1]:
                 raise ProfileError(f"profile {self.name!r}, row {k + 1}: distance [m] = {self.distance[k]!r} "
                                    f"does not exceed the previous {self.distance[k - 1]!r}")
-        object.__setattr__(self, "_cache", [0, None])  # [segment hint, local()'s segment constants]
-        self._segment_constants(0.0)
 
     @property
     def length(self) -> float:
@@ -193,8 +225,39 @@ def load_profile(name_or_path: str | Path, data_dir: str | Path | None = None) -
         if not path.is_file():
             raise ProfileError(f"profile {key!r}: not a bundled profile ({', '.join(BUNDLED_PROFILES)}) "
                                "and no such file")
+    return PipelineProfile(*_profile_columns(path), name=str(path))
+
+
+_last_read: tuple[bytes, tuple] | None = None
+"""The bytes of the profile file :func:`_profile_columns` parsed last, and its columns."""
+
+
+def _profile_columns(path: Path) -> tuple[tuple, tuple, tuple]:
+    """``(distance, elevation, inner_diameter)`` of the profile file ``path`` [m].
+
+    A file with the same bytes as the one parsed last is not parsed again (the master and the line
+    FMU read the same profile in one process): the columns are a function of the bytes alone, so
+    a file rewritten in place, whatever its size and time stamps, is parsed afresh. The columns
+    are kept only if the file's bytes are the same after the parse as before it.
+    """
+    global _last_read
+    raw = _bytes_or_none(path)
+    last = _last_read
+    if raw is not None and last is not None and last[0] == raw:
+        return last[1]
     data = read_columns(path, _COLUMNS, ("distance", "elevation"), ProfileError, "profile file")
     if "inner_diameter" not in data:
         data["inner_diameter"] = [REFERENCE_GEOMETRY.pipe_diameter] * len(data["distance"])
-    return PipelineProfile(tuple(data["distance"]), tuple(data["elevation"]), tuple(data["inner_diameter"]),
-                           name=str(path))
+    columns = tuple(data["distance"]), tuple(data["elevation"]), tuple(data["inner_diameter"])
+    if raw is not None and _bytes_or_none(path) == raw:
+        _last_read = (raw, columns)
+    return columns
+
+
+def _bytes_or_none(path: Path) -> bytes | None:
+    """The bytes of ``path``, or ``None`` if :func:`~pig_model.tables.file_bytes` refuses it (read_columns
+    then raises the reason)."""
+    try:
+        return file_bytes(path, ProfileError, "profile file")
+    except ProfileError:
+        return None

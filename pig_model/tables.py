@@ -7,23 +7,27 @@ labels and one row of fields per line.
 Every file is checked before a byte is read: it must be a regular file (not
 a directory, device or FIFO, which could hang or never end) of at most
 :data:`MAX_FILE_BYTES`. Lines are streamed, so a reader holds only what it
-keeps. Error messages name the file, the line and the offending field, and
-quote a field only when it is a value or a label of the ``name [unit]``
-form, so they never echo a line of a file that is not a table.
+keeps (:func:`read_columns` up to :data:`_BATCH` rows more; :func:`file_bytes`
+holds the whole file, for a reader that compares it). Error messages name the
+file, the line and the offending field, and quote a field only when it is a
+value or a label of the ``name [unit]`` form, so they never echo a line of a
+file that is not a table.
 """
 
 from __future__ import annotations
 
 import csv
+import math
 import os
 import re
 import stat
 from collections.abc import Iterator
+from itertools import repeat
 from pathlib import Path
 
 from .checks import check_number
 
-__all__ = ["MAX_FILE_BYTES", "table_lines", "split_fields", "parse_label", "read_header", "read_number",
+__all__ = ["MAX_FILE_BYTES", "table_lines", "file_bytes", "split_fields", "parse_label", "read_header", "read_number",
            "read_rows", "read_columns"]
 
 MAX_FILE_BYTES = 50 * 1024 * 1024
@@ -35,8 +39,9 @@ _SHOWN = 32
 """Longest field [characters] a message quotes."""
 
 
-def _open_checked(path: Path, error: type[Exception], what: str):
-    """Open ``path`` for reading if it is a regular file within the cap, without blocking on a FIFO."""
+def _open_checked(path: Path, error: type[Exception], what: str, binary: bool = False):
+    """Open ``path`` for reading (as UTF-8 text, or ``binary``) if it is a regular file within the cap,
+    without blocking on a FIFO."""
     try:
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
     except OSError as exc:
@@ -49,7 +54,23 @@ def _open_checked(path: Path, error: type[Exception], what: str):
         os.close(fd)
         raise error(f"{what} {path}: {info.st_size} bytes; data files are capped at {MAX_FILE_BYTES} "
                     "bytes (pig_model.tables.MAX_FILE_BYTES)")
-    return os.fdopen(fd, encoding="utf-8", newline="")
+    return os.fdopen(fd, "rb") if binary else os.fdopen(fd, encoding="utf-8", newline="")
+
+
+def file_bytes(path: str | Path, error: type[Exception], what: str) -> bytes:
+    """The bytes of ``path``, with the checks of :func:`table_lines` but for UTF-8 (whole, not streamed).
+
+    Raises
+    ------
+    error
+        ``what`` and the path, if the file is not a regular file or exceeds the cap.
+    """
+    path = Path(path)
+    with _open_checked(path, error, what, binary=True) as f:
+        raw = f.read(MAX_FILE_BYTES + 1)
+    if len(raw) > MAX_FILE_BYTES:
+        raise error(f"{what} {path}: grew beyond the cap of {MAX_FILE_BYTES} bytes while read")
+    return raw
 
 
 def table_lines(path: str | Path, error: type[Exception], what: str) -> Iterator[tuple[int, str]]:
@@ -154,28 +175,88 @@ def read_columns(path: str | Path, columns: dict[str, str], required, error: typ
     """The numeric columns of a ``name [unit]`` table: ``{name: values}`` for each column present.
 
     ``columns`` maps the known names to their units, ``required`` names those that must be there
-    (see :func:`read_header`); every field is read by :func:`read_number`.
+    (see :func:`read_header`). Rows are read :data:`_BATCH` at a time by :func:`_clean_values`, all
+    fields at once; a batch with any row that is not clean is read row by row by :func:`_row_values`,
+    each field by :func:`read_number`: the same floats either way, and the same first error.
 
     Raises
     ------
     error
         ``what``, the file and line, for an empty file, a bad header, a short row or a bad value.
     """
+    lines = table_lines(path, error, what)
     cols = None
-    data: dict[str, list[float]] = {}
-    for lineno, text in table_lines(path, error, what):
-        if text.startswith("#"):
-            continue
-        fields = split_fields(text)
-        where = f"{what} {path}, line {lineno}"
-        if cols is None:
-            cols = read_header(fields, columns, required, error, where)
-            data = {c: [] for c in cols}
-            continue
-        for c, k in cols.items():
-            if k >= len(fields):
-                raise error(f"{where}: {len(fields)} fields, no {c} [{columns[c]}]")
-            data[c].append(read_number(fields[k], c, columns[c], error, where))
+    for lineno, text in lines:
+        if not text.startswith("#"):
+            cols = read_header(split_fields(text), columns, required, error, f"{what} {path}, line {lineno}")
+            break
     if cols is None:
         raise error(f"{what} {path}: empty")
-    return data
+    width = len(cols)
+    plain = list(cols.values()) == list(range(width))  # every header field its own column, in order
+    flat: list[float] = []  # the rows one after the other, each in the order of cols
+    for batch in _data_batches(lines):
+        values = _clean_values([text for _, text in batch], width) if plain else None
+        if values is None:
+            values = [v for lineno, text in batch
+                      for v in _row_values(split_fields(text), cols, columns, error, f"{what} {path}, line {lineno}")]
+        flat += values
+    return {c: flat[j::width] for j, c in enumerate(cols)}
+
+
+_BATCH = 1024
+"""Data rows [1] :func:`read_columns` reads at once."""
+
+
+def _data_batches(lines: Iterator[tuple[int, str]]) -> Iterator[list[tuple[int, str]]]:
+    """The non-comment ``(line number, text)`` of ``lines`` in lists of up to :data:`_BATCH`.
+
+    If reading a line fails (the file grew beyond the cap, or is not UTF-8), the lines before it are
+    yielded first and the error raised after them, as a row-by-row reader would meet them.
+    """
+    batch: list[tuple[int, str]] = []
+    try:
+        for item in lines:
+            if item[1][0] != "#":  # table_lines yields no empty line
+                batch.append(item)
+                if len(batch) == _BATCH:
+                    yield batch
+                    batch = []
+    except Exception:
+        if batch:
+            yield batch
+        raise
+    if batch:
+        yield batch
+
+
+def _clean_values(texts: list[str], width: int) -> list[float] | None:
+    """Every field of the rows ``texts`` as a float, row after row, or ``None`` unless all rows are clean.
+
+    Clean: ``width`` fields to a row, split at every comma, each a finite float to ``float`` (which
+    refuses a quote): then each value is the float :func:`read_number` gives for the field.
+    """
+    if set(map(str.count, texts, repeat(","))) != {width - 1}:
+        return None
+    try:
+        values = list(map(float, ",".join(texts).split(",")))  # float refuses a quoted field
+    except ValueError:
+        return None
+    return values if math.isfinite(sum(values)) else None  # a sum is finite only if every term is
+
+
+def _row_values(fields: list[str], cols: dict[str, int], columns: dict[str, str], error: type[Exception],
+                where: str) -> list[float]:
+    """The values of one data row in the order of ``cols``, each read by :func:`read_number`.
+
+    Raises
+    ------
+    error
+        ``"<where>: <n> fields, no <name> [<unit>]"`` for a short row, or :func:`read_number`'s message.
+    """
+    values = []
+    for c, k in cols.items():
+        if k >= len(fields):
+            raise error(f"{where}: {len(fields)} fields, no {c} [{columns[c]}]")
+        values.append(read_number(fields[k], c, columns[c], error, where))
+    return values

@@ -2,10 +2,11 @@
 
 import math
 import random
+from pathlib import Path
 
 import pytest
 
-from pig_model.profile import PipelineProfile
+from pig_model.profile import PipelineProfile, ProfileError, load_profile
 
 # stations [m], elevations [m], bores [m]: up 10 m over 100 m, level, down 30 m over 200 m with a wider bore
 LINE = PipelineProfile((0.0, 100.0, 300.0, 500.0), (0.0, 10.0, 10.0, -20.0), (1.0, 0.8, 0.8, 1.2), name="hand")
@@ -64,3 +65,95 @@ def test_segment_look_up_from_any_hint_finds_the_segment_holding_the_position():
         j = prof._look_up(x, k)
         clamped = min(max(x, 0.0), xs[-1])
         assert 0 <= j <= last and xs[j] <= clamped <= xs[j + 1]
+
+
+# -- validation: all-clean checks first, the rows one by one only to name the first bad one (issue 11) ---
+N = 3000
+X, Z, D = tuple(10.0 * k for k in range(N)), tuple(0.5 * (k % 9) for k in range(N)), (0.9,) * N
+
+
+def _with(column, k, value):
+    return (*column[:k], value, *column[k + 1:])
+
+
+@pytest.mark.parametrize(("columns", "message"), [
+    ((X, _with(Z, 2500, math.inf), D), "row 2501: elevation [m] = inf is not finite"),
+    ((_with(X, 1700, math.nan), Z, D), "row 1701: distance [m] = nan is not finite"),
+    ((X, Z, _with(D, 2900, 0.0)), "row 2901: inner_diameter [m] = 0.0: must be > 0"),
+    ((X, _with(Z, 2000, -math.inf), _with(D, 1999, -0.5)), "row 2000: inner_diameter [m] = -0.5: must be > 0"),
+    ((X, _with(Z, 40, math.nan), _with(D, 40, -1.0)), "row 41: elevation [m] = nan is not finite"),
+    ((X, _with(Z, 40, math.inf), _with(D, 40, -math.inf)), "row 41: elevation [m] = inf is not finite"),
+    ((_with(X, 1234, X[1233]), Z, D), f"row 1235: distance [m] = {X[1233]!r} does not exceed the previous "
+                                      f"{X[1233]!r}"),
+    ((_with(X, 2999, 5.0), Z, D), "row 3000: distance [m] = 5.0 does not exceed the previous 29980.0"),
+    ((_with(X, 0, 1.0), Z, _with(D, 7, 0.0)), "row 8: inner_diameter [m] = 0.0: must be > 0"),
+    ((_with(X, 0, 1.0), Z, D), "distance [m] must start at 0, got 1.0"),
+])
+def test_the_first_bad_row_of_a_long_profile_is_named(columns, message):
+    with pytest.raises(ProfileError) as info:
+        PipelineProfile(*columns, name="long")
+    assert str(info.value) == f"profile 'long'{', ' if message.startswith('row') else ': '}{message}"
+
+
+def test_a_profile_whose_sums_overflow_is_not_refused():
+    """Finite values whose sum is infinite are no error (the all-clean test is only a shortcut)."""
+    prof = PipelineProfile((0.0, 1e308, 1.7e308), (1.7e308, 1.7e308, -1e308), (1.0, 1e308, 1.7e308))
+    assert prof.length == 1.7e308
+
+
+def test_integer_columns_are_still_accepted():
+    assert PipelineProfile((0, 10, 20), (0, 1, 0), (1, 1, 2)).bore(15) == 1.5
+
+
+# -- load_profile: a file with the bytes of the one read last is not parsed again ---------------------
+def test_a_profile_file_rewritten_in_place_is_read_afresh(tmp_path):
+    """Same path, same size, at once (same inode and likely the same time stamp): the new content."""
+    path = tmp_path / "p.csv"
+    path.write_text("distance [m],elevation [m]\n0,0\n10,1\n")
+    first = load_profile(path)
+    path.write_text("distance [m],elevation [m]\n0,0\n10,2\n")
+    again = load_profile(path)
+    assert (first.elevation, again.elevation) == ((0.0, 1.0), (0.0, 2.0))
+
+
+def test_each_load_is_a_new_profile_of_the_same_floats(tmp_path):
+    """A repeated load (the master after the line FMU) is a new object with its own segment hint, named by
+    the path it was given; a copy of the bundled file gives the bundled floats."""
+    bundled = load_profile("crude_trunkline")
+    copy = tmp_path / "copy.csv"
+    copy.write_bytes(Path(bundled.name).read_bytes())
+    a, b = load_profile(copy), load_profile(copy)
+    assert a is not b and a._cache is not b._cache and b.name == str(copy)
+    assert (a.distance, a.elevation, a.inner_diameter) == (b.distance, b.elevation, b.inner_diameter) == \
+        (bundled.distance, bundled.elevation, bundled.inner_diameter)
+    a.local(a.length)  # moves a's hint to the last segment; b's stays
+    assert b._cache[0] == 0 and a._cache[0] == len(a.distance) - 2
+
+
+def test_a_file_changed_while_parsed_is_not_remembered(tmp_path, monkeypatch):
+    """If the file changes between the first look at its bytes and the parse, the parse is of the new content
+    and must not be kept for the old bytes."""
+    import pig_model.profile as profile
+
+    path = tmp_path / "p.csv"
+    old, new = "distance [m],elevation [m]\n0,0\n10,1\n", "distance [m],elevation [m]\n0,0\n10,9\n"
+    path.write_text(old)
+    real = profile.read_columns
+
+    def rewrite_then_read(*args):
+        path.write_text(new)
+        return real(*args)
+
+    monkeypatch.setattr(profile, "read_columns", rewrite_then_read)
+    assert load_profile(path).elevation == (0.0, 9.0)
+    monkeypatch.setattr(profile, "read_columns", real)
+    path.write_text(old)
+    assert load_profile(path).elevation == (0.0, 1.0)
+
+
+def test_a_remembered_file_that_fails_validation_fails_each_time(tmp_path):
+    path = tmp_path / "p.csv"
+    path.write_text("distance [m],elevation [m]\n5,0\n10,1\n")
+    for _ in range(2):
+        with pytest.raises(ProfileError, match=rf"profile '{path}': distance \[m\] must start at 0, got 5.0"):
+            load_profile(path)

@@ -1,7 +1,9 @@
 """The one table reader: hostile files are refused before they are read, memory follows the map's size,
 and messages never echo a file's lines (issue 9, files)."""
 
+import math
 import os
+import re
 import subprocess
 import sys
 import time
@@ -17,7 +19,7 @@ from pig_model.media import WATER
 from pig_model.pipeline import ScheduleError, load_schedule
 from pig_model.profile import ProfileError, load_profile
 from pig_model.schedule import load_value_schedule
-from pig_model.tables import MAX_FILE_BYTES
+from pig_model.tables import MAX_FILE_BYTES, read_columns
 
 READERS = {  # name: (reader, the error it raises)
     "map": (read_map, MapFormatError),
@@ -26,6 +28,7 @@ READERS = {  # name: (reader, the error it raises)
     "value schedule": (lambda p: load_value_schedule(p, "inlet_pressure", "Pa"), ValueError),
 }
 SECRET = "hunter2-TOP-SECRET-token"
+PROFILE_COLUMNS = {"distance": "m", "elevation": "m"}
 
 
 @pytest.mark.parametrize("kind", sorted(READERS))
@@ -94,3 +97,116 @@ def test_a_bad_schedule_row_is_named_by_row_and_column_not_quoted(tmp_path):
     with pytest.raises(ScheduleError) as info:
         load_schedule(p)
     assert str(info.value) == f"flow_schedule file {p}, data row 2: flow_rate [m3/s] is missing or not a number"
+
+
+# -- read_columns: clean rows all at once, any other batch field by field (issue 11, profile reading) ---
+TRICKY = ["1e-320", " 2.5 ", "-0.0", "0.1", "4.9e-324", "2.2250738585072014e-308", "1.7976931348623157e308",
+          "+.5", "5.", "1_000.25", "\t-3e2", "123456789012345678901234567890", "0.30000000000000004", "-1E-7"]
+
+
+def _write_profile(path, rows, quote=False):
+    q = '"' if quote else ""
+    path.write_text("distance [m],elevation [m]\n" + "".join(f"{q}{x}{q},{q}{z}{q}\n" for x, z in rows))
+    return path
+
+
+def test_clean_and_field_by_field_rows_give_the_same_floats(tmp_path):
+    """Unquoted (all at once) and quoted (field by field) tables of tricky numbers: the same floats, sign of
+    zero and subnormals included, and each is the float ``float`` gives for the field."""
+    rows = [(str(k), z) for k, z in enumerate(TRICKY * 100)]  # beyond one batch
+    fast = read_columns(_write_profile(tmp_path / "plain.csv", rows), PROFILE_COLUMNS, (), ProfileError, "t")
+    slow = read_columns(_write_profile(tmp_path / "quoted.csv", rows, quote=True), PROFILE_COLUMNS, (),
+                        ProfileError, "t")
+    want = [float(z) for _, z in rows]
+    for got in (fast, slow):
+        assert list(got) == ["distance", "elevation"]
+        assert [v.hex() for v in got["elevation"]] == [v.hex() for v in want]
+        assert got["distance"] == [float(x) for x, _ in rows]
+    assert math.copysign(1.0, fast["elevation"][2]) == -1.0 and fast["elevation"][0] == 1e-320 > 0
+
+
+def test_only_rows_that_are_not_clean_are_read_field_by_field(tmp_path, monkeypatch):
+    """A clean table never calls read_number; one quoted row has only its batch read field by field."""
+    import pig_model.tables as tables
+
+    calls = []
+    real = tables.read_number
+    monkeypatch.setattr(tables, "read_number", lambda field, *a, **k: calls.append(field) or real(field, *a, **k))
+    rows = [(str(k), str(0.5 * k)) for k in range(5000)]
+    assert read_columns(_write_profile(tmp_path / "clean.csv", rows), PROFILE_COLUMNS, (), ProfileError, "t")
+    assert calls == []
+    path = _write_profile(tmp_path / "one_quoted.csv", rows)
+    path.write_text(path.read_text().replace("\n4000,", '\n"4000",'))
+    got = read_columns(path, PROFILE_COLUMNS, (), ProfileError, "t")
+    assert got["distance"] == [float(k) for k in range(5000)]
+    assert '"4000"' not in calls and "4000" in calls and 0 < len(calls) <= 2 * tables._BATCH
+
+
+@pytest.mark.parametrize("later", [False, True])
+@pytest.mark.parametrize(("row", "message"), [
+    ("10,abc", "elevation [m] = 'abc' is not a number"),
+    ("10, ", "elevation [m] = '' is not a number"),
+    ("10,inf", "elevation = inf m: must be finite"),
+    ("10,1e999", "elevation = inf m: must be finite"),
+    ("nan,1", "distance = nan m: must be finite"),
+    ("10", "1 fields, no elevation [m]"),
+    ('10,"x"', "elevation [m] = 'x' is not a number"),
+])
+def test_a_bad_value_deep_in_a_table_gives_the_row_by_row_message(tmp_path, row, message, later):
+    """The first bad row, in the second batch after clean rows, named by its line, with the old message;
+    a ``later`` bad row in the same batch does not mask it."""
+    lines = [f"{k},{k % 7}" for k in range(1500)]
+    lines[1300] = row
+    if later:
+        lines[1400] = "x,y"
+    path = tmp_path / "deep.csv"
+    path.write_text("# a comment\ndistance [m],elevation [m]\n\n" + "\n".join(lines) + "\n")
+    with pytest.raises(ProfileError) as info:
+        read_columns(path, PROFILE_COLUMNS, (), ProfileError, "profile file")
+    assert str(info.value) == f"profile file {path}, line {1300 + 4}: {message}"
+
+
+def test_extra_fields_comments_and_blank_lines_among_the_rows_are_skipped_as_before(tmp_path):
+    path = tmp_path / "extra.csv"
+    path.write_text("distance [m],elevation [m]\n" + "".join(f"{k},{-k},{k}x,\n# {k}\n \t\n" for k in range(1500)))
+    got = read_columns(path, PROFILE_COLUMNS, (), ProfileError, "t")
+    assert got == {"distance": [float(k) for k in range(1500)], "elevation": [-float(k) for k in range(1500)]}
+
+
+def test_a_short_row_is_not_made_up_by_a_long_one(tmp_path):
+    """A row of one field and a row of three in one batch hold as many fields as two good rows: the short
+    one is still refused."""
+    path = tmp_path / "ragged.csv"
+    path.write_text("distance [m],elevation [m]\n0,0\n10\n20,1,2\n30,3\n")
+    with pytest.raises(ProfileError) as info:
+        read_columns(path, PROFILE_COLUMNS, (), ProfileError, "t")
+    assert str(info.value) == f"t {path}, line 3: 1 fields, no elevation [m]"
+
+
+def test_a_bad_value_before_an_undecodable_line_is_reported_first(tmp_path):
+    """Rows before a line that is not UTF-8 are checked before the decoding error is raised, as row by row
+    (the bad byte is beyond the first 8 KiB the decoder reads at once, within the first batch)."""
+    rows = [f"{k}.000000000000,{k % 7}.00000000000" for k in range(600)]
+    rows[2] = "2,abc"
+    path = tmp_path / "mixed.csv"
+    path.write_bytes(("distance [m],elevation [m]\n" + "\n".join(rows[:500]) + "\n").encode() + b"5\xff,0\n")
+    with pytest.raises(ProfileError) as info:
+        read_columns(path, PROFILE_COLUMNS, (), ProfileError, "profile file")
+    assert str(info.value) == f"profile file {path}, line 4: elevation [m] = 'abc' is not a number"
+    path.write_bytes(path.read_bytes().replace(b"2,abc", b"2,0"))
+    with pytest.raises(ProfileError, match=r"cannot be read as UTF-8 text \(after line (\d+)\)") as info:
+        read_columns(path, PROFILE_COLUMNS, (), ProfileError, "profile file")
+    assert int(re.search(r"after line (\d+)", str(info.value)).group(1)) > 4  # met before line 4 was checked
+
+
+def test_a_column_named_twice_reads_its_last_field(tmp_path):
+    """A header naming a column twice (no longer one field per column, in order) reads as it always did."""
+    path = tmp_path / "twice.csv"
+    rows = "".join(f"{k},{2 * k},{3 * k}\n" for k in range(2000))
+    path.write_text("distance [m],elevation [m],distance [m]\n" + rows)
+    got = read_columns(path, PROFILE_COLUMNS, (), ProfileError, "t")
+    assert got == {"distance": [3.0 * k for k in range(2000)], "elevation": [2.0 * k for k in range(2000)]}
+    path.write_text("distance [m],elevation [m],distance [m]\n1,2\n3,4\n")  # as many fields as columns
+    with pytest.raises(ProfileError) as info:
+        read_columns(path, PROFILE_COLUMNS, (), ProfileError, "t")
+    assert str(info.value) == f"t {path}, line 2: 2 fields, no distance [m]"
