@@ -34,6 +34,7 @@ def bench_cache(tmp_path_factory):
     ("compressible.py", ["--cells", "40", "--end", "20", "--sweep-end", "5", "--sweep-cells", "20", "40", "--fmu"],
      "compressible: wall"),
     ("sweep.py", ["--runs", "4", "--rounds", "1", "--memory-runs", "12"], "sweep: overhead"),
+    ("coupled_cost.py", ["--survey-points", "101"], "coupled_cost: the same PIG calls"),
     ("loader_exit.py", ["--runs", "1", "--rounds", "2", "--python-runs", "1"], "loader_exit:"),
 ])
 def test_bench_script_runs(script, args, summary, bench_cache):
