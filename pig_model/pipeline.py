@@ -214,7 +214,7 @@ class PipelineFlow(Stateful):
         self._key = None  # dp_pig of the last full pump-mode step [Pa]
         self._rate = 0.0  # dQ/dt at the end of that step [m3/s2]
         self._jac = 0.0  # d(dQ/dt)/dQ there [1/s]
-        self._anchor = 0.0  # the flow of that evaluation [m3/s], the rides' anchor (see _ride)
+        self._anchor = 0.0  # the flow of that evaluation [m3/s], the rides' anchor (see advance)
         self._curv = 0.0  # bound on |d2(dQ/dt)/dQ2| around it [1/(m3 s)]; 0: no ride
         self._spent = 0.0  # the rides' error bound [m3/s] since the anchor
         self._ride_model = _NO_RIDE_MODEL  # the rides' constants at the anchor (_ride_model_for)
@@ -316,6 +316,17 @@ class PipelineFlow(Stateful):
     def advance(self, time: float, step: float, pig_pressure_drop: float) -> None:
         """Integrate from ``time`` over ``step`` [s] with ``dp_pig`` [Pa] held constant.
 
+        Under the same load at the operating point nothing changes. Otherwise the step is a ride, along the
+        linear model at the anchor without a friction factor, if its bound allows: from the last evaluation at
+        ``Q_a`` (the anchor) ``dQ/dt`` is modelled as ``a_a + J_a (Q - Q_a)`` (the load entering additively),
+        which the exponential Euler step integrates exactly over any step. The model's rate is off by at most
+        ``M (Q - Q_a)^2 / 2`` (``M``: :meth:`_curvature_bound`), and the true ``dQ/dt`` falls with ``Q``
+        (``J < 0``), so the flow's error is at most that integrated over the steps since the anchor (within a
+        step ``Q`` is monotonic: the larger end's ``|Q - Q_a|`` bounds it). The ride goes on while this sum is
+        within what one exponential step's estimate may use (``EXPONENTIAL_SHARE`` of the tolerance); once the
+        next step would exceed it, the flow is evaluated and becomes the anchor. A step the bound does not allow
+        is evaluated (:meth:`_evaluated_step`).
+
         Raises
         ------
         ValueError
@@ -323,81 +334,91 @@ class PipelineFlow(Stateful):
         IntegrationError
             If the integration cannot progress (a load far outside the physical range).
         """
-        end = time + step
+        key, q, rate = self._key, self.flow_rate, self._rate  # key None: no pump-mode step yet (nor ever in
+        # the schedule mode); steady: the rate at q, within the model's error since the anchor, is negligible
+        if (key is not None and abs(pig_pressure_drop - key) <= SAME_INPUT * (abs(key) + PRESSURE_SCALE_FLOOR)
+                and (abs(rate) + 0.5 * self._curv * (q - self._anchor) ** 2) * step
+                <= STEADY * (abs(q) + FLOW_SCALE_FLOOR)):
+            self.time = time + step  # same load, already at the operating point: nothing changes
+            return
+        c = self._ride_model
+        if c[0] != step:  # no rides' constants kept for this anchor and step
+            c = self._unkept(time, step, pig_pressure_drop)
+            if c is None:
+                return
+        _, growth, grown, half_m, tol, reach, qa, jac, inertance, p_suction, rho_g, h0, k = c
+        spent0 = self._spent
+        a0 = rate - (pig_pressure_drop - key) / inertance
+        q1 = q + a0 * growth / jac
+        e0, e1 = q - qa, q1 - qa
+        d0, d1 = e0 * e0, e1 * e1
+        d2 = d0 if d0 > d1 else d1  # the larger end's (Q - Q_a)^2 [m6/s2]
+        spent = spent0 + half_m * d2 * step
+        if not (spent <= tol and d2 <= reach):
+            self._evaluated_step(time, step, pig_pressure_drop)
+            return
+        if 2.0 * spent - spent0 > tol:  # the next step, spending as much, would not fit: re-anchor
+            a1, jac1, _, _ = self._rhs(pig_pressure_drop)(q1)
+            self._anchor_at(q1, a1, jac1, pig_pressure_drop)
+        else:
+            self.flow_rate, self._rate = q1, a0 * grown
+            self._key, self._spent = pig_pressure_drop, spent
+            # pump_pressure(q1), the same arithmetic (|q1| = q1: a ride keeps Q within RIDE_RADIUS of Q_a > 0)
+            self.inlet_pressure = p_suction + rho_g * (h0 - k * q1 * q1)
+        self.time = time + step
+
+    def _unkept(self, time: float, step: float, pig_pressure_drop: float) -> tuple | None:
+        """Without rides' constants kept for the anchor and the step (:meth:`advance`): take the step from
+        ``time`` over ``step`` [s] under ``dp_pig`` [Pa] if no ride can (the schedule mode, or no ride from
+        this anchor) and return None, or return the rides' constants computed anew (:meth:`_ride_model_for`).
+
+        Raises
+        ------
+        ValueError
+            If the state is not finite (a corrupt restored state): checked before the constants are computed,
+            so a ride on kept constants needs no check (a ride keeps the flow within ``RIDE_RADIUS`` of the anchor).
+        """
         if self.schedule is not None:
-            q, dq = self.schedule.at(end)
+            q, dq = self.schedule.at(time + step)
             self.flow_rate = q
             self.inlet_pressure = self.inlet_pressure_for(q, dq, pig_pressure_drop)
-            self.time = end
-            return
-        key, q = self._key, self.flow_rate
-        # steady: the rate at q, within the model's error since the anchor (see _ride), is negligible
-        if (key is not None and abs(pig_pressure_drop - key) <= SAME_INPUT * (abs(key) + PRESSURE_SCALE_FLOOR)
-                and (abs(self._rate) + 0.5 * self._curv * (q - self._anchor) ** 2) * step
-                <= STEADY * (abs(q) + FLOW_SCALE_FLOOR)):
-            self.time = end  # same load, already at the operating point: nothing changes
-            return
+            self.time = time + step
+            return None
+        q = self.flow_rate
         if not (q - q == 0.0 and self.substep > 0.0):
             self.check_state()
-        if self._ride(q, step, pig_pressure_drop):
-            self.time = end
-            return
+        if not self._curv > 0.0:
+            self._evaluated_step(time, step, pig_pressure_drop)
+            return None
+        return self._ride_model_for(step)
+
+    def _evaluated_step(self, time: float, step: float, pig_pressure_drop: float) -> None:
+        """The step from ``time`` over ``step`` [s] under ``dp_pig`` [Pa] by the exponential Euler step, or the
+        adaptive integrator, from an evaluation at its start; its end becomes the anchor (:meth:`_anchor_at`)."""
         fun = self._rhs(pig_pressure_drop)
-        if key is not None and q != self._anchor:  # after rides the rate at q is the model's: evaluate it
+        q = self.flow_rate
+        if self._key is not None and q != self._anchor:  # after rides the rate at q is the model's: evaluate it
             self._rate, self._jac, _, _ = fun(q)
             self._key = pig_pressure_drop
             self._anchor, self._spent, self._curv = q, 0.0, 0.0  # no ride until the step's end re-anchors
+            self._ride_model = _NO_RIDE_MODEL
         q, a, jac = self._exponential_step(fun, q, step, pig_pressure_drop)
         if q is None:
             seg = integrate(fun, self.flow_rate, step, self.substep, RTOL, ATOL)
             q, a, jac = seg.y, seg.a, seg.jac
             self.substep = min(max(seg.h, SUBSTEP_BOUNDS[0]), SUBSTEP_BOUNDS[1])
         self._anchor_at(q, a, jac, pig_pressure_drop)
-        self.time = end
-
-    def _ride(self, q: float, step: float, pig_pressure_drop: float) -> bool:
-        """Take the step along the linear model at the anchor, without a friction factor, if its bound allows.
-
-        From the last evaluation at ``Q_a`` (the anchor) ``dQ/dt`` is modelled as ``a_a + J_a (Q - Q_a)``
-        (the load entering additively), which the exponential Euler step integrates exactly over any step.
-        The model's rate is off by at most ``M (Q - Q_a)^2 / 2`` (``M``: :meth:`_curvature_bound`), and the
-        true ``dQ/dt`` falls with ``Q`` (``J < 0``), so the flow's error is at most that integrated over the
-        steps since the anchor (within a step ``Q`` is monotonic: the larger end's ``|Q - Q_a|`` bounds it).
-        The ride goes on while this sum is within what one exponential step's estimate may use
-        (``EXPONENTIAL_SHARE`` of the tolerance); once the next step would exceed it, the flow is evaluated
-        and becomes the anchor. Returns whether the step was taken.
-        """
-        m = self._curv
-        if not m > 0.0:
-            return False
-        c = self._ride_model
-        if c[0] != step:
-            c = self._ride_model_for(step)
-        _, growth, grown, half_m, tol, reach = c
-        qa = self._anchor
-        a0 = self._rate - (pig_pressure_drop - self._key) / self.inertance
-        q1 = q + a0 * growth / self._jac
-        e0, e1 = q - qa, q1 - qa
-        d0, d1 = e0 * e0, e1 * e1
-        d2 = d0 if d0 > d1 else d1  # the larger end's (Q - Q_a)^2 [m6/s2]
-        spent = self._spent + half_m * d2 * step
-        if not (spent <= tol and d2 <= reach):
-            return False
-        if 2.0 * spent - self._spent > tol:  # the next step, spending as much, would not fit: re-anchor
-            a1, jac1, _, _ = self._rhs(pig_pressure_drop)(q1)
-            self._anchor_at(q1, a1, jac1, pig_pressure_drop)
-        else:
-            self.flow_rate, self._rate, self._key, self._spent = q1, a0 * grown, pig_pressure_drop, spent
-            # pump_pressure(q1) inlined, the same arithmetic (|q1| = q1: a ride keeps Q within RIDE_RADIUS of Q_a > 0)
-            self.inlet_pressure = self._p_suction + self._rho_g * (self._h0 - self._k * q1 * q1)
-        return True
+        self.time = time + step
 
     def _ride_model_for(self, step: float) -> tuple:
         """The rides' constants at the anchor for ``step`` [s], kept until the anchor or the step changes:
-        ``(step, e^(J h) - 1, e^(J h), M/2, the rides' tolerance [m3/s], (RIDE_RADIUS Q_a)^2 [m6/s2])``."""
-        qa, growth = self._anchor, math.expm1(self._jac * step)
+        ``(step, e^(J h) - 1, e^(J h), M/2, the rides' tolerance [m3/s], (RIDE_RADIUS Q_a)^2 [m6/s2], Q_a [m3/s],
+        J [1/s], the inertance [kg/m4], and the pump's suction pressure [Pa], rho g [N/m3], H0 [m], k [s2/m5])``."""
+        qa, jac = self._anchor, self._jac
+        growth = math.expm1(jac * step)
         self._ride_model = (step, growth, 1.0 + growth, 0.5 * self._curv, EXPONENTIAL_SHARE * (ATOL + RTOL * qa),
-                            (RIDE_RADIUS * qa) ** 2)
+                            (RIDE_RADIUS * qa) ** 2, qa, jac, self.inertance, self._p_suction, self._rho_g,
+                            self._h0, self._k)
         return self._ride_model
 
     def set_state(self, state: dict) -> None:

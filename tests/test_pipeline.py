@@ -243,6 +243,25 @@ def test_kept_ride_constants_are_the_floats_computed_afresh():
     assert rides > 300 and restores >= 3
 
 
+def test_a_failed_step_after_rides_leaves_no_kept_ride_constants():
+    """A step that fails after rides (the flow evaluated anew, then the integration stalls) keeps no rides'
+    constants of the old anchor: the next steps give the floats of a line restored from the state it left."""
+    line, restored = (_line(pump=Pump(1000.0, 74.0, 3.0e5)) for _ in range(2))
+    line.initialise(5.0e5)
+    rng = random.Random(7)
+    loads = [5.0e5 + rng.gauss(0.0, 50.0) for _ in range(60)]
+    for k, load in enumerate(loads[:30]):
+        line.advance(float(k), 1.0, load)
+    assert line._spent > 0.0  # riding
+    with pytest.raises(RuntimeError, match=r"adaptive integration stalled"):
+        line.advance(30.0, 1.0, 1e200)
+    restored.set_state(line.get_state())
+    for k, load in enumerate(loads[30:], start=30):
+        line.advance(float(k), 1.0, load)
+        restored.advance(float(k), 1.0, load)
+        assert (line.flow_rate, line.inlet_pressure) == (restored.flow_rate, restored.inlet_pressure)
+
+
 def test_held_friction_loss_gives_a_fresh_lines_inlet_pressure():
     """Along a schedule's holds and ramps, under a changing load, the inlet pressure with the last flow's friction
     loss kept is the balance with the friction loss evaluated at the step's flow, to the bit."""
