@@ -174,18 +174,15 @@ class PigTransit(Fmi2Slave):
         return dyn
 
     def _start(self, dyn):
-        self._pig, self._map_bore = dyn, dyn.map.metadata.pipe_diameter
+        self._pig = dyn
         self._warn_map()
 
     do_step = fmu_support.do_step  # fmi2DoStep itself, without a frame of its own
 
     def _advance(self, current_time, step_size):
-        """:meth:`_medium` and the step, each input read once (the per-step path: one frame less)."""
-        dyn, bore = self._pig, self.pipe_inner_diameter
-        u, d, alpha = self.fluid_velocity, self.bypass_diameter, self.inclination
-        check_inputs(u, d, alpha, bore or self._map_bore)
-        dyn.set_medium(self.fluid_density, bore)
-        dyn.advance(current_time, step_size, u, d, alpha)
+        dyn = self._pig
+        self._medium(dyn)
+        dyn.advance(current_time, step_size, self.fluid_velocity, self.bypass_diameter, self.inclination)
         if dyn.clamped or dyn.at_launcher or self._warned_map or self._warned_launcher:
             self._warn_map()  # not in the common case: nothing to say, nothing to reset
 

@@ -410,12 +410,6 @@ class PigDynamics(Stateful):
         (the moved root is only within the tolerance). Sets the
         state and the outputs and returns True; returns False (nothing changed but the cached
         equilibrium) if the relaxation does not apply or the receiver is reached.
-
-        The outputs are linear in ``dv = v_end - v_eval`` from the evaluation ``ev`` at ``v_eval``: with
-        ``|dv| <= OUTPUT_LINEAR_SPEED`` the neglected term is ``~ (dv / w)^2`` relative. A moved step's
-        evaluation is the last moved step's (state: ``_moved_ev``) while at this weight on this
-        equilibrium and within that speed, else a new one (:meth:`_moved_output`). All in this one frame:
-        it is every step's path on a survey profile (issue 11).
         """
         v = self.speed
         direction = 1.0 if v > 0.0 else -1.0
@@ -434,32 +428,24 @@ class PigDynamics(Stateful):
         self.position += distance
         self.speed = v_end
         if eps:
-            last = self._moved_ev
-            if (last is not None and last[0] == weight and last[1:5] == eq[:4]
-                    and abs(v_end - u - last[5]) <= OUTPUT_LINEAR_SPEED):
-                v_eval, ev = last[5] + u, last[6]
-            else:
-                v_eval, ev = v_end, self._moved_output(table, u, v_end, weight, eps)
+            v_eval, ev = self._moved_output(table, u, v_end, weight, eps)
         elif abs(v_end - v_eval) > OUTPUT_LINEAR_SPEED:
             v_eval, ev = v_end, table.fun(v_end - u)
-        dv = v_end - v_eval
-        a, j, clamped, (F, f, dp, dF, df) = ev
-        F_end = F - dF * dv  # w = U - v
-        self.driving_force = F_end
-        self.friction_force = f - df * dv
-        self.pressure_drop = dp * (F_end / F) if F != 0.0 else dp  # dp = F / face at fixed d
-        self.acceleration = a + j * dv
-        self.clamped = self.clamped or clamped
-        self.stuck = self.at_launcher = False
+        self._moving_outputs(v_end - v_eval, ev)
         return True
 
-    def _moved_output(self, table, u: float, v_end: float, weight: float, eps: float) -> tuple:
-        """The evaluation at ``v_end`` [m/s] for the outputs of a moved step (``A`` moves by ``-eps`` [m/s2], its
-        slope does not), kept as ``_moved_ev`` with the weight and the equilibrium it belongs to."""
+    def _moved_output(self, table, u: float, v_end: float, weight: float, eps: float):
+        """``(v_eval, ev)`` for the outputs of a moved step ending at ``v_end`` [m/s]: the last moved step's
+        evaluation (state: ``_moved_ev``) if it is at this weight on this equilibrium and within
+        :data:`OUTPUT_LINEAR_SPEED`, else a new one (``A`` moves by ``-eps`` [m/s2], its slope does not)."""
+        last, eq = self._moved_ev, self._equilibrium
+        if (last is not None and last[0] == weight and last[1:5] == eq[:4]
+                and abs(v_end - u - last[5]) <= OUTPUT_LINEAR_SPEED):
+            return last[5] + u, last[6]
         ev = table.fun(v_end - u)
         ev = (ev[0] - eps, *ev[1:])
-        self._moved_ev = (weight, *self._equilibrium[:4], v_end - u, ev)
-        return ev
+        self._moved_ev = (weight, *eq[:4], v_end - u, ev)
+        return v_end, ev
 
     def _relaxation(self, u: float, d: float, weight: float, direction: float):
         """The :class:`~pig_model.relaxation.Relaxation` towards the equilibrium at these inputs, or ``None``.
@@ -537,6 +523,20 @@ class PigDynamics(Stateful):
             self._kinks = [-w for w in reversed(self.map.slip_kinks(d))]
             self._kinks_key = (d, self._applied)
         return self._kinks
+
+    def _moving_outputs(self, dv: float, ev: tuple) -> None:
+        """Outputs of a moving PIG from an evaluation ``ev`` at ``speed - dv`` (linear in ``dv``).
+
+        ``|dv| <= OUTPUT_LINEAR_SPEED``: the neglected term is ``~ (dv / w)^2`` relative.
+        """
+        a, j, clamped, (F, f, dp, dF, df) = ev
+        F_end = F - dF * dv  # w = U - v
+        self.driving_force = F_end
+        self.friction_force = f - df * dv
+        self.pressure_drop = dp * (F_end / F) if F != 0.0 else dp  # dp = F / face at fixed d
+        self.acceleration = a + j * dv
+        self.clamped = self.clamped or clamped
+        self.stuck = self.at_launcher = False
 
     def integrate(self, time: float, step: float, u: float, d: float, weight: float) -> None:
         """Adaptive integration over the step, segment by segment between stops and break-outs.
