@@ -60,7 +60,8 @@ def _recorded_run(sc):
     clock = time.perf_counter_ns
 
     def timed(self, *args):
-        pigs.append(self) if not pigs else None
+        if not pigs:
+            pigs.append(self)
         calls.append(args)
         t0 = clock()
         advance(self, *args)
@@ -111,7 +112,7 @@ def _child(profile: str, stop: float, floor: bool) -> None:
     folder = Path(profile).parent
     if floor:
         sc = dataclasses.replace(sc, pig=dataclasses.replace(sc.pig, target_speed=None, controller=None,
-                                                               bypass_diameter=0.3))
+                                                               bypass_diameter=0.3))  # any: the floor ignores it
     run_scenario(sc, step=1.0, stop_time=stop, fmu_dir=folder if floor else ensure_built(), progress=None)
 
 

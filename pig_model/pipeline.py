@@ -214,7 +214,7 @@ class PipelineFlow(Stateful):
         self._key = None  # dp_pig of the last full pump-mode step [Pa]
         self._rate = 0.0  # dQ/dt at the end of that step [m3/s2]
         self._jac = 0.0  # d(dQ/dt)/dQ there [1/s]
-        self._anchor = 0.0  # the flow of that evaluation [m3/s], the rides' anchor (see advance)
+        self._anchor = 0.0  # the flow of that evaluation [m3/s], the rides' anchor (see _ride_model_for)
         self._curv = 0.0  # bound on |d2(dQ/dt)/dQ2| around it [1/(m3 s)]; 0: no ride
         self._spent = 0.0  # the rides' error bound [m3/s] since the anchor
         self._ride_model = _NO_RIDE_MODEL  # the rides' constants at the anchor (_ride_model_for)
@@ -316,16 +316,9 @@ class PipelineFlow(Stateful):
     def advance(self, time: float, step: float, pig_pressure_drop: float) -> None:
         """Integrate from ``time`` over ``step`` [s] with ``dp_pig`` [Pa] held constant.
 
-        Under the same load at the operating point nothing changes. Otherwise the step is a ride, along the
-        linear model at the anchor without a friction factor, if its bound allows: from the last evaluation at
-        ``Q_a`` (the anchor) ``dQ/dt`` is modelled as ``a_a + J_a (Q - Q_a)`` (the load entering additively),
-        which the exponential Euler step integrates exactly over any step. The model's rate is off by at most
-        ``M (Q - Q_a)^2 / 2`` (``M``: :meth:`_curvature_bound`), and the true ``dQ/dt`` falls with ``Q``
-        (``J < 0``), so the flow's error is at most that integrated over the steps since the anchor (within a
-        step ``Q`` is monotonic: the larger end's ``|Q - Q_a|`` bounds it). The ride goes on while this sum is
-        within what one exponential step's estimate may use (``EXPONENTIAL_SHARE`` of the tolerance); once the
-        next step would exceed it, the flow is evaluated and becomes the anchor. A step the bound does not allow
-        is evaluated (:meth:`_evaluated_step`).
+        Under the same load at the operating point nothing changes. Otherwise the step is a ride along the
+        linear model at the anchor, if its bound allows (see :meth:`_ride_model_for`), else it is evaluated
+        (:meth:`_evaluated_step`).
 
         Raises
         ------
@@ -411,7 +404,16 @@ class PipelineFlow(Stateful):
         self.time = time + step
 
     def _ride_model_for(self, step: float) -> tuple:
-        """The rides' constants at the anchor for ``step`` [s], kept until the anchor or the step changes:
+        """The rides' constants at the anchor for ``step`` [s], kept until the anchor or the step changes.
+
+        A ride takes the step along the linear model at the anchor, without a friction factor: from the last
+        evaluation at ``Q_a`` (the anchor) ``dQ/dt`` is modelled as ``a_a + J_a (Q - Q_a)`` (the load entering
+        additively), which the exponential Euler step integrates exactly over any step. The model's rate is off
+        by at most ``M (Q - Q_a)^2 / 2`` (``M``: :meth:`_curvature_bound`), and the true ``dQ/dt`` falls with
+        ``Q`` (``J < 0``), so the flow's error is at most that integrated over the steps since the anchor
+        (within a step ``Q`` is monotonic: the larger end's ``|Q - Q_a|`` bounds it). The rides go on while this
+        sum is within what one exponential step's estimate may use (``EXPONENTIAL_SHARE`` of the tolerance);
+        once the next step would exceed it, the flow is evaluated and becomes the anchor. The constants:
         ``(step, e^(J h) - 1, e^(J h), M/2, the rides' tolerance [m3/s], (RIDE_RADIUS Q_a)^2 [m6/s2], Q_a [m3/s],
         J [1/s], the inertance [kg/m4], and the pump's suction pressure [Pa], rho g [N/m3], H0 [m], k [s2/m5])``."""
         qa, jac = self._anchor, self._jac
