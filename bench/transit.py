@@ -61,6 +61,11 @@ def survey_profile(base, points: int, path: Path, seed: int = 1) -> Path:
     return path
 
 
+TRANSIT_TARGETS_SCENARIO = "crude_trunkline"
+"""The scenario (at 1 s steps) that issue 5's transit targets, wall under 2 s and 2x the floor, are for."""
+COMMAND_TARGETS = {"paper_water": 0.6}
+"""Issue 11's targets [s] for the whole ``pig-transit run SCENARIO --no-plots`` process, by scenario."""
+
 GRADE_QUANTUM = 2.0 ** -10
 """Grades [1] of the same-geometry size case are multiples of this, and stations whole metres, so every
 ``dz/dx`` of the coarse and of the resampled profile is the same float: the inputs are identical."""
@@ -203,11 +208,17 @@ def main(argv=None) -> int:
         if args.profile:
             _profile_run(dense or sc, args.step, fmu_dir, args.profile)
     command, numpy_only = _whole_command(args.scenario, args.step)
+    goal = COMMAND_TARGETS.get(args.scenario)
+    goal = "" if goal is None else f"; target {goal:g} s: {'met' if command <= goal else 'MISSED'}"
     print(f"whole command 'pig-transit run {args.scenario} --no-plots', from process start: {command:.2f} s; "
-          f"'python -c \"import numpy\"' in the same run: {numpy_only:.2f} s ({command / numpy_only:.1f}x)")
+          f"'python -c \"import numpy\"' in the same run: {numpy_only:.2f} s ({command / numpy_only:.1f}x{goal})")
     wall, base = easy
-    print(f"transit: wall {wall:.2f} s (target < 2 s: {'met' if wall < 2.0 else 'MISSED'}), ratio {wall / base:.2f}x "
-          f"(target <= 2x: {'met' if wall / base <= 2.0 else 'MISSED'}); issue-11 cases above")
+    if args.scenario == TRANSIT_TARGETS_SCENARIO and args.step == 1.0:
+        print(f"transit: wall {wall:.2f} s (target < 2 s: {'met' if wall < 2.0 else 'MISSED'}), ratio "
+              f"{wall / base:.2f}x (target <= 2x: {'met' if wall / base <= 2.0 else 'MISSED'}); issue-11 cases above")
+    else:
+        print(f"transit: wall {wall:.2f} s, ratio {wall / base:.2f}x (issue 5's targets are for "
+              f"{TRANSIT_TARGETS_SCENARIO} at 1 s steps); issue-11 cases above")
     return 0
 
 

@@ -24,8 +24,11 @@ exception).
 
 Lifecycle: ``instantiated`` -> ``initialising`` (``fmi2EnterInitializationMode``)
 -> ``stepping`` (``fmi2ExitInitializationMode``) -> ``terminated``. After
-``fmi2Terminate`` the getters still answer (FMI 2.0 allows them there, the
-state is frozen); every other call is refused.
+``fmi2Terminate`` the getters and the FMU-state functions still answer, as FMI 2.0
+allows there (the state is frozen); a state taken while stepping, restored
+by ``fmi2SetFMUstate``, makes the instance stepping again from that state, as
+the standard's state machine and its reference FMUs do. Every other call
+after ``fmi2Terminate`` is refused.
 
 A slave provides ``BOUNDS`` (physical limits, also written into the model
 description), ``_build()`` (the model object from the parameters; raises
@@ -679,7 +682,8 @@ def _state_refusal(slave, state):
         return state.get("invalid", "not a state of this FMU") if isinstance(state, dict) else "not a state"
     if state["model"] != type(slave).__name__:
         return f"the state is a {state['model']} state, this is {type(slave).__name__}"
-    if state["phase"] != slave._phase:
+    phase = STEPPING if slave._phase == TERMINATED else slave._phase  # as get_fmu_state records it
+    if state["phase"] != phase:
         return f"the state was taken when its instance was {state['phase']}, this instance is {slave._phase}"
     if state["error"] is not None and slave._error is None:
         return f"the state is of an instance whose initialisation was refused ({state['error']})"
@@ -693,9 +697,13 @@ def _state_refusal(slave, state):
     return None
 
 
-@guarded("fmi2SetFMUstate", (INSTANTIATED, INITIALISING, STEPPING))
+@guarded("fmi2SetFMUstate", (INSTANTIATED, INITIALISING, STEPPING, TERMINATED))
 def set_fmu_state(slave, state):
-    """Restore a state of an instance of the same FMU, in the same phase and with the same parameters."""
+    """Restore a state of an instance of the same FMU, in the same phase and with the same parameters.
+
+    A terminated instance takes a state taken while stepping (or after ``fmi2Terminate``, which records
+    stepping): FMI 2.0 allows ``fmi2SetFMUstate`` after ``fmi2Terminate``, and the instance steps again.
+    """
     reason = _state_refusal(slave, state)
     if reason is not None:
         raise ValueError(reason)
@@ -706,6 +714,9 @@ def set_fmu_state(slave, state):
     if state["state"] is not None and slave._error is None:
         slave._restore(state["state"])
     slave._t_next = slave._h_last = None  # the next step may start anywhere
+    if slave._phase == TERMINATED:
+        slave._phase = STEPPING
+        _settable(slave, slave._input_set)
 
 
 def state_to_bytes(state) -> bytes:

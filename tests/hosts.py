@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import ctypes.util
+import importlib.util
 import shutil
 import subprocess
 import tempfile
@@ -78,12 +79,15 @@ def with_libcosim(fmu: Path, variable: str, steps: int, dt: float) -> list[float
 
 
 def ecos_binary() -> Path | None:
-    """The ``ecos`` executable of the ``ecospy`` wheel, or None (also without Debian's libtbb12)."""
-    try:
-        import ecospy
-    except ImportError:
+    """The ``ecos`` executable of the ``ecospy`` wheel, or None (also without Debian's libtbb12).
+
+    The wheel is found, not imported: its ``__init__`` loads ``libecosc`` (an ``OSError`` without libtbb12,
+    where the ecos tests are to be skipped) and prepends its folder to ``PATH``.
+    """
+    spec = importlib.util.find_spec("ecospy")
+    if spec is None or spec.origin is None:
         return None
-    exe = Path(ecospy.__file__).parent / "binaries" / "ecos"
+    exe = Path(spec.origin).parent / "binaries" / "ecos"
     if not exe.is_file() or ctypes.util.find_library("tbb") is None:
         return None
     return exe

@@ -11,6 +11,7 @@ from typing import ClassVar
 
 import pytest
 from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave
 from fmu_runner import Slave
 
 DISCARD, ERROR = 2, 3
@@ -89,8 +90,50 @@ def test_calls_after_terminate_refused(pig_fmu):
     assert refused(s, s.fmu.setReal, [vr(s, "fluid_velocity")], [1.0])[0] == ERROR
     status, message = refused(s, s.fmu.terminate)
     assert status == ERROR and "fmi2Terminate refused: not allowed when the instance is terminated" in message
-    assert refused(s, s.fmu.setFMUstate, s.fmu.getFMUstate())[0] == ERROR
     s.fmu.freeInstance()
+
+
+@pytest.mark.parametrize("fmu", ["PigTransit", "PipelineFlow"])
+def test_state_restored_after_terminate_steps_again_bit_identically(fmu_dir, fmu):
+    """FMI 2.0 allows ``fmi2SetFMUstate`` after ``fmi2Terminate`` (its state machine, and the reference FMUs,
+    which restore the instance's phase with the state): a state taken while stepping, or after terminating,
+    restores into a terminated instance, which then takes inputs and steps again, bit for bit as an instance
+    never terminated. A state taken before initialisation is refused there, naming both phases.
+
+    Before, the restore was refused ("fmi2SetFMUstate refused: not allowed when the instance is terminated").
+    """
+    path = fmu_dir / f"{fmu}.fmu"
+    reference, s = Slave(path), Slave(path)
+    try:
+        state = _state_after(s, 2.0)
+        _run_on(s, fmu)
+        s.fmu.terminate()
+        s.fmu.setFMUstate(state)
+        s.time = 2.0
+        _state_after(reference, 2.0)
+        expected = _run_on(reference, fmu)
+        assert expected[0] != expected[-1]  # the outputs move: the continuation is worked out, not held
+        assert _run_on(s, fmu) == expected
+        s.fmu.terminate()
+        frozen, outputs = s.fmu.getFMUstate(), s.get(*_outputs(s))
+        s.fmu.setFMUstate(frozen)  # a state taken after terminating: the terminated run's last outputs
+        assert s.get(*_outputs(s)) == outputs
+        s.fmu.terminate()
+        other = FMU2Slave(guid=s.md.guid, unzipDirectory=s.fmu.unzipDirectory,
+                          modelIdentifier=s.md.coSimulation.modelIdentifier, instanceName="unstarted")
+        other.instantiate(loggingOn=True, callbacks=s._cb)  # stopped before initialisation
+        status, message = refused(s, s.fmu.setFMUstate, other.getFMUstate())
+        other.freeInstance()
+        assert status == ERROR
+        assert "the state was taken when its instance was instantiated, this instance is terminated" in message
+        assert not [m for st, m in reference.messages if st >= ERROR]
+    finally:
+        reference.close()
+        s.fmu.freeInstance()  # terminated: fmi2FreeInstance is legal in every phase
+
+
+def _outputs(slave) -> list[str]:
+    return [v.name for v in slave.md.modelVariables if v.type == "Real" and v.causality == "output"]
 
 
 @pytest.mark.parametrize(("t", "h", "reason"), [
@@ -256,8 +299,14 @@ EARLY_RUN = {  # per FMU: the inputs of step k of the run continuing from a rest
 
 def _early_run(slave, fmu):
     """From t = 0, eight 1 s steps with the inputs of ``EARLY_RUN``; every Real output after each, as hex."""
+    slave.time = 0.0
+    return _run_on(slave, fmu)
+
+
+def _run_on(slave, fmu):
+    """From the slave's time, eight 1 s steps with the inputs of ``EARLY_RUN``; the Real outputs, as hex."""
     vrs = [v.valueReference for v in slave.md.modelVariables if v.type == "Real" and v.causality == "output"]
-    slave.time, trace = 0.0, []
+    trace = []
     for k in range(8):
         slave.step(1.0, **EARLY_RUN[fmu](k))
         trace.append([x.hex() for x in slave.fmu.getReal(vrs)])  # bit for bit (NaN arrival_time included)

@@ -128,7 +128,9 @@ def cases_for(fmu: str, md) -> list[dict]:
     case("doStep after terminate", [["terminate", False], ["doStep", 0.0, 1.0, True]], recover=False)
     case("setReal after terminate", [["terminate", False], ["setReal", [inputs[0].valueReference], [1.0], True]],
          recover=False)
-    case("setFMUstate after terminate", [["getFMUstate"], ["terminate", False], ["setFMUstate", True]],
+    case("setFMUstate after terminate (legal in FMI 2.0: the instance steps again)",
+         [["getFMUstate"], ["terminate", False], ["setFMUstate", False]])
+    case("uninitialised state after terminate", [["terminate", False], ["foreignState", fmu, {}, False, True]],
          recover=False)
     case("uninitialised state into a running instance", [["foreignState", fmu, {}, False, True]])
     if real_pars:

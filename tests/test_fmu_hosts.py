@@ -4,7 +4,9 @@ Default parameters (water, d = 0.3 m, U = 2.8 m/s), 1 s steps for 20 s; the
 speed traces must agree within 1e-6 m/s (ecos writes 6 decimals).
 """
 
+import ctypes.util
 import os
+import sys
 from pathlib import Path
 
 import hosts
@@ -35,6 +37,21 @@ def test_hosts_agree(pig_fmu, reference, host):
     speeds = np.array(getattr(hosts, host)(pig_fmu, "speed", STEPS, DT))
     assert len(speeds) == STEPS
     assert np.max(np.abs(speeds - reference)) < 1e-6
+
+
+def test_ecos_binary_is_none_without_libtbb_where_the_wheel_cannot_load(tmp_path, monkeypatch):
+    """Without Debian's libtbb12 the ecos tests skip. ``import ecospy`` there raises ``OSError`` (its
+    ``__init__`` loads ``libecosc``), which the old ``except ImportError`` let through: the tests failed.
+    Here a stand-in wheel raises so on import, and no libtbb is found."""
+    fake = tmp_path / "ecospy"
+    (fake / "binaries").mkdir(parents=True)
+    (fake / "binaries" / "ecos").write_bytes(b"")
+    (fake / "__init__.py").write_text('raise OSError("libtbb.so.12: cannot open shared object file")\n')
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, "ecospy", raising=False)
+    monkeypatch.setattr(ctypes.util, "find_library", lambda name: None)
+    assert hosts.ecos_binary() is None
+    assert "ecospy" not in sys.modules  # found, not imported
 
 
 def test_fmu_env_command_prints_the_loader_overrides(capsys):
