@@ -307,7 +307,7 @@ def local_cluster(workers: int | None = None):
 
     with dask.config.set(WORKER_CONFIG):  # the nannies pass the config they were made with to their workers
         return LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                            dashboard_address=None, silence_logs=logging.ERROR)
+                            dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
 
 
 @contextlib.contextmanager

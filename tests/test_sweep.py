@@ -63,7 +63,8 @@ def _results(folder):
 def scheduler():
     from dask.distributed import LocalCluster
 
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address="127.0.0.1:0") as cluster:  # as local_cluster: no port 8787
         yield cluster.scheduler_address
 
 
@@ -324,6 +325,21 @@ def test_local_pool_workers_run_without_the_dask_profiler():
     assert [enabled for enabled, _ in got.values()] == [False]
     assert [pid for _, pid in got.values()] != [os.getpid()]  # a worker process of its own
     assert dask.config.get("distributed.worker.profile.enabled") is True  # this process's setting is left alone
+
+
+def test_local_pool_listens_on_a_free_loopback_port_only(recwarn):
+    """The local pool's scheduler serves its HTTP endpoints on a free port of the loopback interface.
+
+    Before (``dashboard_address=None``, which Dask reads as its default ``:8787``), every local sweep bound
+    Dask's dashboard port on every network interface, or, with the port taken (a user's own Dask, a second
+    sweep), warned "Port 8787 is already in use" and took another.
+    """
+    from pig_transit.sweep_run import local_cluster
+
+    with local_cluster(1) as cluster:
+        bound = [sock.getsockname()[:2] for sock in cluster.scheduler.http_server._sockets.values()]
+    assert bound and all(host == "127.0.0.1" and port != 8787 for host, port in bound), bound
+    assert not [w for w in recwarn if "already in use" in str(w.message)]
 
 
 def test_default_tasks_last_about_task_seconds_and_shrink_towards_the_end():
