@@ -64,7 +64,8 @@ def survey_profile(base, points: int, path: Path, seed: int = 1) -> Path:
 TRANSIT_TARGETS_SCENARIO = "crude_trunkline"
 """The scenario (at 1 s steps) that issue 5's transit targets, wall under 2 s and 2x the floor, are for."""
 COMMAND_TARGETS = {"paper_water": 0.6}
-"""Issue 11's targets [s] for the whole ``pig-transit run SCENARIO --no-plots`` process, by scenario."""
+"""Issue 11's targets [s] for the whole ``pig-transit run SCENARIO --no-plots`` process (at the scenario's own
+step), by scenario."""
 
 GRADE_QUANTUM = 2.0 ** -10
 """Grades [1] of the same-geometry size case are multiples of this, and stations whole metres, so every
@@ -208,7 +209,7 @@ def main(argv=None) -> int:
         if args.profile:
             _profile_run(dense or sc, args.step, fmu_dir, args.profile)
     command, numpy_only = _whole_command(args.scenario, args.step)
-    goal = COMMAND_TARGETS.get(args.scenario)
+    goal = COMMAND_TARGETS.get(args.scenario) if args.step == sc.run.step else None  # the targets: own step
     goal = "" if goal is None else f"; target {goal:g} s: {'met' if command <= goal else 'MISSED'}"
     print(f"whole command 'pig-transit run {args.scenario} --no-plots', from process start: {command:.2f} s; "
           f"'python -c \"import numpy\"' in the same run: {numpy_only:.2f} s ({command / numpy_only:.1f}x{goal})")

@@ -25,10 +25,12 @@ exception).
 Lifecycle: ``instantiated`` -> ``initialising`` (``fmi2EnterInitializationMode``)
 -> ``stepping`` (``fmi2ExitInitializationMode``) -> ``terminated``. After
 ``fmi2Terminate`` the getters and the FMU-state functions still answer, as FMI 2.0
-allows there (the state is frozen); a state taken while stepping, restored
-by ``fmi2SetFMUstate``, makes the instance stepping again from that state, as
-the standard's state machine and its reference FMUs do. Every other call
-after ``fmi2Terminate`` is refused.
+allows there (the state is frozen). A state taken while stepping, restored by
+``fmi2SetFMUstate``, makes the instance stepping again from that state, as the
+standard's reference FMUs do (they restore the phase with the state). A state
+taken after ``fmi2Terminate`` is recorded as stepping, our choice, so it restores
+into a running instance too, and likewise makes a terminated one step again.
+Every other call after ``fmi2Terminate`` is refused.
 
 A slave provides ``BOUNDS`` (physical limits, also written into the model
 description), ``_build()`` (the model object from the parameters; raises
@@ -572,7 +574,7 @@ def _settable(slave, index: dict) -> None:
 
 @guarded("fmi2Terminate", (STEPPING,))
 def terminate(slave):
-    """End the run: from now on only the getters answer."""
+    """End the run: from now on only the getters and the FMU-state functions answer (see the module doc)."""
     slave._phase = TERMINATED
     _settable(slave, {})
 
@@ -687,6 +689,8 @@ def _state_refusal(slave, state):
         return f"the state was taken when its instance was {state['phase']}, this instance is {slave._phase}"
     if state["error"] is not None and slave._error is None:
         return f"the state is of an instance whose initialisation was refused ({state['error']})"
+    if state["error"] is None and slave._error is not None:
+        return f"the state is of an initialised instance, this instance's initialisation was refused ({slave._error})"
     ours = _parameters(slave)
     for name, value in state["parameters"].items():
         if ours.get(name) != value:
@@ -701,8 +705,9 @@ def _state_refusal(slave, state):
 def set_fmu_state(slave, state):
     """Restore a state of an instance of the same FMU, in the same phase and with the same parameters.
 
-    A terminated instance takes a state taken while stepping (or after ``fmi2Terminate``, which records
-    stepping): FMI 2.0 allows ``fmi2SetFMUstate`` after ``fmi2Terminate``, and the instance steps again.
+    A terminated instance takes a state taken while stepping (or after ``fmi2Terminate``, which
+    :func:`get_fmu_state` records as stepping): FMI 2.0 allows ``fmi2SetFMUstate`` after ``fmi2Terminate``,
+    and the instance steps again.
     """
     reason = _state_refusal(slave, state)
     if reason is not None:

@@ -95,10 +95,11 @@ def test_calls_after_terminate_refused(pig_fmu):
 
 @pytest.mark.parametrize("fmu", ["PigTransit", "PipelineFlow"])
 def test_state_restored_after_terminate_steps_again_bit_identically(fmu_dir, fmu):
-    """FMI 2.0 allows ``fmi2SetFMUstate`` after ``fmi2Terminate`` (its state machine, and the reference FMUs,
-    which restore the instance's phase with the state): a state taken while stepping, or after terminating,
-    restores into a terminated instance, which then takes inputs and steps again, bit for bit as an instance
-    never terminated. A state taken before initialisation is refused there, naming both phases.
+    """FMI 2.0 allows ``fmi2SetFMUstate`` after ``fmi2Terminate``: a state taken while stepping restores into a
+    terminated instance, which then takes inputs and steps again, bit for bit as an instance never terminated
+    (the reference FMUs restore the phase with the state). A state taken after terminating, which counts as
+    taken while stepping, restores there too, with its outputs. A state taken before initialisation is
+    refused there, naming both phases.
 
     Before, the restore was refused ("fmi2SetFMUstate refused: not allowed when the instance is terminated").
     """
@@ -116,13 +117,20 @@ def test_state_restored_after_terminate_steps_again_bit_identically(fmu_dir, fmu
         assert _run_on(s, fmu) == expected
         s.fmu.terminate()
         frozen, outputs = s.fmu.getFMUstate(), s.get(*_outputs(s))
+        s.fmu.setFMUstate(state)  # elsewhere first, so that the next restore has something to undo
+        s.time = 2.0
+        s.step(1.0)
+        assert s.get(*_outputs(s)) != outputs
+        s.fmu.terminate()
         s.fmu.setFMUstate(frozen)  # a state taken after terminating: the terminated run's last outputs
         assert s.get(*_outputs(s)) == outputs
         s.fmu.terminate()
         other = FMU2Slave(guid=s.md.guid, unzipDirectory=s.fmu.unzipDirectory,
                           modelIdentifier=s.md.coSimulation.modelIdentifier, instanceName="unstarted")
         other.instantiate(loggingOn=True, callbacks=s._cb)  # stopped before initialisation
-        status, message = refused(s, s.fmu.setFMUstate, other.getFMUstate())
+        unstarted = other.getFMUstate()
+        status, message = refused(s, s.fmu.setFMUstate, unstarted)
+        other.freeFMUstate(unstarted)
         other.freeInstance()
         assert status == ERROR
         assert "the state was taken when its instance was instantiated, this instance is terminated" in message
@@ -225,6 +233,27 @@ def test_state_from_other_parameters_refused(pig_fmu):
     finally:
         a.close()
         b.close()
+
+
+def test_state_of_an_initialised_instance_refused_where_initialisation_was_refused(line_fmu, tmp_path):
+    """The same parameters, but the profile file they name was rewritten unusable in between: the second
+    instance's initialisation is refused, and so is the first one's state there (it would have answered OK
+    and left every step discarded)."""
+    from importlib import resources
+
+    profile = tmp_path / "line.csv"
+    profile.write_bytes((resources.files("pig_model") / "data" / "profiles" / "study_line.csv").read_bytes())
+    good = Slave(line_fmu, profile=str(profile))
+    profile.write_text("distance [m],elevation [m]\n0,0\n")
+    refused_init = Slave(line_fmu, profile=str(profile))
+    try:
+        assert good.init_status is None and refused_init.init_status == ERROR
+        status, message = refused(refused_init, refused_init.fmu.setFMUstate, _state_after(good, 2.0))
+        assert status == ERROR
+        assert "the state is of an initialised instance, this instance's initialisation was refused (" in message
+    finally:
+        good.close()
+        refused_init.close()
 
 
 def test_state_of_the_other_fmu_refused(pig_fmu, line_fmu):
