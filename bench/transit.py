@@ -20,12 +20,16 @@ number of steps (the floor), interleaved, medians of ``--rounds``. Cases:
   changes the inclination input every step), and on one geometry given as
   the coarse survey (grades multiples of GRADE_QUANTUM) and as the same
   polyline resampled at whole-metre stations, where the inputs are the same
-  float every step and only the profile's size differs.
+  float every step and only the profile's size differs;
+* the whole ``pig-transit run SCENARIO --no-plots`` process from its start, medians of ``--rounds`` alternated
+  with ``python -c "import numpy"``, with bytecode cached (see ``_whole_command``); issue 11's target for
+  ``paper_water``: 0.6 s or less.
 """
 
 import argparse
 import dataclasses
 import itertools
+import os
 import random
 import statistics
 import subprocess
@@ -164,20 +168,30 @@ def _size_line(label: str, costs: list[float]) -> None:
           f"{100 * change:+.1f} % (target under 20 %: {'met' if abs(change) < 0.2 else 'MISSED'})")
 
 
-def _whole_command(scenario: str, step: float) -> tuple[float, float]:
-    """Wall times [s] of the whole ``pig-transit run`` process and of a process that only imports numpy.
+def _whole_command(scenario: str, step: float, rounds: int) -> tuple[list[float], list[float]]:
+    """Wall times [s] of ``rounds`` whole ``pig-transit run`` processes and, alternated, of processes that only
+    import numpy.
 
-    The run writes into a fresh temporary folder: a fixed one is locked by ``pig-transit run`` while in use,
-    so two benches at once (or the suite's smoke test beside one) refused each other.
+    Timed with bytecode cached, as a default Python has it from the second run on and a regular ``pip
+    install`` from the first: one untimed run first, and the processes run without ``PYTHONDONTWRITEBYTECODE``
+    (where an environment sets it, an editable install would compile every module of ours at each start,
+    while numpy's come compiled by pip). Each run writes into a fresh temporary folder: a fixed one is locked
+    by ``pig-transit run`` while in use, so two benches at once (or the suite's smoke test beside one)
+    refused each other.
     """
-    walls = []
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    walls = {"run": [], "numpy": []}
     with tempfile.TemporaryDirectory(prefix="pig-transit-bench-") as out:
-        for cmd in ([sys.executable, "-m", "pig_transit.cli", "run", scenario, "--step", repr(step), "--out", out,
-                     "--no-plots", "--quiet"], [sys.executable, "-c", "import numpy"]):
-            t0 = time.perf_counter()
-            subprocess.run(cmd, check=True, capture_output=True)
-            walls.append(time.perf_counter() - t0)
-    return walls[0], walls[1]
+        run = [sys.executable, "-m", "pig_transit.cli", "run", scenario, "--step", repr(step), "--no-plots",
+               "--quiet", "--out"]
+        subprocess.run([*run, str(Path(out) / "warm-up")], check=True, capture_output=True, env=env)
+        numpy_only = [sys.executable, "-c", "import numpy"]
+        for k in range(rounds):
+            for what, cmd in (("run", [*run, str(Path(out) / str(k))]), ("numpy", numpy_only)):
+                t0 = time.perf_counter()
+                subprocess.run(cmd, check=True, capture_output=True, env=env)
+                walls[what].append(time.perf_counter() - t0)
+    return walls["run"], walls["numpy"]
 
 
 def main(argv=None) -> int:
@@ -208,11 +222,13 @@ def main(argv=None) -> int:
             _size_case(sc, args, fmu_dir, tmp)
         if args.profile:
             _profile_run(dense or sc, args.step, fmu_dir, args.profile)
-    command, numpy_only = _whole_command(args.scenario, args.step)
+    commands, imports = _whole_command(args.scenario, args.step, args.rounds)
+    command, numpy_only = statistics.median(commands), statistics.median(imports)
     goal = COMMAND_TARGETS.get(args.scenario) if args.step == sc.run.step else None  # the targets: own step
     goal = "" if goal is None else f"; target {goal:g} s: {'met' if command <= goal else 'MISSED'}"
-    print(f"whole command 'pig-transit run {args.scenario} --no-plots', from process start: {command:.2f} s; "
-          f"'python -c \"import numpy\"' in the same run: {numpy_only:.2f} s ({command / numpy_only:.1f}x{goal})")
+    print(f"whole command 'pig-transit run {args.scenario} --no-plots', from process start, bytecode cached: "
+          f"{command:.2f} s ({', '.join(f'{w:.2f}' for w in commands)}); 'python -c \"import numpy\"' alternated "
+          f"with it: {numpy_only:.2f} s ({', '.join(f'{w:.2f}' for w in imports)}; {command / numpy_only:.1f}x{goal})")
     wall, base = easy
     if args.scenario == TRANSIT_TARGETS_SCENARIO and args.step == 1.0:
         print(f"transit: wall {wall:.2f} s (target < 2 s: {'met' if wall < 2.0 else 'MISSED'}), ratio "

@@ -34,7 +34,16 @@ from pathlib import Path
 import numpy as np
 
 from .forcemap import ForceMap, MapFormatError, MapMetadata
-from .tables import parse_label, read_header, read_number, split_fields, table_lines
+from .tables import (
+    ParsedFiles,
+    parse_label,
+    read_header,
+    read_number,
+    row_values,
+    split_fields,
+    table_lines,
+    value_batches,
+)
 
 __all__ = ["read_map", "write_map", "format_map", "load_map", "BUNDLED_MAPS", "bundled_map_path",
            "COLUMNS"]
@@ -87,7 +96,8 @@ def load_map(name_or_path: str | Path, data_dir: str | Path | None = None, **con
     """
     key = str(name_or_path)
     if key in BUNDLED_MAPS:
-        return _bundled(bundled_map_path(key, data_dir)).copy(**conditions)
+        # a copy: its own conditions and caches, on read-only tables, so no caller can change another's map
+        return _parsed_maps(bundled_map_path(key, data_dir)).copy(**conditions)
     else:
         path = Path(key)
         if not path.is_file():
@@ -96,27 +106,6 @@ def load_map(name_or_path: str | Path, data_dir: str | Path | None = None, **con
                 "and no such file"
             )
     return read_map(path, **conditions)
-
-
-_PARSED: dict[str, tuple[tuple[int, int], ForceMap]] = {}
-"""Bundled maps parsed in this process: path -> ((size, modification time), map); a sweep parses each once."""
-
-
-def _bundled(path: Path) -> ForceMap:
-    """The parsed bundled map at ``path``, read once per process (and again if the file changes).
-
-    Callers get :meth:`ForceMap.copy` of it: their own conditions and caches on tables that are
-    read-only, so no caller can change another's map.
-    """
-    try:
-        info = path.stat()
-    except OSError:
-        return read_map(path)  # let the reader name the problem
-    stamp = (info.st_size, info.st_mtime_ns)
-    cached = _PARSED.get(str(path))
-    if cached is None or cached[0] != stamp:
-        cached = _PARSED[str(path)] = (stamp, read_map(path))
-    return cached[1]
 
 
 FRICTION_COLUMN_TOLERANCE = 1e-6
@@ -128,7 +117,8 @@ def read_map(path: str | Path, **conditions) -> ForceMap:
     """Read a force-map CSV file (format above) into a :class:`ForceMap`.
 
     The file is streamed through :func:`pig_model.tables.table_lines` (a
-    regular file of at most ``MAX_FILE_BYTES``) and its values kept in flat
+    regular file of at most ``MAX_FILE_BYTES``) and its rows read in batches
+    by :func:`pig_model.tables.value_batches`; the values are kept in flat
     arrays, so memory grows in proportion to the map, not to the text.
 
     Raises
@@ -138,23 +128,16 @@ def read_map(path: str | Path, **conditions) -> ForceMap:
     """
     path = Path(path)
     meta: dict = {}
-    grid = _Grid(path)
-    cols: dict[str, int] | None = None
-    for lineno, text in table_lines(path, MapFormatError, "map file"):
+    lines = table_lines(path, MapFormatError, "map file")
+    cols = None
+    for lineno, text in lines:
         if text.startswith("#"):
             _read_meta(path, lineno, text, meta)
-        elif cols is None:
+        else:
             header = split_fields(text)
             cols = read_header(header, COLUMNS, REQUIRED, MapFormatError, f"map file {path}, line {lineno}")
-            values = {name: array("d") for name in cols}
-        else:
-            fields = split_fields(text)
-            where = f"map file {path}, line {lineno}"
-            if len(fields) != len(header):
-                raise MapFormatError(f"{where}: {len(fields)} fields, header has {len(header)}")
-            for name, k in cols.items():
-                values[name].append(read_number(fields[k], name, COLUMNS[name], MapFormatError, where))
-            grid.add(lineno, values["bypass_diameter"][-1], values["slip_velocity"][-1])
+            values, grid = _read_nodes(path, lines, cols, len(header), meta)
+            break
     for key, (unit, _, required) in META.items():
         if required and key not in meta:
             raise MapFormatError(f"map file {path}: missing metadata line '# {key}"
@@ -173,6 +156,37 @@ def read_map(path: str | Path, **conditions) -> ForceMap:
     if "friction_force" in values:
         _check_friction(path, np.frombuffer(values["friction_force"]), N1.ravel(), metadata, grid.lines)
     return fmap.configure(**conditions) if conditions else fmap
+
+
+def _read_nodes(path: Path, lines, cols: dict[str, int], width: int, meta: dict):
+    """``(values, grid)``: the map's data rows after its header, ``{column: array}`` and their :class:`_Grid`.
+
+    Each node is checked in the order of the rows; in a batch with a row that is not clean, each row's
+    values are read (:func:`~pig_model.tables.row_values`) before its node is checked, so the first error
+    is the first in the file either way. Metadata lines among the rows go to ``meta``.
+    """
+    values = {name: array("d") for name in cols}
+    grid = _Grid(path)
+    n, jd, jw = len(cols), list(cols).index("bypass_diameter"), list(cols).index("slip_velocity")
+    for batch, flat in value_batches(lines, cols, lambda lineno, text: _read_meta(path, lineno, text, meta)):
+        if flat is None:
+            for lineno, text in batch:
+                row = row_values(split_fields(text), cols, COLUMNS, MapFormatError, f"map file {path}, line {lineno}",
+                                 width)
+                for name, v in zip(cols, row, strict=True):
+                    values[name].append(v)
+                grid.add(lineno, row[jd], row[jw])
+        else:
+            for j, name in enumerate(cols):
+                values[name].extend(flat[j::n])
+            for (lineno, _), d, w in zip(batch, flat[jd::n], flat[jw::n], strict=True):
+                grid.add(lineno, d, w)
+    return values, grid
+
+
+_parsed_maps = ParsedFiles(read_map, MapFormatError, "map file", keep=2 * len(BUNDLED_MAPS))
+"""Bundled maps parsed in this process, by their bytes: the master's and each FMU's copy of a map (in its
+resources) are parsed once between them, a sweep's worker parses each once, and a changed file again."""
 
 
 def _check_friction(path, friction, N1, m: MapMetadata, lines) -> None:
@@ -215,39 +229,42 @@ class _Grid:
 
     def add(self, lineno: int, d: float, w: float) -> None:
         """Take the node ``(d [m], w [m/s])`` of line ``lineno``."""
-        where = f"map file {self.path}, line {lineno}"
         prev = self.prev
         if prev is not None and (d, w) == prev:
-            raise MapFormatError(f"{where}: duplicate node bypass_diameter={d!r} m, slip_velocity={w!r} m/s")
+            raise MapFormatError(f"{self._at(lineno)}: duplicate node bypass_diameter={d!r} m, "
+                                 f"slip_velocity={w!r} m/s")
         if prev is not None and (d < prev[0] or (d == prev[0] and w < prev[1])):
-            raise MapFormatError(f"{where}: rows not sorted ascending by bypass_diameter [m], then "
+            raise MapFormatError(f"{self._at(lineno)}: rows not sorted ascending by bypass_diameter [m], then "
                                  f"slip_velocity [m/s]: ({d!r}, {w!r}) follows {prev!r}")
         if prev is None or d != prev[0]:
-            self._block_done(where)
+            self._block_done(lineno)
             self.d_axis.append(d)
             self.k = 0
         if len(self.d_axis) == 1:
             self.w_axis.append(w)
         elif self.k >= len(self.w_axis) or self.w_axis[self.k] != w:
-            self._not_rectilinear(where, d)
+            self._not_rectilinear(lineno, d)
         self.k += 1
         self.lines.append(lineno)
         self.prev = (d, w)
 
-    def _block_done(self, where: str) -> None:
-        if self.d_axis and self.k != len(self.w_axis):
-            self._not_rectilinear(where, self.d_axis[-1])
+    def _at(self, lineno: int) -> str:
+        return f"map file {self.path}, line {lineno}"
 
-    def _not_rectilinear(self, where: str, d: float):
-        raise MapFormatError(f"{where}: not a rectilinear grid: the slip_velocity nodes at bypass_diameter="
-                             f"{d!r} m differ from those at {self.d_axis[0]!r} m")
+    def _block_done(self, lineno: int) -> None:
+        if self.d_axis and self.k != len(self.w_axis):
+            self._not_rectilinear(lineno, self.d_axis[-1])
+
+    def _not_rectilinear(self, lineno: int, d: float):
+        raise MapFormatError(f"{self._at(lineno)}: not a rectilinear grid: the slip_velocity nodes at "
+                             f"bypass_diameter={d!r} m differ from those at {self.d_axis[0]!r} m")
 
     def axes(self) -> tuple[np.ndarray, np.ndarray]:
         """The ``d`` and ``w`` axes, once every row is in."""
         n = len(self.lines)
         if n < 4:
             raise MapFormatError(f"map file {self.path}: {n} data rows; a grid needs at least 2 x 2")
-        self._block_done(f"map file {self.path}, line {self.lines[-1]}")
+        self._block_done(self.lines[-1])
         return np.array(self.d_axis), np.array(self.w_axis)
 
 

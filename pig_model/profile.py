@@ -24,7 +24,7 @@ from importlib import resources
 from pathlib import Path
 
 from .geometry import REFERENCE_GEOMETRY
-from .tables import file_bytes, read_columns
+from .tables import ParsedFiles, read_columns
 
 __all__ = ["PipelineProfile", "ProfileError", "load_profile", "BUNDLED_PROFILES"]
 
@@ -228,36 +228,14 @@ def load_profile(name_or_path: str | Path, data_dir: str | Path | None = None) -
     return PipelineProfile(*_profile_columns(path), name=str(path))
 
 
-_last_read: tuple[bytes, tuple] | None = None
-"""The bytes of the profile file :func:`_profile_columns` parsed last, and its columns."""
-
-
-def _profile_columns(path: Path) -> tuple[tuple, tuple, tuple]:
-    """``(distance, elevation, inner_diameter)`` of the profile file ``path`` [m].
-
-    A file with the same bytes as the one parsed last is not parsed again (the master and the line
-    FMU read the same profile in one process): the columns are a function of the bytes alone, so
-    a file rewritten in place, whatever its size and time stamps, is parsed afresh. The columns
-    are kept only if the file's bytes are the same after the parse as before it.
-    """
-    global _last_read
-    raw = _bytes_or_none(path)
-    last = _last_read
-    if raw is not None and last is not None and last[0] == raw:
-        return last[1]
+def _parse_columns(path: Path) -> tuple[tuple, tuple, tuple]:
+    """``(distance, elevation, inner_diameter)`` of the profile file ``path`` [m], parsed."""
     data = read_columns(path, _COLUMNS, ("distance", "elevation"), ProfileError, "profile file")
     if "inner_diameter" not in data:
         data["inner_diameter"] = [REFERENCE_GEOMETRY.pipe_diameter] * len(data["distance"])
-    columns = tuple(data["distance"]), tuple(data["elevation"]), tuple(data["inner_diameter"])
-    if raw is not None and _bytes_or_none(path) == raw:
-        _last_read = (raw, columns)
-    return columns
+    return tuple(data["distance"]), tuple(data["elevation"]), tuple(data["inner_diameter"])
 
 
-def _bytes_or_none(path: Path) -> bytes | None:
-    """The bytes of ``path``, or ``None`` if :func:`~pig_model.tables.file_bytes` refuses it (read_columns
-    then raises the reason)."""
-    try:
-        return file_bytes(path, ProfileError, "profile file")
-    except ProfileError:
-        return None
+_profile_columns = ParsedFiles(_parse_columns, ProfileError, "profile file", keep=1)
+"""``(distance, elevation, inner_diameter)`` of a profile file, the last file's kept (the master and the line
+FMU read the same profile in one process)."""

@@ -7,7 +7,7 @@ labels and one row of fields per line.
 Every file is checked before a byte is read: it must be a regular file (not
 a directory, device or FIFO, which could hang or never end) of at most
 :data:`MAX_FILE_BYTES`. Lines are streamed, so a reader holds only what it
-keeps (:func:`read_columns` up to :data:`_BATCH` rows more; :func:`file_bytes`
+keeps (:func:`value_batches` up to :data:`_BATCH` rows more; :func:`file_bytes`
 holds the whole file, for a reader that compares it). Error messages name the
 file, the line and the offending field, and quote a field only when it is a
 value or a label of the ``name [unit]`` form, so they never echo a line of a
@@ -28,7 +28,7 @@ from pathlib import Path
 from .checks import check_number
 
 __all__ = ["MAX_FILE_BYTES", "table_lines", "file_bytes", "split_fields", "parse_label", "read_header", "read_number",
-           "read_rows", "read_columns"]
+           "read_rows", "read_columns", "value_batches", "row_values", "ParsedFiles"]
 
 MAX_FILE_BYTES = 50 * 1024 * 1024
 """Size cap of every data file [bytes]: 50 MiB, about 500,000 map nodes or a profile point every 0.2 m
@@ -71,6 +71,39 @@ def file_bytes(path: str | Path, error: type[Exception], what: str) -> bytes:
     if len(raw) > MAX_FILE_BYTES:
         raise error(f"{what} {path}: grew beyond the cap of {MAX_FILE_BYTES} bytes while read")
     return raw
+
+
+class ParsedFiles:
+    """What a parser made of files, kept by the files' bytes, so that a file read again is not parsed again.
+
+    The master and each FMU in one process read the same profile and map, from their own copies (an FMU
+    from its resources): the result is a function of the bytes alone, so it is shared whatever the path, and
+    a file rewritten in place, whatever its size and time stamps, is parsed afresh. At most ``keep``
+    files are kept (all are dropped when one more comes).
+    """
+
+    def __init__(self, parse, error: type[Exception], what: str, keep: int):
+        self.parse, self.error, self.what, self.keep = parse, error, what, keep
+        self.kept: dict[bytes, object] = {}
+
+    def __call__(self, path: Path):
+        """``parse(path)``, or what it gave for a file of the same bytes; kept only if the file's bytes are
+        the same after the parse as before it. A file :func:`file_bytes` refuses is left to ``parse``."""
+        raw = self._bytes(path)
+        if raw is not None and raw in self.kept:
+            return self.kept[raw]
+        result = self.parse(path)
+        if raw is not None and self._bytes(path) == raw:
+            if len(self.kept) >= self.keep:
+                self.kept.clear()
+            self.kept[raw] = result
+        return result
+
+    def _bytes(self, path: Path) -> bytes | None:
+        try:
+            return file_bytes(path, self.error, self.what)
+        except self.error:
+            return None
 
 
 def table_lines(path: str | Path, error: type[Exception], what: str) -> Iterator[tuple[int, str]]:
@@ -175,9 +208,9 @@ def read_columns(path: str | Path, columns: dict[str, str], required, error: typ
     """The numeric columns of a ``name [unit]`` table: ``{name: values}`` for each column present.
 
     ``columns`` maps the known names to their units, ``required`` names those that must be there
-    (see :func:`read_header`). Rows are read :data:`_BATCH` at a time by :func:`_clean_values`, all
-    fields at once; a batch with any row that is not clean is read row by row by :func:`_row_values`,
-    each field by :func:`read_number`: the same floats either way, and the same first error.
+    (see :func:`read_header`). Rows are read by :func:`value_batches`: a batch with any row that is
+    not clean is read row by row by :func:`row_values`, each field by :func:`read_number`: the same
+    floats either way, and the same first error.
 
     Raises
     ------
@@ -193,23 +226,37 @@ def read_columns(path: str | Path, columns: dict[str, str], required, error: typ
     if cols is None:
         raise error(f"{what} {path}: empty")
     width = len(cols)
-    plain = list(cols.values()) == list(range(width))  # every header field its own column, in order
     flat: list[float] = []  # the rows one after the other, each in the order of cols
-    for batch in _data_batches(lines):
-        values = _clean_values([text for _, text in batch], width) if plain else None
+    for batch, values in value_batches(lines, cols):
         if values is None:
             values = [v for lineno, text in batch
-                      for v in _row_values(split_fields(text), cols, columns, error, f"{what} {path}, line {lineno}")]
+                      for v in row_values(split_fields(text), cols, columns, error, f"{what} {path}, line {lineno}")]
         flat += values
     return {c: flat[j::width] for j, c in enumerate(cols)}
 
 
 _BATCH = 1024
-"""Data rows [1] :func:`read_columns` reads at once."""
+"""Data rows [1] :func:`value_batches` reads at once."""
 
 
-def _data_batches(lines: Iterator[tuple[int, str]]) -> Iterator[list[tuple[int, str]]]:
-    """The non-comment ``(line number, text)`` of ``lines`` in lists of up to :data:`_BATCH`.
+def value_batches(lines: Iterator[tuple[int, str]], cols: dict[str, int], on_comment=None
+                  ) -> Iterator[tuple[list[tuple[int, str]], list[float] | None]]:
+    """The data rows of ``lines`` (the rest of a table after its header) as ``(batch, values)``.
+
+    ``batch`` is up to :data:`_BATCH` ``(line number, text)``; ``values`` every field of the batch as a
+    float, row after row, if every row is clean (:func:`_clean_values`, for a header whose columns
+    ``cols``, name -> field index, are its fields in order), else ``None``: read those rows with
+    :func:`row_values`, which gives the first error. ``on_comment(line number, text)``, if given, takes
+    each ``#`` line, after the rows before it are yielded.
+    """
+    plain = list(cols.values()) == list(range(len(cols)))
+    for batch in _data_batches(lines, on_comment):
+        yield batch, (_clean_values([text for _, text in batch], len(cols)) if plain else None)
+
+
+def _data_batches(lines: Iterator[tuple[int, str]], on_comment=None) -> Iterator[list[tuple[int, str]]]:
+    """The non-comment ``(line number, text)`` of ``lines`` in lists of up to :data:`_BATCH` (comments to
+    ``on_comment``, see :func:`value_batches`).
 
     If reading a line fails (the file grew beyond the cap, or is not UTF-8), the lines before it are
     yielded first and the error raised after them, as a row-by-row reader would meet them.
@@ -222,6 +269,11 @@ def _data_batches(lines: Iterator[tuple[int, str]]) -> Iterator[list[tuple[int, 
                 if len(batch) == _BATCH:
                     yield batch
                     batch = []
+            elif on_comment is not None:
+                if batch:
+                    yield batch
+                    batch = []
+                on_comment(*item)
     except Exception:
         if batch:
             yield batch
@@ -245,15 +297,20 @@ def _clean_values(texts: list[str], width: int) -> list[float] | None:
     return values if math.isfinite(sum(values)) else None  # a sum is finite only if every term is
 
 
-def _row_values(fields: list[str], cols: dict[str, int], columns: dict[str, str], error: type[Exception],
-                where: str) -> list[float]:
+def row_values(fields: list[str], cols: dict[str, int], columns: dict[str, str], error: type[Exception],
+               where: str, width: int | None = None) -> list[float]:
     """The values of one data row in the order of ``cols``, each read by :func:`read_number`.
+
+    ``width``, if given, is the number of fields a row must have (the header's).
 
     Raises
     ------
     error
-        ``"<where>: <n> fields, no <name> [<unit>]"`` for a short row, or :func:`read_number`'s message.
+        ``"<where>: <n> fields, header has <width>"`` for a row of another width, ``"<where>: <n> fields,
+        no <name> [<unit>]"`` for a short row, or :func:`read_number`'s message.
     """
+    if width is not None and len(fields) != width:
+        raise error(f"{where}: {len(fields)} fields, header has {width}")
     values = []
     for c, k in cols.items():
         if k >= len(fields):

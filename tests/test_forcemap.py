@@ -276,7 +276,7 @@ def test_bundled_maps_are_parsed_once_and_handed_out_as_independent_copies(monke
 
     load_map("water")  # parsed (at the latest) here
     calls = []
-    monkeypatch.setattr(mapio, "read_map", lambda *a, **k: calls.append(a))
+    monkeypatch.setattr(mapio._parsed_maps, "parse", lambda *a, **k: calls.append(a))
     a = load_map("water")
     b = load_map("water", density=850.0)
     assert calls == []
@@ -285,6 +285,40 @@ def test_bundled_maps_are_parsed_once_and_handed_out_as_independent_copies(monke
     assert b.density == 850.0
     with pytest.raises(ValueError, match="read-only"):
         a.driving_force_table[0, 0] = 1.0
+
+
+def test_a_copy_of_a_bundled_map_elsewhere_is_not_parsed_again(tmp_path, monkeypatch):
+    """An FMU reads its own copy of a bundled map, from its resources: the same bytes, so the parse of the
+    package's copy serves it (each was parsed, 90 ms on the machine of issue 11, in every ``pig-transit run``)."""
+    import pig_model.mapio as mapio
+
+    first = load_map("water")
+    (tmp_path / "water.csv").write_bytes(bundled_map_path("water").read_bytes())
+    calls = []
+    monkeypatch.setattr(mapio._parsed_maps, "parse", lambda *a, **k: calls.append(a))
+    copy = load_map("water", data_dir=tmp_path)
+    assert calls == []
+    np.testing.assert_array_equal(copy.driving_force_table, first.driving_force_table)
+
+
+def test_a_map_read_in_batches_gives_the_floats_and_errors_of_row_by_row_reading(tmp_path):
+    """A batch with a row that is not clean (here a quoted field) is read field by field, a clean one in one
+    float pass: the same floats. A row wider than the header is refused, naming both widths."""
+    rows = _rows(d_axis=(0.1, 0.2, 0.3), w_axis=(-1.0, -1 / 3, 0.0, 0.7, 1.0))
+    clean = read_map(_write(tmp_path, rows))
+    quoted = rows[:]
+    quoted[4] = '"' + quoted[4].replace(",", '","') + '"'
+    path = _write(tmp_path, quoted)
+    assert '"' in path.read_text()
+    again = read_map(path)
+    for a, b in ((clean.driving_force_table, again.driving_force_table), (clean.seal_force_table,
+                 again.seal_force_table), (clean.d, again.d), (clean.w, again.w)):
+        np.testing.assert_array_equal(a, b)
+    wide = rows[:]
+    wide[2] += ",7"
+    with pytest.raises(MapFormatError) as info:
+        read_map(_write(tmp_path, wide))
+    assert str(info.value) == f"map file {tmp_path / 'map.csv'}, line 7: 5 fields, header has 4"
 
 
 def test_steady_analysis_does_not_import_scipy():
