@@ -173,11 +173,12 @@ def _whole_command(scenario: str, step: float, rounds: int) -> tuple[list[float]
     import numpy.
 
     Timed with bytecode cached, as a default Python has it from the second run on and a regular ``pip
-    install`` from the first: one untimed run first, and the processes run without ``PYTHONDONTWRITEBYTECODE``
-    (where an environment sets it, an editable install would compile every module of ours at each start,
-    while numpy's come compiled by pip). Each run writes into a fresh temporary folder: a fixed one is locked
-    by ``pig-transit run`` while in use, so two benches at once (or the suite's smoke test beside one)
-    refused each other.
+    install`` from the first: one untimed run first, and the processes run without ``PYTHONDONTWRITEBYTECODE``.
+    Where an environment sets it and no run has written our bytecode yet, an editable install compiles every
+    module of ours at each start, while numpy's come compiled by pip (the figures this bench printed before it
+    cached bytecode were such starts, and are not comparable). Each run writes into a fresh temporary folder:
+    a fixed one is locked by ``pig-transit run`` while in use, so two benches at once (or the suite's smoke
+    test beside one) refused each other.
     """
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     walls = {"run": [], "numpy": []}

@@ -164,7 +164,7 @@ def _power(a, s, lw, exp):
     return exp(a + s * lw)
 
 
-def _kink_rows(w_axis: list, laws: tuple) -> list[list[float]]:
+def _kink_rows(w_axis: list, laws: tuple) -> list[tuple[float, ...]]:
     """Per diameter cell ``i`` (rows ``i`` and ``i + 1`` of the laws), the slip nodes [m/s] where the
     interpolated forces have a kink in ``w``: ``w = 0``, the ends, and every node where a law's
     intercept or exponent changes by more than :data:`KINK` in either row."""
@@ -175,7 +175,7 @@ def _kink_rows(w_axis: list, laws: tuple) -> list[list[float]]:
     changed[:, 0] = changed[:, -1] = True
     changed[:, [j for j, w in enumerate(w_axis) if w == 0.0]] = True
     rows = changed[:-1] | changed[1:]
-    return [[w_axis[j] for j in np.flatnonzero(row)] for row in rows]
+    return [tuple(w_axis[j] for j in np.flatnonzero(row)) for row in rows]  # tuples: copies share them
 
 
 class ForceMap:
@@ -302,7 +302,7 @@ class ForceMap:
         """``(w_min, w_max)`` of the grid [m/s]."""
         return self._W[0], self._W[-1]
 
-    def slip_kinks(self, d: float) -> list[float]:
+    def slip_kinks(self, d: float) -> tuple[float, ...]:
         """The ascending slips [m/s] at which the forces at bypass diameter ``d`` [m] have a kink in ``w``.
 
         ``w = 0``, the map's ends in ``w`` (clamped beyond) and the nodes where a cell's power

@@ -3,7 +3,8 @@
 Format (version 1)
 ------------------
 UTF-8 text. Metadata lines first, each ``# key [unit]: value`` (unit in
-brackets where the value has one); other ``#`` lines are comments. Then a
+brackets where the value has one; one among the rows is read too, and a key
+given twice takes the later value); other ``#`` lines are comments. Then a
 header row and one row per grid node, ordered by bypass diameter, then by
 slip velocity, both ascending, covering the full rectilinear grid:
 
@@ -96,7 +97,7 @@ def load_map(name_or_path: str | Path, data_dir: str | Path | None = None, **con
     """
     key = str(name_or_path)
     if key in BUNDLED_MAPS:
-        # a copy: its own conditions and caches, on read-only tables, so no caller can change another's map
+        # a copy: its own conditions and caches, on the parsed map's read-only tables and kinks (tuples)
         return _parsed_maps(bundled_map_path(key, data_dir)).copy(**conditions)
     else:
         path = Path(key)
@@ -186,7 +187,9 @@ def _read_nodes(path: Path, lines, cols: dict[str, int], width: int, meta: dict)
 
 _parsed_maps = ParsedFiles(read_map, MapFormatError, "map file", keep=2 * len(BUNDLED_MAPS))
 """Bundled maps parsed in this process, by their bytes: the master's and each FMU's copy of a map (in its
-resources) are parsed once between them, a sweep's worker parses each once, and a changed file again."""
+resources) are parsed once between them, a sweep's worker parses each once, and a changed file again. Room
+for two versions of each bundled map (an FMU built from other data beside the installed package's), about
+0.3 MB of bytes each."""
 
 
 def _check_friction(path, friction, N1, m: MapMetadata, lines) -> None:

@@ -78,8 +78,19 @@ class ParsedFiles:
 
     The master and each FMU in one process read the same profile and map, from their own copies (an FMU
     from its resources): the result is a function of the bytes alone, so it is shared whatever the path, and
-    a file rewritten in place, whatever its size and time stamps, is parsed afresh. At most ``keep``
-    files are kept (all are dropped when one more comes).
+    a file rewritten in place, whatever its size and time stamps, is parsed afresh. Callers share the
+    result: it must be immutable, or handed out as a copy.
+
+    Parameters
+    ----------
+    parse : callable
+        ``parse(path)``: the result for the file ``path``; raises ``error`` for a bad file.
+    error : exception class
+        The parser's error, which :func:`file_bytes` raises too.
+    what : str
+        What the file is, for :func:`file_bytes`'s messages (e.g. ``"map file"``).
+    keep : int
+        At most this many files' results are kept; all are dropped when one more comes.
     """
 
     def __init__(self, parse, error: type[Exception], what: str, keep: int):
@@ -243,11 +254,24 @@ def value_batches(lines: Iterator[tuple[int, str]], cols: dict[str, int], on_com
                   ) -> Iterator[tuple[list[tuple[int, str]], list[float] | None]]:
     """The data rows of ``lines`` (the rest of a table after its header) as ``(batch, values)``.
 
-    ``batch`` is up to :data:`_BATCH` ``(line number, text)``; ``values`` every field of the batch as a
-    float, row after row, if every row is clean (:func:`_clean_values`, for a header whose columns
-    ``cols``, name -> field index, are its fields in order), else ``None``: read those rows with
-    :func:`row_values`, which gives the first error. ``on_comment(line number, text)``, if given, takes
-    each ``#`` line, after the rows before it are yielded.
+    Parameters
+    ----------
+    lines : iterator of (int, str)
+        :func:`table_lines` of the table, past its header row.
+    cols : dict
+        The header's columns, name -> field index (:func:`read_header`, which makes every header field
+        a column: so a row is as wide as the header when it has ``len(cols)`` fields).
+    on_comment : callable, optional
+        ``on_comment(line number, text)`` takes each ``#`` line, after the rows before it are yielded.
+
+    Yields
+    ------
+    batch : list of (int, str)
+        Up to :data:`_BATCH` rows, ``(line number, text)``.
+    values : list of float or None
+        Every field of the batch as a float, row after row, if every row is clean (:func:`_clean_values`;
+        only where the columns are the header's fields in order), else ``None``: read those rows with
+        :func:`row_values`, which gives the first error.
     """
     plain = list(cols.values()) == list(range(len(cols)))
     for batch in _data_batches(lines, on_comment):
@@ -301,7 +325,25 @@ def row_values(fields: list[str], cols: dict[str, int], columns: dict[str, str],
                where: str, width: int | None = None) -> list[float]:
     """The values of one data row in the order of ``cols``, each read by :func:`read_number`.
 
-    ``width``, if given, is the number of fields a row must have (the header's).
+    Parameters
+    ----------
+    fields : list of str
+        The row's fields (:func:`split_fields`).
+    cols : dict
+        Column name -> field index (:func:`read_header`).
+    columns : dict
+        Column name -> unit, for the messages.
+    error : exception class
+        Raised, with ``where`` (file and line).
+    where : str
+        The file and line, for the messages.
+    width : int, optional
+        The number of fields a row must have (the header's).
+
+    Returns
+    -------
+    list of float
+        The values, in the order of ``cols``.
 
     Raises
     ------

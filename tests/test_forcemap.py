@@ -321,6 +321,45 @@ def test_a_map_read_in_batches_gives_the_floats_and_errors_of_row_by_row_reading
     assert str(info.value) == f"map file {tmp_path / 'map.csv'}, line 7: 5 fields, header has 4"
 
 
+def _faulty(rows: list[str], fault: str) -> list[str]:
+    """``rows`` (nine, three diameters) with faults placed so that batches of 2 or 3 rows mix them."""
+    rows = rows[:]
+    if "grid" in fault:
+        rows[3], rows[4] = rows[4], rows[3]  # out of order
+    if "value" in fault:
+        rows[5 if fault.startswith("grid") else 2] = rows[2].replace("0.1,", "0.1,nan,", 1).rsplit(",", 1)[0]
+    if "meta" in fault:
+        rows.insert(4, "# reference_density [g/cm3]: 1" if "bad" in fault else "# reference_density [kg/m3]: 998")
+    if "quoted" in fault:
+        rows[1] = '"' + rows[1].replace(",", '","') + '"'
+    return rows
+
+
+@pytest.mark.parametrize("fault", ["grid, then value", "value, then grid", "value, then bad meta",
+                                   "grid, then bad meta", "bad meta", "good meta", "quoted, then grid", "quoted"])
+@pytest.mark.parametrize("batch", [2, 3])
+def test_batches_give_the_first_error_and_the_values_of_row_by_row_reading(tmp_path, monkeypatch, fault, batch):
+    """Batches of rows (here 2 or 3 rows, so faults fall within and across them) give what batches of one
+    row give, which is reading as the rows stream in: the same first error, or the same map."""
+    import pig_model.tables as tables
+
+    path = _write(tmp_path, _faulty(_rows(d_axis=(0.1, 0.2, 0.3)), fault))
+
+    def read(size):
+        monkeypatch.setattr(tables, "_BATCH", size)
+        try:
+            fmap = read_map(path)
+        except MapFormatError as exc:
+            return str(exc)
+        return fmap.d.tolist(), fmap.w.tolist(), fmap.driving_force_table.tolist(), fmap.metadata
+
+    streamed = read(1)
+    assert read(batch) == streamed
+    assert isinstance(streamed, str) == (fault not in ("good meta", "quoted")), streamed
+    if fault == "good meta":
+        assert streamed[3].reference_density == 998.0  # a metadata line among the rows is read
+
+
 def test_steady_analysis_does_not_import_scipy():
     import subprocess
     import sys
@@ -345,7 +384,7 @@ def test_bundled_maps_kink_only_at_zero_slip_and_ends(name):
     """One power law per diameter along w (exponents equal across nodes to 5e-13): no interior kink but w = 0."""
     fmap = load_map(name)
     for d in (0.01, 0.05, 0.3, 0.305, 0.65, 0.9):
-        assert fmap.slip_kinks(d) == [fmap.w_range[0], 0.0, fmap.w_range[1]]
+        assert fmap.slip_kinks(d) == (fmap.w_range[0], 0.0, fmap.w_range[1])
 
 
 def test_a_changed_law_makes_its_nodes_kinks(tmp_path):
@@ -355,9 +394,9 @@ def test_a_changed_law_makes_its_nodes_kinks(tmp_path):
     rows = _rows(w_axis=w_axis)
     rows[3] = rows[3].replace(f",{1e4 / 0.1**4},", f",{1.2e4 / 0.1**4},")
     fmap = read_map(_write(tmp_path, rows))
-    assert fmap.slip_kinks(0.15) == [-1.0, 0.0, 1.0, 1.5, 2.0]
+    assert fmap.slip_kinks(0.15) == (-1.0, 0.0, 1.0, 1.5, 2.0)
     clean = read_map(_write(tmp_path, _rows(w_axis=w_axis)))
-    assert clean.slip_kinks(0.15) == [-1.0, 0.0, 2.0]
+    assert clean.slip_kinks(0.15) == (-1.0, 0.0, 2.0)
 
 
 @pytest.mark.parametrize("w", [-6.0, -4.95, -0.73, -0.05, 0.05, 0.6457, 1.0, 3.33, 4.99, 7.5])
