@@ -553,8 +553,7 @@ def check_bounds(slave, names) -> None:
 @guarded("fmi2ExitInitializationMode", (INITIALISING,))
 def exit_initialization_mode(slave):
     """Build the model from the parameters; an unusable one is refused and every step then discarded."""
-    slave._phase = STEPPING
-    _settable(slave, slave._input_set)
+    _to_stepping(slave)
     try:
         check_bounds(slave, list(slave._before_init_set.values()))
         model = slave._build()
@@ -563,6 +562,12 @@ def exit_initialization_mode(slave):
         raise ValueError(f"{slave._error}; every step will be discarded") from None
     slave._error = None
     slave._start(model)
+
+
+def _to_stepping(slave) -> None:
+    """Enter the stepping phase, in which only the inputs can be set."""
+    slave._phase = STEPPING
+    _settable(slave, slave._input_set)
 
 
 def _settable(slave, index: dict) -> None:
@@ -672,10 +677,15 @@ def _all_finite(obj, key=None) -> bool:
 def get_fmu_state(slave):
     """The instance's state: its model, phase, parameters, inputs and the model's evolving state."""
     started = slave._phase in (STEPPING, TERMINATED) and slave._error is None
-    return {"model": type(slave).__name__, "phase": slave._phase if slave._phase != TERMINATED else STEPPING,
+    return {"model": type(slave).__name__, "phase": _recorded_phase(slave),
             "error": slave._error, "parameters": _parameters(slave),
             "inputs": {v.name: v.getter() for v in slave.vars.values() if v.causality is IN},
             "state": slave._model_state() if started else None}
+
+
+def _recorded_phase(slave) -> str:
+    """The phase a state of ``slave`` records: a terminated instance's counts as stepping (see the module doc)."""
+    return STEPPING if slave._phase == TERMINATED else slave._phase
 
 
 def _state_refusal(slave, state):
@@ -684,8 +694,7 @@ def _state_refusal(slave, state):
         return state.get("invalid", "not a state of this FMU") if isinstance(state, dict) else "not a state"
     if state["model"] != type(slave).__name__:
         return f"the state is a {state['model']} state, this is {type(slave).__name__}"
-    phase = STEPPING if slave._phase == TERMINATED else slave._phase  # as get_fmu_state records it
-    if state["phase"] != phase:
+    if state["phase"] != _recorded_phase(slave):
         return f"the state was taken when its instance was {state['phase']}, this instance is {slave._phase}"
     if state["error"] is not None and slave._error is None:
         return f"the state is of an instance whose initialisation was refused ({state['error']})"
@@ -720,8 +729,7 @@ def set_fmu_state(slave, state):
         slave._restore(state["state"])
     slave._t_next = slave._h_last = None  # the next step may start anywhere
     if slave._phase == TERMINATED:
-        slave._phase = STEPPING
-        _settable(slave, slave._input_set)
+        _to_stepping(slave)
 
 
 def state_to_bytes(state) -> bytes:
