@@ -116,19 +116,9 @@ class PipelineFlow(Fmi2Slave):
         line.initialise(self.pig_pressure_drop)
         return line
 
-    def _start(self, line):
-        self._line, self._local, self._bore = line, line.profile.local, None
-        self.line_length = line.profile.length
-        self._advance(None)
-
-    do_step = fmu_support.do_step  # fmi2DoStep itself, without a frame of its own
-
-    def _advance(self, current_time, step_size=None):
-        """Advance the line over the step, if one is given (``_start`` and ``_restore`` give none), and copy its
-        state into the outputs (``line_length`` is fixed: set once by ``_start``)."""
+    def _publish(self):
+        """Copy the line's state into the outputs (``line_length`` is fixed: set once by ``_start``)."""
         line = self._line
-        if step_size is not None:
-            line.advance(current_time, step_size, self.pig_pressure_drop)
         bore, self.inclination_at_pig = self._local(self.pig_position)
         if bore != self._bore:  # the bore's area, kept while the PIG stays in one bore
             self._bore, self._area = bore, circle_area(bore)
@@ -136,9 +126,21 @@ class PipelineFlow(Fmi2Slave):
         self.inlet_pressure = line.inlet_pressure
         self.fluid_velocity_at_pig = q / self._area
 
+    def _start(self, line):
+        self._line, self._local, self._bore = line, line.profile.local, None
+        self.line_length = line.profile.length
+        self._publish()
+
+    do_step = fmu_support.do_step  # fmi2DoStep itself, without a frame of its own
+
+    def _advance(self, current_time, step_size):
+        """Advance the line over the step and copy its state into the outputs."""
+        self._line.advance(current_time, step_size, self.pig_pressure_drop)
+        self._publish()
+
     def _model_state(self):
         return self._line.get_state()
 
     def _restore(self, state):
         self._line.set_state(state)
-        self._advance(None)
+        self._publish()

@@ -339,10 +339,10 @@ class PipelineFlow(Stateful):
             c = self._unkept(time, step, pig_pressure_drop)
             if c is None:
                 return
-        _, growth, grown, half_m, tol, reach, qa, jac, inertance, p_suction, rho_g, h0, k = c
-        spent0 = self._spent
-        a0 = rate - (pig_pressure_drop - key) / inertance
-        q1 = q + a0 * growth / jac
+        _, growth, grown, half_m, tol, reach = c
+        spent0, qa = self._spent, self._anchor
+        a0 = rate - (pig_pressure_drop - key) / self.inertance
+        q1 = q + a0 * growth / self._jac
         e0, e1 = q - qa, q1 - qa
         d0, d1 = e0 * e0, e1 * e1
         d2 = d0 if d0 > d1 else d1  # the larger end's (Q - Q_a)^2 [m6/s2]
@@ -357,7 +357,7 @@ class PipelineFlow(Stateful):
             self.flow_rate, self._rate = q1, a0 * grown
             self._key, self._spent = pig_pressure_drop, spent
             # pump_pressure(q1), the same arithmetic (|q1| = q1: a ride keeps Q within RIDE_RADIUS of Q_a > 0)
-            self.inlet_pressure = p_suction + rho_g * (h0 - k * q1 * q1)
+            self.inlet_pressure = self._p_suction + self._rho_g * (self._h0 - self._k * q1 * q1)
         self.time = time + step
 
     def _unkept(self, time: float, step: float, pig_pressure_drop: float) -> tuple | None:
@@ -414,13 +414,10 @@ class PipelineFlow(Stateful):
         (within a step ``Q`` is monotonic: the larger end's ``|Q - Q_a|`` bounds it). The rides go on while this
         sum is within what one exponential step's estimate may use (``EXPONENTIAL_SHARE`` of the tolerance);
         once the next step would exceed it, the flow is evaluated and becomes the anchor. The constants:
-        ``(step, e^(J h) - 1, e^(J h), M/2, the rides' tolerance [m3/s], (RIDE_RADIUS Q_a)^2 [m6/s2], Q_a [m3/s],
-        J [1/s], the inertance [kg/m4], and the pump's suction pressure [Pa], rho g [N/m3], H0 [m], k [s2/m5])``."""
-        qa, jac = self._anchor, self._jac
-        growth = math.expm1(jac * step)
+        ``(step, e^(J h) - 1, e^(J h), M/2, the rides' tolerance [m3/s], (RIDE_RADIUS Q_a)^2 [m6/s2])``."""
+        qa, growth = self._anchor, math.expm1(self._jac * step)
         self._ride_model = (step, growth, 1.0 + growth, 0.5 * self._curv, EXPONENTIAL_SHARE * (ATOL + RTOL * qa),
-                            (RIDE_RADIUS * qa) ** 2, qa, jac, self.inertance, self._p_suction, self._rho_g,
-                            self._h0, self._k)
+                            (RIDE_RADIUS * qa) ** 2)
         return self._ride_model
 
     def set_state(self, state: dict) -> None:
