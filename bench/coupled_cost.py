@@ -20,7 +20,6 @@ survey profile of ``bench/transit.py`` (default 10,001).
 """
 
 import argparse
-import dataclasses
 import os
 import re
 import shutil
@@ -34,7 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from common import build_clone, finish, machine
-from transit import _with_profile, survey_profile
+from transit import _with_profile, floor_scenario, survey_profile
 
 import pig_model.dynamics as dynamics
 from pig_model.mapio import load_map
@@ -111,8 +110,7 @@ def _child(profile: str, stop: float, floor: bool) -> None:
     sc = _with_profile(load_scenario("crude_trunkline"), Path(profile))
     folder = Path(profile).parent
     if floor:
-        sc = dataclasses.replace(sc, pig=dataclasses.replace(sc.pig, target_speed=None, controller=None,
-                                                               bypass_diameter=0.3))  # any: the floor ignores it
+        sc = floor_scenario(sc, 0.3)  # any bypass: the floor ignores it
     run_scenario(sc, step=1.0, stop_time=stop, fmu_dir=folder if floor else ensure_built(), progress=None)
 
 

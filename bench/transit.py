@@ -97,15 +97,21 @@ def same_geometry_profiles(base, sizes, tmp: Path) -> list[Path]:
     return paths
 
 
+def floor_scenario(sc, bypass_diameter: float):
+    """``sc`` with a fixed bypass of ``bypass_diameter`` [m] and no speed control, as the floor runs it (the
+    do-nothing FMUs have no controller; the master sizes no bypass for them)."""
+    return dataclasses.replace(sc, pig=dataclasses.replace(sc.pig, bypass_diameter=bypass_diameter,
+                                                           target_speed=None, controller=None))
+
+
 def measure(sc, step, fmu_dir, clones, rounds, stop_time=None):
     """``(walls, floors, result, steps)``: the coupled run and its do-nothing floor, interleaved."""
     walls, bases = [], []
     for _ in range(rounds):
         res = run_scenario(sc, step=step, stop_time=stop_time, fmu_dir=fmu_dir, progress=None)
         steps = len(res.trace["time"]) - 1
-        fixed = dataclasses.replace(sc, pig=dataclasses.replace(
-            sc.pig, bypass_diameter=res.initial_bypass_diameter, target_speed=None, controller=None))
-        floor = run_scenario(fixed, step=step, stop_time=steps * step, fmu_dir=clones, progress=None)
+        floor = run_scenario(floor_scenario(sc, res.initial_bypass_diameter), step=step, stop_time=steps * step,
+                             fmu_dir=clones, progress=None)
         walls.append(res.wall_time)
         bases.append(floor.wall_time)
     return walls, bases, res, steps
