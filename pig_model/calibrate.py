@@ -54,8 +54,8 @@ MAP_W_GRID = np.round(0.1 * np.arange(-50, 51), 10)
 """Bundled map slip velocities, -5 to +5 m/s every 0.1 m/s [m/s]."""
 REPRODUCIBLE_REL = 1e-12
 """Relative difference [1] a regenerated map value may have from the bundled one: numpy's exp and power are
-dispatched to the CPU's SIMD kernels, which differ in the last bits (4 ulps, 9e-16, seen between two machines
-of this project), so a regenerated map is the same map, not the same bytes, on another CPU."""
+dispatched to the CPU's SIMD kernels, which may differ in the last bits from one CPU to another, so a
+regenerated map is the same map, not the same bytes, on another CPU."""
 SOURCE = ("pig-transit calibration (pig_model/calibrate.py) of the water CFD driving forces and "
           "friction forces of Measurement and Control 2020, doi 10.1177/0020294020947123 "
           "(docs/references.md)")

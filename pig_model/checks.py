@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["check_number"]
+__all__ = ["check_number", "all_finite"]
 
 
 def check_number(name: str, value, unit: str = "", low=None, high=None, low_open: bool = False) -> float:
@@ -44,3 +44,15 @@ def check_number(name: str, value, unit: str = "", low=None, high=None, low_open
         allowed = "".join(f" and {r}" for r in rng)
         raise ValueError(f"{name} = {v!r} {unit}: must be finite{allowed}".replace("  ", " "))
     return v
+
+
+def all_finite(values) -> bool:
+    """Whether every one of ``values`` is finite, by one sum: a sum of floats is finite only if every term is.
+
+    ``False`` is not an error: the sum may overflow, or a value may not be a number; a caller then checks
+    the values one by one, for the message that names the first bad one.
+    """
+    try:
+        return math.isfinite(sum(values))
+    except (TypeError, OverflowError):
+        return False

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from .checks import all_finite
 from .geometry import REFERENCE_GEOMETRY
 from .tables import ParsedFiles, read_columns
 
@@ -35,14 +36,13 @@ SEGMENT_WINDOW = 8
 
 
 def _all_finite_and_bored(distance, elevation, bore) -> bool:
-    """Whether every value is finite and every bore > 0, in three sums and a ``min``.
+    """Whether every value is finite (:func:`~pig_model.checks.all_finite`) and every bore > 0.
 
-    A sum is finite only if every term is. ``False`` is not an error: the sum may overflow, or refuse a value,
-    and the rows are then checked one by one (:meth:`PipelineProfile._check_rows`) as they always were.
+    ``False`` is not an error: the rows are then checked one by one (:meth:`PipelineProfile._check_rows`).
     """
     try:
-        return math.isfinite(sum(distance) + sum(elevation) + sum(bore)) and min(bore) > 0
-    except Exception:
+        return all_finite(distance) and all_finite(elevation) and all_finite(bore) and min(bore) > 0
+    except Exception:  # min of values that are not numbers
         return False
 
 

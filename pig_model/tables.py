@@ -17,7 +17,6 @@ file that is not a table.
 from __future__ import annotations
 
 import csv
-import math
 import os
 import re
 import stat
@@ -25,7 +24,7 @@ from collections.abc import Iterator
 from itertools import repeat
 from pathlib import Path
 
-from .checks import check_number
+from .checks import all_finite, check_number
 
 __all__ = ["MAX_FILE_BYTES", "table_lines", "file_bytes", "split_fields", "parse_label", "read_header", "read_number",
            "read_rows", "read_columns", "value_batches", "row_values", "ParsedFiles"]
@@ -259,8 +258,9 @@ def value_batches(lines: Iterator[tuple[int, str]], cols: dict[str, int], on_com
     lines : iterator of (int, str)
         :func:`table_lines` of the table, past its header row.
     cols : dict
-        The header's columns, name -> field index (:func:`read_header`, which makes every header field
-        a column: so a row is as wide as the header when it has ``len(cols)`` fields).
+        The header's columns, name -> field index (:func:`read_header`). Where they are the header's
+        fields in order, a row as wide as the header has ``len(cols)`` fields (a column named twice makes
+        them not so, and its rows go to :func:`row_values`).
     on_comment : callable, optional
         ``on_comment(line number, text)`` takes each ``#`` line, after the rows before it are yielded.
 
@@ -318,7 +318,7 @@ def _clean_values(texts: list[str], width: int) -> list[float] | None:
         values = list(map(float, ",".join(texts).split(",")))  # float refuses a quoted field
     except ValueError:
         return None
-    return values if math.isfinite(sum(values)) else None  # a sum is finite only if every term is
+    return values if all_finite(values) else None
 
 
 def row_values(fields: list[str], cols: dict[str, int], columns: dict[str, str], error: type[Exception],

@@ -289,7 +289,7 @@ def test_bundled_maps_are_parsed_once_and_handed_out_as_independent_copies(monke
 
 def test_a_copy_of_a_bundled_map_elsewhere_is_not_parsed_again(tmp_path, monkeypatch):
     """An FMU reads its own copy of a bundled map, from its resources: the same bytes, so the parse of the
-    package's copy serves it (each was parsed, 90 ms on the machine of issue 11, in every ``pig-transit run``)."""
+    package's copy serves it (before, each copy was parsed in every ``pig-transit run``)."""
     import pig_model.mapio as mapio
 
     first = load_map("water")
