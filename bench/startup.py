@@ -5,6 +5,10 @@ Python process (fmpy already imported, as in any Python host), so the FMU's
 own imports (numpy, pig_model) and its map or profile load are counted.
 A do-nothing clone of each FMU, with the same variables, is timed the same
 way as the baseline. Target: 0.3 s or less per FMU.
+
+Also, in this process: the parse of a bundled map (``read_map``), and ``load_map`` of a copy of it with the
+same bytes elsewhere after the package's was loaded, as the PigTransit FMU loads its own copy after the
+master (the maps are parsed once per content, ``pig_model.tables.ParsedFiles``), medians of ``--repeats``.
 """
 
 import argparse
@@ -13,6 +17,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -20,6 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from common import build_clone, finish, machine
 
+from pig_model.mapio import bundled_map_path, load_map, read_map
 from pig_transit_fmu.build import ensure_built
 
 PROBE = r"""
@@ -56,6 +62,21 @@ def measure(path: Path, repeats: int) -> float:
     return statistics.median(times)
 
 
+def map_loads(folder: Path, repeats: int, name: str = "water") -> tuple[float, float]:
+    """Medians [s] of parsing the bundled map ``name`` and of loading a copy of it in ``folder`` after it."""
+    (folder / f"{name}.csv").write_bytes(bundled_map_path(name).read_bytes())
+    load_map(name)
+    parses, copies = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        read_map(bundled_map_path(name))
+        t1 = time.perf_counter()
+        load_map(name, data_dir=folder)
+        copies.append(time.perf_counter() - t1)
+        parses.append(t1 - t0)
+    return statistics.median(parses), statistics.median(copies)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeats", type=int, default=5)
@@ -70,6 +91,9 @@ def main(argv=None) -> int:
             worst = max(worst, real)
             print(f"{name:13s}: {real:.3f} s instantiate to first doStep; trivial clone {clone:.3f} s; "
                   f"ratio {real / clone:.1f}x")
+        parse, copy = map_loads(Path(tmp), args.repeats)
+        print(f"map water.csv: parsed in {parse * 1e3:.1f} ms; a copy with the same bytes elsewhere, loaded after "
+              f"the package's, {copy * 1e3:.2f} ms (no second parse)")
     print(f"startup: slowest FMU {worst:.3f} s (target <= 0.3 s: {'met' if worst <= 0.3 else 'MISSED'})")
     return 0
 
