@@ -71,6 +71,11 @@ STEADY = 1e-12
 OUTPUT_LINEAR_SPEED = 1e-6
 """Largest speed difference [m/s] over which the outputs are carried linearly from the last
 evaluation (relative error ``~ (dv / w)^2``, 1e-12 at a slip of 1 m/s); beyond it they are evaluated."""
+HOLD_SHARE = 0.1
+"""Share [1] of the speed tolerance ``atol + rtol |v|``: a PIG that :meth:`PigDynamics.hold` keeps is at most
+that far from its equilibrium. ``|acceleration| * step <= STEADY`` bounds the speed's change over one step,
+not its distance to the equilibrium, ``|acceleration| / |J|``, which grows where ``J`` nears 0 (at a small
+slip): a long run of short held steps would otherwise freeze such a PIG off its equilibrium."""
 STOP_SPEED = 1e-9
 """``|v|`` [m/s] taken as zero when a decelerating PIG stops (the stop event's location tolerance)."""
 STOP_RESTART_STEP = 1e-6
@@ -268,7 +273,7 @@ class PigDynamics(Stateful):
 
     STATE = ("position", "speed", "acceleration", "driving_force", "friction_force", "pressure_drop",
              "stuck", "arrived", "arrival_time", "clamped", "at_launcher", "substep", "_key", "_equilibrium",
-             "_moved_ev", "_medium")
+             "_moved_ev", "_medium", "_slope")
     FINITE = ("position", "speed", "substep")
     SAME_INPUT = SAME_INPUT
     STEADY = STEADY
@@ -306,6 +311,7 @@ class PigDynamics(Stateful):
         self._kinks = self._kinks_key = None  # cached _frame_kinks and their (d, medium)
         self._pieces = None  # cached _piece and its (d, medium)
         self._medium = (0.0, 0.0)  # (density, bore) of the last set_medium; 0: the map's
+        self._slope = 0.0  # d(dv/dt)/dv [1/s] at the outputs of a relaxed step; 0: not known (no hold)
         self._configure(0.0, 0.0)
         self._applied = self._medium  # what self.map is configured for (not state: a restore may differ)
 
@@ -363,6 +369,7 @@ class PigDynamics(Stateful):
         v = self.speed
         F, f, dp, clamped = self.map.evaluate(bypass_diameter, fluid_velocity - v)
         self.clamped = self.clamped or clamped
+        self._slope = 0.0  # not known from this evaluation: the next step does not hold
         self.driving_force, self.pressure_drop = F, dp
         self.stuck = self.at_launcher = False
         self.friction_force = f
@@ -384,7 +391,10 @@ class PigDynamics(Stateful):
     def hold(self, step: float, fluid_velocity: float, bypass_diameter: float, inclination: float) -> bool:
         """Same inputs as the last full step and on the equilibrium (or held): only the position moves.
 
-        The integrator would return the same speed. Returns False (nothing changed) otherwise.
+        The integrator would change the speed by at most ``|acceleration| * step`` <= ``STEADY``, and the PIG is
+        within :data:`HOLD_SHARE` of the speed tolerance of its equilibrium (``|acceleration| / |J|``, ``J`` of the
+        last relaxed step's outputs; after an integrated step ``J`` is not known, and the next step is a full one).
+        Returns False (nothing changed) otherwise.
         """
         key = self._key  # the same inputs within SAME_INPUT
         if not (key is not None
@@ -394,7 +404,8 @@ class PigDynamics(Stateful):
             return False
         if self.stuck:
             return True
-        if abs(self.acceleration) * step <= STEADY:
+        a = abs(self.acceleration)
+        if a * step <= STEADY and a <= HOLD_SHARE * (self.atol + self.rtol * abs(self.speed)) * abs(self._slope):
             x_new = self.position + self.speed * step
             if 0.0 <= x_new < self.params.pipe_length:
                 self.position = x_new
@@ -514,7 +525,11 @@ class PigDynamics(Stateful):
             kinks = self._frame_kinks(d)
             i = bisect_right(kinks, v)
             lo, hi = kinks[i - 1] if i else -math.inf, kinks[i] if i < len(kinks) else math.inf
-            piece = self._pieces = ((d, self._applied), lo, hi, self.map.slip_law(d, -v), self.map.face_area_at(d))
+            # the law of the piece's middle cell whatever v: the cells' laws between kinks agree only to
+            # KINK, and a law depending on the first v looked up would make the steps depend on history
+            # (a restored state, not holding this cache, would continue on other last bits)
+            at = 0.5 * (lo + hi) if lo > -math.inf and hi < math.inf else v
+            piece = self._pieces = ((d, self._applied), lo, hi, self.map.slip_law(d, -at), self.map.face_area_at(d))
         return piece
 
     def _frame_kinks(self, d: float) -> list[float]:
@@ -535,6 +550,7 @@ class PigDynamics(Stateful):
         self.friction_force = f - df * dv
         self.pressure_drop = dp * (F_end / F) if F != 0.0 else dp  # dp = F / face at fixed d
         self.acceleration = a + j * dv
+        self._slope = j
         self.clamped = self.clamped or clamped
         self.stuck = self.at_launcher = False
 
