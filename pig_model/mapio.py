@@ -37,6 +37,7 @@ import numpy as np
 from .forcemap import ForceMap, MapFormatError, MapMetadata
 from .tables import (
     ParsedFiles,
+    not_a_file,
     parse_label,
     read_header,
     read_number,
@@ -101,10 +102,11 @@ def load_map(name_or_path: str | Path, data_dir: str | Path | None = None, **con
         return _parsed_maps(bundled_map_path(key, data_dir)).copy(**conditions)
     else:
         path = Path(key)
-        if not path.is_file():
+        why = not_a_file(path)
+        if why:
             raise MapFormatError(
                 f"force_map {key!r}: not a bundled map ({', '.join(BUNDLED_MAPS)}) "
-                "and no such file"
+                f"and {why}"
             )
     return read_map(path, **conditions)
 

@@ -25,7 +25,7 @@ from pathlib import Path
 
 from .checks import all_finite
 from .geometry import REFERENCE_GEOMETRY
-from .tables import ParsedFiles, read_columns
+from .tables import ParsedFiles, not_a_file, read_columns
 
 __all__ = ["PipelineProfile", "ProfileError", "load_profile", "BUNDLED_PROFILES"]
 
@@ -222,9 +222,10 @@ def load_profile(name_or_path: str | Path, data_dir: str | Path | None = None) -
         path = folder / "profiles" / f"{key}.csv"
     else:
         path = Path(key)
-        if not path.is_file():
+        why = not_a_file(path)
+        if why:
             raise ProfileError(f"profile {key!r}: not a bundled profile ({', '.join(BUNDLED_PROFILES)}) "
-                               "and no such file")
+                               f"and {why}")
     return PipelineProfile(*_profile_columns(path), name=str(path))
 
 

@@ -27,7 +27,7 @@ from pathlib import Path
 from .checks import all_finite, check_number
 
 __all__ = ["MAX_FILE_BYTES", "table_lines", "file_bytes", "split_fields", "parse_label", "read_header", "read_number",
-           "read_rows", "read_columns", "value_batches", "row_values", "ParsedFiles"]
+           "read_rows", "read_columns", "value_batches", "row_values", "ParsedFiles", "not_a_file"]
 
 MAX_FILE_BYTES = 50 * 1024 * 1024
 """Size cap of every data file [bytes]: 50 MiB, about 500,000 map nodes or a profile point every 0.2 m
@@ -54,6 +54,17 @@ def _open_checked(path: Path, error: type[Exception], what: str, binary: bool = 
         raise error(f"{what} {path}: {info.st_size} bytes; data files are capped at {MAX_FILE_BYTES} "
                     "bytes (pig_model.tables.MAX_FILE_BYTES)")
     return os.fdopen(fd, "rb") if binary else os.fdopen(fd, encoding="utf-8", newline="")
+
+
+def not_a_file(path: str | Path) -> str | None:
+    """Why ``path`` is no data file to read: ``"no such file"``, ``"a directory, not a file"`` or ``"not a regular
+    file (a device or pipe)"``; None for a regular file (which may still be unreadable: see :func:`table_lines`)."""
+    path = Path(path)
+    if path.is_file():
+        return None
+    if path.is_dir():
+        return "a directory, not a file"
+    return "not a regular file (a device or pipe)" if path.exists() else "no such file"
 
 
 def file_bytes(path: str | Path, error: type[Exception], what: str) -> bytes:

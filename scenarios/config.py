@@ -87,6 +87,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from pig_model import parameters
+from pig_model.tables import not_a_file
 
 __all__ = ["ScenarioError", "Scenario", "PipelineConfig", "PigConfig", "ControllerConfig", "RunConfig",
            "load_scenario", "BUNDLED_SCENARIOS", "SCENARIO_DESCRIPTIONS", "scenario_path", "DEFAULT_SCENARIO",
@@ -275,7 +276,7 @@ class _Table:
     def has(self, key):
         return key in self.data
 
-    def number(self, key, default=None, *, low=None, low_open=False, high=None, unit=""):
+    def number(self, key, default=None, *, low=None, low_open=False, high=None, high_open=False, unit=""):
         if key not in self.data:
             if default is None:
                 raise ScenarioError(f"{self._where(key)} is missing: a number{_unit(unit)} is required")
@@ -285,10 +286,10 @@ class _Table:
             raise ScenarioError(f"{self._where(key)} = {v!r}: must be a number{_unit(unit)}")
         v = float(v)
         ok = math.isfinite(v) and (low is None or (v > low if low_open else v >= low)) \
-            and (high is None or v <= high)
+            and (high is None or (v < high if high_open else v <= high))
         if not ok:
             allowed = [f"{'>' if low_open else '>='} {low:g}"] if low is not None else []
-            allowed += [f"<= {high:g}"] if high is not None else []
+            allowed += [f"{'<' if high_open else '<='} {high:g}"] if high is not None else []
             raise ScenarioError(f"{self._where(key)} = {v!r}: must be finite"
                                 + "".join(f" and {a}" for a in allowed) + _unit(unit))
         return v
@@ -318,18 +319,31 @@ def scenario_path(name_or_path: str | Path) -> Path:
     if key in BUNDLED_SCENARIOS:
         return HERE / f"{key}.toml"
     path = Path(key)
-    if not path.is_file():
+    why = not_a_file(path)
+    if why:
         raise ScenarioError(f"scenario {key!r}: not a bundled scenario ({', '.join(BUNDLED_SCENARIOS)}) "
-                            "and no such file")
+                            f"and {why}")
     return path
 
 
-def _resolve(base: Path, name: str, bundled: tuple) -> str:
-    """A bundled name as is; a relative path relative to the scenario file."""
+def _resolve(base: Path, key: str, name: str, bundled: tuple) -> str:
+    """A bundled name as is; a relative path relative to the scenario file, which must be a file there.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the scenario file, the key (``pipeline.profile``), the value, the bundled names and what the
+        path is instead (no such file, a directory...).
+    """
     if name in bundled:
         return name
     p = Path(name)
-    return str(p if p.is_absolute() else (base.parent / p).resolve())
+    resolved = p if p.is_absolute() else (base.parent / p).resolve()
+    why = not_a_file(resolved)
+    if why:
+        names = f"not one of the bundled {', '.join(bundled)}, and " if bundled else ""
+        raise ScenarioError(f"{base}: {key} = {name!r}: {names}{resolved}: {why}")
+    return str(resolved)
 
 
 _STRINGS = re.compile(r'"""[\s\S]*?"""|\'\'\'[\s\S]*?\'\'\'|"(?:\\.|[^"\\\n])*"|\'[^\'\n]*\'|#[^\n]*')
@@ -413,7 +427,7 @@ def _flow_schedule(path: Path, st: _Table, model: str) -> tuple[str, tuple | Non
     if quantity != "flow_rate":
         raise ScenarioError(f"{path}: pipeline.flow_schedule.quantity = {quantity!r}: a schedule file "
                             "holds flow_rate [m3/s]")
-    return quantity, None, _resolve(path, st.string("file"), ())
+    return quantity, None, _resolve(path, "pipeline.flow_schedule.file", st.string("file"), ())
 
 
 def _optional(ct: _Table, key: str, **limits) -> float | None:
@@ -470,7 +484,7 @@ def _pipeline(path: Path, data) -> PipelineConfig:
 
     pl = _Table(path, "pipeline", data)
     model = pl.string("model", "rigid", choices=PIPELINE_MODELS)
-    profile = _resolve(path, pl.string("profile"), BUNDLED_PROFILES)
+    profile = _resolve(path, "pipeline.profile", pl.string("profile"), BUNDLED_PROFILES)
     fluid, density, viscosity = _fluid(pl, model)
     roughness = pl.number("roughness", parameters.WALL_ROUGHNESS, low=0.0, high=0.1, unit="m")
     receiver = pl.number("receiver_pressure", parameters.RECEIVER_PRESSURE, unit="Pa")
@@ -511,7 +525,7 @@ def _pig(path: Path, data, fluid: str) -> PigConfig:
     from pig_model.mapio import BUNDLED_MAPS
 
     pg = _Table(path, "pig", data)
-    fmap = _resolve(path, pg.string("map", fluid), BUNDLED_MAPS)
+    fmap = _resolve(path, "pig.map", pg.string("map", fluid), BUNDLED_MAPS)
     mass = pg.number("mass", parameters.PIG_MASS, low=0.0, low_open=True, unit="kg")
     mu = pg.number("friction_coefficient", parameters.FRICTION_COEFFICIENT, low=0.0, low_open=True)
     mu_s = pg.number("static_friction_coefficient", max(parameters.STATIC_FRICTION_COEFFICIENT, mu), low=mu)
@@ -524,7 +538,8 @@ def _pig(path: Path, data, fluid: str) -> PigConfig:
                             f"[pig.controller], got {choices or 'none'}")
     d = target = ctrl = None
     if choices[0] == "bypass_diameter":
-        d = pg.number("bypass_diameter", low=0.0, low_open=True, high=parameters.PIPE_DIAMETER, unit="m")
+        d = pg.number("bypass_diameter", low=0.0, low_open=True, high=parameters.PIPE_DIAMETER, high_open=True,
+                      unit="m")
     elif choices[0] == "target_speed":
         target = pg.number("target_speed", low=0.0, low_open=True, unit="m/s")
     else:

@@ -192,6 +192,10 @@ class TransitResult:
     launch_steady_speed: float = math.nan
 
 
+PYTHONFMU_REFUSAL = "Fatal py exception encountered"
+"""The start of the line pythonfmu logs for an exception leaving a slave method (our FMUs' refusals)."""
+
+
 class _Slave:
     """One FMU instance: its model description, log and fmpy handle."""
 
@@ -215,9 +219,15 @@ class _Slave:
         self.fmu.instantiate(loggingOn=True, callbacks=self._cb)
 
     def log(self, level: int = 3) -> str:
-        """This FMU's logged messages at ``level`` (3 error, 2 discard...) or worse, joined."""
+        """This FMU's logged messages at ``level`` (3 error, 2 discard...) or worse, joined.
+
+        pythonfmu logs its own line for every refusal, after the FMU's (``Fatal py exception encountered:
+        [method] PyObject_CallMethod`` and ``unknown error``): it says nothing the FMU's message does not, so it
+        is left out, unless it is the only message (an FMU that is not ours, or a fault of ours).
+        """
         lines = [m for n, st, m in self.messages if n == self.name and st >= level]
-        return "; ".join(lines) or "no message logged"
+        own = [m for m in lines if not m.startswith(PYTHONFMU_REFUSAL)]
+        return "; ".join(own or lines) or "no message logged"
 
     def start(self, values: dict, label: str) -> None:
         """Set the start values and initialise; a refusal raises :class:`SimulationError` with the log."""

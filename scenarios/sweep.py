@@ -43,6 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from pig_model.checks import check_number
+from pig_model.tables import not_a_file
 
 from .config import EXCLUSIVE_KEYS, TABLE_KEYS, ScenarioError, read_scenario_data, read_toml, scenario_from_data
 
@@ -218,8 +219,9 @@ def load_sweep(path: str | Path) -> Sweep:
         Naming the file, the key, the value and what is allowed.
     """
     path = Path(path)
-    if not path.is_file():
-        raise SweepError(f"sweep file {path}: no such file")
+    why = not_a_file(path)
+    if why:
+        raise SweepError(f"sweep file {path}: {why}")
     try:
         data = read_toml(path)  # the scenario files' size and nesting limits
     except ScenarioError as exc:

@@ -1,5 +1,6 @@
 """Bundled scenarios end to end, scenario-file validation, and the run command."""
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -103,6 +104,8 @@ stop_time = 100.0
     (("[pig]", "[pig]\ncolour = 'red'"), r"bad.toml: unknown key pig.colour; allowed in \[pig\]"),
     (("bypass_diameter = 0.3", "bypass_diameter = 'wide'"), r"pig.bypass_diameter = 'wide': must be a number \[m\]"),
     (("bypass_diameter = 0.3", "bypass_diameter = -0.3"), r"pig.bypass_diameter = -0.3: must be finite and > 0"),
+    (("bypass_diameter = 0.3", "bypass_diameter = 0.9868"),  # the bore itself: no PIG body left
+     r"pig.bypass_diameter = 0.9868: must be finite and > 0 and < 0.9868 \[m\]$"),
     (("stop_time = 100.0", "stop_time = 100.0\nstep = 0"), r"run.step = 0.0: must be finite and > 0"),
     (("fluid = \"water\"", "fluid = \"honey\""), r"pipeline.fluid = 'honey': must be one of water, crude_oil"),
     (("[run]", "[running]"), r"unknown table \[running\]"),
@@ -115,6 +118,22 @@ stop_time = 100.0
 def test_bad_scenario_files(tmp_path, edit, match):
     with pytest.raises(ScenarioError, match=match):
         load_scenario(_write(tmp_path, BASE.replace(*edit)))
+
+
+@pytest.mark.parametrize(("key", "edit"), [
+    ("pipeline.profile", ('profile = "study_line"', 'profile = "no_such_line.csv"')),
+    ("pig.map", ("[pig]", '[pig]\nmap = "no_such_map.csv"')),
+])
+def test_a_missing_data_file_is_named_with_its_key(tmp_path, key, edit):
+    """A profile or map that is not bundled and not a file is refused on loading, naming the scenario file and
+    the key, before any FMU is started."""
+    assert edit[0] in BASE
+    name = edit[1].split('"')[-2]
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(_write(tmp_path, BASE.replace(*edit)))
+    text = str(err.value)
+    assert text.startswith(f"{tmp_path / 'bad.toml'}: {key} = {name!r}: not one of the bundled "), text
+    assert text.endswith(f", and {tmp_path / name}: no such file"), text
 
 
 def test_unknown_scenario_name():
@@ -157,9 +176,13 @@ def test_run_command_writes_trace_summary_and_plots(tmp_path, fmu_dir, monkeypat
 def test_fmu_refusal_is_reported_with_the_fmu_log(tmp_path, fmu_dir):
     from pig_transit.master import SimulationError
 
-    sc = load_scenario(_write(tmp_path, BASE.replace('"study_line"', '"no_such_line.csv"')))
-    with pytest.raises(SimulationError, match=r"PipelineFlow refused the scenario: .*no_such_line.csv"):
+    sc = load_scenario(_write(tmp_path, BASE))
+    # a profile the loader would refuse (below), given past it: the line FMU refuses it at its start
+    sc = dataclasses.replace(sc, pipeline=dataclasses.replace(sc.pipeline, profile=str(tmp_path / "no_such_line.csv")))
+    with pytest.raises(SimulationError, match=r"PipelineFlow refused the scenario: .*no_such_line.csv") as err:
         run_scenario(sc, fmu_dir=fmu_dir)
+    # the FMU's reason alone, without pythonfmu's line for the same refusal
+    assert str(err.value).endswith("every step will be discarded"), str(err.value)
 
 
 def test_pig_inputs_are_the_line_outputs_one_step_earlier(runs):

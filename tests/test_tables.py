@@ -35,7 +35,7 @@ PROFILE_COLUMNS = {"distance": "m", "elevation": "m"}
 def test_device_and_directory_are_refused(kind, tmp_path):
     reader, error = READERS[kind]
     for path in ("/dev/zero", str(tmp_path)):
-        with pytest.raises(error, match=r"not a regular file|no such file"):
+        with pytest.raises(error, match=r"not a regular file|a directory, not a file"):
             reader(path)
 
 
@@ -210,3 +210,25 @@ def test_a_column_named_twice_reads_its_last_field(tmp_path):
     with pytest.raises(ProfileError) as info:
         read_columns(path, PROFILE_COLUMNS, (), ProfileError, "t")
     assert str(info.value) == f"t {path}, line 2: 2 fields, no distance [m]"
+
+
+@pytest.mark.parametrize("kind", ["directory", "device", "missing"])
+def test_a_path_that_is_no_file_is_named_for_what_it_is(tmp_path, kind):
+    """A map, profile, scenario or sweep path that is a directory, a device or nothing says which."""
+    from pig_model import MapFormatError, load_map
+    from pig_model.profile import ProfileError, load_profile
+    from pig_transit.config import ScenarioError, load_scenario
+    from pig_transit.sweep import SweepError, load_sweep
+
+    path = {"directory": str(tmp_path), "device": "/dev/null", "missing": str(tmp_path / "nope.csv")}[kind]
+    why = {"directory": "a directory, not a file", "device": "not a regular file (a device or pipe)",
+           "missing": "no such file"}[kind]
+    for load, error, start in ((load_map, MapFormatError, f"force_map {path!r}: not a bundled map ("),
+                               (load_profile, ProfileError, f"profile {path!r}: not a bundled profile ("),
+                               (load_scenario, ScenarioError, f"scenario {path!r}: not a bundled scenario (")):
+        with pytest.raises(error) as err:
+            load(path)
+        assert str(err.value).startswith(start) and str(err.value).endswith(f") and {why}"), str(err.value)
+    with pytest.raises(SweepError) as err:
+        load_sweep(path)
+    assert str(err.value) == f"sweep file {path}: {why}"
