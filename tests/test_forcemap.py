@@ -408,3 +408,19 @@ def test_slip_law_is_the_scalar_lookup(crude, w):
         F, f, _, _ = fmap.evaluate(d, w)
         assert c_f * abs(w) ** n_f == pytest.approx(F, rel=1e-12)
         assert c_n * abs(w) ** n_n + f2 == pytest.approx(f, rel=1e-12)
+
+
+def test_the_readme_map_example_header_reads(tmp_path):
+    """The metadata lines of README.md's "Force-map files" example, over the bundled crude map's rows, read
+    as the values they show (a reader copying the example gets a map, not an error)."""
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    example = readme.split("## Force-map files", 1)[1].split("```", 2)[1]
+    meta = [line for line in example.splitlines() if line.startswith("# ")]
+    rows = [line for line in bundled_map_path("crude_oil").read_text().splitlines() if not line.startswith("#")]
+    path = tmp_path / "readme_map.csv"
+    path.write_text("\n".join(meta + rows) + "\n")
+    m = read_map(path).metadata
+    assert (m.medium, m.reference_density, m.pipe_diameter, m.seal_force_exponent, m.friction_coefficient,
+            m.seal_contact_force, m.source) == ("my_crude", 870.0, 0.9868, 0.93, 0.5, 48000.0, "my CFD campaign")
