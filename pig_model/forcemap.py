@@ -74,7 +74,15 @@ node is no kink (the power law continues across it; the bundled maps are one law
 
 
 class MapFormatError(ValueError):
-    """A force map (file or arrays) is malformed or non-physical."""
+    """A force map (file or arrays) is malformed or non-physical.
+
+    ``node``: the ``(i, j)`` grid indices (``d``, ``w``) of the offending value, if one value is at fault (a map
+    file's reader turns it into the value's line).
+    """
+
+    def __init__(self, message: str, node: tuple[int, int] | None = None):
+        super().__init__(message)
+        self.node = node
 
 
 class MapRangeError(ValueError):
@@ -520,19 +528,18 @@ def _validate(d, w, F, N1, m: MapMetadata) -> None:
             raise MapFormatError(f"{name} table has shape {table.shape}, expected {(d.size, w.size)}")
         if not np.isfinite(table).all():
             i, j = np.argwhere(~np.isfinite(table))[0]
-            raise MapFormatError(f"{name} is {float(table[i, j])!r} at d={float(d[i])!r} m, w={float(w[j])!r} m/s")
+            raise MapFormatError(f"{name} is {float(table[i, j])!r} at d={float(d[i])!r} m, w={float(w[j])!r} m/s",
+                                 (int(i), int(j)))
     sign = np.sign(w)[None, :]
     bad = np.sign(F) != sign
     if bad.any():
         i, j = np.argwhere(bad)[0]
         raise MapFormatError(
             f"driving_force [N] = {float(F[i, j])!r} at d={float(d[i])!r} m, w={float(w[j])!r} m/s has a non-physical "
-            "sign: it must have the sign of slip_velocity (zero at w = 0)"
-        )
+            "sign: it must have the sign of slip_velocity (zero at w = 0)", (int(i), int(j)))
     bad = np.sign(N1) != np.abs(sign)
     if bad.any():
         i, j = np.argwhere(bad)[0]
         raise MapFormatError(
             f"seal_pressure_force [N] = {float(N1[i, j])!r} at d={float(d[i])!r} m, w={float(w[j])!r} m/s is "
-            "non-physical: it must be > 0 (zero at w = 0)"
-        )
+            "non-physical: it must be > 0 (zero at w = 0)", (int(i), int(j)))

@@ -155,7 +155,8 @@ def read_map(path: str | Path, **conditions) -> ForceMap:
     try:
         fmap = ForceMap(d_axis, w_axis, F, N1, metadata)
     except MapFormatError as exc:
-        raise MapFormatError(f"map file {path}: {exc}") from None
+        where = "" if exc.node is None else f", line {grid.lines[exc.node[0] * shape[1] + exc.node[1]]}"
+        raise MapFormatError(f"map file {path}{where}: {exc}") from None
     if "friction_force" in values:
         _check_friction(path, np.frombuffer(values["friction_force"]), N1.ravel(), metadata, grid.lines)
     return fmap.configure(**conditions) if conditions else fmap

@@ -36,10 +36,10 @@ def _params(**kw):
 
 
 def test_short_held_steps_do_not_freeze_a_pig_off_its_equilibrium():
-    """A 50,000 kg PIG whose equilibrium slip is 1e-5 m/s (``|J|`` between 1e-5 and 1e-3 1/s): once one-second steps bring
-    its acceleration below 1e-9 m/s2, 200,000 steps of 1 ms each change the speed by less than ``STEADY``, yet
-    the integrator moves it by ``|a| t``, about 2e-7 m/s (5 times the tolerance): the held steps together
-    may leave out only ``HOLD_SHARE`` of the tolerance."""
+    """A 50,000 kg PIG whose equilibrium slip is 1e-5 m/s (``|J|`` between 1e-5 and 1e-3 1/s): once one-second
+    steps bring its acceleration below 1e-9 m/s2, steps of 1 ms each change the speed by less than ``STEADY``,
+    yet over 200,000 of them the integrator moves it by ``|a| t``, about 2e-7 m/s (5 times the tolerance): a PIG
+    held must be within ``HOLD_SHARE`` of the tolerance of its equilibrium."""
     m, u, d, slip = 50000.0, 2.8, 0.3, 1e-5
     water = load_map("water")
     F, f, _, dF, df, _ = water.evaluate_slopes(d, slip)

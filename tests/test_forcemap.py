@@ -96,22 +96,22 @@ def test_missing_metadata(tmp_path):
 def test_drive_with_wrong_sign(tmp_path):
     rows = _rows()
     rows[0] = "0.1,-1.0,5.0,1.0"
-    with pytest.raises(MapFormatError, match=r"driving_force \[N\] = 5.0 at d=0.1 m, w=-1.0 m/s has a "
-                                             r"non-physical sign"):
+    with pytest.raises(MapFormatError, match=r"map.csv, line 5: driving_force \[N\] = 5.0 at d=0.1 m, w=-1.0 m/s has "
+                                             r"a non-physical sign"):
         read_map(_write(tmp_path, rows))
 
 
 def test_negative_seal_force(tmp_path):
     rows = _rows()
     rows[2] = "0.1,1.0,1e8,-3.0"
-    with pytest.raises(MapFormatError, match=r"seal_pressure_force \[N\] = -3.0 .* non-physical"):
+    with pytest.raises(MapFormatError, match=r"map.csv, line 7: seal_pressure_force \[N\] = -3.0 .* non-physical"):
         read_map(_write(tmp_path, rows))
 
 
 def test_nonzero_drive_at_zero_slip(tmp_path):
     rows = _rows()
     rows[1] = "0.1,0.0,7.0,0.0"
-    with pytest.raises(MapFormatError, match=r"driving_force \[N\] = 7.0 at d=0.1 m, w=0.0 m/s"):
+    with pytest.raises(MapFormatError, match=r"map.csv, line 6: driving_force \[N\] = 7.0 at d=0.1 m, w=0.0 m/s"):
         read_map(_write(tmp_path, rows))
 
 
