@@ -51,8 +51,9 @@ def _check_velocity(fmap: ForceMap, flow_velocity: float) -> float:
     u = float(flow_velocity)
     hi = fmap.w_range[1]
     if not (math.isfinite(u) and 0 < u <= hi):
-        raise ValueError(f"flow_velocity = {flow_velocity!r} m/s: must be > 0 and within the map's "
-                         f"slip-velocity range (max {hi} m/s)")
+        error = MapRangeError if u > hi else ValueError  # beyond the map: its range error, as the README says
+        raise error(f"flow_velocity = {flow_velocity!r} m/s: must be > 0 and within the map's "
+                    f"slip-velocity range (max {hi} m/s)")
     return u
 
 

@@ -167,7 +167,8 @@ def test_unreadable_and_invalid_map_files(pig_fmu, tmp_path):
     invalid = tmp_path / "invalid.csv"
     invalid.write_text("# medium: x\n# reference_density [kg/m3]: 1000\n# pipe_diameter [m]: 1\n"
                        "bypass_diameter [m],slip_velocity [m/s],driving_force [kN],seal_pressure_force [N]\n")
-    for path, match in ((binary, "cannot be read"), (invalid, "has unit 'kN'"), (tmp_path, "no such file")):
+    for path, match in ((binary, "cannot be read"), (invalid, "has unit 'kN'"), (tmp_path, "a directory, not a file"),
+                        (tmp_path / "none.csv", "no such file")):
         s = Slave(pig_fmu, force_map=str(path))
         try:
             assert any(st == ERROR and match in msg for st, msg in s.messages), s.messages

@@ -66,7 +66,8 @@ def test_bypass_for_speed_unreachable(water):
 def test_bad_flow_velocity(water):
     with pytest.raises(ValueError, match=r"flow_velocity = -1.0 m/s: must be > 0"):
         steady_speed(water, 0.3, -1.0)
-    with pytest.raises(ValueError, match=r"flow_velocity = 9.0 m/s"):
+    with pytest.raises(MapRangeError, match=r"^flow_velocity = 9.0 m/s: must be > 0 and within the map's "
+                                            r"slip-velocity range \(max 5.0 m/s\)$"):  # beyond the map
         steady_speed(water, 0.3, 9.0)
 
 
