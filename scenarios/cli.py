@@ -21,7 +21,6 @@ import argparse
 import os
 import sys
 import time
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -42,6 +41,11 @@ TABLE_ROWS = 13
 """Rows of the printed steady table, spread evenly over the map's bypass-diameter range."""
 CHART_POINTS = 61
 """Points of the design chart's curve over the map's bypass-diameter range."""
+RUN_PLOTS = {"speed_profile": "speed_profile.png", "speed_time": "speed_time.png", "position": "position.png",
+             "hydraulics": "hydraulics.png", "pressure_space_time": "pressure_space_time.png",
+             "bypass": "bypass.png"}
+"""Every chart ``pig-transit run`` may draw: its file in the output folder. A run removes those it did not
+draw (``--no-plots``: all), so the folder never shows an earlier run's charts beside this run's outputs."""
 
 
 def _number(option: str, unit: str, low: float | None = 0.0, low_open: bool = True, high: float | None = None):
@@ -79,13 +83,14 @@ class _Progress:
 
 
 # -- steady ------------------------------------------------------------------------------------------------------
-def _steady_table(fmap, label: str, u: float) -> None:
+def _steady_table(fmap, label: str, u: float) -> list[str]:
+    """The lines of the steady table; computed whole first, so a refused ``u`` prints nothing."""
     lo, hi = fmap.d_range
-    print(f"Steady speed of a bypass PIG, {label}, density {fmap.density} kg/m3, U = {u} m/s")
-    print(f"{'bypass_diameter [m]':>20} {'speed [m/s]':>12} {'friction [N]':>14}  state")
-    for d in np.linspace(lo, hi, TABLE_ROWS):
-        r = steady_speed(fmap, d, u)
-        print(f"{d:20.4f} {r.speed:12.4f} {r.friction_force:14.4g}  {'stalled' if r.stalled else 'moving'}")
+    rows = [(d, steady_speed(fmap, d, u)) for d in np.linspace(lo, hi, TABLE_ROWS)]
+    return [f"Steady speed of a bypass PIG, {label}, density {fmap.density} kg/m3, U = {u} m/s",
+            f"{'bypass_diameter [m]':>20} {'speed [m/s]':>12} {'friction [N]':>14}  state",
+            *(f"{d:20.4f} {r.speed:12.4f} {r.friction_force:14.4g}  {'stalled' if r.stalled else 'moving'}"
+              for d, r in rows)]
 
 
 def _steady_charts(fmap, label: str, u: float, d_stall, sized, out: Path) -> list[Path]:
@@ -111,16 +116,17 @@ def _steady(args) -> int:
     label = args.map or args.medium
     fmap = load_map(label, density=args.density)
     u = args.flow_velocity
-    _steady_table(fmap, label, u)
+    lines = _steady_table(fmap, label, u)  # every figure is computed (and any input refused) before a line prints
     d_stall = stall_diameter(fmap, u)
-    print("stall diameter: none inside the map" if d_stall is None
-          else f"stall diameter: {d_stall:.4f} m (the PIG does not move for larger d)")
+    lines.append("stall diameter: none inside the map" if d_stall is None
+                 else f"stall diameter: {d_stall:.4f} m (the PIG does not move for larger d)")
     sized = None
     if args.target_speed is not None:
         d = bypass_for_speed(fmap, args.target_speed, u)
         sized = (args.target_speed, d)
-        print(f"bypass sizing: d = {d:.4f} m gives a steady {args.target_speed} m/s in U = {u} m/s "
-              f"(check: {steady_speed(fmap, d, u).speed:.4f} m/s)")
+        lines.append(f"bypass sizing: d = {d:.4f} m gives a steady {args.target_speed} m/s in U = {u} m/s "
+                     f"(check: {steady_speed(fmap, d, u).speed:.4f} m/s)")
+    print("\n".join(lines))
     if not args.no_plots:
         print("wrote " + ", ".join(str(p) for p in _steady_charts(fmap, label, u, d_stall, sized, Path(args.out))))
     return 0
@@ -164,23 +170,22 @@ def _fmus() -> Path:
     return build.ensure_built()
 
 
-def _scenario_copy(archive: zipfile.ZipFile, args) -> Path:
-    """Extract an SSP archive's ``resources/scenario.toml`` next to the output folder's parent, for its name."""
-    import tempfile
-
-    folder = Path(tempfile.mkdtemp(prefix="pig-transit-ssp-"))
-    target = folder / f"{Path(args.scenario).stem}.toml"
-    target.write_bytes(archive.read("resources/scenario.toml"))
-    return target
+def _is_archive(args) -> bool:
+    return str(args.scenario).endswith(".ssp")
 
 
 def _load(args):
-    """The scenario to report on: the named one, or the one an SSP archive carries."""
+    """The scenario to report on: the named one, or the one an SSP archive carries (named after the archive).
+
+    An archive is checked here, before any output folder exists: a file that is not a valid SSP archive is
+    refused naming it (a :class:`~pig_transit.config.ScenarioError`, exit status 2).
+    """
+    if _is_archive(args):
+        from .ssp import archive_scenario
+
+        return archive_scenario(Path(args.scenario))
     from .config import load_scenario
 
-    if str(args.scenario).endswith(".ssp"):
-        with zipfile.ZipFile(args.scenario) as z:  # the scenario file the archive carries, for the report
-            return load_scenario(_scenario_copy(z, args))
     return load_scenario(args.scenario)
 
 
@@ -192,9 +197,13 @@ def _simulate(scenario, args, fmu_dir):
     bar = None
     if not args.quiet and sys.stderr.isatty():
         t_stop = scenario.run.stop_time if args.stop_time is None else args.stop_time
+        if _is_archive(args) and args.stop_time is None:
+            from .ssp import experiment
+
+            t_stop = experiment(Path(args.scenario))[1]  # the archive's stop time, not its scenario file's
         bar = _Progress(t_stop, load_profile(scenario.pipeline.profile).length)
     try:
-        if str(args.scenario).endswith(".ssp"):
+        if _is_archive(args):
             from .ssp import run_ssp
 
             return run_ssp(Path(args.scenario), step=args.step, stop_time=args.stop_time, progress=bar)
@@ -208,19 +217,22 @@ def _step_check(scenario, result, args, fmu_dir) -> dict:
     from .config import BUNDLED_SCENARIOS, scenario_path
     from .stepcheck import check_step
 
+    archive = _is_archive(args)
     own_step = args.step is None or args.step == scenario.run.step
-    if scenario.name in BUNDLED_SCENARIOS and scenario.path == scenario_path(scenario.name) and own_step:
+    if (not archive and scenario.name in BUNDLED_SCENARIOS and scenario.path == scenario_path(scenario.name)
+            and own_step):
         return {"checked": False, "reason": "a bundled scenario at its own step, verified by tests/test_stepcheck.py"}
     if args.no_step_check:
         print(f"pig-transit run: step {result.step} s not checked (--no-step-check)", file=sys.stderr)
         return {"checked": False, "reason": "--no-step-check"}
     print(f"pig-transit run: checking the step: the same run at {result.step / 2} s", file=sys.stderr, flush=True)
-    stop_time = args.stop_time
-    if stop_time is None and str(args.scenario).endswith(".ssp"):
-        from .ssp import experiment
+    rerun = None
+    if archive:  # the archive again, at its own stop time unless --stop-time: like with like
+        from .ssp import run_ssp
 
-        stop_time = experiment(Path(args.scenario))[1]  # the archive's stop time, not its scenario file's
-    return check_step(scenario, result, fmu_dir, stop_time=stop_time)
+        def rerun(step: float):
+            return run_ssp(Path(args.scenario), step=step, stop_time=args.stop_time)
+    return check_step(scenario, result, fmu_dir, stop_time=args.stop_time, rerun=rerun)
 
 
 def _plots(scenario, result, summary, folder: Path) -> list[Path]:
@@ -234,24 +246,35 @@ def _plots(scenario, result, summary, folder: Path) -> list[Path]:
     title = f"{scenario.name}: {scenario.description}" if scenario.description else scenario.name
     stalls, window = summary["stalls"], scenario.run.speed_window
     k_launch, t_launch = launch_end(result)
+    files = {key: folder / name for key, name in RUN_PLOTS.items()}
     paths = [
         plotting.speed_profile_chart(tr["position"], tr["speed"], window, prof.distance, prof.elevation, stalls,
-                                     title, folder / "speed_profile.png"),
-        plotting.speed_time_chart(tr["time"], tr["speed"], window, stalls, t_launch, title, folder / "speed_time.png"),
+                                     title, files["speed_profile"]),
+        plotting.speed_time_chart(tr["time"], tr["speed"], window, stalls, t_launch, title, files["speed_time"]),
         plotting.position_chart(tr["time"], tr["position"], result.line_length, summary["arrival_time [s]"], title,
-                                folder / "position.png"),
-        plotting.hydraulics_chart(tr, k_launch, title, folder / "hydraulics.png"),
+                                files["position"]),
+        plotting.hydraulics_chart(tr, k_launch, title, files["hydraulics"]),
     ]
     profile = profile_columns(tr)
     if profile:
         distance = np.linspace(0.0, result.line_length, len(profile))
         paths.append(plotting.pressure_space_time_chart(tr["time"], distance, np.stack([tr[k] for k in profile], 1),
-                                                        tr["position"], title, folder / "pressure_space_time.png"))
+                                                        tr["position"], title, files["pressure_space_time"]))
     c = scenario.pig.controller
     if c is not None:
         paths.append(plotting.bypass_chart(tr["time"], tr["bypass_diameter"], tr["speed"], c.set_point,
-                                           (c.d_min, c.d_max), title, folder / "bypass.png"))
+                                           (c.d_min, c.d_max), title, files["bypass"]))
     return paths
+
+
+def _remove_stale_plots(folder: Path, written: list[Path]) -> list[Path]:
+    """Remove the charts of :data:`RUN_PLOTS` in ``folder`` that this run did not write; returns them."""
+    mine = {p.name for p in written}
+    stale = [folder / name for name in RUN_PLOTS.values()
+             if name not in mine and ((folder / name).is_file() or (folder / name).is_symlink())]
+    for path in stale:
+        path.unlink()
+    return stale
 
 
 def _run(args) -> int:
@@ -262,7 +285,7 @@ def _run(args) -> int:
     scenario = _load(args)
     out = Path(args.out) if args.out else Path("results") / scenario.name
     with output_folder(out) as (folder, written):
-        fmu_dir = None if str(args.scenario).endswith(".ssp") else _fmus()  # an archive carries its FMUs
+        fmu_dir = None if _is_archive(args) else _fmus()  # an archive carries its FMUs
         result = _simulate(scenario, args, fmu_dir)
         step_check = _step_check(scenario, result, args, fmu_dir)
         summary = summarise(result) | {"step_check": step_check}
@@ -271,6 +294,10 @@ def _run(args) -> int:
         written.append(folder / "trace.csv")
         if not args.no_plots:
             written.extend(_plots(scenario, result, summary, folder))
+        stale = _remove_stale_plots(folder, written)  # an earlier run's charts: never mistaken for this run's
+        if stale:
+            print(f"pig-transit run: removed {', '.join(p.name for p in stale)} from {folder}: an earlier run's "
+                  f"charts, not drawn by this run" + (" (--no-plots)" if args.no_plots else ""), file=sys.stderr)
         summary["complete"] = True  # written last: the folder holds every output of this run
         with atomic_file(folder / "summary.json") as fh:
             fh.write(summary_json(summary))

@@ -4,7 +4,9 @@
   with a message), takes an exclusive ``fcntl`` lock on ``.pig-transit.lock``
   inside it, so a second run into the same folder is refused instead of
   mixing its files with the first's, and writes an ``INCOMPLETE`` marker
-  that is removed only when every output has been written.
+  that is removed only when every output has been written. A run refused
+  before it wrote an output leaves no trace: no marker, no lock file it
+  created, and no folder it created.
 * :func:`atomic_file` writes to a temporary name beside the target and
   renames it into place, so an interrupted write never leaves a truncated
   file under the real name.
@@ -46,7 +48,9 @@ def atomic_file(path: str | Path, mode: str = "w"):
         raise
 
 
-def _make_folder(path: Path, option: str) -> None:
+def _make_folder(path: Path, option: str) -> list[Path]:
+    """Create the folder ``path`` (and its missing parents); returns the folders created, deepest first."""
+    created = [p for p in (path, *path.parents) if not p.exists() and not p.is_symlink()]
     if path.exists() and not path.is_dir():
         raise OutputFolderError(f"{option} {path}: is a file, not a folder; name a folder for the outputs")
     try:
@@ -55,6 +59,19 @@ def _make_folder(path: Path, option: str) -> None:
         raise OutputFolderError(f"{option} {path}: a part of the path is a file, not a folder") from exc
     except PermissionError as exc:
         raise OutputFolderError(f"{option} {path}: cannot create the folder (permission denied)") from exc
+    return created
+
+
+def _remove_created(created: list[Path], lock: Path | None) -> None:
+    """Remove the ``lock`` file this run created (``None``: none) and the folders ``created`` (deepest first),
+    each folder only if nothing else is in it."""
+    if lock is not None:
+        lock.unlink(missing_ok=True)
+    for folder in created:
+        try:
+            folder.rmdir()
+        except OSError:  # another file appeared in it: keep it, and its parents
+            return
 
 
 @contextlib.contextmanager
@@ -64,7 +81,9 @@ def output_folder(path: str | Path, option: str = "--out"):
     The ``INCOMPLETE`` marker is removed when the block completes. It stays
     when the block is interrupted (Ctrl-C) or fails after writing a file,
     saying the folder may hold a partial run. A refusal before any output
-    was written (``written`` stays empty) removes the marker again.
+    was written (``written`` stays empty) removes the marker again, and a
+    lock file this call created is removed, and so is a folder it created
+    (and any parent folder it created), so a refused run leaves nothing behind.
 
     Raises
     ------
@@ -73,10 +92,12 @@ def output_folder(path: str | Path, option: str = "--out"):
         folder another run holds locked.
     """
     path = Path(path)
-    _make_folder(path, option)
+    created = _make_folder(path, option)
+    new_lock = None if (path / LOCK).exists() else path / LOCK  # an earlier run's lock file stays
     try:
         lock = open(path / LOCK, "a+", encoding="utf-8")  # held for the whole block
     except OSError as exc:
+        _remove_created(created, None)
         raise OutputFolderError(f"{option} {path}: cannot write there ({exc.strerror})") from exc
     with lock:
         try:
@@ -101,5 +122,6 @@ def output_folder(path: str | Path, option: str = "--out"):
         except BaseException:
             if not written:
                 marker.unlink(missing_ok=True)
+                _remove_created(created, new_lock)  # still holding the lock: no other run is inside
             raise
         marker.unlink(missing_ok=True)

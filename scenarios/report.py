@@ -12,13 +12,20 @@ the run:
   flow at once: that spike is the scenario's assumption, not the transit);
 * **run after launch**: every ``min``/``max`` figure and the share of time
   in the speed window are over the samples after the launch, up to arrival;
-* **stalls**: each time the PIG becomes stuck after having moved, with its
-  start, position, duration, restart time and position, and the pressures
-  behind it and across it when it restarts; ``stop_starts [1]`` counts those
-  that restarted and ``stall_durations [s]`` lists every stall's duration;
+* **stalls**: each time the PIG becomes stuck after having moved, and a PIG
+  held at the launcher from the first step (a stall at launch, from t = 0),
+  with its start, position, duration, restart time and position, and the
+  pressures behind it and across it when it restarts; ``stop_starts [1]``
+  counts those that restarted and ``stall_durations [s]`` lists every
+  stall's duration. A PIG that never leaves the launcher (``launch``'s
+  ``left_launcher`` false) thus has one stall, still stuck at the end, as
+  long as the run: the run a sweep records as ``stalled``;
 * **excursions**: the peak speed over the whole run (where and when), the time
   and distance above the speed window's top after the launch, and the peak
-  line pressure after the launch, where and when (:func:`peak_line_pressure`).
+  line pressure after the launch, where and when (:func:`peak_line_pressure`);
+* **steps**: the number of steps, and of them those at ``run.held_step``
+  (``held_steps [1]``: the PIG held or in a transient) and the launch
+  sub-steps of the first step (``launch_substeps [1]``, ``h / LAUNCH_SUBSTEPS``).
 
 Schema version 2 still: these keys were added to it, none changed.
 """
@@ -31,10 +38,11 @@ import math
 
 import numpy as np
 
-from .master import LAUNCH_FRACTION, TransitResult, trace_bindings
+from .master import LAUNCH_FRACTION, LAUNCH_SUBSTEPS, TransitResult, trace_bindings
 
 __all__ = ["summarise", "write_trace", "write_summary", "summary_json", "plain_json", "format_summary", "SCHEMA",
-           "SCHEMA_VERSION", "LAUNCH_FRACTION", "launch_end", "stall_events", "peak_line_pressure", "profile_columns"]
+           "SCHEMA_VERSION", "LAUNCH_FRACTION", "launch_end", "stall_events", "peak_line_pressure", "profile_columns",
+           "left_launcher", "step_counts"]
 
 SCHEMA = "pig-transit transit summary"
 SCHEMA_VERSION = 2
@@ -50,7 +58,7 @@ def launch_end(result: TransitResult) -> tuple[int, float | None]:
     """
     t, v = result.trace["time"], result.trace["speed"]
     target = LAUNCH_FRACTION * result.launch_steady_speed
-    if not math.isfinite(target):
+    if not math.isfinite(target) or target <= 0.0:  # no steady speed to reach (or none but rest: stalled)
         return 0, None
     if v[0] >= target:
         return 0, 0.0
@@ -63,18 +71,22 @@ def launch_end(result: TransitResult) -> tuple[int, float | None]:
 
 
 def stall_events(result: TransitResult) -> list[dict]:
-    """Every stall: the PIG stuck after having moved, until it moves again (or the run ends).
+    """Every stall: the PIG stuck after having moved, or held at the launcher from the first step, until it
+    moves again (or the run ends).
 
-    Start: the first sample stuck; restart: the first sample moving again (the break-out lies in the
-    step before it), at the position it was held at; the pressures are those of the restart sample.
+    Start: the first sample stuck (t = 0 for a stall at launch: held since the launch); restart: the first
+    sample moving again (the break-out lies in the step before it), at the position it was held at; the
+    pressures are those of the restart sample.
     """
     tr = result.trace
     t, x, v, stuck = tr["time"], tr["position"], tr["speed"], tr["stuck"] != 0.0
     moved = np.maximum.accumulate((v != 0.0) | (x != x[0]))
     starts = np.flatnonzero(stuck[1:] & ~stuck[:-1] & moved[:-1]) + 1
+    if len(t) > 1 and stuck[1] and not moved[1]:  # held at the launcher through the first step
+        starts = np.r_[0, starts]  # (a stall after moving starts later)
     events = []
     for k in starts:
-        after = np.flatnonzero(~stuck[k:])
+        after = np.flatnonzero(~stuck[k + 1:]) + 1  # the sample after the start: t = 0 may read not stuck
         event = {"start_time [s]": float(t[k]), "position [m]": float(x[k])}
         if len(after):
             r = int(k + after[0])
@@ -137,14 +149,38 @@ def _excursions(result: TransitResult, run: np.ndarray, stalls: list) -> dict:
             **peak_line_pressure(result, int(run[0]))}
 
 
+def left_launcher(result: TransitResult) -> bool:
+    """Whether the PIG ever moved (a speed other than 0 or a position other than the launch position)."""
+    tr = result.trace
+    return bool(np.any(tr["speed"] != 0.0) or np.any(tr["position"] != tr["position"][0]))
+
+
 def _launch_figures(result: TransitResult, k_end: int, t95: float | None) -> dict:
     tr = result.trace
     phase = slice(0, k_end + 1)
-    return {"initial_speed [m/s]": float(result.initial_speed),
+    return {"left_launcher": left_launcher(result), "initial_speed [m/s]": float(result.initial_speed),
             "steady_speed [m/s]": _finite(result.launch_steady_speed),
             "time_to_95_percent_of_steady_speed [s]": t95,
             "peak_acceleration [m/s2]": float(np.max(np.abs(tr["acceleration"][phase]))),
             "peak_pressure_drop [Pa]": float(np.max(tr["pressure_drop"][phase]))}
+
+
+def step_counts(result: TransitResult) -> dict:
+    """The steps of the run by kind: all, at ``run.held_step`` and launch sub-steps (both [1]), and the
+    held step [s] the master used (``None`` without one).
+
+    A step counts as held when its length is the held step, as a launch sub-step when it lies inside the
+    first communication step with the length ``h / LAUNCH_SUBSTEPS``; the rest are on the grid of ``h``
+    (a step cut short by the stop time or the grid included).
+    """
+    t, h = result.trace["time"], float(result.step)
+    dt = np.diff(t)
+    held = result.scenario.run.held_step
+    held = None if held is None or held >= h else float(held)
+    launch = (t[1:] <= h * (1 + 1e-9)) & np.isclose(dt, h / LAUNCH_SUBSTEPS, rtol=1e-6, atol=0.0)
+    at_held = ~launch & np.isclose(dt, held, rtol=1e-6, atol=0.0) if held else np.zeros(len(dt), bool)
+    return {"steps": len(dt), "held_step [s]": held, "held_steps [1]": int(np.sum(at_held)),
+            "launch_substeps [1]": int(np.sum(launch))}
 
 
 def _finite(value: float) -> float | None:
@@ -205,7 +241,7 @@ def summarise(result: TransitResult) -> dict:
         "out_of_map_time [s]": float(np.sum(np.diff(t) * (tr["out_of_map"][1:] != 0.0))),
         "initial_bypass_diameter [m]": float(result.initial_bypass_diameter),
         "communication_step [s]": result.step,
-        "steps": len(t) - 1,
+        **step_counts(result),
         "wall_time [s]": float(result.wall_time),
     }
 
@@ -264,33 +300,64 @@ def _excursion_line(s: dict) -> str:
              f"t = {s['peak_line_pressure_time [s]']:.0f} s ({s['peak_line_pressure_basis']})") if p is not None else ""
     return (f"  peak speed {s['peak_speed [m/s]']:.3f} m/s at t = {s['peak_speed_time [s]']:.4g} s; above the "
             f"window {s['time_above_window [s]']:.0f} s over {s['distance_above_window [m]']:.0f} m; "
-            f"{s['stop_starts [1]']} stop-starts" + where)
+            f"{_count(s['stop_starts [1]'], 'stop-start')}" + where)
+
+
+def _count(n: int, noun: str) -> str:
+    """``1 stop-start``, ``2 stop-starts``, ``0 stop-starts``."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
+def _launch_line(s: dict) -> str:
+    la = s["launch"]
+    t95, steady = la["time_to_95_percent_of_steady_speed [s]"], la["steady_speed [m/s]"]
+    if not la.get("left_launcher", True):
+        reached = (f"never left the launcher (held there for the whole run, {_figure(s['elapsed_time [s]'])} s"
+                   + (f"; steady speed at the launch conditions {steady:.3f} m/s)" if steady is not None else ")"))
+    elif t95 is not None:
+        reached = f"95 % of the steady {steady:.3f} m/s after {t95:.3g} s"
+    elif steady is not None and steady <= 0.0:
+        reached = "the steady speed at the launch conditions is 0 m/s (stalled there)"
+    else:
+        reached = "never reached 95 % of the steady speed"
+    return (f"  launch from {la['initial_speed [m/s]']:.3f} m/s: {reached}; peak acceleration "
+            f"{la['peak_acceleration [m/s2]']:.3g} m/s2, peak pressure drop "
+            f"{la['peak_pressure_drop [Pa]'] / 1e3:.1f} kPa")
+
+
+def _steps_line(s: dict) -> str:
+    """``27606 steps of 0.5 s (21000 of them of 0.02 s while held or in a transient)``, and the launch's."""
+    held, launch = s.get("held_steps [1]", 0), s.get("launch_substeps [1]", 0)
+    parts = []
+    if held:
+        parts.append(f"{held} of {s['held_step [s]']:g} s (held_step: the PIG held or in a transient)")
+    if launch:
+        parts.append(f"{launch} launch sub-steps of {s['communication_step [s]'] / LAUNCH_SUBSTEPS:g} s")
+    detail = f", of them {' and '.join(parts)}," if parts else ""
+    return (f"  {_count(s['steps'], 'step')} of {s['communication_step [s]']} s{detail} in "
+            f"{s['wall_time [s]']:.2f} s wall time")
 
 
 def format_summary(s: dict) -> str:
     """A short human-readable summary."""
-    la = s["launch"]
-    t95 = la["time_to_95_percent_of_steady_speed [s]"]
     lines = [f"scenario {s['scenario']}: "
              + (f"arrived after {s['arrival_time [s]']:.0f} s ({s['arrival_time [s]'] / 3600:.2f} h)"
                 if s["arrived"] else f"not arrived by {s['elapsed_time [s]']:.0f} s")
              + f", {s['distance [m]'] / 1000:.3f} of {s['line_length [m]'] / 1000:.3f} km",
              f"  bypass diameter {s['initial_bypass_diameter [m]']:.4f} m (at launch)",
-             f"  launch from {la['initial_speed [m/s]']:.3f} m/s: "
-             + (f"95 % of the steady {la['steady_speed [m/s]']:.3f} m/s after {t95:.3g} s"
-                if t95 is not None else "never reached 95 % of the steady speed")
-             + f"; peak acceleration {la['peak_acceleration [m/s2]']:.3g} m/s2, peak pressure drop "
-             f"{la['peak_pressure_drop [Pa]'] / 1e3:.1f} kPa",
+             _launch_line(s),
              f"  after launch: speed mean {s['mean_speed [m/s]']:.3f}, min {s['min_speed [m/s]']:.3f}, "
              f"max {s['max_speed [m/s]']:.3f} m/s; "
              + (f"{100 * s['fraction_in_speed_window [1]']:.1f} % of the time"
                 if s["fraction_in_speed_window [1]"] is not None else "no time")
              + f" in the window {s['speed_window [m/s]'][0]}-{s['speed_window [m/s]'][1]} m/s; max pressure "
              f"drop across the PIG {s['max_pressure_drop [Pa]'] / 1e3:.1f} kPa",
-             f"  stalls: {len(s['stalls'])}" + (f", {s['total_stall_time [s]']:.0f} s in all" if s["stalls"] else "")]
+             f"  stalls: {len(s['stalls'])}" + (f", {s['total_stall_time [s]']:.0f} s in all" if s["stalls"] else "")
+             + ("; the PIG never left the launcher: stalled at launch for the whole run"
+                if not s["launch"].get("left_launcher", True) else "")]
     lines += [_stall_line(e) for e in s["stalls"][:10]]
     lines.append(_excursion_line(s))
     if s["out_of_map_time [s]"] > 0:
         lines.append(f"  outside the force map (forces clamped) for {s['out_of_map_time [s]']:.0f} s")
-    lines.append(f"  {s['steps']} steps of {s['communication_step [s]']} s in {s['wall_time [s]']:.2f} s wall time")
+    lines.append(_steps_line(s))
     return "\n".join(lines)

@@ -18,11 +18,23 @@
   ``pig-transit run FILE.ssp`` (name, speed window, derived columns).
 
 ``run_ssp`` runs such an archive in the master: FMUs, start values and
-couplings all come from the SSD.
+couplings all come from the SSD, and the master steps it as it steps the
+scenario itself (:func:`pig_transit.master.run_scenario`): the first step
+split into launch sub-steps while the PIG launches, and the scenario's
+``run.held_step`` while the PIG is held or in a transient. So ``pig-transit
+run FILE.ssp`` gives the run of the scenario the archive was exported from,
+and its step check compares runs of the archive with runs of the archive.
+``fixed_step=True`` steps only at the archive's fixed step, as OSP libcosim
+and ecos do (for comparing hosts). The run's scenario is named after the
+archive file (``speed_control.ssp``: ``speed_control``).
+
+A file that is not a zip, or lacks the SSD or the scenario file, is refused
+with a :class:`~pig_transit.config.ScenarioError` naming it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import shutil
 import tempfile
@@ -34,9 +46,11 @@ from xml.etree import ElementTree as ET
 from . import master
 from .config import Scenario, ScenarioError, load_scenario
 
-__all__ = ["export_ssp", "run_ssp", "read_ssd", "experiment", "SSD_NAME", "NS"]
+__all__ = ["export_ssp", "run_ssp", "read_ssd", "experiment", "archive_scenario", "SSD_NAME", "SCENARIO_NAME", "NS"]
 
 SSD_NAME = "SystemStructure.ssd"
+SCENARIO_NAME = "resources/scenario.toml"
+"""The scenario file inside an archive, for the report of ``pig-transit run FILE.ssp``."""
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
       "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
@@ -166,78 +180,172 @@ def export_ssp(scenario: Scenario, out: Path, *, fmu_dir: Path | None = None, st
                 _write_fmu(Path(fmu_dir) / f"{MODELS[inst]}.fmu", z, f"resources/{MODELS[inst]}.fmu", mine)
             for arc, path in files.items():
                 z.write(path, f"resources/{arc}")
-            z.write(scenario.path, "resources/scenario.toml")
+            z.write(scenario.path, SCENARIO_NAME)
         out.parent.mkdir(parents=True, exist_ok=True)
         shutil.move(partial, out.with_suffix(".ssp.partial"))
         out.with_suffix(".ssp.partial").replace(out)
     return out
 
 
-def read_ssd(text: bytes) -> tuple[dict, tuple, float, float]:
+def read_ssd(text: bytes, where: str = SSD_NAME) -> tuple[dict, tuple, float, float]:
     """``({component: (source, start values)}, couplings, step [s], stop time [s])`` of an SSD.
+
+    Parameters
+    ----------
+    text : bytes
+        The ``SystemStructure.ssd`` document.
+    where : str
+        How errors name the document (default ``SystemStructure.ssd``).
 
     Raises
     ------
     ScenarioError
-        If the SSD lacks a component, the fixed step or the stop time.
+        If the SSD is not XML, or lacks a component, the fixed step or the stop time.
     """
-    root = ET.fromstring(text)
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise ScenarioError(f"{where}: not a valid SSD (XML: {exc})") from exc
     comps = {}
     for c in root.iterfind("ssd:System/ssd:Elements/ssd:Component", NS):
         values = {}
         for p in c.iterfind(".//ssv:Parameter", NS):
             real, string = p.find("ssv:Real", NS), p.find("ssv:String", NS)
-            values[p.get("name")] = float(real.get("value")) if real is not None else string.get("value")
+            if real is None and string is None:
+                raise ScenarioError(f"{where}: parameter {p.get('name')!r} has neither a Real nor a String value")
+            values[p.get("name")] = _real(where, p, real) if real is not None else string.get("value")
         comps[c.get("name")] = (c.get("source"), values)
     links = tuple((f"{c.get('endElement')}.{c.get('endConnector')}",
                    f"{c.get('startElement')}.{c.get('startConnector')}")
                   for c in root.iterfind("ssd:System/ssd:Connections/ssd:Connection", NS))
     exp = root.find("ssd:DefaultExperiment", NS)
     algo = root.find(".//osp:FixedStepAlgorithm", NS)
-    if set(comps) - set(MODELS) or not {"line", "pig"} <= set(comps) or exp is None or algo is None:
-        raise ScenarioError(f"{SSD_NAME}: needs components line and pig (and optionally ctrl), a DefaultExperiment "
+    if (set(comps) - set(MODELS) or not {"line", "pig"} <= set(comps) or exp is None or algo is None
+            or algo.get("baseStepSize") is None or exp.get("stopTime") is None):
+        raise ScenarioError(f"{where}: needs components line and pig (and optionally ctrl), a DefaultExperiment "
                             f"stopTime and an osp:FixedStepAlgorithm baseStepSize; got components {sorted(comps)}")
-    return comps, links, float(algo.get("baseStepSize")), float(exp.get("stopTime"))
+    return comps, links, _real(where, algo, algo, "baseStepSize"), _real(where, exp, exp, "stopTime")
+
+
+def _real(where: str, owner, element, attribute: str = "value") -> float:
+    """The number in ``element``'s ``attribute``, refused naming ``where`` and ``owner`` if it is not one."""
+    text = element.get(attribute)
+    try:
+        return float(text)
+    except (TypeError, ValueError) as exc:
+        name = owner.get("name") or owner.tag.split("}")[-1]
+        raise ScenarioError(f"{where}: {name} {attribute} = {text!r}: not a number") from exc
+
+
+def _archive(path: Path) -> zipfile.ZipFile:
+    """The SSP archive ``path`` opened; a file that is not a zip is refused naming it."""
+    try:
+        return zipfile.ZipFile(path)
+    except zipfile.BadZipFile as exc:
+        raise ScenarioError(f"{path}: not a valid SSP archive (zip): {exc}") from exc
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read the SSP archive ({exc.strerror or exc})") from exc
+
+
+def _member(archive: zipfile.ZipFile, path: Path, name: str) -> bytes:
+    try:
+        return archive.read(name)
+    except KeyError as exc:
+        raise ScenarioError(f"{path}: not a valid SSP archive of pig-transit: no {name} in it") from exc
+    except (zipfile.BadZipFile, OSError) as exc:  # a damaged member (CRC, truncated)
+        raise ScenarioError(f"{path}: not a valid SSP archive (zip): {name}: {exc}") from exc
+
+
+def _named(scenario: Scenario, path: Path) -> Scenario:
+    """``scenario`` named after the archive file ``path`` (its stem), as the command's messages and folder."""
+    return dataclasses.replace(scenario, name=Path(path).stem)
 
 
 def experiment(path: Path) -> tuple[float, float]:
     """``(step [s], stop time [s])`` of the SSP archive ``path``."""
-    with zipfile.ZipFile(path) as z:
-        return read_ssd(z.read(SSD_NAME))[2:]
+    with _archive(path) as z:
+        return read_ssd(_member(z, path, SSD_NAME), f"{path}: {SSD_NAME}")[2:]
+
+
+def archive_scenario(path: Path) -> Scenario:
+    """The scenario an SSP archive carries (``resources/scenario.toml``), named after the archive file.
+
+    The archive is checked first (a zip holding a valid SSD and the scenario file).
+
+    Raises
+    ------
+    ScenarioError
+        Naming the archive, if it is not a zip, lacks the SSD or the scenario file, or either is invalid.
+    """
+    path = Path(path)
+    with _archive(path) as z, tempfile.TemporaryDirectory(prefix="pig-transit-ssp-") as tmp:
+        read_ssd(_member(z, path, SSD_NAME), f"{path}: {SSD_NAME}")
+        target = Path(tmp) / "scenario.toml"
+        target.write_bytes(_member(z, path, SCENARIO_NAME))
+        return _named(load_scenario(target), path)
 
 
 def run_ssp(path: Path, *, step: float | None = None, stop_time: float | None = None,
-            progress=None) -> master.TransitResult:
-    """Run the SSP archive ``path`` in the master (its FMUs, start values and couplings)."""
+            progress=None, fixed_step: bool = False) -> master.TransitResult:
+    """Run the SSP archive ``path`` in the master (its FMUs, start values and couplings).
+
+    Parameters
+    ----------
+    path : Path
+        The ``.ssp`` file.
+    step, stop_time : float, optional
+        Communication step and stop time [s]; default (``None``) the archive's.
+    progress : callable, optional
+        ``progress(time [s], position [m])`` after every step.
+    fixed_step : bool
+        False (default): stepped as the master steps the scenario (launch sub-steps, ``run.held_step``);
+        True: every step at ``step``, as OSP libcosim and ecos step the archive.
+
+    Raises
+    ------
+    ScenarioError
+        For a file that is not a valid archive, or a step or stop time out of range.
+    """
+    path = Path(path)
     wall0 = _time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="pig-transit-ssp-run-") as tmp:
         tmp = Path(tmp)
-        with zipfile.ZipFile(path) as z:
-            z.extractall(tmp / "ssp")
-        comps, links, h, t_stop = read_ssd((tmp / "ssp" / SSD_NAME).read_bytes())
-        scenario = load_scenario(tmp / "ssp" / "resources" / "scenario.toml")
-        h, t_stop = master._checked_times(scenario, step or h, stop_time or t_stop)
-        result = _cosimulate(scenario, comps, links, h, t_stop, tmp, progress)
+        with _archive(path) as z:
+            comps, links, h, t_stop = read_ssd(_member(z, path, SSD_NAME), f"{path}: {SSD_NAME}")
+            _member(z, path, SCENARIO_NAME)
+            try:
+                z.extractall(tmp / "ssp")
+            except (zipfile.BadZipFile, OSError) as exc:
+                raise ScenarioError(f"{path}: not a valid SSP archive (zip): {exc}") from exc
+        scenario = _named(load_scenario(tmp / "ssp" / SCENARIO_NAME), path)
+        h, t_stop = master._checked_times(scenario, h if step is None else step,
+                                          t_stop if stop_time is None else stop_time)
+        result = _cosimulate(scenario, comps, links, h, t_stop, tmp, progress, fixed_step)
     result.wall_time = _time.perf_counter() - wall0
     return result
 
 
-def _cosimulate(scenario, comps, links, h, t_stop, tmp: Path, progress) -> master.TransitResult:
+def _cosimulate(scenario, comps, links, h, t_stop, tmp: Path, progress, fixed_step: bool) -> master.TransitResult:
     messages: list = []
     slaves: dict = {}
+    pig = comps["pig"][1]
+    v_steady = master.launch_steady_speed(scenario, pig["fluid_velocity"], pig["inclination"], pig["bypass_diameter"])
+    v_launch, held = -math.inf, None
+    if not fixed_step:  # the master's own stepping of the scenario (master._cosimulate)
+        v_launch = master.LAUNCH_FRACTION * v_steady if math.isfinite(v_steady) else -math.inf
+        held = None if scenario.run.held_step is None else min(scenario.run.held_step, h)
     try:
         for inst, (source, values) in comps.items():
             slaves[inst] = master._Slave(tmp / "ssp" / source, inst, messages, tmp / inst)
             slaves[inst].start(values, MODELS[inst])
         wiring = master._Wiring(slaves, links)
-        wiring.master[1] = comps["pig"][1]["bypass_diameter"]
+        wiring.master[1] = pig["bypass_diameter"]
         if wiring.read() > 1:
             raise master.SimulationError("reading the initial outputs failed")
-        rows, arrived = master._simulate(wiring, slaves, h, t_stop, progress)
+        rows, arrived = master._simulate(wiring, slaves, h, t_stop, progress, v_launch, held)
         arrival = wiring.value("pig.arrival_time") if arrived else math.nan
     finally:
         for slave in slaves.values():
             slave.close()
-    pig = comps["pig"][1]
     return master.TransitResult(scenario, master._trace(rows, scenario), pig["pipe_length"], arrived, arrival,
-                                pig["bypass_diameter"], math.nan, h, messages, pig["initial_speed"])
+                                pig["bypass_diameter"], math.nan, h, messages, pig["initial_speed"], v_steady)

@@ -12,7 +12,10 @@ speed window, and the number and total time of stalls.
 If the step fails, the step is halved again until a pair agrees; the
 larger step of that pair is the largest step of the form ``h / 2^k`` that
 keeps the summary within 1 % of the summary at half that step, and is named
-in the refusal. The check costs a run at ``h / 2`` (and more when it fails);
+in the refusal. Every run of the check is a run of the same system as
+``result`` (``rerun``: for an SSP archive, the archive itself), so the
+step the refusal names passes when it is given. The check costs a run at
+``h / 2`` (and more when it fails);
 ``pig-transit run`` skips it for a bundled scenario at its own step, which
 ``tests/test_stepcheck.py`` verifies.
 """
@@ -69,8 +72,23 @@ def difference(coarse: dict, fine: dict) -> tuple[float, str]:
     return worst, name
 
 
-def check_step(scenario, result, fmu_dir=None, stop_time=None) -> dict:
+def check_step(scenario, result, fmu_dir=None, stop_time=None, rerun=None) -> dict:
     """Run the halving check on ``result`` (a run of ``scenario`` at its step); return what it found.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario of ``result`` (its name is in the messages).
+    result : TransitResult
+        The run to check, at its step ``result.step`` [s].
+    fmu_dir : Path, optional
+        The FMUs for the runs of ``scenario`` (default: built on demand).
+    stop_time : float, optional
+        Stop time [s] of those runs (default: the scenario's).
+    rerun : callable, optional
+        ``rerun(step [s])``: the run that made ``result``, at another step (for an SSP archive, the
+        archive run again); default ``run_scenario(scenario, step=step, stop_time=stop_time,
+        fmu_dir=fmu_dir)``. Every compared pair is two runs of it.
 
     Returns
     -------
@@ -83,11 +101,14 @@ def check_step(scenario, result, fmu_dir=None, stop_time=None) -> dict:
         If halving changes a figure by more than :data:`STEP_TOLERANCE`, naming the figure and the
         largest step ``h / 2^k`` that passes (or saying none did within :data:`MAX_HALVINGS`).
     """
+    if rerun is None:
+        def rerun(step: float):
+            return run_scenario(scenario, step=step, stop_time=stop_time, fmu_dir=fmu_dir)
     h = result.step
     coarse = summarise(result)
     step, first = h, None
     for _ in range(MAX_HALVINGS):
-        fine = summarise(run_scenario(scenario, step=step / 2, stop_time=stop_time, fmu_dir=fmu_dir))
+        fine = summarise(rerun(step / 2))
         diff, figure = difference(coarse, fine)
         first = first or (diff, figure)
         if diff <= STEP_TOLERANCE:

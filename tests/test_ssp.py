@@ -17,6 +17,8 @@ import hosts
 import pytest
 
 from pig_transit.config import load_scenario
+from pig_transit.master import run_scenario
+from pig_transit.report import summarise
 from pig_transit.ssp import NS, PARAMETER_SET, SSD_NAME, export_ssp, run_ssp
 
 lxml_etree = pytest.importorskip("lxml.etree")
@@ -95,7 +97,7 @@ def test_the_three_hosts_agree(archives, name):
         pytest.skip("ecos binary or Debian's libtbb12 missing")
     scenario = load_scenario(name)
     stop = RUNS[name] or scenario.run.stop_time
-    ours = run_ssp(archives[name])
+    ours = run_ssp(archives[name], fixed_step=True)  # the hosts' algorithm: every step at the archive's step
     got = {"pig-transit run": (ours.trace["position"][-1], ours.arrival_time if ours.arrived else 0.0),
            "libcosim": _libcosim(archives[name], stop), "ecos": _ecos(archives[name], stop)}
     k = 0 if RUNS[name] else 1  # shortened: final position; full: arrival time
@@ -110,3 +112,14 @@ def test_run_command_accepts_an_ssp_file(archives, tmp_path, capsys):
 
     assert main(["run", str(archives["crude_trunkline"]), "--no-plots", "--quiet", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "trace.csv").is_file() and (tmp_path / "summary.json").is_file()
+
+
+@pytest.mark.parametrize("name", ["speed_control", "hilly_stall"])
+def test_the_master_runs_an_archive_as_it_runs_its_scenario(archives, fmu_dir, name):
+    """Launch sub-steps and held_step as for the scenario file: every summary figure the same, launch
+    included (before: peak 3.35 against 2.76 m/s on speed_control, no time to 95 % of the steady speed)."""
+    ours = summarise(run_ssp(archives[name]))
+    theirs = summarise(run_scenario(load_scenario(name), stop_time=RUNS[name], fmu_dir=fmu_dir))
+    assert ours["launch_substeps [1]"] > 0 and ours["launch"]["time_to_95_percent_of_steady_speed [s]"] is not None
+    assert {k: v for k, v in ours.items() if k != "wall_time [s]"} == \
+        {k: v for k, v in theirs.items() if k != "wall_time [s]"}
