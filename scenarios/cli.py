@@ -20,7 +20,9 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import tempfile
 import time
+from contextlib import ExitStack
 from pathlib import Path
 
 import numpy as np
@@ -174,8 +176,9 @@ def _is_archive(args) -> bool:
     return str(args.scenario).endswith(".ssp")
 
 
-def _load(args):
-    """The scenario to report on: the named one, or the one an SSP archive carries (named after the archive).
+def _load(args, scratch: ExitStack):
+    """The scenario to report on: the named one, or the one an SSP archive carries (named after the archive,
+    extracted into a temporary folder that ``scratch`` removes: its files are what the plots read).
 
     An archive is checked here, before any output folder exists: a file that is not a valid SSP archive is
     refused naming it (a :class:`~pig_transit.config.ScenarioError`, exit status 2).
@@ -183,7 +186,8 @@ def _load(args):
     if _is_archive(args):
         from .ssp import archive_scenario
 
-        return archive_scenario(Path(args.scenario))
+        folder = scratch.enter_context(tempfile.TemporaryDirectory(prefix="pig-transit-ssp-"))
+        return archive_scenario(Path(args.scenario), Path(folder))
     from .config import load_scenario
 
     return load_scenario(args.scenario)
@@ -278,11 +282,15 @@ def _remove_stale_plots(folder: Path, written: list[Path]) -> list[Path]:
 
 
 def _run(args) -> int:
-    from .report import format_summary, summarise, summary_json, write_trace
-
     if args.list:
         return _list_scenarios()
-    scenario = _load(args)
+    with ExitStack() as scratch:
+        return _run_scenario(args, _load(args, scratch))
+
+
+def _run_scenario(args, scenario) -> int:
+    from .report import format_summary, summarise, summary_json, write_trace
+
     out = Path(args.out) if args.out else Path("results") / scenario.name
     with output_folder(out) as (folder, written):
         fmu_dir = None if _is_archive(args) else _fmus()  # an archive carries its FMUs

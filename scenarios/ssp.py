@@ -44,7 +44,7 @@ from pathlib import Path
 from xml.etree import ElementTree as ET
 
 from . import master
-from .config import Scenario, ScenarioError, load_scenario
+from .config import Scenario, ScenarioError, read_scenario_data, scenario_from_data
 
 __all__ = ["export_ssp", "run_ssp", "read_ssd", "experiment", "archive_scenario", "SSD_NAME", "SCENARIO_NAME", "NS"]
 
@@ -62,6 +62,10 @@ PARAMETER_SET = "initialValues"
 """Name of every component's inline parameter set: ecos applies a set by name (``--parameterSet``) across components."""
 FILE_PARAMETERS = {"line": ("profile", "flow_schedule"), "pig": ("force_map", "friction_table")}
 """String parameters that may name a file (a bundled name is left as it is)."""
+ARCHIVED_FILES = {("pipeline", "profile"): ("line", "profile"), ("pig", "map"): ("pig", "force_map"),
+                  ("pipeline", "flow_schedule", "file"): ("line", "flow_schedule")}
+"""The scenario keys that may name a file, and the start value ``(component, parameter)`` that names the file's
+copy in the archive (``ssp/<name>``, in ``resources/``): the archive's scenario is read with these."""
 
 for _prefix, _uri in NS.items():
     ET.register_namespace(_prefix, _uri)
@@ -267,8 +271,10 @@ def experiment(path: Path) -> tuple[float, float]:
         return read_ssd(_member(z, path, SSD_NAME), f"{path}: {SSD_NAME}")[2:]
 
 
-def archive_scenario(path: Path) -> Scenario:
-    """The scenario an SSP archive carries (``resources/scenario.toml``), named after the archive file.
+def archive_scenario(path: Path, folder: Path) -> Scenario:
+    """The scenario an SSP archive carries (``resources/scenario.toml``), named after the archive file, with
+    the archive extracted into ``folder``: the files it names are the archive's copies there (see
+    :data:`ARCHIVED_FILES`), valid while ``folder`` is.
 
     The archive is checked first (a zip holding a valid SSD and the scenario file).
 
@@ -277,12 +283,36 @@ def archive_scenario(path: Path) -> Scenario:
     ScenarioError
         Naming the archive, if it is not a zip, lacks the SSD or the scenario file, or either is invalid.
     """
-    path = Path(path)
-    with _archive(path) as z, tempfile.TemporaryDirectory(prefix="pig-transit-ssp-") as tmp:
-        read_ssd(_member(z, path, SSD_NAME), f"{path}: {SSD_NAME}")
-        target = Path(tmp) / "scenario.toml"
-        target.write_bytes(_member(z, path, SCENARIO_NAME))
-        return _named(load_scenario(target), path)
+    comps = _extracted(Path(path), Path(folder))[0]
+    return _scenario_in(Path(folder), comps, Path(path))
+
+
+def _extracted(path: Path, folder: Path) -> tuple:
+    """Check the archive ``path`` and extract it into ``folder``; :func:`read_ssd` of its SSD."""
+    with _archive(path) as z:
+        ssd = read_ssd(_member(z, path, SSD_NAME), f"{path}: {SSD_NAME}")
+        _member(z, path, SCENARIO_NAME)
+        try:
+            z.extractall(folder)
+        except (zipfile.BadZipFile, OSError) as exc:
+            raise ScenarioError(f"{path}: not a valid SSP archive (zip): {exc}") from exc
+    return ssd
+
+
+def _scenario_in(folder: Path, comps: dict, path: Path) -> Scenario:
+    """The scenario of the archive ``path`` extracted into ``folder``: its own file, with each file it names
+    replaced by the archive's copy (a relative path would otherwise be looked for beside the extracted
+    ``scenario.toml``, an absolute one on this machine)."""
+    toml, data = read_scenario_data(folder / SCENARIO_NAME)
+    for keys, (inst, parameter) in ARCHIVED_FILES.items():
+        table = data
+        for key in keys[:-1]:
+            table = table.get(key) if isinstance(table, dict) else None
+        copy = comps.get(inst, (None, {}))[1].get(parameter)
+        if isinstance(table, dict) and isinstance(table.get(keys[-1]), str) and isinstance(copy, str) \
+                and copy.startswith("ssp/"):
+            table[keys[-1]] = str(folder / "resources" / copy)
+    return _named(scenario_from_data(toml, data), path)
 
 
 def run_ssp(path: Path, *, step: float | None = None, stop_time: float | None = None,
@@ -310,14 +340,8 @@ def run_ssp(path: Path, *, step: float | None = None, stop_time: float | None = 
     wall0 = _time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="pig-transit-ssp-run-") as tmp:
         tmp = Path(tmp)
-        with _archive(path) as z:
-            comps, links, h, t_stop = read_ssd(_member(z, path, SSD_NAME), f"{path}: {SSD_NAME}")
-            _member(z, path, SCENARIO_NAME)
-            try:
-                z.extractall(tmp / "ssp")
-            except (zipfile.BadZipFile, OSError) as exc:
-                raise ScenarioError(f"{path}: not a valid SSP archive (zip): {exc}") from exc
-        scenario = _named(load_scenario(tmp / "ssp" / SCENARIO_NAME), path)
+        comps, links, h, t_stop = _extracted(path, tmp / "ssp")
+        scenario = _scenario_in(tmp / "ssp", comps, path)
         h, t_stop = master._checked_times(scenario, h if step is None else step,
                                           t_stop if stop_time is None else stop_time)
         result = _cosimulate(scenario, comps, links, h, t_stop, tmp, progress, fixed_step)

@@ -188,3 +188,30 @@ def test_steady_out_of_the_map_prints_nothing_but_the_error(capsys):
     assert got.out == ""
     assert got.err == ("pig-transit steady: error: flow_velocity = 6.0 m/s: must be > 0 and within the map's "
                        "slip-velocity range (max 5.0 m/s)\n")
+
+
+def test_an_archive_of_a_scenario_with_its_own_files_runs_and_plots_from_its_copies(fmu_dir, tmp_path, capsys):
+    """A scenario naming its own profile and map by relative paths, exported and moved away from them: the
+    archive runs from the copies it carries (the plots read the profile too), with the scenario's summary."""
+    from pig_model.mapio import bundled_map_path
+    from pig_model.profile import load_profile
+
+    home = tmp_path / "home"
+    (home / "data").mkdir(parents=True)
+    shutil.copy(load_profile("study_line").name, home / "data" / "line.csv")
+    shutil.copy(bundled_map_path("water"), home / "data" / "pig.csv")
+    text = (load_scenario("paper_water").path.read_text().replace('profile = "study_line"', 'profile = "data/line.csv"')
+            .replace('map = "water"', 'map = "data/pig.csv"'))
+    assert text.count("data/") == 2
+    (home / "mine.toml").write_text(text)
+    archive = export_ssp(load_scenario(home / "mine.toml"), tmp_path / "away" / "mine.ssp", fmu_dir=fmu_dir,
+                         stop_time=30.0)
+    assert main(["run", str(home / "mine.toml"), "--out", str(tmp_path / "toml"), "--quiet", "--no-plots",
+                 "--stop-time", "30", "--no-step-check"]) == 0
+    shutil.rmtree(home)  # the archive alone from now on
+    out = tmp_path / "ssp"
+    assert main(["run", str(archive), "--out", str(out), "--quiet", "--no-step-check"]) == 0, capsys.readouterr().err
+    ours, theirs = (json.loads((folder / "summary.json").read_text()) for folder in (out, tmp_path / "toml"))
+    skip = {"wall_time [s]", "scenario", "step_check"}
+    assert {k: v for k, v in ours.items() if k not in skip} == {k: v for k, v in theirs.items() if k not in skip}
+    assert all((out / RUN_PLOTS[key]).is_file() for key in ("speed_profile", "speed_time", "position", "hydraulics"))
