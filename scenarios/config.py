@@ -608,8 +608,9 @@ def scenario_from_data(path: Path, data: dict) -> Scenario:
     """
     for key in data:
         if key not in TABLE_KEYS[""]:
+            hint = "; a sweep file: run it with 'pig-transit sweep'" if key == "sweep" else ""
             raise ScenarioError(f"{path}: unknown table [{key}]; allowed: "
-                                + ", ".join(f"[{k}]" for k in TABLE_KEYS[""]))
+                                + ", ".join(f"[{k}]" for k in TABLE_KEYS[""]) + hint)
     for key in ("pipeline", "pig", "run"):
         if key not in data:
             raise ScenarioError(f"{path}: table [{key}] is missing")

@@ -280,7 +280,13 @@ def scenario_for(base_path: Path, base_data: dict, inputs: dict):
     data = copy.deepcopy(base_data)
     for key, value in inputs.items():
         set_key(data, key, value)
-    return scenario_from_data(Path(base_path), data)
+    try:
+        return scenario_from_data(Path(base_path), data)
+    except ScenarioError as exc:  # the base file is named, but the value may be the sweep's: say so
+        drawn = [key for key in inputs if f"{key} =" in str(exc)]
+        if not drawn:
+            raise
+        raise ScenarioError(f"{exc} (the value of {', '.join(drawn)} this sweep run drew)") from None
 
 
 def _ppf(dist: str, p: dict, u: np.ndarray) -> np.ndarray:

@@ -109,6 +109,8 @@ stop_time = 100.0
     (("stop_time = 100.0", "stop_time = 100.0\nstep = 0"), r"run.step = 0.0: must be finite and > 0"),
     (("fluid = \"water\"", "fluid = \"honey\""), r"pipeline.fluid = 'honey': must be one of water, crude_oil"),
     (("[run]", "[running]"), r"unknown table \[running\]"),
+    (("[run]", "[sweep]\n[run]"),
+     r"unknown table \[sweep\]; allowed: .*; a sweep file: run it with 'pig-transit sweep'$"),
     (("bypass_diameter = 0.3", "bypass_diameter = 0.3\ntarget_speed = 2.0"), r"needs exactly one of bypass_diameter"),
     (("points = [[0.0, 2.0]]", "points = [[0.0, 2.0], [0.0, 3.0]]"), r"times \[s\] must be strictly ascending"),
     (("[run]", "[run]\nspeed_window = [4, 1]"), r"run.speed_window = \[4, 1\]: must be \[low, high\]"),

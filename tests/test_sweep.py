@@ -156,7 +156,8 @@ def test_failed_runs_are_recorded_and_the_others_complete(tmp_path, fmu_dir, sch
     assert counts["ran"] == 3 and counts["failed"] == 2
     rec = RunStore(tmp_path / "out").records()
     assert [rec[i]["status"] for i in range(3)] == ["not_arrived", "refused", "stalled"]
-    assert "pig.seal_contact_force = -1.0: must be finite and >= 0 [N]" in rec[1]["reason"]
+    assert rec[1]["reason"].endswith("pig.seal_contact_force = -1.0: must be finite and >= 0 [N] (the value of "
+                                     "pig.seal_contact_force this sweep run drew)"), rec[1]["reason"]
     assert rec[2]["reason"].startswith("stuck at x = 0 m from t = 0 s to the stop time 120 s")
     timeout = _write(tmp_path, text.replace(f"stop_time = {STOP}", "timeout = 1e-6\nstop_time = 600.0"), "t.toml")
     run_sweep(load_sweep(timeout), tmp_path / "t", scheduler=scheduler, fmu_dir=fmu_dir, progress=False)
