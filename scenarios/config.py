@@ -290,7 +290,7 @@ class _Table:
         if not ok:
             allowed = [f"{'>' if low_open else '>='} {low:g}"] if low is not None else []
             allowed += [f"{'<' if high_open else '<='} {high:g}"] if high is not None else []
-            raise ScenarioError(f"{self._where(key)} = {v!r}: must be finite"
+            raise ScenarioError(f"{self._where(key)} = {self.data[key]!r}: must be finite"  # as written: 5, not 5.0
                                 + "".join(f" and {a}" for a in allowed) + _unit(unit))
         return v
 

@@ -57,7 +57,7 @@ def test_rigid_is_the_default_and_compressible_keys_are_read(tmp_path):
     (('model = "compressible"', ""), r"\[pipeline.compressible\] goes with pipeline.model = 'compressible' "
                                      r"\(model = 'rigid'\)"),
     (("cells = 20", "cells = 20.5"), r"pipeline.compressible.cells = 20.5: must be an integer >= 4"),
-    (("cells = 20", "cells = 2"), r"pipeline.compressible.cells = 2.0: must be finite and >= 4"),
+    (("cells = 20", "cells = 2"), r"pipeline.compressible.cells = 2: must be finite and >= 4"),
     (("wave_speed = 1200.0", "wave_speed = -5.0"), r"pipeline.compressible.wave_speed = -5.0: must be finite "
                                                    r"and > 0 and <= 5000 \[m/s\]"),
     (("wave_speed = 1200.0", ""), r"of a liquid needs wave_speed \[m/s\], or bulk_modulus"),

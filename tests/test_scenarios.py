@@ -106,7 +106,7 @@ stop_time = 100.0
     (("bypass_diameter = 0.3", "bypass_diameter = -0.3"), r"pig.bypass_diameter = -0.3: must be finite and > 0"),
     (("bypass_diameter = 0.3", "bypass_diameter = 0.9868"),  # the bore itself: no PIG body left
      r"pig.bypass_diameter = 0.9868: must be finite and > 0 and < 0.9868 \[m\]$"),
-    (("stop_time = 100.0", "stop_time = 100.0\nstep = 0"), r"run.step = 0.0: must be finite and > 0"),
+    (("stop_time = 100.0", "stop_time = 100.0\nstep = 0"), r"run.step = 0: must be finite and > 0"),  # as written
     (("fluid = \"water\"", "fluid = \"honey\""), r"pipeline.fluid = 'honey': must be one of water, crude_oil"),
     (("[run]", "[running]"), r"unknown table \[running\]"),
     (("[run]", "[sweep]\n[run]"),
