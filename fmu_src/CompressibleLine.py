@@ -180,8 +180,8 @@ class CompressibleLine(Fmi2Slave):
         if mode not in INLET_SET:
             raise ValueError(f"inlet_mode = {mode!r}: must be one of pressure, flow, mass_flow, pump")
         param, column, unit = INLET_SET[mode]
-        if self.inlet_schedule:
-            return Inlet(mode, load_value_schedule(self.inlet_schedule, column, unit))
+        if self.inlet_schedule:  # its values within the constant's bounds
+            return Inlet(mode, load_value_schedule(self.inlet_schedule, column, unit, *self.BOUNDS[param]))
         return Inlet(mode, Schedule.constant(column, unit, getattr(self, param)))
 
     def _outlet(self):
@@ -238,11 +238,7 @@ class CompressibleLine(Fmi2Slave):
         return {k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in self._line.get_state().items()}
 
     def _restore(self, state):
-        state = dict(state)
-        for k in ("m", "G", "fr"):
-            state[k] = np.asarray(state[k], dtype=float)
-        state["pig"] = tuple(state["pig"])
-        self._line.set_state(state)
+        self._line.set_state(state)  # checked there first (lengths, finite numbers, pressures)
         self._publish()
 
 

@@ -707,6 +707,9 @@ def _state_refusal(slave, state):
                    f"instance with the same parameters"
     if not _all_finite(state["inputs"]) or not _all_finite(state["state"]):
         return "the state holds NaN or infinite values"
+    inputs = {v.name for v in slave.vars.values() if v.causality is IN}
+    if not isinstance(state["inputs"], dict) or set(state["inputs"]) != inputs:
+        return f"the state's inputs must be exactly this FMU's ({', '.join(sorted(inputs))})"
     return None
 
 
@@ -722,11 +725,17 @@ def set_fmu_state(slave, state):
     if reason is not None:
         raise ValueError(reason)
     by_name = {v.name: v for v in slave.vars.values()}
-    slave._clear_to_step = False  # the restored inputs are checked by the next step
-    for name, value in state["inputs"].items():
+    before = {name: by_name[name].getter() for name in state["inputs"]}
+    for name, value in state["inputs"].items():  # first: the restored model publishes its outputs at them
         by_name[name].setter(value)
     if state["state"] is not None and slave._error is None:
-        slave._restore(state["state"])
+        try:
+            slave._restore(state["state"])
+        except Exception:  # refused (a model checks its state before it changes): the inputs as they were
+            for name, value in before.items():
+                by_name[name].setter(value)
+            raise
+    slave._clear_to_step = False  # the restored inputs are checked by the next step
     slave._t_next = slave._h_last = None  # the next step may start anywhere
     if slave._phase == TERMINATED:
         _to_stepping(slave)

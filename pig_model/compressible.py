@@ -79,10 +79,14 @@ __all__ = ["Inlet", "Outlet", "CompressibleLine", "INLET_KINDS", "OUTLET_KINDS",
 COURANT = 0.7
 """Acoustic Courant number ``(a + |u|) dt / dx`` [1] of the sub-steps: forward-backward stepping is stable
 below 1 on the interior and below about 1/sqrt(2) at the half-cell boundary faces."""
-MAX_SUBSTEPS = 200_000
-"""Most Courant-limited sub-steps [1] one communication step may take: bounds the wall time of one
-``doStep`` (about half a second on the development machine) so that a huge step is refused instead of
-hanging the host."""
+SUBSTEP_OVERHEAD_CELLS = 2000
+"""A sub-step's fixed cost [1], in cell updates: the README's ``bench/compressible.py`` row gives 20.5, 25 and
+48 us a sub-step at 500, 1 000 and 4 000 cells, about 17 us and 0.008 us a cell."""
+MAX_SUBSTEP_WORK = 5e7
+"""Most work [1] one communication step may take, in cell updates, each sub-step counted as its cells plus
+:data:`SUBSTEP_OVERHEAD_CELLS`: about 0.4 s of one ``doStep`` at that bench's costs, whatever the cells, so
+that a huge step is refused instead of hanging the host (a count of sub-steps alone let 200 000 of them on a
+200-cell line take 4.6 s, and a 100 000-cell line take minutes)."""
 FRICTION_REFRESH = 8
 """Sub-steps [1] between re-evaluations of the Darcy factor from the Reynolds number."""
 RE_TABLE = np.linspace(0.0, 9.0, 9 * 24 + 1)
@@ -292,25 +296,56 @@ class CompressibleLine:
                 "pig": self._pig}
 
     def set_state(self, state: dict) -> None:
-        """Restore a state from :meth:`get_state`."""
-        self.m, self.G, self.fr = state["m"].copy(), state["G"].copy(), state["fr"].copy()
+        """Restore a state from :meth:`get_state`, checked first: nothing changes if it is refused.
+
+        Raises
+        ------
+        ValueError
+            Naming the entry, for an array of another length than this line's, a value that is not a finite
+            number, a sub-step count that is not a whole number >= 0, or cells whose pressure would be <= 0.
+        """
+        arrays = {}
+        for key, size in (("m", self.N), ("G", self.N + 1), ("fr", self.N + 1)):
+            a = np.asarray(state[key], dtype=float)
+            if a.shape != (size,) or not np.isfinite(a).all():
+                raise ValueError(f"state {key}: must be {size} finite numbers (this line's), got shape {a.shape}")
+            arrays[key] = a.copy()
+        numbers = [state[k] for k in ("time", "mass_in", "mass_out")] + list(state["pig"])
+        if len(state["pig"]) != 3 or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                              and math.isfinite(v) for v in numbers):
+            raise ValueError("state time, mass_in, mass_out and pig (3 numbers): must be finite numbers")
+        since = state["since"]
+        if isinstance(since, bool) or not isinstance(since, int) or since < 0:
+            raise ValueError(f"state since = {since!r}: must be a whole number of sub-steps >= 0")
+        with np.errstate(over="ignore"):  # refused below, naming the pressure
+            p = self.a2 * (arrays["m"] * self.inv_volume) + self.offset
+        self._check_pressures(p, "state: ")
+        self.m, self.G, self.fr = arrays["m"], arrays["G"], arrays["fr"]
         self.time, self.mass_in, self.mass_out = state["time"], state["mass_in"], state["mass_out"]
-        self._since_refresh, self._pig = state["since"], state["pig"]
+        self._since_refresh, self._pig = since, tuple(state["pig"])
 
     def initialise_rest(self, pressure: float) -> None:
         """At rest at the uniform ``pressure`` [Pa], > 0."""
         check_number("initial_pressure", pressure, "Pa", low=0.0, low_open=True)
         rho = (pressure - self.offset) / self.a2
         self._check_density(rho, "initial_pressure", pressure)
-        self.m = rho * self.volume
+        with np.errstate(over="ignore"):  # an overflow is refused below, naming the pressure
+            self.m = rho * self.volume
         self.G = np.zeros(self.N + 1)
         self.time = self.mass_in = self.mass_out = 0.0
+        self._check_pressures(self.pressure(), "initial_state = 'rest': ")
         self._refresh_friction()
 
     def _check_pressures(self, p: np.ndarray, what: str = "") -> None:
-        """Raise ``ValueError`` unless every cell pressure ``p`` [Pa] is above 0 (NaN is not)."""
-        if not p.min() > 0.0:
-            i = int(np.argmin(np.nan_to_num(p, nan=-np.inf)))
+        """Raise ``ValueError`` unless every cell pressure ``p`` [Pa] is finite and above 0."""
+        if not (p.min() > 0.0 and p.max() < math.inf):
+            finite = np.isfinite(p)
+            if not finite.all():
+                i = int(np.argmin(finite))
+                raise ValueError(f"{what}pressure {float(p[i])!r} Pa at x = {(i + 0.5) * self.dx:.6g} m, "
+                                 f"t = {self.time:.6g} s: not finite (the parameters or inputs lie beyond what the "
+                                 "line model can hold)")
+            i = int(np.argmin(p))
             raise ValueError(f"{what}pressure {p[i]:.6g} Pa at x = {(i + 0.5) * self.dx:.6g} m, t = {self.time:.6g} "
                              "s: the line would empty (slack flow and column separation are not modelled)")
 
@@ -373,22 +408,35 @@ class CompressibleLine:
             raise ValueError(f"communication step = {step!r} s: above the limit {limit:.6g} s, in which the PIG "
                              f"at {v!r} m/s crosses one cell ({self.dx:.6g} m); use a shorter step")
         u_max = float(np.max(np.abs(self.G) / (self._rho_faces() * self.area_f)))
-        n = max(1, math.ceil(step * (self.a_max + u_max) / (COURANT * self.dx)))
-        if n > MAX_SUBSTEPS:
-            raise ValueError(f"communication step = {step!r} s: needs {n} sub-steps under the Courant limit, more "
-                             f"than {MAX_SUBSTEPS}; use a step of at most {MAX_SUBSTEPS * step / n:.6g} s")
+        need = step * (self.a_max + u_max) / (COURANT * self.dx)  # sub-steps, as a float: a huge step overflows no int
+        most = math.floor(MAX_SUBSTEP_WORK / (self.N + SUBSTEP_OVERHEAD_CELLS))
+        if need > most:
+            raise ValueError(f"communication step = {step!r} s: needs {math.ceil(need):.4g} sub-steps under the "
+                             f"Courant limit, more than the {most} one step of {self.N} cells may take "
+                             f"(MAX_SUBSTEP_WORK); use a step of at most {most * step / need:.6g} s")
+        n = max(1, math.ceil(need))
         dt = step / n
         saved = self.get_state()
         try:
-            for k in range(n):
-                self._pig = (x0 + v * (k + 0.5) * dt, dp, v)
-                self._substep(dt, self.time + (k + 1) * dt)
+            with np.errstate(over="ignore", invalid="ignore"):  # a state gone non-finite is refused, named
+                for k in range(n):
+                    self._pig = (x0 + v * (k + 0.5) * dt, dp, v)
+                    self._substep(dt, self.time + (k + 1) * dt)
+            self._check_end_state()
         except ValueError:
             self.set_state(saved)
             raise
         self._pig = (x0 + v * step, dp, v)
         self.time = saved["time"] + step
         self.substeps += n
+
+    def _check_end_state(self) -> None:
+        """Raise ``ValueError`` unless the state after a step is finite (the outputs derive from it)."""
+        self._check_pressures(self.pressure())
+        if not np.isfinite(self.G).all():
+            j = int(np.argmin(np.isfinite(self.G)))
+            raise ValueError(f"mass flow {float(self.G[j])!r} kg/s at x = {j * self.dx:.6g} m, t = {self.time:.6g} "
+                             "s: not finite (the parameters or inputs lie beyond what the line model can hold)")
 
     def _rho_faces(self) -> np.ndarray:
         rho = self.m * self.inv_volume
@@ -487,6 +535,9 @@ class CompressibleLine:
         """
         if self.pig_mode == "sealed" and self.inlet.kind != "pressure":
             raise ValueError("initial_state = 'steady': a sealed PIG blocks the line; start at rest")
+        if self.outlet.kind == "valve" and self.outlet.open_area(0.0) ** 2 == 0.0:
+            raise ValueError("initial_state = 'steady': the outlet valve is closed at t = 0, so no flow passes; "
+                             "start at rest (initial_state = 'rest')")
         dp = np.zeros(self.N + 1)
         if self.pig_mode == "pressure_drop":
             j, w = self.pig_faces(pig_position)
@@ -542,9 +593,14 @@ class CompressibleLine:
         gdz, a2, off = self.gdz.tolist(), self.a2.tolist(), self.offset.tolist()
         p = [0.0] * n
         out = self.outlet
-        extra = g * abs(g) / (2.0 * out.open_area(0.0) ** 2) if out.kind == "valve" else 0.0
-        if out.kind == "valve" and out.open_area(0.0) == 0.0 and g != 0.0:
-            return np.full(n, np.inf if g > 0 else -np.inf)
+        extra = 0.0
+        if out.kind == "valve":
+            area2 = out.open_area(0.0) ** 2
+            if area2 == 0.0:  # closed at t = 0 (or an area whose square underflows): no flow passes
+                if g != 0.0:
+                    return np.full(n, np.inf if g > 0 else -np.inf)
+            else:
+                extra = g * abs(g) / (2.0 * area2)
         up = out.pressure
         for j in range(n, 0, -1):  # face j: p[j-1] from the pressure downstream of it
             rho_dn = None if j == n else (up - off[j]) / a2[j]

@@ -41,6 +41,10 @@ __all__ = ["Pump", "FlowSchedule", "PipelineFlow", "load_schedule", "ScheduleErr
 
 _LN10 = math.log(10.0)
 
+MAX_FLOW_RATE = 100.0
+"""Largest ``|flow_rate|`` [m3/s] of a flow schedule: our assumption, about 60 times the largest crude lines'
+1.6 m3/s (the compressible line's ``inlet_set_flow`` bound): a schedule beyond it is refused, not stepped into an
+infinite inlet pressure."""
 SAME_INPUT = 1e-12
 """Relative change of ``dp_pig`` [1] below which a step counts as having the same input."""
 PRESSURE_SCALE_FLOOR = 1.0
@@ -126,9 +130,15 @@ class FlowSchedule:
         for k, (t, q) in enumerate(zip(self.time, self.flow_rate, strict=True)):
             if not (math.isfinite(t) and math.isfinite(q)):
                 raise ScheduleError(f"flow schedule point {k + 1}: ({t!r} s, {q!r} m3/s) is not finite")
+            if abs(q) > MAX_FLOW_RATE:
+                raise ScheduleError(f"flow schedule point {k + 1}: flow_rate [m3/s] = {q!r}: must be within "
+                                    f"+-{MAX_FLOW_RATE:g} (MAX_FLOW_RATE)")
             if k and t <= self.time[k - 1]:
                 raise ScheduleError(f"flow schedule point {k + 1}: time [s] = {t!r} does not exceed "
                                     f"the previous {self.time[k - 1]!r}")
+            if k and not math.isfinite((q - self.flow_rate[k - 1]) / (t - self.time[k - 1])):
+                raise ScheduleError(f"flow schedule point {k + 1}: the ramp from point {k} over "
+                                    f"{t - self.time[k - 1]!r} s is too steep (its dQ/dt overflows)")
 
     def at(self, t: float) -> tuple[float, float]:
         """``(Q [m3/s], dQ/dt [m3/s2])`` at time ``t`` [s]."""
@@ -300,7 +310,11 @@ class PipelineFlow(Stateful):
         held = self._held_loss
         if q != held[0]:
             held = self._held_loss = (q, self.friction_loss(q))
-        return self.p_out + self.static_head + held[1] + pig_pressure_drop + self.inertance * dqdt
+        p = self.p_out + self.static_head + held[1] + pig_pressure_drop + self.inertance * dqdt
+        if not math.isfinite(p):
+            raise ValueError(f"inlet pressure {p!r} Pa for the scheduled flow {q!r} m3/s and dQ/dt {dqdt!r} m3/s2: "
+                             "not finite (a schedule ramp too steep for the line's inertia)")
+        return p
 
     # -- state ---------------------------------------------------------------------
     def initialise(self, pig_pressure_drop: float = 0.0) -> None:
@@ -373,8 +387,8 @@ class PipelineFlow(Stateful):
         """
         if self.schedule is not None:
             q, dq = self.schedule.at(time + step)
+            self.inlet_pressure = self.inlet_pressure_for(q, dq, pig_pressure_drop)  # raises before any change
             self.flow_rate = q
-            self.inlet_pressure = self.inlet_pressure_for(q, dq, pig_pressure_drop)
             self.time = time + step
             return None
         q = self.flow_rate

@@ -210,6 +210,44 @@ def test_a_steady_start_that_would_empty_the_line_is_refused():
         line.initialise_steady(500.0, -1e8)
 
 
+def test_a_fine_grid_bounds_a_step_by_its_work_not_its_sub_steps():
+    """On 100 000 cells a sub-step costs about 50 times one of 20 cells: a 10 s step (about 17 000 sub-steps on
+    1 m cells, minutes of work) is refused at once, naming the step that fits; a step within it runs."""
+    import time
+
+    line = CompressibleLine(flat(100_000.0, 0.3), WATER, pressure_inlet(2e5), Outlet("pressure", 2e5),
+                            cells=100_000)
+    line.initialise_rest(2e5)
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match=r"more than the 490 one step of 100000 cells may take") as err:
+        line.advance(10.0, 500.0, 0.0, 0.0)
+    assert time.perf_counter() - t0 < 1.0  # refused before stepping [s]
+    fits = float(str(err.value).split("use a step of at most ")[1].split(" s")[0])
+    line.advance(fits / 10, 500.0, 0.0, 0.0)
+    assert line.time == fits / 10
+
+
+def test_a_non_finite_state_is_refused_not_published():
+    """A gas constant within the FMU's bounds but so small that the cells' mass overflows: the rest start is
+    refused naming the non-finite pressure, instead of an instance whose outputs are NaN and inf."""
+    gas = IdealGas("tiny", 1e-300, 1.0)
+    line = CompressibleLine(flat(100_000.0, 1.0), gas, pressure_inlet(5e6), Outlet("pressure", 5e6), cells=20)
+    with pytest.raises(ValueError, match=r"^initial_state = 'rest': pressure (inf|nan) Pa at x = 2500 m, t = 0 s: "
+                                         r"not finite \(the parameters or inputs lie beyond what the line model can "
+                                         r"hold\)$"):
+        line.initialise_rest(5e6)
+
+
+def test_a_steady_start_behind_a_closed_valve_is_refused_with_the_fix():
+    """A valve closed at t = 0 (a schedule from 0): no steady flow passes it, so the steady start is refused
+    naming the reason and the start to use, instead of a division by zero."""
+    closed = Outlet("valve", 1e5, 0.05, Schedule("valve_opening", "1", (0.0, 10.0), (0.0, 1.0), 0.0, 1.0))
+    line = CompressibleLine(flat(1000.0, 0.3), WATER, pressure_inlet(2e5), closed, cells=20)
+    with pytest.raises(ValueError, match=r"^initial_state = 'steady': the outlet valve is closed at t = 0, so no flow "
+                                         r"passes; start at rest \(initial_state = 'rest'\)$"):
+        line.initialise_steady()
+
+
 @pytest.mark.parametrize("step", [1e7, 1e300])
 def test_a_huge_step_is_refused_at_once_not_run(step):
     """A host's absurd communication step must not hang the line in millions of Courant sub-steps."""
@@ -219,7 +257,8 @@ def test_a_huge_step_is_refused_at_once_not_run(step):
     line.initialise_steady()
     before = line.get_state()
     t0 = time.perf_counter()
-    with pytest.raises(ValueError, match=r"sub-steps under the Courant limit, more than 200000; use a step of at most"):
+    with pytest.raises(ValueError, match=r"sub-steps under the Courant limit, more than the 24752 one step of 20 cells "
+                                         r"may take \(MAX_SUBSTEP_WORK\); use a step of at most"):
         line.advance(step, 500.0, 0.0, 0.0)
     assert time.perf_counter() - t0 < 1.0  # refused before stepping [s]
     assert np.array_equal(before["m"], line.get_state()["m"])

@@ -74,6 +74,9 @@ def test_bad_parameters_refused(gas_fmu, start, match):
      "valve_opening schedule point 2: valve_opening = 1.5 1: must be finite and >= 0.0 and <= 1.0"),
     ("inlet_schedule", "time [s],inlet_mass_flow [kg/s]\n0,20\n10,nan\n",
      "inlet_mass_flow schedule point 2: inlet_mass_flow = nan kg/s: must be finite"),
+    ("inlet_schedule", "time [s],inlet_mass_flow [kg/s]\n0,20\n10,1e300\n",  # the constant's bounds
+     "inlet_mass_flow schedule point 2: inlet_mass_flow = 1e+300 kg/s: must be finite and >= -100000.0 and "
+     "<= 100000.0"),
     ("profile", "distance [m],elevation [m],inner_diameter [m]\n0,0,0.5\n1000,0,0\n",
      "row 2: inner_diameter [m] = 0.0: must be > 0"),
 ])
@@ -116,4 +119,35 @@ def test_state_restore_repeats_the_run(gas_fmu):
         b = s.run(11.0, 1.0, record=("inlet_pressure", "line_mass"), pig_position=103.0)
         assert a == b and a[-1][1] > a[0][1]  # the PIG's jump raises the inlet pressure
     finally:
+        s.close()
+
+
+@pytest.mark.parametrize(("edit", "match"), [
+    (lambda st: st["state"].update(m=st["state"]["m"][:3]), "state m: must be 20 finite numbers (this line's)"),
+    (lambda st: st["state"].update(m=[1e308] * 20), "state: pressure inf Pa at x = 25 m"),
+    (lambda st: st["state"].update(since="8"), "state since = '8': must be a whole number of sub-steps >= 0"),
+    (lambda st: st["inputs"].update(cells=5.0), "the state's inputs must be exactly this FMU's (pig_position, "),
+])
+def test_a_tampered_state_is_refused_and_changes_nothing(gas_fmu, edit, match):
+    """A serialised state edited (a shorter mass array, masses whose pressure overflows, a sub-step count that
+    is text, a fixed parameter among the inputs) is refused with fmi2Error naming the entry, and the instance
+    goes on as if it had not been offered: its next steps are those of an untouched twin."""
+    import json
+
+    twin, s = Slave(gas_fmu, **GAS_LINE), Slave(gas_fmu, **GAS_LINE)
+    try:
+        for inst in (twin, s):
+            inst.step(1.0, pig_position=100.0, pig_speed=3.0, pig_pressure_drop=5e4)
+        f = s.fmu
+        state = json.loads(bytes(f.serializeFMUstate(f.getFMUstate())))
+        edit(state)
+        with pytest.raises(FMICallException) as exc:
+            f.setFMUstate(f.deSerializeFMUstate(json.dumps(state).encode()))
+        assert exc.value.status == ERROR
+        assert any(st == ERROR and match in m for st, m in s.messages), s.messages
+        record = ("inlet_pressure", "line_mass", "fluid_velocity_at_pig")
+        assert s.run(6.0, 1.0, record=record, pig_position=103.0) == twin.run(6.0, 1.0, record=record,
+                                                                               pig_position=103.0)
+    finally:
+        twin.close()
         s.close()

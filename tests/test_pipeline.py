@@ -132,6 +132,22 @@ def test_schedule_file_and_errors(tmp_path):
         load_schedule(p)
     with pytest.raises(ScheduleError, match=r"point 2: time \[s\] = 0.0 does not exceed"):
         FlowSchedule((0.0, 0.0), (1.0, 1.0))
+    with pytest.raises(ScheduleError, match=r"^flow schedule point 2: flow_rate \[m3/s\] = 1e\+160: must be within "
+                                            r"\+-100 \(MAX_FLOW_RATE\)$"):  # an inlet pressure of inf, before
+        FlowSchedule((0.0, 10.0), (1.0, 1e160))
+    with pytest.raises(ScheduleError, match=r"^flow schedule point 2: the ramp from point 1 over 1e-320 s is too "
+                                            r"steep \(its dQ/dt overflows\)$"):
+        FlowSchedule((0.0, 1e-320), (1.0, 5.0))
+
+
+def test_a_steep_scheduled_ramp_is_refused_not_published_as_inf():
+    """1 to 5 m3/s over 1e-300 s: dQ/dt is finite, the inertia's pressure not; the step is refused naming it."""
+    line = _line(schedule=FlowSchedule((0.0, 1e-300), (1.0, 5.0)))
+    line.initialise()
+    with pytest.raises(ValueError, match=r"^inlet pressure inf Pa for the scheduled flow .* not finite \(a schedule "
+                                         r"ramp too steep for the line's inertia\)$"):
+        line.advance(0.0, 1e-320, 0.0)
+    assert (line.flow_rate, line.time) == (1.0, 0.0)  # the state as it was
 
 
 def test_absurd_pig_load_is_refused_not_looped():
