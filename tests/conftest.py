@@ -1,5 +1,7 @@
 """Shared fixtures."""
 
+import shutil
+
 import pytest
 
 from pig_model import load_map
@@ -26,6 +28,17 @@ def fmu_dir(tmp_path_factory):
     for name in build.FMUS:
         build.build(name, out)
     return out
+
+
+@pytest.fixture
+def cache(tmp_path, fmu_dir, monkeypatch):
+    """A PIG_TRANSIT_CACHE already holding the session's FMUs under this source digest."""
+    from pig_transit_fmu.build import source_digest
+
+    root = tmp_path / "cache"
+    shutil.copytree(fmu_dir, root / f"fmus-{source_digest()}")
+    monkeypatch.setenv("PIG_TRANSIT_CACHE", str(root))
+    return root
 
 
 @pytest.fixture(scope="session")

@@ -2,7 +2,6 @@
 
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -35,17 +34,6 @@ def test_steady_bad_input(capsys):
     assert "not a bundled map" in capsys.readouterr().err
 
 
-
-
-@pytest.fixture
-def cache(tmp_path, fmu_dir, monkeypatch):
-    """A PIG_TRANSIT_CACHE already holding the session's FMUs under this source digest."""
-    from pig_transit_fmu.build import source_digest
-
-    root = tmp_path / "cache"
-    shutil.copytree(fmu_dir, root / f"fmus-{source_digest()}")
-    monkeypatch.setenv("PIG_TRANSIT_CACHE", str(root))
-    return root
 
 
 def _refused(argv, capsys, *fragments):

@@ -26,17 +26,6 @@ def archives(fmu_dir, tmp_path_factory):
                                  step=4.0)}
 
 
-@pytest.fixture
-def cache(tmp_path, fmu_dir, monkeypatch):
-    """A PIG_TRANSIT_CACHE already holding the session's FMUs under this source digest."""
-    from pig_transit_fmu.build import source_digest
-
-    root = tmp_path / "cache"
-    shutil.copytree(fmu_dir, root / f"fmus-{source_digest()}")
-    monkeypatch.setenv("PIG_TRANSIT_CACHE", str(root))
-    return root
-
-
 def test_an_archive_passes_the_step_check_at_its_own_step(archives, tmp_path, capsys):
     """Before: the archive's run (fixed 1 s steps) was compared with the TOML's runs (launch sub-steps) and
     refused (peak 3.35 against 2.76 m/s, 'use --step 0.5'), and so again at 0.5 s."""
