@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import copy
 import itertools
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -47,7 +48,8 @@ from pig_model.tables import not_a_file
 
 from .config import EXCLUSIVE_KEYS, TABLE_KEYS, ScenarioError, read_scenario_data, read_toml, scenario_from_data
 
-__all__ = ["SweepError", "Sweep", "load_sweep", "design", "set_key", "scenario_for", "flatten_summary"]
+__all__ = ["SweepError", "Sweep", "load_sweep", "design", "set_key", "scenario_for", "flatten_summary",
+           "value_label", "same_value", "MAX_RUNS"]
 
 SWEEP_KEYS = ("base", "samples", "seed", "sampling", "stop_time", "step", "timeout")
 SAMPLINGS = ("latin_hypercube", "monte_carlo")
@@ -55,6 +57,13 @@ DISTRIBUTIONS = {"normal": ("mean", "sd"), "uniform": ("low", "high"), "lognorma
 GRID_FORMS = (("values",), ("start", "stop", "num"))
 DEFAULT_TIMEOUT = 600.0
 """Wall-time limit of one run unless the sweep file sets one [s]."""
+MAX_RUNS = 1_000_000
+"""Most runs a sweep may plan (grid points x samples), checked from the axis sizes before any array is built.
+
+An assumed bound, from measurement on this 2-core machine: planning 10**6 runs of two grid keys took about
+15 s and 1.1 GB of memory (the plan is a list of dicts, held whole, written into ``sweep.json``, 90 MB of
+it), and at about 1 s per short transit 10**6 runs are some 12 core-days. A larger study is several sweeps.
+"""
 
 
 class SweepError(ValueError):
@@ -113,9 +122,27 @@ def _number(path: Path, where: str, value, *, integer=False, low=None, low_open=
         raise SweepError(f"{path}: {where} = {value!r}: must be {'an integer' if integer else 'a number'}")
     try:
         check_number(where, value, low=low, low_open=low_open)
-    except ValueError as exc:
-        raise SweepError(f"{path}: {exc}") from None
+    except ValueError as exc:  # check_number's rule, with the value as written (2, not 2.0)
+        rule = str(exc).partition(": must be ")[2]
+        raise SweepError(f"{path}: {where} = {value!r}: must be {rule}") from None
     return value
+
+
+def value_label(value) -> str:
+    """A grid or input value as written in TOML: ``0.3``, ``"water"``, ``true``; for answers and chart axes."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return f"{value:g}"
+    return json.dumps(value) if isinstance(value, str) else repr(value)
+
+
+def same_value(a, b) -> bool:
+    """Whether two input values are the same value of the same kind (``1.0`` is not ``true``, nor ``"1"``)."""
+    def kind(v):
+        return bool if isinstance(v, bool) else float if isinstance(v, (int, float)) else type(v)
+
+    return kind(a) is kind(b) and a == b
 
 
 def _grid_values(path: Path, key: str, spec: dict) -> tuple:
@@ -126,11 +153,20 @@ def _grid_values(path: Path, key: str, spec: dict) -> tuple:
     if form == ("values",):
         values = spec["values"]
         if not (isinstance(values, list) and values and all(isinstance(v, (int, float, str)) for v in values)):
-            raise SweepError(f"{path}: {where}.values = {values!r}: must be a non-empty list of numbers or strings")
+            raise SweepError(f"{path}: {where}.values = {values!r}: must be a non-empty list of numbers, strings "
+                             "or booleans")
+        if len(values) > MAX_RUNS:
+            raise SweepError(f"{path}: {where}.values has {len(values)} values: a sweep plans at most "
+                             f"MAX_RUNS = {MAX_RUNS} runs")
+        for i, v in enumerate(values):
+            if isinstance(v, float) and not math.isfinite(v):
+                raise SweepError(f"{path}: {where}.values[{i}] = {v!r}: must be finite")
         return tuple(float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in values)
     start = _number(path, f"{where}.start", spec["start"])
     stop = _number(path, f"{where}.stop", spec["stop"])
     num = _number(path, f"{where}.num", spec["num"], integer=True, low=1)
+    if num > MAX_RUNS:
+        raise SweepError(f"{path}: {where}.num = {num!r}: a sweep plans at most MAX_RUNS = {MAX_RUNS} runs")
     return tuple(float(v) for v in np.linspace(start, stop, num))
 
 
@@ -210,6 +246,16 @@ def _sampling(path: Path, sw: dict, random: tuple) -> dict:
     return out
 
 
+def _check_run_count(path: Path, grid: tuple, samples: int) -> None:
+    """Refuse a sweep planning more than :data:`MAX_RUNS` runs, from the axis sizes (no array is built)."""
+    sizes = [(f"grid.{k}", len(v)) for k, v in grid] + [("sweep.samples", samples)]
+    total = math.prod(n for _, n in sizes)
+    if total > MAX_RUNS:
+        raise SweepError(f"{path}: the sweep plans {total} runs ("
+                         + " x ".join(f"{n} of {where}" for where, n in sizes if n > 1)
+                         + f"): at most MAX_RUNS = {MAX_RUNS} runs; split the study into several sweeps")
+
+
 def load_sweep(path: str | Path) -> Sweep:
     """Read and check a sweep file (see the module docstring for the schema).
 
@@ -232,8 +278,9 @@ def load_sweep(path: str | Path) -> Sweep:
     except ScenarioError as exc:
         raise SweepError(f"{path}: sweep.base: {exc}") from exc
     grid, random = _factors(path, data)
-    sweep = Sweep(path=path, base_path=base_path, base_data=base_data, grid=grid, random=random,
-                  **_sampling(path, sw, random))
+    sampling = _sampling(path, sw, random)
+    _check_run_count(path, grid, sampling["samples"])
+    sweep = Sweep(path=path, base_path=base_path, base_data=base_data, grid=grid, random=random, **sampling)
     _check_keys(sweep)
     try:
         scenario_from_data(base_path, base_data)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import sys
 from pathlib import Path
@@ -9,31 +10,66 @@ from pathlib import Path
 __all__ = ["add_sweep_parser"]
 
 
+def _count(option: str):
+    """An argparse ``type`` for an integer option ``>= 1`` (:func:`~pig_transit.sweep_run.check_count`)."""
+    def parse(text: str) -> int:
+        from .sweep_run import check_count
+
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{option} = {text!r}: must be an integer >= 1") from None
+        try:
+            return check_count(option, value)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    return parse
+
+
 def _sweep(args) -> int:
+    from .outputs import output_folder
     from .sweep import SweepError, load_sweep
-    from .sweep_report import redraw
     from .sweep_run import SweepInterruptedError, run_sweep
 
     if (args.spec is None) == (args.report is None):
         raise SweepError("give a sweep file to run, or --report DIR to redraw a sweep's results (not both)")
     if args.report is not None:
-        out = Path(args.report)
-    else:
-        sweep = load_sweep(args.spec)
-        out = Path(args.out or Path("results") / "sweeps" / sweep.path.stem)
-        try:
-            counts = run_sweep(sweep, out, workers=args.workers, scheduler=args.scheduler, traces=args.traces,
-                               limit=args.limit, chunk=args.chunk, progress=not args.quiet)
-        except SweepInterruptedError as exc:
-            print(f"pig-transit sweep: {exc}", file=sys.stderr)
-            with contextlib.suppress(SweepError):  # no run recorded yet: no table to write
-                redraw(out, plots=False)
-            return 130
-        print(f"{counts['ran']} runs now ({counts['failed']} failed), {counts['before']} found done, "
-              f"{counts['total']} in the sweep")
-    written = redraw(out, plots=not args.no_plots)
+        with output_folder(args.report, "--report") as (out, written):
+            return _report(out, written, args)
+    sweep = load_sweep(args.spec)
+    try:
+        with output_folder(args.out or Path("results") / "sweeps" / sweep.path.stem) as (out, written):
+            try:
+                counts = run_sweep(sweep, out, workers=args.workers, scheduler=args.scheduler, traces=args.traces,
+                                   limit=args.limit, chunk=args.chunk, progress=not args.quiet, written=written)
+            except SweepInterruptedError:  # the table of the runs kept; the folder stays marked INCOMPLETE
+                with contextlib.suppress(SweepError):  # no run recorded yet: no table to write
+                    _redraw(out, plots=False)
+                raise
+            redo = f", {counts['redo']} timed out or lost found and run again" if counts["redo"] else ""
+            print(f"{counts['ran']} runs now ({counts['failed']} failed), {counts['before']} found done{redo}, "
+                  f"{counts['total']} in the sweep")
+            return _report(out, written, args)
+    except SweepInterruptedError as exc:
+        print(f"pig-transit sweep: {exc}", file=sys.stderr)
+        return 130
+
+
+def _redraw(out: Path, plots: bool) -> list[Path]:
+    from .sweep_report import redraw
+
+    notes: list[str] = []
+    written = redraw(out, plots=plots, notes=notes)
+    for note in notes:
+        print(f"pig-transit sweep: note: {note}", file=sys.stderr)
+    return written
+
+
+def _report(out: Path, written: list, args) -> int:
+    written += _redraw(out, plots=not args.no_plots)
     print((out / "answer.txt").read_text(encoding="utf-8"), end="")
-    print("wrote " + ", ".join(str(p) for p in written))
+    print("wrote " + ", ".join(str(p) for p in written if p.name != "sweep.json"))
     return 0
 
 
@@ -42,12 +78,15 @@ def add_sweep_parser(sub) -> None:
     sw = sub.add_parser("sweep", help="run a design sweep or Monte-Carlo study (Dask), or redraw its report")
     sw.add_argument("spec", nargs="?", help="sweep TOML file (see pig_transit.sweep)")
     sw.add_argument("--report", metavar="DIR", help="redraw the table, answer and plots of the sweep in DIR")
-    sw.add_argument("--out", help="output folder (default results/sweeps/SPEC); a rerun does only missing runs")
-    sw.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
+    sw.add_argument("--out", help="output folder (default results/sweeps/SPEC); a rerun does only missing runs "
+                                  "and those that timed out")
+    sw.add_argument("--workers", type=_count("--workers"), metavar="N",
+                    help="local worker processes, >= 1 (default: one per core)")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="run on the dask.distributed scheduler at ADDRESS")
     sw.add_argument("--traces", action="store_true", help="keep a thinned trace per run in OUT/traces/")
-    sw.add_argument("--limit", type=int, help="do at most this many runs now")
-    sw.add_argument("--chunk", type=int, help="runs per Dask task (default: about 2 s of runs, fewer towards the end)")
+    sw.add_argument("--limit", type=_count("--limit"), metavar="N", help="do at most N >= 1 runs now")
+    sw.add_argument("--chunk", type=_count("--chunk"), metavar="N",
+                    help="runs per Dask task, >= 1 (default: about 2 s of runs, fewer towards the end)")
     sw.add_argument("--no-plots", action="store_true", help="results table and answer only")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.set_defaults(func=_sweep)

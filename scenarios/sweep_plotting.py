@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .plotting import _pyplot, _save, speed_along_line_axes
+from .sweep import value_label
 
 __all__ = ["envelope_chart", "arrival_chart", "grid_map_chart", "sensitivity_chart"]
 
@@ -68,7 +69,8 @@ def arrival_chart(arrival_times, n_missing, title, path) -> Path:
 def grid_map_chart(x_name, x_values, y_name, y_values, in_window, stall, title, path) -> Path:
     """Two maps over a two-factor grid: share of runs in the speed window, and stall probability.
 
-    ``in_window`` and ``stall`` are ``len(y_values) x len(x_values)`` arrays of fractions [1].
+    ``in_window`` and ``stall`` are ``len(y_values) x len(x_values)`` arrays of fractions [1]. The axes are
+    categorical (one cell per grid value, labelled as written: numbers, ``"text"``, ``true``).
     """
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), dpi=120, sharey=True)
@@ -77,8 +79,8 @@ def grid_map_chart(x_name, x_values, y_name, y_values, in_window, stall, title, 
         im = ax.imshow(values, origin="lower", aspect="auto", vmin=0.0, vmax=1.0, cmap=cmap)
         for (j, i), v in np.ndenumerate(values):
             ax.text(i, j, "-" if np.isnan(v) else f"{v:.2f}", ha="center", va="center", fontsize=8)
-        ax.set_xticks(range(len(x_values)), [f"{v:g}" for v in x_values])
-        ax.set_yticks(range(len(y_values)), [f"{v:g}" for v in y_values])
+        ax.set_xticks(range(len(x_values)), [value_label(v) for v in x_values])
+        ax.set_yticks(range(len(y_values)), [value_label(v) for v in y_values])
         ax.set_xlabel(x_name)
         ax.set_title(label)
         fig.colorbar(im, ax=ax, fraction=0.05)

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .outputs import atomic_file
+from .sweep import same_value, value_label
 from .sweep_run import FAILED_STATUSES, TRANSIT_STATUSES, RunStore
 
 _NO_TRANSIT = ", ".join(s for s in FAILED_STATUSES if s not in TRANSIT_STATUSES)
@@ -45,7 +46,26 @@ def find_column(columns, *starts: str) -> str | None:
 def _records(folder: Path) -> tuple[dict, list[dict]]:
     store = RunStore(folder)
     meta = store.meta()
-    return meta, [r for _, r in sorted(store.records().items())]
+    return meta, [r for _, r in sorted(store.records(len(meta["plan"])).items())]
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _one_kind(values: list) -> list:
+    """A column as one type for the table: kept if its values (``None`` aside) are all numbers, all strings or
+    all booleans; else every value as written in TOML (:func:`value_label`), e.g. ``0.3``, ``"big"``, ``true``."""
+    kinds = {"number" if _is_number(v) else type(v).__name__ for v in values if v is not None}
+    if len(kinds) <= 1:
+        return values
+    return [None if v is None else value_label(v) for v in values]
+
+
+def numeric_factor(meta: dict, key: str) -> bool:
+    """Whether the varied input ``key`` takes numbers only (a random factor always does)."""
+    grid = dict((k, v) for k, v in meta["grid"])
+    return key not in grid or all(_is_number(v) for v in grid[key])
 
 
 def results_table(meta: dict, records: list[dict]) -> dict[str, list]:
@@ -59,7 +79,7 @@ def results_table(meta: dict, records: list[dict]) -> dict[str, list]:
     cols |= {k: [r["inputs"].get(k) for r in records] for k in inputs}
     cols |= {k: [r["summary"].get(k) for r in records] for k in summary}
     cols |= {"run_wall_s": [r.get("run_wall_s") for r in records], "worker": [r.get("worker") for r in records]}
-    return cols
+    return {k: _one_kind(v) for k, v in cols.items()}
 
 
 def write_results(folder: Path, table: dict[str, list]) -> Path:
@@ -81,9 +101,15 @@ def write_results(folder: Path, table: dict[str, list]) -> Path:
 
 
 def _numbers(table: dict, key: str | None) -> np.ndarray:
+    """A column as floats (NaN for ``None`` and for a value that is not a number)."""
     if key is None:
         return np.full(len(table["run"]), math.nan)
-    return np.array([math.nan if v is None else float(v) for v in table[key]])
+    return np.array([float(v) if isinstance(v, (int, float)) else math.nan for v in table[key]])
+
+
+def _rows(column: list, value) -> np.ndarray:
+    """The rows whose ``column`` holds ``value`` (:func:`same_value`: ``1.0`` is not ``true``)."""
+    return np.array([same_value(c, value) for c in column], dtype=bool)
 
 
 def _run_facts(table: dict) -> dict[str, np.ndarray]:
@@ -98,16 +124,16 @@ def _run_facts(table: dict) -> dict[str, np.ndarray]:
             "max_speed": _numbers(table, find_column(table, "max_speed")), "done": done}
 
 
-def _grid_maps(meta: dict, table: dict, facts: dict):
+def _grid_maps(meta: dict, records: list[dict], facts: dict):
     """Share kept in the window and stall probability over the first two grid factors (None if fewer)."""
     if len(meta["grid"]) < 2:
         return None
     (xk, xv), (yk, yv) = meta["grid"][:2]
-    x, y = np.array(table[xk], dtype=object), np.array(table[yk], dtype=object)
+    inputs = [r["inputs"] for r in records]
     kept, stall = np.full((len(yv), len(xv)), math.nan), np.full((len(yv), len(xv)), math.nan)
     for j, b in enumerate(yv):
         for i, a in enumerate(xv):
-            cell = (x == a) & (y == b) & facts["done"]
+            cell = _rows([p.get(xk) for p in inputs], a) & _rows([p.get(yk) for p in inputs], b) & facts["done"]
             if cell.any():
                 kept[j, i] = np.mean(facts["fraction"][cell] >= IN_WINDOW)
                 stall[j, i] = np.mean(facts["stalled"][cell])
@@ -115,10 +141,10 @@ def _grid_maps(meta: dict, table: dict, facts: dict):
 
 
 def _sensitivity(meta: dict, table: dict, facts: dict):
-    """Spearman rank correlation of each varied factor with the peak speed and the arrival time."""
+    """Spearman rank correlation of each varied factor of numbers with the peak speed and the arrival time."""
     from scipy.stats import spearmanr
 
-    factors = [k for k, v in meta["grid"] if len(v) > 1] + [r[0] for r in meta["random"]]
+    factors = [k for k, v in meta["grid"] if len(v) > 1 and numeric_factor(meta, k)] + [r[0] for r in meta["random"]]
     rho = np.full((len(factors), len(TARGETS)), math.nan)
     for i, key in enumerate(factors):
         x = _numbers(table, key)
@@ -131,7 +157,7 @@ def _sensitivity(meta: dict, table: dict, facts: dict):
 
 
 def _envelope(meta: dict, records: list[dict]):
-    rows = [r["envelope"] for r in records if r.get("envelope")]
+    rows = [r["envelope"] for r in records if r.get("envelope") and len(r["envelope"]) == len(meta["stations"])]
     env = np.array([[math.nan if v is None else v for v in row] for row in rows], dtype=float)
     if not len(env):
         return None
@@ -141,8 +167,11 @@ def _envelope(meta: dict, records: list[dict]):
     return np.array(meta["stations"]), p5, p50, p95, len(rows)
 
 
-def answer(meta: dict, table: dict) -> str:
-    """The sweep's answer in words: per value of the first grid factor, the runs kept in the window and stalls."""
+def answer(meta: dict, table: dict, records: list[dict]) -> str:
+    """The sweep's answer in words: per value of the first grid factor, the runs kept in the window and stalls.
+
+    ``records`` are the run records of ``table``'s rows (their inputs as recorded, whatever their kind).
+    """
     facts = _run_facts(table)
     status = np.array(table["status"])
     lines = [f"{len(status)} runs of {len(meta['plan'])}: " + ", ".join(
@@ -150,37 +179,60 @@ def answer(meta: dict, table: dict) -> str:
     if not meta["grid"]:
         return "\n".join(lines)
     key, values = meta["grid"][0]
-    column = np.array(table[key], dtype=object)
+    column = [r["inputs"].get(key) for r in records]
     lines.append(f"kept in the window = at least {100 * IN_WINDOW:g} % of the transit time inside "
                  f"{meta['speed_window'][0]}-{meta['speed_window'][1]} m/s; over every other factor:")
     good, open_values = [], []
     for v in values:
-        rows = (column == v)
+        rows = _rows(column, v)
         done = rows & facts["done"]
         kept = int(np.sum(facts["fraction"][done] >= IN_WINDOW))
         stalls = int(np.nansum(facts["stalled"][done]))
         failed = int(np.sum(rows & np.isin(status, FAILED_STATUSES) & ~done))
-        planned = sum(p[key] == v for p in meta["plan"])
+        planned = int(np.sum(_rows([p.get(key) for p in meta["plan"]], v)))
         missing = planned - int(np.sum(rows))
-        worst = f"{100 * np.nanmin(facts['fraction'][done]):.1f} %" if done.any() else "-"
-        lines.append(f"  {key} = {v:g}: {kept}/{planned} runs kept in the window, {stalls} stalled, "
+        shares = facts["fraction"][done]
+        shares = shares[np.isfinite(shares)]
+        worst = (f"{100 * np.min(shares):.1f} %" if len(shares) else "-") + " of the time in the window"
+        if done.any() and not len(shares):  # transits without the figure (a summary of NaN): not "nan %"
+            worst = "- (no transit's share known) of the time in the window"
+        lines.append(f"  {key} = {value_label(v)}: {kept}/{planned} runs kept in the window, {stalls} stalled, "
                      f"{failed} failed without a transit ({_NO_TRANSIT})"
-                     + (f", {missing} not run yet" if missing else "") + f"; worst {worst} of the time in the window")
+                     + (f", {missing} not run yet" if missing else "") + f"; worst {worst}")
         if kept == planned:
-            good.append(f"{v:g}")
+            good.append(value_label(v))
         elif missing and kept + missing == planned:
-            open_values.append(f"{v:g}")
+            open_values.append(value_label(v))
     lines.append(f"{key} keeping every run in the window: " + (", ".join(good) if good else "none")
                  + (f" so far; undecided (runs missing, every one done so far kept): {', '.join(open_values)}"
                     if open_values else ""))
+    timed_out = int(np.sum(status == "timeout"))
+    if timed_out:
+        lines.append(f"{timed_out} runs timed out: run the sweep again with the same --out (and a larger "
+                     "sweep.timeout if need be) to redo them")
     if len(status) < len(meta["plan"]):
         lines.append(f"partial sweep: {len(meta['plan']) - len(status)} of {len(meta['plan'])} runs not run yet; "
                      "run the sweep again with the same --out to complete it")
     return "\n".join(lines)
 
 
-def redraw(folder: str | Path, *, plots: bool = True) -> list[Path]:
-    """Write the results table, ``answer.txt`` and (with ``plots``) the charts of the sweep in ``folder``."""
+def redraw(folder: str | Path, *, plots: bool = True, notes: list | None = None) -> list[Path]:
+    """Write the results table, ``answer.txt`` and (with ``plots``) the charts of the sweep in ``folder``.
+
+    Parameters
+    ----------
+    folder : path
+        The sweep's output folder.
+    plots : bool
+        Draw the charts too.
+    notes : list, optional
+        Gets a line per chart left out or shown in part (a factor of text values has no rank correlation).
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
     from .sweep import SweepError
 
     folder = Path(folder)
@@ -188,15 +240,16 @@ def redraw(folder: str | Path, *, plots: bool = True) -> list[Path]:
     if not records:
         raise SweepError(f"{folder}: no runs recorded yet")
     table = results_table(meta, records)
-    with atomic_file(folder / "answer.txt") as fh:
-        fh.write(answer(meta, table) + "\n")
-    written = [write_results(folder, table), folder / "answer.txt"]
+    written = [write_results(folder, table)]
+    with atomic_file(folder / "answer.txt") as fh:  # last of the two: an answer goes with its table
+        fh.write(answer(meta, table, records) + "\n")
+    written.append(folder / "answer.txt")
     if plots:
-        written += _charts(folder, meta, records, table)
+        written += _charts(folder, meta, records, table, [] if notes is None else notes)
     return written
 
 
-def _charts(folder: Path, meta: dict, records: list[dict], table: dict) -> list[Path]:
+def _charts(folder: Path, meta: dict, records: list[dict], table: dict, notes: list) -> list[Path]:
     from . import sweep_plotting as sp
 
     facts = _run_facts(table)
@@ -210,11 +263,15 @@ def _charts(folder: Path, meta: dict, records: list[dict], table: dict) -> list[
     t = facts["arrival_time"]
     out.append(sp.arrival_chart(t[np.isfinite(t)], int(np.sum(~np.isfinite(t))), title,
                                 folder / "arrival_times.png"))
-    maps = _grid_maps(meta, table, facts)
+    maps = _grid_maps(meta, records, facts)
     if maps is not None:
         out.append(sp.grid_map_chart(*maps, f"{title} (kept = >= {100 * IN_WINDOW:g} % of the time in the window)",
                                      folder / "grid_map.png"))
     factors, rho = _sensitivity(meta, table, facts)
+    text = [k for k, v in meta["grid"] if len(v) > 1 and not numeric_factor(meta, k)]
+    if text:
+        notes.append(f"sensitivity.png: {', '.join(text)} left out (values not all numbers: no rank correlation)"
+                     + ("" if factors else "; no factor left, chart not drawn"))
     if factors:
         out.append(sp.sensitivity_chart(factors, rho, [label for _, label in TARGETS], title,
                                         folder / "sensitivity.png"))

@@ -37,19 +37,21 @@ from types import SimpleNamespace
 import numpy as np
 
 from .config import ScenarioError
-from .master import TRACE_COLUMNS, FmuInstances, extract_fmus, run_scenario
+from .master import TRACE_COLUMNS, FmuInstances, SimulationError, extract_fmus, run_scenario
 from .outputs import atomic_file
 from .report import plain_json, summarise, write_trace
 from .sweep import Sweep, SweepError, design, flatten_summary, scenario_for
 
 __all__ = ["run_sweep", "run_chunk", "RunStore", "SweepInterruptedError", "RunTimeoutError", "FAILED_STATUSES",
-           "local_cluster", "client_for", "WORKER_CONFIG"]
+           "local_cluster", "client_for", "WORKER_CONFIG", "check_count", "redone"]
 
 STATIONS = 200
 """Stations along the line at which each run's speed is kept for the envelope."""
 TRACE_POINTS = 500
 """At most this many samples of a run's trace are kept with ``traces`` (every n-th and the last)."""
 FAILED_STATUSES = ("refused", "error", "stalled", "timeout")
+LOST = "task lost: "
+"""Start of the reason of a run whose task failed as a whole (a worker died): redone on a resume."""
 """Run statuses counted as failed; the others are ``ok`` (arrived) and ``not_arrived`` (moving at the stop)."""
 TRANSIT_STATUSES = ("ok", "not_arrived", "stalled")
 """Statuses of a run that has a transit (a trace, a summary): ``stalled`` failed during it, the other failed
@@ -172,6 +174,9 @@ def _run_one(job: dict, instances: FmuInstances, index: int, inputs: dict) -> di
         record.update(status="refused", reason=str(exc))
     except RunTimeoutError as exc:
         record.update(status="timeout", reason=str(exc))
+    except SimulationError as exc:  # an FMU refusing a parameter is a refusal, as the schema's
+        record.update(status="refused" if " refused the scenario: " in str(exc) else "error",
+                      reason=f"{type(exc).__name__}: {exc}")
     except Exception as exc:  # a failed run is recorded, never stops the sweep
         record.update(status="error", reason=f"{type(exc).__name__}: {exc}")
     else:
@@ -189,8 +194,50 @@ def run_chunk(job: dict, runs: list) -> list[dict]:
 
 # ---------------------------------------------------------------- results on disk
 
+META_KEYS = {"sweep": str, "digest": str, "base_path": str, "plan": list, "grid": list, "random": list,
+             "speed_window": list, "stations": list, "profile": dict}
+"""Keys ``sweep.json`` must hold for a resume and a report, with their JSON types."""
+RECORD_KEYS = {"run": int, "inputs": dict, "status": str, "reason": str, "summary": dict}
+"""Keys every ``runs.jsonl`` line must hold, with their JSON types."""
+_WARNED: set = set()
+"""Warnings about damaged ``runs.jsonl`` lines already printed by this process (each is printed once)."""
+
+
+def _warn_once(message: str) -> None:
+    if message not in _WARNED:
+        _WARNED.add(message)
+        print(f"pig-transit sweep: warning: {message}", file=sys.stderr)
+
+
+def _record_problem(rec, total: int | None) -> str | None:
+    """What is wrong with a parsed ``runs.jsonl`` line (``None``: a usable run record)."""
+    if not isinstance(rec, dict):
+        return f"{json.dumps(rec)[:40]} is not a run record (a JSON object)"
+    for key, kind in RECORD_KEYS.items():
+        if key not in rec:
+            return f"no {key!r}"
+        if not isinstance(rec[key], kind) or isinstance(rec[key], bool):
+            return f"{key} = {json.dumps(rec[key])[:40]}: must be {kind.__name__}"
+    if total is not None and not 0 <= rec["run"] < total:
+        return f"run = {rec['run']}: the plan has runs 0 to {total - 1}"
+    if rec["status"] not in (*FAILED_STATUSES, "ok", "not_arrived"):
+        return f"status = {rec['status']!r}: not a run status"
+    bad = [k for k, v in rec["summary"].items() if v is not None and not isinstance(v, (int, float))]
+    if bad:
+        return f"summary figure {bad[0]!r} is not a number"
+    env = rec.get("envelope")
+    if env is not None and not (isinstance(env, list) and all(v is None or isinstance(v, (int, float)) for v in env)):
+        return "envelope: must be a list of speeds [m/s]"
+    return None
+
+
 class RunStore:
-    """A sweep's output folder: ``sweep.json`` (plan, digest) and the append-only ``runs.jsonl``."""
+    """A sweep's output folder: ``sweep.json`` (plan, digest) and the append-only ``runs.jsonl``.
+
+    A ``sweep.json`` that is not the JSON object a sweep writes is refused (:class:`SweepError` naming the
+    file). A ``runs.jsonl`` line that is not a run record is skipped with a warning naming the file, the
+    line and what is wrong: that run counts as not run, and a resume does it again.
+    """
 
     def __init__(self, folder: str | Path):
         self.folder = Path(folder)
@@ -198,36 +245,91 @@ class RunStore:
         self.runs_path = self.folder / "runs.jsonl"
 
     def begin(self, meta: dict) -> None:
-        """Start or resume: refuse a folder holding another sweep; drop a line cut by a crash."""
+        """Start or resume: refuse a folder holding another sweep; drop a line cut by a crash.
+
+        A resume with another ``timeout`` (not part of the digest: a wall-time limit, not a property of the
+        runs) records the new one in ``sweep.json``.
+        """
         self.folder.mkdir(parents=True, exist_ok=True)
         if self.meta_path.is_file():
-            old = json.loads(self.meta_path.read_text(encoding="utf-8"))
-            if old.get("digest") != meta["digest"]:
-                raise SweepError(f"{self.folder}: holds the results of another sweep ({old.get('sweep')}, "
-                                 f"digest {old.get('digest')}; this one {meta['digest']}): give another output "
+            old = self.meta()
+            if old["digest"] != meta["digest"]:
+                raise SweepError(f"{self.folder}: holds the results of another sweep ({old['sweep']}, "
+                                 f"digest {old['digest']}; this one {meta['digest']}): give another output "
                                  "folder or remove it")
+            if old.get("timeout") != meta["timeout"]:
+                self._write_meta(old | {"timeout": meta["timeout"]})
         else:
-            with atomic_file(self.meta_path) as fh:
-                fh.write(json.dumps(plain_json(meta), indent=1) + "\n")
+            self._write_meta(meta)
         if self.runs_path.is_file():
             data = self.runs_path.read_bytes()
             if data and not data.endswith(b"\n"):
                 with self.runs_path.open("r+b") as fh:
                     fh.truncate(data.rfind(b"\n") + 1)
 
+    def _write_meta(self, meta: dict) -> None:
+        with atomic_file(self.meta_path) as fh:
+            fh.write(json.dumps(plain_json(meta), indent=1) + "\n")
+
     def meta(self) -> dict:
+        """The checked contents of ``sweep.json``.
+
+        Raises
+        ------
+        SweepError
+            Naming the file and what is wrong (missing, not JSON, not the object a sweep writes).
+        """
         if not self.meta_path.is_file():
             raise SweepError(f"{self.folder}: no sweep.json: not the output folder of a sweep")
-        return json.loads(self.meta_path.read_text(encoding="utf-8"))
+        try:
+            meta = json.loads(self.meta_path.read_text(encoding="utf-8"))
+        except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise self._damaged(f"not JSON ({exc})") from None
+        if not isinstance(meta, dict):
+            raise self._damaged(f"holds {json.dumps(meta)[:40]}, not the JSON object of a sweep")
+        for key, kind in META_KEYS.items():
+            if key not in meta:
+                raise self._damaged(f"no {key!r}")
+            if not isinstance(meta[key], kind):
+                raise self._damaged(f"{key} = {json.dumps(meta[key])[:40]}: must be a JSON "
+                                    f"{'object' if kind is dict else 'array' if kind is list else 'string'}")
+        if not all(isinstance(p, dict) for p in meta["plan"]):
+            raise self._damaged("plan: must be a list of run inputs (JSON objects)")
+        if not all(isinstance(g, list) and len(g) == 2 and isinstance(g[0], str) and isinstance(g[1], list)
+                   and g[1] for g in meta["grid"]):
+            raise self._damaged("grid: must be a list of [key, [value, ...]]")
+        if not all(isinstance(r, list) and r and isinstance(r[0], str) for r in meta["random"]):
+            raise self._damaged("random: must be a list of [key, dist, parameters]")
+        return meta
 
-    def records(self) -> dict[int, dict]:
-        """The runs done, by run index (complete lines only)."""
+    def _damaged(self, problem: str) -> SweepError:
+        return SweepError(f"{self.meta_path}: {problem}: a damaged sweep.json; give another output folder, or "
+                          "remove this one and run the sweep again")
+
+    def records(self, total: int | None = None) -> dict[int, dict]:
+        """The runs done, by run index (the last record of a run wins; complete lines only).
+
+        A line that is not a run record (of a run ``0 <= run < total``, when given) is skipped with a warning.
+        """
         out = {}
-        if self.runs_path.is_file():
-            for line in self.runs_path.read_text(encoding="utf-8").splitlines():
-                with contextlib.suppress(json.JSONDecodeError):
-                    rec = json.loads(line)
-                    out[rec["run"]] = rec
+        if not self.runs_path.is_file():
+            return out
+        text = self.runs_path.read_text(encoding="utf-8", errors="replace")
+        lines = text.split("\n")
+        for number, line in enumerate(lines[:-1], 1):  # lines[-1]: after the last newline, a line cut by a crash
+            if not line.strip():
+                continue
+            try:
+                rec = json.loads(line)
+            except json.JSONDecodeError as exc:
+                problem = f"not JSON ({exc})"
+            else:
+                problem = _record_problem(rec, total)
+            if problem:
+                _warn_once(f"{self.runs_path} line {number}: {problem}: skipped; that run counts as not run "
+                           "and a resume does it again")
+                continue
+            out[rec["run"]] = rec
         return out
 
     def append(self, records: list[dict]) -> None:
@@ -260,7 +362,7 @@ def sweep_meta(sweep: Sweep, plan: list[dict]) -> dict:
     digest = hashlib.sha256(json.dumps(plain_json(defining), sort_keys=True).encode()).hexdigest()[:16]
     return {"sweep": str(sweep.path), "digest": digest, **defining,
             "grid": [[k, list(v)] for k, v in sweep.grid], "random": [list(r) for r in sweep.random],
-            "samples": sweep.samples, "seed": sweep.seed, "sampling": sweep.sampling,
+            "samples": sweep.samples, "seed": sweep.seed, "sampling": sweep.sampling, "timeout": sweep.timeout,
             "speed_window": list(base.run.speed_window), "stations": list(0.5 * (edges[1:] + edges[:-1])),
             "profile": {"distance": list(prof.distance), "elevation": list(prof.elevation)}}
 
@@ -325,7 +427,7 @@ def client_for(scheduler: str | None, workers: int | None):
 
 def _lost(chunk: list, plan: list, exc: BaseException) -> list[dict]:
     """Records for a chunk whose task failed as a whole (a worker died, ...)."""
-    return [{"run": i, "inputs": plan[i], "status": "error", "reason": f"task lost: {type(exc).__name__}: {exc}",
+    return [{"run": i, "inputs": plan[i], "status": "error", "reason": f"{LOST}{type(exc).__name__}: {exc}",
              "summary": {}, "envelope": None} for i in chunk]
 
 
@@ -385,7 +487,7 @@ def _execute(client, job: dict, plan: list, chunks: _Chunks, store: RunStore, ba
             bar.update(counts["before"] + counts["ran"], counts["failed"])
     except KeyboardInterrupt:
         client.cancel(list(futures))
-        raise SweepInterruptedError(f"interrupted: {len(store.records())} of {counts['total']} runs "
+        raise SweepInterruptedError(f"interrupted: {len(store.records(counts['total']))} of {counts['total']} runs "
                                     f"kept in {store.folder}; run the same command again to do the rest") from None
 
 
@@ -400,10 +502,23 @@ def _job(sweep: Sweep, meta: dict, traces: bool, fmu_dir, scheduler) -> dict:
             "traces": traces, "fmu_dir": str(fmu_dir) if fmu_dir else None}
 
 
+def check_count(name: str, value, low: int = 1) -> int:
+    """``value`` as an integer ``>= low``, or :class:`SweepError` naming ``name``, the value and the range."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise SweepError(f"{name} = {value!r}: must be an integer >= {low}")
+    return value
+
+
+def redone(record: dict) -> bool:
+    """Whether a resume runs this recorded run again: it timed out (a wall-time limit depends on the load
+    and the ``timeout`` of the resume) or its task was lost (a worker died); the new record replaces it."""
+    return record["status"] == "timeout" or record["reason"].startswith(LOST)
+
+
 def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None, scheduler: str | None = None,
               traces: bool = False, limit: int | None = None, chunk: int | None = None,
-              fmu_dir: str | Path | None = None, progress: bool | None = None) -> dict:
-    """Run the runs of ``sweep`` missing from the output folder ``out``.
+              fmu_dir: str | Path | None = None, progress: bool | None = None, written: list | None = None) -> dict:
+    """Run the runs of ``sweep`` missing from the output folder ``out``, and those to redo (:func:`redone`).
 
     Parameters
     ----------
@@ -422,19 +537,34 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None, sche
         Folder with the built FMUs, seen by every worker; default: ``ensure_built`` (on each worker).
     progress : bool, optional
         Progress bar on stderr; default when stderr is a terminal.
+    written : list, optional
+        :func:`~pig_transit.outputs.output_folder`'s list of files written: ``sweep.json`` is added once
+        the folder holds this sweep.
 
     Returns
     -------
     dict
-        ``total``, ``before`` (runs found done), ``ran`` (now), ``failed`` (now) counts.
+        ``total``, ``before`` (runs found done, not to redo), ``redo`` (found timed out or lost, run again),
+        ``ran`` (now), ``failed`` (now) counts.
+
+    Raises
+    ------
+    SweepError
+        For ``workers``, ``limit`` or ``chunk`` under 1, or an output folder holding another sweep or damaged.
     """
+    for name, value in (("workers", workers), ("limit", limit), ("chunk", chunk)):
+        if value is not None:
+            check_count(name, value)
     plan = design(sweep)
     store = RunStore(out)
     meta = sweep_meta(sweep, plan)
     store.begin(meta)
-    done = store.records()
+    if written is not None:
+        written.append(store.meta_path)
+    found = store.records(len(plan))
+    done = {i: r for i, r in found.items() if not redone(r)}
     todo = [i for i in range(len(plan)) if i not in done][:limit]
-    counts = {"total": len(plan), "before": len(done), "ran": 0, "failed": 0}
+    counts = {"total": len(plan), "before": len(done), "redo": len(found) - len(done), "ran": 0, "failed": 0}
     if not todo:
         return counts
     job = _job(sweep, meta, traces, fmu_dir, scheduler)

@@ -72,7 +72,7 @@ def test_grid_gives_the_summaries_of_single_runs(tmp_path, fmu_dir, scheduler):
     sweep = load_sweep(_write(tmp_path, GRID))
     # one task of 4 runs: one worker runs them on the same instances, reset between runs
     counts = run_sweep(sweep, tmp_path / "out", scheduler=scheduler, fmu_dir=fmu_dir, progress=False, chunk=4)
-    assert counts == {"total": 4, "before": 0, "ran": 4, "failed": 0}
+    assert counts == {"total": 4, "before": 0, "redo": 0, "ran": 4, "failed": 0}
     assert len({r["worker"] for r in RunStore(tmp_path / "out").records().values()}) == 1
     got = _results(tmp_path / "out")
     for i, (d, mu) in enumerate([(0.2, 0.4), (0.2, 0.5), (0.3, 0.4), (0.3, 0.5)]):
@@ -241,13 +241,13 @@ def test_setting_a_bypass_diameter_replaces_the_target_speed(tmp_path):
      r"sweep.toml: sweep.base: scenario '.*everest': not a bundled scenario"),
     ('[sweep]\nbase = "paper_water"\n[extra]\n', r"sweep.toml: unknown table \[extra\]; allowed: \[sweep\]"),
     ('[sweep]\nbase = "paper_water"\n[grid]\npig.mass = {start = 1.0, stop = 2.0, num = 0}',
-     r"sweep.toml: grid.pig.mass.num = 0.0 : must be finite and >= 1$"),
+     r"sweep.toml: grid.pig.mass.num = 0: must be finite and >= 1$"),
     ('[sweep]\nbase = "paper_water"\n[grid]\npig.mass = {start = 1.0, stop = 2.0, num = 1.5}',
      r"sweep.toml: grid.pig.mass.num = 1.5: must be an integer$"),
     ('[sweep]\nbase = "paper_water"\n[grid]\npig.mass = {start = nan, stop = 2.0, num = 2}',
-     r"sweep.toml: grid.pig.mass.start = nan : must be finite$"),
+     r"sweep.toml: grid.pig.mass.start = nan: must be finite$"),
     ('[sweep]\nbase = "paper_water"\n[random]\npig.mass = {dist = "normal", mean = 1.0, sd = -1.0}',
-     r"sweep.toml: random.pig.mass.sd = -1.0 : must be finite and > 0$"),
+     r"sweep.toml: random.pig.mass.sd = -1.0: must be finite and > 0$"),
     ('[sweep]\nbase = "paper_water"\nstep = true\n[grid]\npig.mass = {values = [1.0]}',
      r"sweep.toml: sweep.step = True: must be a number$"),
 ])
