@@ -12,7 +12,8 @@ A sweep file names a base scenario and the scenario keys that vary::
     timeout = 600.0                 # wall-time limit of one run [s], default 600
 
     [grid]                          # every combination of these values (first key slowest)
-    pig.bypass_diameter = {values = [0.2, 0.3, 0.4]}
+    pig.bypass_diameter = {values = [0.2, 0.3, 0.4]}   # numbers, strings or booleans
+    pig.map = {values = ["water", "crude_oil"]}
     pipeline.pump.head = {start = 400.0, stop = 2000.0, num = 5}
 
     [random]                        # drawn per sample
@@ -26,7 +27,8 @@ a value the schema refuses fails that run only. Setting one of a table's
 alternatives (``EXCLUSIVE_KEYS``: ``pig.bypass_diameter``, ``pig.target_speed``,
 ``pig.controller``; ``pipeline.pump``, ``pipeline.flow_schedule``) drops the
 others. The random draws are the same at every grid point (common random
-numbers), so grid cells differ by their grid values only.
+numbers), so grid cells differ by their grid values only. A sweep plans at
+most :data:`MAX_RUNS` runs.
 
 The runs execute on Dask (:mod:`pig_transit.sweep_run`); results and plots
 are in :mod:`pig_transit.sweep_report`.

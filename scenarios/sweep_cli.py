@@ -79,7 +79,7 @@ def add_sweep_parser(sub) -> None:
     sw.add_argument("spec", nargs="?", help="sweep TOML file (see pig_transit.sweep)")
     sw.add_argument("--report", metavar="DIR", help="redraw the table, answer and plots of the sweep in DIR")
     sw.add_argument("--out", help="output folder (default results/sweeps/SPEC); a rerun does only missing runs "
-                                  "and those that timed out")
+                                  "and those timed out or lost")
     sw.add_argument("--workers", type=_count("--workers"), metavar="N",
                     help="local worker processes, >= 1 (default: one per core)")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="run on the dask.distributed scheduler at ADDRESS")

@@ -14,7 +14,10 @@
 * **Results** are appended per task (a chunk of runs) to ``runs.jsonl``, one
   JSON line per run, with a single write; a line cut by a crash is dropped on
   the next start (no fsync: a run lost with the page cache is redone). ``sweep.json`` holds the run plan and a digest:
-  a rerun into the same folder does only the runs missing from ``runs.jsonl``.
+  a rerun into the same folder does the runs missing from ``runs.jsonl`` and those to redo (:func:`redone`: timed
+  out, or lost with their task). The ``timeout`` is not in the digest (a wall-time limit, not a property of the
+  runs); ``sweep.json`` records the latest. A damaged ``sweep.json`` is refused, a damaged ``runs.jsonl`` line
+  skipped with a warning (:class:`RunStore`).
 """
 
 from __future__ import annotations
