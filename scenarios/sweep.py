@@ -62,9 +62,9 @@ DEFAULT_TIMEOUT = 600.0
 MAX_RUNS = 1_000_000
 """Most runs a sweep may plan (grid points x samples), checked from the axis sizes before any array is built.
 
-An assumed bound, from measurement on this 2-core machine: planning 10**6 runs of two grid keys took about
-15 s and 1.1 GB of memory (the plan is a list of dicts, held whole, written into ``sweep.json``, 90 MB of
-it), and at about 1 s per short transit 10**6 runs are some 12 core-days. A larger study is several sweeps.
+Our assumption: the plan is held whole, a dict of inputs a run, and written into ``sweep.json``, so its
+memory and the file grow with the runs (a billion-run axis ran the machine out of memory); and 10**6 runs of
+even a 1 s transit are some 12 core-days. A larger study is several sweeps.
 """
 
 
