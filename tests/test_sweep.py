@@ -250,6 +250,11 @@ def test_setting_a_bypass_diameter_replaces_the_target_speed(tmp_path):
      r"sweep.toml: random.pig.mass.sd = -1.0: must be finite and > 0$"),
     ('[sweep]\nbase = "paper_water"\nstep = true\n[grid]\npig.mass = {values = [1.0]}',
      r"sweep.toml: sweep.step = True: must be a number$"),
+    # numbers echoed as written (samples = 0, not 0.0), and a non-finite grid value refused
+    ('[sweep]\nbase = "paper_water"\nsamples = 0\n[random]\npig.mass = {dist = "normal", mean = 1.0, sd = 0.1}',
+     r"sweep.toml: sweep.samples = 0: must be finite and >= 1$"),
+    ('[sweep]\nbase = "paper_water"\n[grid]\npig.mass = {values = [1500.0, nan]}',
+     r"sweep.toml: grid.pig.mass.values\[1\] = nan: must be finite$"),
 ])
 def test_bad_sweep_files_are_refused_with_file_key_and_what_is_allowed(tmp_path, text, message):
     with pytest.raises(SweepError, match=message):

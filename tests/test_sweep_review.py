@@ -148,17 +148,6 @@ def test_a_sweep_over_max_runs_is_refused_before_any_array(tmp_path, factors, me
         load_sweep(_write(tmp_path, '[sweep]\nbase = "paper_water"\n' + factors))
 
 
-@pytest.mark.parametrize(("text", "message"), [
-    ('[sweep]\nbase = "paper_water"\nsamples = 0\n[random]\npig.mass = {dist = "normal", mean = 1.0, sd = 0.1}',
-     r"sweep.toml: sweep.samples = 0: must be finite and >= 1$"),
-    ('[sweep]\nbase = "paper_water"\n[grid]\npig.mass = {values = [1500.0, nan]}',
-     r"sweep.toml: grid.pig.mass.values\[1\] = nan: must be finite$"),
-])
-def test_numbers_are_echoed_as_written(tmp_path, text, message):
-    with pytest.raises(SweepError, match=message):
-        load_sweep(_write(tmp_path, text))
-
-
 DAMAGED = "a damaged sweep.json; give another output folder, or remove this one and run the sweep again"
 
 
