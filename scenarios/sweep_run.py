@@ -525,30 +525,25 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None, sche
 
     Parameters
     ----------
-    workers : int, optional
-        Worker processes of the local cluster; default one per core. Ignored with ``scheduler``.
-    scheduler : str, optional
-        Address of an existing ``dask.distributed`` scheduler to run on instead.
+    workers, scheduler : int, str, optional
+        Worker processes of a local cluster (default one per core), or the address of an existing
+        ``dask.distributed`` scheduler to run on instead.
     traces : bool
         Keep a thinned trace of every run in ``out/traces/``.
-    limit : int, optional
-        Do at most this many runs now (the rest on a later call).
-    chunk : int, optional
-        Runs per Dask task; default sized as the sweep goes (:class:`_Chunks`): about :data:`TASK_SECONDS`
-        of runs, fewer towards the end.
+    limit, chunk : int, optional
+        Do at most ``limit`` runs now (the rest on a later call); runs per Dask task, default sized as the
+        sweep goes (:class:`_Chunks`: about :data:`TASK_SECONDS` of runs, fewer towards the end).
     fmu_dir : path, optional
         Folder with the built FMUs, seen by every worker; default: ``ensure_built`` (on each worker).
     progress : bool, optional
         Progress bar on stderr; default when stderr is a terminal.
     written : list, optional
-        :func:`~pig_transit.outputs.output_folder`'s list of files written: ``sweep.json`` is added once
-        the folder holds this sweep.
+        :func:`~pig_transit.outputs.output_folder`'s files written: ``sweep.json`` joins once it is this sweep's.
 
     Returns
     -------
     dict
-        ``total``, ``before`` (runs found done, not to redo), ``redo`` (found timed out or lost, run again),
-        ``ran`` (now), ``failed`` (now) counts.
+        Counts: ``total``, ``before`` (found done), ``redo`` (found timed out or lost), ``ran``, ``failed`` (now).
 
     Raises
     ------
@@ -559,23 +554,35 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None, sche
         if value is not None:
             check_count(name, value)
     plan = design(sweep)
-    store = RunStore(out)
     meta = sweep_meta(sweep, plan)
+    store = _begun(out, meta, written)
+    todo, counts = _resume(store, len(plan), limit)
+    if todo:
+        job = _job(sweep, meta, traces, fmu_dir, scheduler)
+        bar = _Bar(len(plan), counts["before"], progress)
+        try:
+            with client_for(scheduler, workers) as client:
+                n = len(client.scheduler_info()["workers"]) or 1
+                _execute(client, job, plan, _Chunks(todo, n, chunk), store, bar, counts)
+        finally:
+            bar.close()
+    return counts
+
+
+def _begun(out, meta: dict, written: list | None) -> RunStore:
+    """The run store of the folder ``out``, begun for the sweep of ``meta`` (:meth:`RunStore.begin`), its
+    ``sweep.json`` added to ``written`` if given."""
+    store = RunStore(out)
     store.begin(meta)
     if written is not None:
         written.append(store.meta_path)
-    found = store.records(len(plan))
-    done = {i: r for i, r in found.items() if not redone(r)}
-    todo = [i for i in range(len(plan)) if i not in done][:limit]
-    counts = {"total": len(plan), "before": len(done), "redo": len(found) - len(done), "ran": 0, "failed": 0}
-    if not todo:
-        return counts
-    job = _job(sweep, meta, traces, fmu_dir, scheduler)
-    bar = _Bar(len(plan), len(done), progress)
-    try:
-        with client_for(scheduler, workers) as client:
-            n = len(client.scheduler_info()["workers"]) or 1
-            _execute(client, job, plan, _Chunks(todo, n, chunk), store, bar, counts)
-    finally:
-        bar.close()
-    return counts
+    return store
+
+
+def _resume(store: RunStore, total: int, limit: int | None) -> tuple[list, dict]:
+    """``(todo, counts)``: the runs to do now, at most ``limit``, the missing ones and those to redo
+    (:func:`redone`) in plan order, and :func:`run_sweep`'s counts before any of them."""
+    found = store.records(total)
+    done = {i for i, r in found.items() if not redone(r)}
+    todo = [i for i in range(total) if i not in done][:limit]
+    return todo, {"total": total, "before": len(done), "redo": len(found) - len(done), "ran": 0, "failed": 0}
