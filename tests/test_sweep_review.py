@@ -7,6 +7,7 @@ Short paper_water runs in this process (``run_chunk``, as a worker runs them) or
 import json
 
 import pytest
+from test_sweep import _write
 
 from pig_transit.cli import main
 from pig_transit.outputs import output_folder
@@ -15,29 +16,10 @@ from pig_transit.sweep_report import redraw
 from pig_transit.sweep_run import RunStore, _job, run_chunk, run_sweep, sweep_meta
 
 STOP = 20.0  # shortened paper_water runs [s]
-TEXT = f"""
-[sweep]
-base = "paper_water"
-stop_time = {STOP}
-
-[grid]
-pig.map = {{values = ["water", "crude_oil"]}}
-pig.bypass_diameter = {{values = [0.3, "big", true]}}
-"""
-ONE = f"""
-[sweep]
-base = "paper_water"
-stop_time = {STOP}
-
-[grid]
-pig.bypass_diameter = {{values = [0.3]}}
-"""
-
-
-def _write(tmp_path, text, name="sweep.toml"):
-    path = tmp_path / name
-    path.write_text(text)
-    return path
+BASE = f'[sweep]\nbase = "paper_water"\nstop_time = {STOP}\n\n[grid]\n'
+"""The sweep table of every sweep here, and the start of its grid."""
+TEXT = BASE + 'pig.map = {values = ["water", "crude_oil"]}\npig.bypass_diameter = {values = [0.3, "big", true]}\n'
+ONE = BASE + "pig.bypass_diameter = {values = [0.3]}\n"
 
 
 def _in_process(tmp_path, text, fmu_dir, out="out"):
