@@ -319,7 +319,7 @@ class CompressibleLine:
             raise ValueError(f"state since = {since!r}: must be a whole number of sub-steps >= 0")
         with np.errstate(over="ignore"):  # refused below, naming the pressure
             p = self.a2 * (arrays["m"] * self.inv_volume) + self.offset
-        self._check_pressures(p, "state: ")
+        self._check_state_pressures(p, "state: ")
         self.m, self.G, self.fr = arrays["m"], arrays["G"], arrays["fr"]
         self.time, self.mass_in, self.mass_out = state["time"], state["mass_in"], state["mass_out"]
         self._since_refresh, self._pig = since, tuple(state["pig"])
@@ -333,21 +333,31 @@ class CompressibleLine:
             self.m = rho * self.volume
         self.G = np.zeros(self.N + 1)
         self.time = self.mass_in = self.mass_out = 0.0
-        self._check_pressures(self.pressure(), "initial_state = 'rest': ")
+        self._check_state_pressures(self.pressure(), "initial_state = 'rest': ")
         self._refresh_friction()
 
     def _check_pressures(self, p: np.ndarray, what: str = "") -> None:
-        """Raise ``ValueError`` unless every cell pressure ``p`` [Pa] is finite and above 0."""
-        if not (p.min() > 0.0 and p.max() < math.inf):
-            finite = np.isfinite(p)
-            if not finite.all():
-                i = int(np.argmin(finite))
-                raise ValueError(f"{what}pressure {float(p[i])!r} Pa at x = {(i + 0.5) * self.dx:.6g} m, "
-                                 f"t = {self.time:.6g} s: not finite (the parameters or inputs lie beyond what the "
-                                 "line model can hold)")
+        """Raise ``ValueError`` unless every cell pressure ``p`` [Pa] is above 0 (NaN is not; one reduction,
+        as every sub-step checks it: +inf passes, and :meth:`_check_finite` refuses it where a state is set)."""
+        if not p.min() > 0.0:
+            self._check_finite(p, what)
             i = int(np.argmin(p))
             raise ValueError(f"{what}pressure {p[i]:.6g} Pa at x = {(i + 0.5) * self.dx:.6g} m, t = {self.time:.6g} "
                              "s: the line would empty (slack flow and column separation are not modelled)")
+
+    def _check_finite(self, p: np.ndarray, what: str = "") -> None:
+        """Raise ``ValueError`` naming the first cell pressure ``p`` [Pa] that is not finite."""
+        finite = np.isfinite(p)
+        if not finite.all():
+            i = int(np.argmin(finite))
+            raise ValueError(f"{what}pressure {float(p[i])!r} Pa at x = {(i + 0.5) * self.dx:.6g} m, "
+                             f"t = {self.time:.6g} s: not finite (the parameters or inputs lie beyond what the "
+                             "line model can hold)")
+
+    def _check_state_pressures(self, p: np.ndarray, what: str = "") -> None:
+        """:meth:`_check_finite`, then :meth:`_check_pressures`: for a state set (a start, a restore, a step's end)."""
+        self._check_finite(p, what)
+        self._check_pressures(p, what)
 
     def _check_density(self, rho, what, value):
         if np.any(rho <= 0.0):
@@ -432,7 +442,7 @@ class CompressibleLine:
 
     def _check_end_state(self) -> None:
         """Raise ``ValueError`` unless the state after a step is finite (the outputs derive from it)."""
-        self._check_pressures(self.pressure())
+        self._check_state_pressures(self.pressure())
         if not np.isfinite(self.G).all():
             j = int(np.argmin(np.isfinite(self.G)))
             raise ValueError(f"mass flow {float(self.G[j])!r} kg/s at x = {j * self.dx:.6g} m, t = {self.time:.6g} "
@@ -550,7 +560,7 @@ class CompressibleLine:
             g = self._bracketed_root(residual)
         p = self._march(g, dp)
         self.time = self.mass_in = self.mass_out = 0.0
-        self._check_pressures(p, "initial_state = 'steady': ")  # a steady state in bounds may still empty the line
+        self._check_state_pressures(p, "initial_state = 'steady': ")  # in bounds, it may still empty the line
         self.m = (p - self.offset) / self.a2 * self.volume
         self.G = np.full(self.N + 1, g)
         self._refresh_friction()
