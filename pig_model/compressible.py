@@ -85,8 +85,8 @@ SUBSTEP_OVERHEAD_CELLS = 2000
 MAX_SUBSTEP_WORK = 5e7
 """Most work [1] one communication step may take, in cell updates, each sub-step counted as its cells plus
 :data:`SUBSTEP_OVERHEAD_CELLS`: about 0.4 s of one ``doStep`` at that bench's costs, whatever the cells, so
-that a huge step is refused instead of hanging the host (a count of sub-steps alone let 200 000 of them on a
-200-cell line take 4.6 s, and a 100 000-cell line take minutes)."""
+that a huge step is refused instead of hanging the host (a count of sub-steps alone let a fine grid's step
+run far longer)."""
 FRICTION_REFRESH = 8
 """Sub-steps [1] between re-evaluations of the Darcy factor from the Reynolds number."""
 RE_TABLE = np.linspace(0.0, 9.0, 9 * 24 + 1)
@@ -603,14 +603,8 @@ class CompressibleLine:
         gdz, a2, off = self.gdz.tolist(), self.a2.tolist(), self.offset.tolist()
         p = [0.0] * n
         out = self.outlet
-        extra = 0.0
-        if out.kind == "valve":
-            area2 = out.open_area(0.0) ** 2
-            if area2 == 0.0:  # closed at t = 0 (or an area whose square underflows): no flow passes
-                if g != 0.0:
-                    return np.full(n, np.inf if g > 0 else -np.inf)
-            else:
-                extra = g * abs(g) / (2.0 * area2)
+        # a valve open at t = 0: initialise_steady refuses a closed one (or an area whose square underflows)
+        extra = g * abs(g) / (2.0 * out.open_area(0.0) ** 2) if out.kind == "valve" else 0.0
         up = out.pressure
         for j in range(n, 0, -1):  # face j: p[j-1] from the pressure downstream of it
             rho_dn = None if j == n else (up - off[j]) / a2[j]

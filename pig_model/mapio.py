@@ -191,8 +191,8 @@ def _read_nodes(path: Path, lines, cols: dict[str, int], width: int, meta: dict)
 _parsed_maps = ParsedFiles(read_map, MapFormatError, "map file", keep=2 * len(BUNDLED_MAPS))
 """Bundled maps parsed in this process, by their bytes: the master's and each FMU's copy of a map (in its
 resources) are parsed once between them, a sweep's worker parses each once, and a changed file again. Room
-for two versions of each bundled map (an FMU built from other data beside the installed package's), about
-0.3 MB of bytes each."""
+for two versions of each bundled map (an FMU built from other data beside the installed package's), each
+kept as its file's bytes (the size of ``pig_model/data/*.csv``)."""
 
 
 def _check_friction(path, friction, N1, m: MapMetadata, lines) -> None:

@@ -63,8 +63,8 @@ MAX_RUNS = 1_000_000
 """Most runs a sweep may plan (grid points x samples), checked from the axis sizes before any array is built.
 
 Our assumption: the plan is held whole, a dict of inputs a run, and written into ``sweep.json``, so its
-memory and the file grow with the runs (a billion-run axis ran the machine out of memory); and 10**6 runs of
-even a 1 s transit are some 12 core-days. A larger study is several sweeps.
+memory and the file grow with the runs; and 10**6 runs of even a 1 s transit are some 12 core-days. A larger
+study is several sweeps.
 """
 
 

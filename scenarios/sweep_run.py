@@ -53,9 +53,9 @@ STATIONS = 200
 TRACE_POINTS = 500
 """At most this many samples of a run's trace are kept with ``traces`` (every n-th and the last)."""
 FAILED_STATUSES = ("refused", "error", "stalled", "timeout")
+"""Run statuses counted as failed; the others are ``ok`` (arrived) and ``not_arrived`` (moving at the stop)."""
 LOST = "task lost: "
 """Start of the reason of a run whose task failed as a whole (a worker died): redone on a resume."""
-"""Run statuses counted as failed; the others are ``ok`` (arrived) and ``not_arrived`` (moving at the stop)."""
 TRANSIT_STATUSES = ("ok", "not_arrived", "stalled")
 """Statuses of a run that has a transit (a trace, a summary): ``stalled`` failed during it, the other failed
 statuses before or without one."""
