@@ -40,7 +40,7 @@ from pig_model import __version__, parameters
 from pig_model.barotropic import GASES, IdealGas, Liquid, get_gas
 from pig_model.compressible import PRESSURE_PROBES, Inlet, Outlet
 from pig_model.compressible import CompressibleLine as Line
-from pig_model.pipeline import Pump
+from pig_model.pipeline import MAX_FLOW_RATE, Pump
 from pig_model.profile import load_profile
 from pig_model.schedule import Schedule, load_value_schedule
 
@@ -80,7 +80,7 @@ class CompressibleLine(Fmi2Slave):
         "gas_temperature": (1.0, 1000.0), "gas_constant": (0.0, 5000.0), "fluid_viscosity": (0.0, 100.0),
         "liquid_density": (0.0, fmu_support.DENSITY_LIMIT), "wave_speed": (0.0, 5000.0),
         "bulk_modulus": (0.0, 1.0e11), "youngs_modulus": (0.0, 1.0e12), "wall_thickness": (0.0, 0.5),
-        "inlet_set_flow": (-100.0, 100.0), "inlet_set_mass_flow": (-1.0e5, 1.0e5),
+        "inlet_set_flow": (-MAX_FLOW_RATE, MAX_FLOW_RATE), "inlet_set_mass_flow": (-1.0e5, 1.0e5),
         "inlet_set_pressure": (0.0, fmu_support.PRESSURE_LIMIT),
         "outlet_set_pressure": (0.0, fmu_support.PRESSURE_LIMIT),
         "initial_pressure": (0.0, fmu_support.PRESSURE_LIMIT), "valve_area": (0.0, 10.0),

@@ -726,15 +726,15 @@ def set_fmu_state(slave, state):
         raise ValueError(reason)
     by_name = {v.name: v for v in slave.vars.values()}
     before = {name: by_name[name].getter() for name in state["inputs"]}
-    for name, value in state["inputs"].items():  # first: the restored model publishes its outputs at them
-        by_name[name].setter(value)
-    if state["state"] is not None and slave._error is None:
-        try:
+    try:
+        for name, value in state["inputs"].items():  # first: the restored model publishes its outputs at them
+            by_name[name].setter(value)
+        if state["state"] is not None and slave._error is None:
             slave._restore(state["state"])
-        except Exception:  # refused (a model checks its state before it changes): the inputs as they were
-            for name, value in before.items():
-                by_name[name].setter(value)
-            raise
+    except Exception:  # refused (a model checks its state before it changes): the inputs as they were
+        for name, value in before.items():
+            by_name[name].setter(value)
+        raise
     slave._clear_to_step = False  # the restored inputs are checked by the next step
     slave._t_next = slave._h_last = None  # the next step may start anywhere
     if slave._phase == TERMINATED:
