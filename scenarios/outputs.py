@@ -75,15 +75,18 @@ def _remove_created(created: list[Path], lock: Path | None) -> None:
 
 
 @contextlib.contextmanager
-def output_folder(path: str | Path, option: str = "--out"):
+def output_folder(path: str | Path, option: str = "--out", completes: bool = True):
     """Create, lock and mark the output folder for one run; yields its path.
 
     The ``INCOMPLETE`` marker is removed when the block completes. It stays
     when the block is interrupted (Ctrl-C) or fails after writing a file,
     saying the folder may hold a partial run. A refusal before any output
-    was written (``written`` stays empty) removes the marker again, and a
+    was written (``written`` stays empty) leaves the marker as it found it
+    (an earlier interrupted run's stays), and a
     lock file this call created is removed, and so is a folder it created
     (and any parent folder it created), so a refused run leaves nothing behind.
+    ``completes=False`` (redrawing a report of what is there): the marker is left
+    as found when the block completes too, since the block does not complete the run.
 
     Raises
     ------
@@ -111,6 +114,7 @@ def output_folder(path: str | Path, option: str = "--out"):
         lock.write(f"pid {os.getpid()}\n")
         lock.flush()
         marker = path / MARKER
+        found = marker.exists()  # an earlier run's, interrupted
         with atomic_file(marker) as fh:
             fh.write("a pig-transit run started writing here and has not finished; the files may be partial "
                      "or from an earlier run\n")
@@ -121,7 +125,9 @@ def output_folder(path: str | Path, option: str = "--out"):
             raise
         except BaseException:
             if not written:
-                marker.unlink(missing_ok=True)
+                if not found:
+                    marker.unlink(missing_ok=True)
                 _remove_created(created, new_lock)  # still holding the lock: no other run is inside
             raise
-        marker.unlink(missing_ok=True)
+        if completes or not found:
+            marker.unlink(missing_ok=True)

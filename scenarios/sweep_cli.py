@@ -35,7 +35,7 @@ def _sweep(args) -> int:
     if (args.spec is None) == (args.report is None):
         raise SweepError("give a sweep file to run, or --report DIR to redraw a sweep's results (not both)")
     if args.report is not None:
-        with output_folder(args.report, "--report") as (out, written):
+        with output_folder(args.report, "--report", completes=False) as (out, written):  # the runs' marker stays
             return _report(out, written, args)
     sweep = load_sweep(args.spec)
     try:

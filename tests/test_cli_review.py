@@ -52,6 +52,9 @@ def test_following_the_step_check_advice_on_an_archive_is_accepted(archives, tmp
     kept.mkdir()
     assert main(["run", str(archives["coarse"]), "--out", str(kept), "--quiet", "--no-plots"]) == 2
     assert list(kept.iterdir()) == []
+    (kept / "INCOMPLETE").write_text("an earlier run, interrupted\n")  # its partial files stay marked
+    assert main(["run", str(archives["coarse"]), "--out", str(kept), "--quiet", "--no-plots"]) == 2
+    assert [p.name for p in kept.iterdir()] == ["INCOMPLETE"]
     capsys.readouterr()
     out = tmp_path / "o"
     assert main(["run", str(archives["coarse"]), "--step", repr(step), "--out", str(out), "--quiet",

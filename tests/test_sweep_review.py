@@ -228,6 +228,9 @@ def test_an_interrupted_sweep_command_leaves_its_folder_marked_incomplete(tmp_pa
     assert (out / "INCOMPLETE").exists() and (out / "results.parquet").exists()
     assert "partial sweep: 1 of 2 runs not run yet" in (out / "answer.txt").read_text()
     monkeypatch.undo()
+    assert main(["sweep", "--report", str(out)]) == 0  # redrawing the report does not complete the sweep
+    assert (out / "INCOMPLETE").exists()
+    capsys.readouterr()
     assert main(["sweep", str(spec), "--out", str(out), "--workers", "1", "--quiet"]) == 0
     assert not (out / "INCOMPLETE").exists()
     assert capsys.readouterr().out.startswith("1 runs now (0 failed), 1 found done, 2 in the sweep\n")
