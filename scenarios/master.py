@@ -62,7 +62,7 @@ from .config import Scenario, ScenarioError
 
 __all__ = ["TransitResult", "run_scenario", "TRACE_COLUMNS", "TRACE_BINDINGS", "COUPLINGS", "CONTROLLER_COUPLINGS",
            "COMPRESSIBLE_COUPLINGS", "COMPRESSIBLE_TRACE_BINDINGS", "trace_bindings", "SimulationError",
-           "LAUNCH_FRACTION", "LAUNCH_SUBSTEPS", "extract_fmus", "FmuInstances"]
+           "LAUNCH_FRACTION", "LAUNCH_SUBSTEPS", "extract_fmus", "FmuInstances", "step_refinement"]
 
 COUPLINGS = (
     # (FMU input, source): "fmu.variable" names; "master.*" are the master's own values
@@ -569,6 +569,14 @@ def _in_transient(wiring: _Wiring, dv: float, dt: float) -> bool:
             or abs(dv) > FINE_ACCELERATION * dt)
 
 
+def step_refinement(scenario, v_steady: float, h: float) -> tuple[float, float | None]:
+    """``(v_launch [m/s], held step [s] or None)`` of :func:`_simulate` for ``scenario`` at the step ``h`` [s]: the
+    first step in launch sub-steps below ``LAUNCH_FRACTION`` of the launch's steady speed ``v_steady`` [m/s]
+    (none without one), and ``run.held_step`` (at most ``h``) while the PIG is held or in a transient."""
+    v_launch = LAUNCH_FRACTION * v_steady if math.isfinite(v_steady) else -math.inf
+    return v_launch, None if scenario.run.held_step is None else min(scenario.run.held_step, h)
+
+
 def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress,
               v_launch: float = -math.inf, held_step: float | None = None) -> tuple[list, bool]:
     """The stepping loop: couple, step every FMU, read, record; returns ``(rows, arrived)``.
@@ -780,9 +788,7 @@ def _cosimulate(scenario: Scenario, h: float, t_stop: float, make: Callable, sla
     wiring.master[1] = d0
     if wiring.read() > 1:
         raise SimulationError("reading the initial outputs failed")
-    v_launch = LAUNCH_FRACTION * v_steady if math.isfinite(v_steady) else -math.inf
-    held = None if scenario.run.held_step is None else min(scenario.run.held_step, h)
-    rows, arrived = _simulate(wiring, slaves, h, t_stop, progress, v_launch, held)
+    rows, arrived = _simulate(wiring, slaves, h, t_stop, progress, *step_refinement(scenario, v_steady, h))
     arrival = wiring.value("pig.arrival_time") if arrived else math.nan
     return TransitResult(scenario, _trace(rows, scenario), length, arrived, arrival, d0, math.nan, h, messages, v0,
                          v_steady)

@@ -354,10 +354,7 @@ def _cosimulate(scenario, comps, links, h, t_stop, tmp: Path, progress, fixed_st
     slaves: dict = {}
     pig = comps["pig"][1]
     v_steady = master.launch_steady_speed(scenario, pig["fluid_velocity"], pig["inclination"], pig["bypass_diameter"])
-    v_launch, held = -math.inf, None
-    if not fixed_step:  # the master's own stepping of the scenario (master._cosimulate)
-        v_launch = master.LAUNCH_FRACTION * v_steady if math.isfinite(v_steady) else -math.inf
-        held = None if scenario.run.held_step is None else min(scenario.run.held_step, h)
+    refinement = master.step_refinement(scenario, v_steady, h) if not fixed_step else (-math.inf, None)
     try:
         for inst, (source, values) in comps.items():
             slaves[inst] = master._Slave(tmp / "ssp" / source, inst, messages, tmp / inst)
@@ -366,7 +363,7 @@ def _cosimulate(scenario, comps, links, h, t_stop, tmp: Path, progress, fixed_st
         wiring.master[1] = pig["bypass_diameter"]
         if wiring.read() > 1:
             raise master.SimulationError("reading the initial outputs failed")
-        rows, arrived = master._simulate(wiring, slaves, h, t_stop, progress, v_launch, held)
+        rows, arrived = master._simulate(wiring, slaves, h, t_stop, progress, *refinement)
         arrival = wiring.value("pig.arrival_time") if arrived else math.nan
     finally:
         for slave in slaves.values():
