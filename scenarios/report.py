@@ -311,7 +311,7 @@ def _count(n: int, noun: str) -> str:
 def _launch_line(s: dict) -> str:
     la = s["launch"]
     t95, steady = la["time_to_95_percent_of_steady_speed [s]"], la["steady_speed [m/s]"]
-    if not la.get("left_launcher", True):
+    if not la["left_launcher"]:
         reached = (f"never left the launcher (held there for the whole run, {_figure(s['elapsed_time [s]'])} s"
                    + (f"; steady speed at the launch conditions {steady:.3f} m/s)" if steady is not None else ")"))
     elif t95 is not None:
@@ -327,7 +327,7 @@ def _launch_line(s: dict) -> str:
 
 def _steps_line(s: dict) -> str:
     """``27606 steps of 0.5 s (21000 of them of 0.02 s while held or in a transient)``, and the launch's."""
-    held, launch = s.get("held_steps [1]", 0), s.get("launch_substeps [1]", 0)
+    held, launch = s["held_steps [1]"], s["launch_substeps [1]"]
     parts = []
     if held:
         parts.append(f"{held} of {s['held_step [s]']:g} s (held_step: the PIG held or in a transient)")
@@ -354,7 +354,7 @@ def format_summary(s: dict) -> str:
              f"drop across the PIG {s['max_pressure_drop [Pa]'] / 1e3:.1f} kPa",
              f"  stalls: {len(s['stalls'])}" + (f", {s['total_stall_time [s]']:.0f} s in all" if s["stalls"] else "")
              + ("; the PIG never left the launcher: stalled at launch for the whole run"
-                if not s["launch"].get("left_launcher", True) else "")]
+                if not s["launch"]["left_launcher"] else "")]
     lines += [_stall_line(e) for e in s["stalls"][:10]]
     lines.append(_excursion_line(s))
     if s["out_of_map_time [s]"] > 0:
