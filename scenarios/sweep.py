@@ -157,9 +157,6 @@ def _grid_values(path: Path, key: str, spec: dict) -> tuple:
         if not (isinstance(values, list) and values and all(isinstance(v, (int, float, str)) for v in values)):
             raise SweepError(f"{path}: {where}.values = {values!r}: must be a non-empty list of numbers, strings "
                              "or booleans")
-        if len(values) > MAX_RUNS:
-            raise SweepError(f"{path}: {where}.values has {len(values)} values: a sweep plans at most "
-                             f"MAX_RUNS = {MAX_RUNS} runs")
         for i, v in enumerate(values):
             if isinstance(v, float) and not math.isfinite(v):
                 raise SweepError(f"{path}: {where}.values[{i}] = {v!r}: must be finite")
