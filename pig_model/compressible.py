@@ -269,7 +269,11 @@ class CompressibleLine:
 
     def pressure(self) -> np.ndarray:
         """Pressure per cell [Pa]."""
-        return self.a2 * (self.m * self.inv_volume) + self.offset
+        return self._pressure_of(self.m)
+
+    def _pressure_of(self, m: np.ndarray) -> np.ndarray:
+        """Pressure per cell [Pa] of the cell masses ``m`` [kg] (the barotropic law)."""
+        return self.a2 * (m * self.inv_volume) + self.offset
 
     def cell_centres(self) -> np.ndarray:
         """Cell centres [m]."""
@@ -318,7 +322,7 @@ class CompressibleLine:
         if isinstance(since, bool) or not isinstance(since, int) or since < 0:
             raise ValueError(f"state since = {since!r}: must be a whole number of sub-steps >= 0")
         with np.errstate(over="ignore"):  # refused below, naming the pressure
-            p = self.a2 * (arrays["m"] * self.inv_volume) + self.offset
+            p = self._pressure_of(arrays["m"])
         self._check_state_pressures(p, "state: ")
         self.m, self.G, self.fr = arrays["m"], arrays["G"], arrays["fr"]
         self.time, self.mass_in, self.mass_out = state["time"], state["mass_in"], state["mass_out"]
