@@ -74,6 +74,26 @@ def _remove_created(created: list[Path], lock: Path | None) -> None:
             return
 
 
+def _take(lock, path: Path, option: str) -> None:
+    """Lock the open lock file ``lock`` of the folder ``path`` for this process and write its pid in it.
+
+    Raises
+    ------
+    OutputFolderError
+        If another process holds it, naming that process's pid.
+    """
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError as exc:
+        lock.seek(0)
+        raise OutputFolderError(f"{option} {path}: another pig-transit run ({lock.read().strip() or 'pid ?'}) "
+                                f"is writing to this folder; wait for it or choose another {option}") from exc
+    lock.seek(0)
+    lock.truncate()
+    lock.write(f"pid {os.getpid()}\n")
+    lock.flush()
+
+
 @contextlib.contextmanager
 def output_folder(path: str | Path, option: str = "--out", completes: bool = True):
     """Create, lock and mark the output folder for one run; yields its path.
@@ -103,16 +123,7 @@ def output_folder(path: str | Path, option: str = "--out", completes: bool = Tru
         _remove_created(created, None)
         raise OutputFolderError(f"{option} {path}: cannot write there ({exc.strerror})") from exc
     with lock:
-        try:
-            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError as exc:
-            lock.seek(0)
-            raise OutputFolderError(f"{option} {path}: another pig-transit run ({lock.read().strip() or 'pid ?'}) "
-                                    "is writing to this folder; wait for it or choose another --out") from exc
-        lock.seek(0)
-        lock.truncate()
-        lock.write(f"pid {os.getpid()}\n")
-        lock.flush()
+        _take(lock, path, option)
         marker = path / MARKER
         found = marker.exists()  # an earlier run's, interrupted
         with atomic_file(marker) as fh:
