@@ -62,7 +62,7 @@ from .config import Scenario, ScenarioError
 
 __all__ = ["TransitResult", "run_scenario", "TRACE_COLUMNS", "TRACE_BINDINGS", "COUPLINGS", "CONTROLLER_COUPLINGS",
            "COMPRESSIBLE_COUPLINGS", "COMPRESSIBLE_TRACE_BINDINGS", "trace_bindings", "SimulationError",
-           "LAUNCH_FRACTION", "LAUNCH_SUBSTEPS", "extract_fmus", "FmuInstances", "step_refinement"]
+           "LAUNCH_FRACTION", "LAUNCH_SUBSTEPS", "extract_fmus", "FmuInstances", "step_refinement", "StepCounts"]
 
 COUPLINGS = (
     # (FMU input, source): "fmu.variable" names; "master.*" are the master's own values
@@ -171,12 +171,42 @@ class SimulationError(RuntimeError):
     """An FMU refused to initialise or to step; the message carries its log."""
 
 
+@dataclass(frozen=True)
+class StepCounts:
+    """The steps :func:`_simulate` took, by the kind it chose for each as it took it.
+
+    Attributes
+    ----------
+    steps : int
+        Every step [1] (one trace row after the launch row each).
+    held_step : float or None
+        The held step [s] the master stepped at while the PIG was held or in a transient (``run.held_step``,
+        at most the communication step); ``None`` without one (also for an archive run at fixed steps).
+    held : int
+        The steps [1] taken at ``held_step``: one that would pass a grid point or the stop time ends there,
+        shorter.
+    launch : int
+        The launch sub-steps [1] (``h / LAUNCH_SUBSTEPS`` inside the first step while the PIG launches; one
+        that would pass ``h`` or the stop time ends there, shorter).
+
+    The other ``steps - held - launch`` steps are on the grid of the communication step (a step cut short
+    by the stop time, or ending on the grid after held steps, included).
+    """
+
+    steps: int
+    held_step: float | None
+    held: int
+    launch: int
+
+
 @dataclass
 class TransitResult:
     """A finished transit: the trace (one array per column of ``TRACE_COLUMNS``) and facts.
 
     Times [s], lengths [m], speeds [m/s]; ``launch_steady_speed`` is the local equilibrium speed at the
-    launch conditions (NaN if the map does not reach it).
+    launch conditions (NaN if the map does not reach it). ``step_counts`` are the steps as the master counted
+    them (:class:`StepCounts`); ``None`` for a result made elsewhere without them (the report then counts
+    the steps from the trace but not their kinds).
     """
 
     scenario: Scenario
@@ -190,6 +220,7 @@ class TransitResult:
     messages: list = field(default_factory=list)
     initial_speed: float = 0.0
     launch_steady_speed: float = math.nan
+    step_counts: StepCounts | None = None
 
 
 PYTHONFMU_REFUSAL = "Fatal py exception encountered"
@@ -578,26 +609,35 @@ def step_refinement(scenario, v_steady: float, h: float) -> tuple[float, float |
 
 
 def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress,
-              v_launch: float = -math.inf, held_step: float | None = None) -> tuple[list, bool]:
-    """The stepping loop: couple, step every FMU, read, record; returns ``(rows, arrived)``.
+              v_launch: float = -math.inf, held_step: float | None = None) -> tuple[list, bool, StepCounts]:
+    """The stepping loop: couple, step every FMU, read, record; returns ``(rows, arrived, step counts)``.
 
     While the PIG is held by static friction or accelerates faster than :data:`FINE_ACCELERATION`, steps are
     ``held_step`` [s] long if given (``run.held_step``).
 
     Inside the first step, while the PIG is below ``v_launch`` [m/s], the steps are
-    ``h / LAUNCH_SUBSTEPS`` long, so the launch transient is resolved whatever ``h``.
+    ``h / LAUNCH_SUBSTEPS`` long, so the launch transient is resolved whatever ``h``. The steps of both kinds
+    are counted as they are chosen (:class:`StepCounts`), in their branches only.
     """
     steppers = [(s.fmu.dll.fmi2DoStep, s.fmu.component) for s in slaves.values()]
     master = wiring.master
     wiring.couple()  # the inputs the first step will hold, for the launch row
     rows = [wiring.row()]
     t, dv, dt, fine_until = 0.0, 0.0, h, -math.inf
+    n_held = n_launch = 0
     with _deferred_sigint() as interrupted:
         while t < t_stop and not interrupted[0]:
             v = wiring.value("pig.speed")
             if held_step and _in_transient(wiring, dv, dt):
                 fine_until = t + FINE_HOLD
-            t_next = _next_time(t, h, t_stop, t < h and v < v_launch, held_step if t < fine_until else None)
+            if t < h and v < v_launch:
+                n_launch += 1
+                t_next = _next_time(t, h, t_stop, True)
+            elif t < fine_until:  # only ever set with a held step
+                n_held += 1
+                t_next = _next_time(t, h, t_stop, False, held_step)
+            else:
+                t_next = _next_time(t, h, t_stop, False)
             dt = t_next - t
             # statuses are 0 (ok) to 4 (fatal): their bitwise or exceeds 1 iff one exceeds 1
             status = wiring.couple()
@@ -616,7 +656,7 @@ def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress,
                 progress(t, wiring.value("pig.position"))
             if wiring.value("pig.arrived"):
                 break
-    return rows, bool(wiring.value("pig.arrived"))
+    return rows, bool(wiring.value("pig.arrived")), StepCounts(len(rows) - 1, held_step, n_held, n_launch)
 
 
 def _derived_columns(trace: dict, scenario: Scenario, compressible: bool) -> None:
@@ -788,7 +828,7 @@ def _cosimulate(scenario: Scenario, h: float, t_stop: float, make: Callable, sla
     wiring.master[1] = d0
     if wiring.read() > 1:
         raise SimulationError("reading the initial outputs failed")
-    rows, arrived = _simulate(wiring, slaves, h, t_stop, progress, *step_refinement(scenario, v_steady, h))
+    rows, arrived, counts = _simulate(wiring, slaves, h, t_stop, progress, *step_refinement(scenario, v_steady, h))
     arrival = wiring.value("pig.arrival_time") if arrived else math.nan
     return TransitResult(scenario, _trace(rows, scenario), length, arrived, arrival, d0, math.nan, h, messages, v0,
-                         v_steady)
+                         v_steady, counts)

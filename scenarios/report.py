@@ -25,7 +25,8 @@ the run:
   line pressure after the launch, where and when (:func:`peak_line_pressure`);
 * **steps**: the number of steps, and of them those at ``run.held_step``
   (``held_steps [1]``: the PIG held or in a transient) and the launch
-  sub-steps of the first step (``launch_substeps [1]``, ``h / LAUNCH_SUBSTEPS``).
+  sub-steps of the first step (``launch_substeps [1]``, ``h / LAUNCH_SUBSTEPS``),
+  as the master counted them while choosing each step (:func:`step_counts`).
 
 Schema version 2 still: these keys were added to it, none changed.
 """
@@ -169,18 +170,21 @@ def step_counts(result: TransitResult) -> dict:
     """The steps of the run by kind: all, at ``run.held_step`` and launch sub-steps (both [1]), and the
     held step [s] the master used (``None`` without one).
 
-    A step counts as held when its length is the held step, as a launch sub-step when it lies inside the
-    first communication step with the length ``h / LAUNCH_SUBSTEPS``; the rest are on the grid of ``h``
-    (a step cut short by the stop time or the grid included).
+    The kinds are those the master counted as it chose each step (``result.step_counts``,
+    :class:`~pig_transit.master.StepCounts`), not read back from the trace's time differences: a grid step
+    cut short by the stop time or ending on the grid after held steps may have the held step's length, and a
+    held step at ``h / LAUNCH_SUBSTEPS`` that of a launch sub-step. A result without the master's counts
+    (``step_counts`` ``None``: made elsewhere) has its steps counted from the trace and ``None`` for the
+    counts of each kind (unknown), with the scenario's held step (at most ``h``).
     """
-    t, h = result.trace["time"], float(result.step)
-    dt = np.diff(t)
-    held = result.scenario.run.held_step
-    held = None if held is None or held >= h else float(held)
-    launch = (t[1:] <= h * (1 + 1e-9)) & np.isclose(dt, h / LAUNCH_SUBSTEPS, rtol=1e-6, atol=0.0)
-    at_held = ~launch & np.isclose(dt, held, rtol=1e-6, atol=0.0) if held else np.zeros(len(dt), bool)
-    return {"steps": len(dt), "held_step [s]": held, "held_steps [1]": int(np.sum(at_held)),
-            "launch_substeps [1]": int(np.sum(launch))}
+    counts = result.step_counts
+    if counts is None:
+        held = result.scenario.run.held_step
+        return {"steps": len(result.trace["time"]) - 1,
+                "held_step [s]": None if held is None else min(float(held), float(result.step)),
+                "held_steps [1]": None, "launch_substeps [1]": None}
+    return {"steps": counts.steps, "held_step [s]": None if counts.held_step is None else float(counts.held_step),
+            "held_steps [1]": counts.held, "launch_substeps [1]": counts.launch}
 
 
 def _finite(value: float) -> float | None:

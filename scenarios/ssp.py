@@ -363,10 +363,11 @@ def _cosimulate(scenario, comps, links, h, t_stop, tmp: Path, progress, fixed_st
         wiring.master[1] = pig["bypass_diameter"]
         if wiring.read() > 1:
             raise master.SimulationError("reading the initial outputs failed")
-        rows, arrived = master._simulate(wiring, slaves, h, t_stop, progress, *refinement)
+        rows, arrived, counts = master._simulate(wiring, slaves, h, t_stop, progress, *refinement)
         arrival = wiring.value("pig.arrival_time") if arrived else math.nan
     finally:
         for slave in slaves.values():
             slave.close()
     return master.TransitResult(scenario, master._trace(rows, scenario), pig["pipe_length"], arrived, arrival,
-                                pig["bypass_diameter"], math.nan, h, messages, pig["initial_speed"], v_steady)
+                                pig["bypass_diameter"], math.nan, h, messages, pig["initial_speed"], v_steady,
+                                counts)

@@ -1,0 +1,88 @@
+"""The steps by kind (``held_steps [1]``, ``launch_substeps [1]``) as the master counts them while choosing
+each step, not as the report read them back from the trace's time differences (``np.isclose`` on ``dt``)."""
+
+import collections
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pig_transit import master
+from pig_transit.config import load_scenario
+from pig_transit.master import LAUNCH_SUBSTEPS, TransitResult, run_scenario
+from pig_transit.report import step_counts, summarise
+
+CUT_STOP = 22.52
+"""Stop time [s] of gas_surge (0.5 s steps, 0.02 s held step) whose last step, from 22.5 s, is a grid step cut
+to 0.02 s: the PIG's launch transient ended and its held steps with it at 21.54 s."""
+
+
+def _spied_run(scenario, **kw) -> tuple[TransitResult, collections.Counter]:
+    """``run_scenario(scenario, **kw)`` and, counted apart from the master's counters, the kind of every step
+    it asked :func:`master._next_time` for: ``launch``, ``held`` (a held step given) or ``grid``."""
+    kinds = collections.Counter()
+    real = master._next_time
+
+    def spy(t, h, t_stop, launching, held=None):
+        kinds["launch" if launching else "grid" if held is None else "held"] += 1
+        return real(t, h, t_stop, launching, held)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(master, "_next_time", spy)
+        return run_scenario(scenario, **kw), kinds
+
+
+@pytest.fixture(scope="module")
+def cut_run(fmu_dir):
+    """gas_surge up to :data:`CUT_STOP`, with the kinds of its steps counted by a spy."""
+    return _spied_run(load_scenario("gas_surge"), stop_time=CUT_STOP, fmu_dir=fmu_dir)
+
+
+def test_a_grid_step_cut_by_the_stop_time_to_the_held_length_is_not_a_held_step(cut_run):
+    """Before: the last step, from 22.5 s to the stop time, is 0.02 s long and was counted as held (610
+    held steps); the master took it on the grid (609)."""
+    result, kinds = cut_run
+    t = result.trace["time"]
+    assert t[-2] == 22.5 and t[-1] - t[-2] == pytest.approx(0.02, rel=1e-9)
+    s = step_counts(result)
+    assert s["held_step [s]"] == 0.02 and s["held_steps [1]"] == kinds["held"] == 609
+    at_held_length = np.isclose(np.diff(t), 0.02, rtol=1e-6, atol=0.0)
+    assert int(np.sum(at_held_length)) == s["held_steps [1]"] + 1  # what the trace's dt says
+
+
+def test_the_counts_add_up_to_the_steps_and_match_the_steps_the_master_asked_for(cut_run):
+    """Every step is counted once: the kinds add up to the trace's steps and to the spy's count of each
+    kind; the launch sub-steps lie inside the first step, the held steps are at most the held step long."""
+    result, kinds = cut_run
+    s, counts = step_counts(result), result.step_counts
+    t, h = result.trace["time"], result.step
+    dt = np.diff(t)
+    assert s["steps"] == len(t) - 1 == sum(kinds.values()) == counts.steps
+    assert (s["held_steps [1]"], s["launch_substeps [1]"]) == (kinds["held"], kinds["launch"])
+    assert s["steps"] - s["held_steps [1]"] - s["launch_substeps [1]"] == kinds["grid"] > 0
+    assert s["held_steps [1]"] > 0 and s["launch_substeps [1]"] == LAUNCH_SUBSTEPS
+    launch = dt[:s["launch_substeps [1]"]]  # the first steps: the PIG launches from rest
+    assert t[s["launch_substeps [1]"]] == pytest.approx(h) and np.allclose(launch, h / LAUNCH_SUBSTEPS)
+    assert summarise(result)["steps"] == s["steps"]
+
+
+def test_held_steps_of_the_launch_sub_step_length_are_not_launch_sub_steps(fmu_dir):
+    """gas_surge at 2.5 s steps with a 0.0025 s held step (``h / LAUNCH_SUBSTEPS``): the launch ends at
+    about 2.06 s, inside the first step, and the PIG's transient keeps the master at the held step up to
+    2.5 s. Before: all 1,000 steps of that length counted as launch sub-steps and none as held."""
+    gas = load_scenario("gas_surge")
+    scenario = dataclasses.replace(gas, run=dataclasses.replace(gas.run, held_step=2.5 / LAUNCH_SUBSTEPS))
+    result, kinds = _spied_run(scenario, step=2.5, stop_time=2.5, fmu_dir=fmu_dir)
+    s = step_counts(result)
+    assert (s["held_steps [1]"], s["launch_substeps [1]"]) == (kinds["held"], kinds["launch"])
+    assert s["held_steps [1]"] > 100 and 0 < s["launch_substeps [1]"] < LAUNCH_SUBSTEPS
+    assert s["steps"] == s["held_steps [1]"] + s["launch_substeps [1]"] + kinds["grid"]
+
+
+def test_a_result_without_the_masters_counts_counts_only_its_steps():
+    """A result made elsewhere (``step_counts`` None): its steps from the trace, the kinds unknown (None),
+    not guessed from the time differences; the scenario's held step, at most the communication step."""
+    trace = {"time": np.array([0.0, 0.5, 1.0, 1.02])}
+    result = TransitResult(load_scenario("gas_surge"), trace, 1.0, False, float("nan"), 0.1, 0.0, 0.5)
+    assert step_counts(result) == {"steps": 3, "held_step [s]": 0.02, "held_steps [1]": None,
+                                   "launch_substeps [1]": None}
