@@ -1,49 +1,102 @@
-"""Validation of numeric parameters and inputs, with messages that name the field, value and range."""
+"""Validation of numeric parameters and inputs, with messages that name the field, value and range.
+
+:func:`check_number` is the one check of a number (a finite float, or with ``integer=True`` a whole
+number), for the models' parameters and for the scenario, sweep and command-line front ends alike: each
+names its field (with its file, if it has one) and the exception it raises.
+"""
 
 from __future__ import annotations
 
 import math
+import numbers
 
 __all__ = ["check_number", "all_finite"]
 
+SHOWN = 60
+"""Most characters of a refused value's ``repr`` in a message (a list in place of a number may be long)."""
 
-def check_number(name: str, value, unit: str = "", low=None, high=None, low_open: bool = False) -> float:
-    """Return ``value`` as a float, or raise ``ValueError`` unless it is finite and in range.
+
+def _shown(value) -> str:
+    """``value`` as written: ``5`` stays ``5`` (not ``5.0``); a NumPy scalar as the Python number it holds."""
+    if isinstance(value, bool) or type(value) in (int, float):
+        text = repr(value)
+    elif isinstance(value, numbers.Integral):
+        text = repr(int(value))
+    elif isinstance(value, numbers.Real):
+        text = repr(float(value))
+    else:
+        text = repr(value)
+    return text if len(text) <= SHOWN else text[:SHOWN] + "..."
+
+
+def _bounds(low, high, low_open: bool, high_open: bool) -> list[str]:
+    """The bounds as the message states them: ``["> 0.0", "<= 1.0"]``."""
+    out = [f"{'>' if low_open else '>='} {low}"] if low is not None else []
+    return out + ([f"{'<' if high_open else '<='} {high}"] if high is not None else [])
+
+
+def _as_number(value, integer: bool):
+    """``value`` as an int (``integer``) or a float, or ``None`` if it is not one (a bool is not a number)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        return None
+    if not integer:
+        try:
+            return float(value)
+        except OverflowError:  # an int beyond the floats: not finite
+            return math.inf
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    v = float(value)
+    return int(v) if v.is_integer() else None
+
+
+def check_number(name: str, value, unit: str = "", low=None, high=None, low_open: bool = False,
+                 high_open: bool = False, *, integer: bool = False, error: type[Exception] = ValueError):
+    """Return ``value`` as a float (an int if ``integer``), or raise ``error`` unless it is one in range.
+
+    A number is an int or float (a NumPy one too), not a bool or a string; it must be finite. A whole
+    number is an int or a float with no fraction (``20.0``, as a sweep writes every value), returned as
+    an int.
 
     Parameters
     ----------
     name : str
-        The field, as the user knows it (``"pig_mass"``).
+        The field, as the user knows it (``"pig_mass"``), with anything that leads the message
+        (``"<file>: pig.mass"``).
     value : object
         The value to check.
     unit : str
-        Its unit, for the message (``"kg"``).
+        Its unit, for the message (``"kg"``); ``""``: none.
     low, high : float, optional
-        Bounds; ``low`` is exclusive when ``low_open``.
+        Bounds; ``low`` is exclusive when ``low_open``, ``high`` when ``high_open``.
+    integer : bool
+        Whether ``value`` must be a whole number.
+    error : type of Exception
+        What to raise (``ValueError``; a front end's own error, such as ``ScenarioError``).
+
+    Returns
+    -------
+    float or int
+        ``value``.
 
     Raises
     ------
-    ValueError
-        ``"<name> = <value> <unit>: must be finite and > <low>"`` and the like.
+    error
+        ``"<name> = <value> <unit>: must be finite and > <low>"``, ``"<name> = <value>: must be a number
+        [<unit>]"`` or ``"<name> = <value>: must be an integer >= <low>"``, the value as written.
     """
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r}: not a number") from None
-    bad = not math.isfinite(v)
-    if not bad and low is not None:
-        bad = v <= low if low_open else v < low
-    if not bad and high is not None:
-        bad = v > high
-    if bad:
-        rng = []
-        if low is not None:
-            rng.append(f"{'>' if low_open else '>='} {low}")
-        if high is not None:
-            rng.append(f"<= {high}")
-        allowed = "".join(f" and {r}" for r in rng)
-        raise ValueError(f"{name} = {v!r} {unit}: must be finite{allowed}".replace("  ", " "))
-    return v
+    v = value if type(value) is float and not integer else _as_number(value, integer)  # the models' every step
+    if v is not None and (integer or math.isfinite(v)) \
+            and (low is None or (v > low if low_open else v >= low)) \
+            and (high is None or (v < high if high_open else v <= high)):
+        return v
+    rule = " and ".join(_bounds(low, high, low_open, high_open))
+    if v is None and not integer:
+        raise error(f"{name} = {_shown(value)}: must be a number" + (f" [{unit}]" if unit else ""))
+    shown = f"{name} = {_shown(value)}" + (f" {unit}" if unit else "")
+    if integer:
+        raise error(f"{shown}: must be an integer" + (f" {rule}" if rule else ""))
+    raise error(f"{shown}: must be finite" + (f" and {rule}" if rule else ""))
 
 
 def all_finite(values) -> bool:

@@ -193,8 +193,7 @@ class CompressibleLine:
     def __init__(self, profile: PipelineProfile, fluid: IdealGas | Liquid, inlet: Inlet, outlet: Outlet,
                  cells: int = 200, roughness: float = WALL_ROUGHNESS, wall_thickness=None,
                  pig_mode: str = "pressure_drop"):
-        if not isinstance(cells, int) or isinstance(cells, bool) or cells < 4:
-            raise ValueError(f"cells = {cells!r}: must be an integer >= 4")
+        cells = check_number("cells", cells, integer=True, low=4)
         if pig_mode not in PIG_MODES:
             raise ValueError(f"pig_mode = {pig_mode!r}: must be one of {', '.join(PIG_MODES)}")
         check_number("wall_roughness", roughness, "m", low=0.0)

@@ -87,8 +87,7 @@ def orifice_map(holes: int, hole_diameter: float, loss_coefficient: float, pipe_
     ValueError
         Naming the value, if one is out of range.
     """
-    if not isinstance(holes, int) or isinstance(holes, bool) or holes < 1:
-        raise ValueError(f"holes = {holes!r}: must be an integer >= 1")
+    holes = check_number("holes", holes, integer=True, low=1)
     d_h = check_number("hole_diameter", hole_diameter, "m", low=0.0, low_open=True)
     k = check_number("loss_coefficient", loss_coefficient, "1", low=0.0, low_open=True)
     bore = check_number("pipe_diameter", pipe_diameter, "m", low=0.0, low_open=True)

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from .checks import all_finite
+from .checks import all_finite, check_number
 from .geometry import REFERENCE_GEOMETRY
 from .tables import ParsedFiles, not_a_file, read_columns
 
@@ -98,11 +98,10 @@ class PipelineProfile:
     def _check_rows(self) -> None:
         """Raise :class:`ProfileError` for the first row with a value that is not finite or a bore <= 0."""
         for k, (x, z, dia) in enumerate(zip(self.distance, self.elevation, self.inner_diameter, strict=True)):
-            for label, v in (("distance", x), ("elevation", z), ("inner_diameter", dia)):
-                if not math.isfinite(v):
-                    raise ProfileError(f"profile {self.name!r}, row {k + 1}: {label} [m] = {v!r} is not finite")
-            if dia <= 0:
-                raise ProfileError(f"profile {self.name!r}, row {k + 1}: inner_diameter [m] = {dia!r}: must be > 0")
+            where = f"profile {self.name!r}, row {k + 1}"
+            check_number(f"{where}: distance", x, "m", error=ProfileError)
+            check_number(f"{where}: elevation", z, "m", error=ProfileError)
+            check_number(f"{where}: inner_diameter", dia, "m", low=0, low_open=True, error=ProfileError)
 
     def _check_ascending(self) -> None:
         """Raise :class:`ProfileError` for the first station that does not exceed the one before it."""

@@ -54,10 +54,11 @@ def _number(option: str, unit: str, low: float | None = 0.0, low_open: bool = Tr
     """An argparse ``type`` refusing a value that is not finite or out of range, naming option, value and range."""
     def parse(text: str) -> float:
         try:
-            return check_number(option, float(text), unit, low=low, high=high, low_open=low_open)
-        except ValueError as exc:
-            msg = str(exc) if "must" in str(exc) else f"{option} = {text!r}: not a number [{unit}]"
-            raise argparse.ArgumentTypeError(msg) from exc
+            value = float(text)
+        except ValueError:
+            value = text  # refused below, as written
+        return check_number(option, value, unit, low=low, high=high, low_open=low_open,
+                            error=argparse.ArgumentTypeError)
 
     return parse
 

@@ -87,6 +87,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from pig_model import parameters
+from pig_model.checks import check_number
 from pig_model.tables import not_a_file
 
 __all__ = ["ScenarioError", "Scenario", "PipelineConfig", "PigConfig", "ControllerConfig", "RunConfig",
@@ -276,23 +277,16 @@ class _Table:
     def has(self, key):
         return key in self.data
 
-    def number(self, key, default=None, *, low=None, low_open=False, high=None, high_open=False, unit=""):
+    def number(self, key, default=None, *, unit="", integer=False, **bounds):
+        """The number ``key`` (``default`` if absent), checked by :func:`~pig_model.checks.check_number`.
+
+        ``bounds``: ``low``, ``high``, ``low_open``, ``high_open``; ``integer``: a whole number, as an int.
+        """
         if key not in self.data:
             if default is None:
                 raise ScenarioError(f"{self._where(key)} is missing: a number{_unit(unit)} is required")
-            return float(default)
-        v = self.data[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise ScenarioError(f"{self._where(key)} = {v!r}: must be a number{_unit(unit)}")
-        v = float(v)
-        ok = math.isfinite(v) and (low is None or (v > low if low_open else v >= low)) \
-            and (high is None or (v < high if high_open else v <= high))
-        if not ok:
-            allowed = [f"{'>' if low_open else '>='} {low:g}"] if low is not None else []
-            allowed += [f"{'<' if high_open else '<='} {high:g}"] if high is not None else []
-            raise ScenarioError(f"{self._where(key)} = {self.data[key]!r}: must be finite"  # as written: 5, not 5.0
-                                + "".join(f" and {a}" for a in allowed) + _unit(unit))
-        return v
+            return default if integer else float(default)
+        return check_number(self._where(key), self.data[key], unit, integer=integer, error=ScenarioError, **bounds)
 
     def string(self, key, default=None, choices=None):
         if key not in self.data:
@@ -438,7 +432,7 @@ def _compressible(ct: _Table, gas: bool, receiver: float) -> CompressibleConfig:
     """``[pipeline.compressible]``: a liquid needs a wave speed or Korteweg's moduli and wall."""
     positive = {"low": 0.0, "low_open": True}
     c = CompressibleConfig(
-        cells=int(ct.number("cells", 200, low=4, high=MAX_CELLS)),
+        cells=ct.number("cells", 200, integer=True, low=4, high=MAX_CELLS),
         wave_speed=_optional(ct, "wave_speed", **positive, high=5000.0, unit="m/s"),
         bulk_modulus=_optional(ct, "bulk_modulus", **positive, high=1e11, unit="Pa"),
         youngs_modulus=_optional(ct, "youngs_modulus", **positive, high=1e12, unit="Pa"),
@@ -448,8 +442,6 @@ def _compressible(ct: _Table, gas: bool, receiver: float) -> CompressibleConfig:
         initial_pressure=ct.number("initial_pressure", receiver, **positive, unit="Pa"),
         valve_area=ct.number("valve_area", 0.0, low=0.0, high=10.0, unit="m2"),
         valve_opening=_schedule_points(ct, "valve_opening", 0.0, 1.0) if ct.has("valve_opening") else None)
-    if ct.has("cells") and c.cells != ct.raw("cells"):
-        raise ScenarioError(f"{ct.path}: pipeline.compressible.cells = {ct.raw('cells')!r}: must be an integer >= 4")
     korteweg = None not in (c.bulk_modulus, c.youngs_modulus, c.wall_thickness)
     if not gas and c.wave_speed is None and not korteweg:
         raise ScenarioError(f"{ct.path}: [pipeline.compressible] of a liquid needs wave_speed [m/s], or "

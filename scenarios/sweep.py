@@ -117,17 +117,10 @@ def _forms(table: str) -> list[tuple]:
     return [("dist", *params) for params in DISTRIBUTIONS.values()]
 
 
-def _number(path: Path, where: str, value, *, integer=False, low=None, low_open=False) -> float:
-    """``value`` checked as a finite number (an integer if asked) above ``low`` (:func:`check_number`);
-    errors name file and key."""
-    if isinstance(value, bool) or not isinstance(value, (int,) if integer else (int, float)):
-        raise SweepError(f"{path}: {where} = {value!r}: must be {'an integer' if integer else 'a number'}")
-    try:
-        check_number(where, value, low=low, low_open=low_open)
-    except ValueError as exc:  # check_number's rule, with the value as written (2, not 2.0)
-        rule = str(exc).partition(": must be ")[2]
-        raise SweepError(f"{path}: {where} = {value!r}: must be {rule}") from None
-    return value
+def _number(path: Path, where: str, value, **rule):
+    """``value`` checked by :func:`check_number` (``rule``: ``integer``, ``low``, ``low_open``), or
+    :class:`SweepError` naming the file, the key, the value as written and what is allowed."""
+    return check_number(f"{path}: {where}", value, error=SweepError, **rule)
 
 
 def value_label(value) -> str:
@@ -158,8 +151,8 @@ def _grid_values(path: Path, key: str, spec: dict) -> tuple:
             raise SweepError(f"{path}: {where}.values = {values!r}: must be a non-empty list of numbers, strings "
                              "or booleans")
         for i, v in enumerate(values):
-            if isinstance(v, float) and not math.isfinite(v):
-                raise SweepError(f"{path}: {where}.values[{i}] = {v!r}: must be finite")
+            if isinstance(v, float):
+                _number(path, f"{where}.values[{i}]", v)
         return tuple(float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in values)
     start = _number(path, f"{where}.start", spec["start"])
     stop = _number(path, f"{where}.stop", spec["stop"])
@@ -178,14 +171,11 @@ def _distribution(path: Path, key: str, spec: dict) -> tuple:
     if set(spec) != {"dist", *params}:
         raise SweepError(f"{path}: {where} has keys {sorted(spec)}: a {dist} factor takes dist, "
                          + ", ".join(params))
-    values = {p: float(_number(path, f"{where}.{p}", spec[p])) for p in params}
-    spread = {"normal": "sd", "lognormal": "sigma"}.get(dist)
-    if spread:
-        _number(path, f"{where}.{spread}", values[spread], low=0, low_open=True)
+    positive = {"normal": ("sd",), "lognormal": ("sigma", "median")}.get(dist, ())
+    values = {p: _number(path, f"{where}.{p}", spec[p], **({"low": 0, "low_open": True} if p in positive else {}))
+              for p in params}  # floats (check_number's)
     if dist == "uniform" and not values["low"] < values["high"]:
         raise SweepError(f"{path}: {where}: low = {values['low']!r} must be < high = {values['high']!r}")
-    if dist == "lognormal":
-        _number(path, f"{where}.median", values["median"], low=0, low_open=True)
     return key, dist, values
 
 
@@ -232,7 +222,7 @@ def _factors(path: Path, data: dict) -> tuple[tuple, tuple]:
 
 def _sampling(path: Path, sw: dict, random: tuple) -> dict:
     """``samples``, ``seed``, ``sampling`` and the optional run settings of ``[sweep]``."""
-    out = {k: float(_number(path, f"sweep.{k}", sw[k], low=0, low_open=True))
+    out = {k: _number(path, f"sweep.{k}", sw[k], low=0, low_open=True)
            for k in ("stop_time", "step", "timeout") if k in sw}
     out["samples"] = _number(path, "sweep.samples", sw.get("samples", 1), integer=True, low=1)
     if out["samples"] > 1 and not random:

@@ -7,22 +7,19 @@ import contextlib
 import sys
 from pathlib import Path
 
+from pig_model.checks import check_number
+
 __all__ = ["add_sweep_parser"]
 
 
 def _count(option: str):
-    """An argparse ``type`` for an integer option ``>= 1`` (:func:`~pig_transit.sweep_run.check_count`)."""
+    """An argparse ``type`` for an integer option ``>= 1`` (:func:`~pig_model.checks.check_number`)."""
     def parse(text: str) -> int:
-        from .sweep_run import check_count
-
         try:
             value = int(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{option} = {text!r}: must be an integer >= 1") from None
-        try:
-            return check_count(option, value)
-        except ValueError as exc:
-            raise argparse.ArgumentTypeError(str(exc)) from None
+            value = text  # refused below, as written
+        return check_number(option, value, integer=True, low=1, error=argparse.ArgumentTypeError)
 
     return parse
 

@@ -39,6 +39,8 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from pig_model.checks import check_number
+
 from .config import ScenarioError
 from .master import TRACE_COLUMNS, FmuInstances, SimulationError, extract_fmus, run_scenario
 from .outputs import atomic_file
@@ -46,7 +48,7 @@ from .report import plain_json, summarise, write_trace
 from .sweep import Sweep, SweepError, design, flatten_summary, scenario_for
 
 __all__ = ["run_sweep", "run_chunk", "RunStore", "SweepInterruptedError", "RunTimeoutError", "FAILED_STATUSES",
-           "local_cluster", "client_for", "WORKER_CONFIG", "check_count", "redone"]
+           "local_cluster", "client_for", "WORKER_CONFIG", "redone"]
 
 STATIONS = 200
 """Stations along the line at which each run's speed is kept for the envelope."""
@@ -505,13 +507,6 @@ def _job(sweep: Sweep, meta: dict, traces: bool, fmu_dir, scheduler) -> dict:
             "traces": traces, "fmu_dir": str(fmu_dir) if fmu_dir else None}
 
 
-def check_count(name: str, value, low: int = 1) -> int:
-    """``value`` as an integer ``>= low``, or :class:`SweepError` naming ``name``, the value and the range."""
-    if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise SweepError(f"{name} = {value!r}: must be an integer >= {low}")
-    return value
-
-
 def redone(record: dict) -> bool:
     """Whether a resume runs this recorded run again: it timed out (a wall-time limit depends on the load
     and the ``timeout`` of the resume) or its task was lost (a worker died); the new record replaces it."""
@@ -550,9 +545,8 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None, sche
     SweepError
         For ``workers``, ``limit`` or ``chunk`` under 1, or an output folder holding another sweep or damaged.
     """
-    for name, value in (("workers", workers), ("limit", limit), ("chunk", chunk)):
-        if value is not None:
-            check_count(name, value)
+    workers, limit, chunk = (None if value is None else check_number(name, value, integer=True, low=1, error=SweepError)
+                             for name, value in (("workers", workers), ("limit", limit), ("chunk", chunk)))
     plan = design(sweep)
     meta = sweep_meta(sweep, plan)
     store = _begun(out, meta, written)

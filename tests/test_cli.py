@@ -53,7 +53,7 @@ def _refused(argv, capsys, *fragments):
     (["run", "paper_water", "--step", "nan"], "argument --step: --step = nan s: must be finite and > 0"),
     (["run", "paper_water", "--step", "-1"], "argument --step: --step = -1.0 s: must be finite and > 0"),
     (["run", "paper_water", "--stop-time", "inf"], "--stop-time = inf s: must be finite and > 0"),
-    (["run", "paper_water", "--step", "fast"], "argument --step: --step = 'fast': not a number [s]"),
+    (["run", "paper_water", "--step", "fast"], "argument --step: --step = 'fast': must be a number [s]\n"),
     (["steady", "--density", "0"], "argument --density: --density = 0.0 kg/m3: must be finite and > 0"),
     (["steady", "--flow-velocity", "0"], "argument --flow-velocity: --flow-velocity = 0.0 m/s: must be finite"),
     (["steady", "--target-speed", "-2"], "argument --target-speed: --target-speed = -2.0 m/s: must be finite"),

@@ -176,13 +176,18 @@ def test_korteweg_wave_speed_of_water_in_steel():
 @pytest.mark.parametrize(("make", "match"), [
     (lambda: Liquid("w", 998.0, 1e-3, wave_speed=0.0), r"wave_speed = 0.0 m/s: must be finite and > 0"),
     (lambda: IdealGas("g", -1.0), r"gas_constant = -1.0 J/\(kg K\): must be finite and > 0"),
-    (lambda: PipelineProfile((0.0, 100.0), (0.0, 0.0), (0.5, 0.0)), r"row 2: inner_diameter \[m\] = 0.0: must be > 0"),
+    (lambda: PipelineProfile((0.0, 100.0), (0.0, 0.0), (0.5, 0.0)),
+     r"row 2: inner_diameter = 0.0 m: must be finite and > 0$"),
     (lambda: Schedule("inlet_pressure", "Pa", (0.0, 1.0), (1e5, float("nan"))),
      r"inlet_pressure schedule point 2: inlet_pressure = nan Pa: must be finite"),
     (lambda: Schedule("valve_opening", "1", (0.0, 1.0), (1.0, 1.5), 0.0, 1.0),
      r"valve_opening schedule point 2: valve_opening = 1.5 1: must be finite and >= 0.0 and <= 1.0"),
     (lambda: Liquid("w", 998.0, 1e-3, bulk_modulus=2e9, youngs_modulus=2e11).wave_speed_squared(
         np.array([0.5]), np.array([0.0])), r"wall_thickness = 0.0 m: must be finite and > 0"),
+    (lambda: CompressibleLine(flat(1000.0, 0.3), WATER, pressure_inlet(2e5), Outlet("pressure", 1e5), cells=3),
+     r"^cells = 3: must be an integer >= 4$"),
+    (lambda: CompressibleLine(flat(1000.0, 0.3), WATER, pressure_inlet(2e5), Outlet("pressure", 1e5), cells=10.5),
+     r"^cells = 10.5: must be an integer >= 4$"),
 ])
 def test_bad_input_refused_naming_the_value(make, match):
     with pytest.raises((ValueError, ProfileError), match=match):

@@ -78,7 +78,7 @@ def test_bad_parameters_refused(gas_fmu, start, match):
      "inlet_mass_flow schedule point 2: inlet_mass_flow = 1e+300 kg/s: must be finite and >= -100000.0 and "
      "<= 100000.0"),
     ("profile", "distance [m],elevation [m],inner_diameter [m]\n0,0,0.5\n1000,0,0\n",
-     "row 2: inner_diameter [m] = 0.0: must be > 0"),
+     "row 2: inner_diameter = 0.0 m: must be finite and > 0"),
 ])
 def test_bad_files_refused_naming_the_value(gas_fmu, tmp_path, name, rows, match):
     path = tmp_path / "table.csv"

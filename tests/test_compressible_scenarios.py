@@ -49,6 +49,8 @@ def test_rigid_is_the_default_and_compressible_keys_are_read(tmp_path):
     sc = load_scenario(_write(tmp_path, BASE))
     c = sc.pipeline.compressible
     assert (sc.pipeline.model, c.cells, c.wave_speed, c.initial_state) == ("compressible", 20, 1200.0, "steady")
+    whole = load_scenario(_write(tmp_path, BASE.replace("cells = 20", "cells = 20.0"))).pipeline.compressible
+    assert whole.cells == 20 and isinstance(whole.cells, int)  # a whole number, as a sweep writes it
 
 
 @pytest.mark.parametrize(("edit", "match"), [
@@ -56,10 +58,15 @@ def test_rigid_is_the_default_and_compressible_keys_are_read(tmp_path):
                                                      r"compressible"),
     (('model = "compressible"', ""), r"\[pipeline.compressible\] goes with pipeline.model = 'compressible' "
                                      r"\(model = 'rigid'\)"),
-    (("cells = 20", "cells = 20.5"), r"pipeline.compressible.cells = 20.5: must be an integer >= 4"),
-    (("cells = 20", "cells = 2"), r"pipeline.compressible.cells = 2: must be finite and >= 4"),
-    (("wave_speed = 1200.0", "wave_speed = -5.0"), r"pipeline.compressible.wave_speed = -5.0: must be finite "
-                                                   r"and > 0 and <= 5000 \[m/s\]"),
+    (("cells = 20", "cells = 20.5"), r"pipeline.compressible.cells = 20.5: must be an integer >= 4 and <= 100000$"),
+    (("cells = 20", "cells = 2"), r"pipeline.compressible.cells = 2: must be an integer >= 4 and <= 100000$"),
+    (("cells = 20", "cells = true"), r"pipeline.compressible.cells = True: must be an integer >= 4 and <= 100000$"),
+    (("cells = 20", "cells = '20'"), r"pipeline.compressible.cells = '20': must be an integer >= 4 and <= 100000$"),
+    (("cells = 20", "cells = nan"), r"pipeline.compressible.cells = nan: must be an integer >= 4 and <= 100000$"),
+    (("cells = 20", "cells = 100001"), r"pipeline.compressible.cells = 100001: must be an integer >= 4 and "
+                                       r"<= 100000$"),
+    (("wave_speed = 1200.0", "wave_speed = -5.0"), r"pipeline.compressible.wave_speed = -5.0 m/s: must be "
+                                                   r"finite and > 0.0 and <= 5000.0$"),
     (("wave_speed = 1200.0", ""), r"of a liquid needs wave_speed \[m/s\], or bulk_modulus"),
     (("cells = 20", "cells = 20\ncolour = 1"), r"unknown key pipeline.compressible.colour; allowed in "
                                                r"\[pipeline.compressible\]: cells, wave_speed"),
@@ -219,7 +226,7 @@ def test_a_pig_held_in_gas_needs_the_held_step(fmu_dir, tmp_path):
     assert summarise(held)["stop_starts [1]"] == 0 and np.all(tr["stuck"][1:] != 0)
     dp = tr["pressure_drop"][tr["time"] > 40.0]
     assert dp.max() - dp.min() < HELD_TOL * dp.mean()
-    with pytest.raises(ScenarioError, match=r"run.held_step = 1.0: must be finite and > 0 and <= 0.5 \[s\]"):
+    with pytest.raises(ScenarioError, match=r"run.held_step = 1.0 s: must be finite and > 0.0 and <= 0.5$"):
         load_scenario(_write(tmp_path, GAS_HELD + "held_step = 1.0\n"))
 
 

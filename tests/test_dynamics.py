@@ -100,7 +100,7 @@ def test_uphill_stop_then_restart(water):
 @pytest.mark.parametrize(("kw", "match"), [
     ({"mass": 0.0}, r"pig_mass = 0.0 kg: must be finite and > 0"),
     ({"mass": float("nan")}, r"pig_mass = nan kg"),
-    ({"static_friction_coefficient": 0.4}, r"static_friction_coefficient = 0.4 : must be finite and >= 0.5"),
+    ({"static_friction_coefficient": 0.4}, r"static_friction_coefficient = 0.4: must be finite and >= 0.5$"),
     ({"initial_position": 2e5}, r"initial_position = 200000.0 m: must be below pipe_length"),
     ({"seal_contact_force": -1.0}, r"seal_contact_force = -1.0 N"),
 ])

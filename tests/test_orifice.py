@@ -33,7 +33,9 @@ def test_map_file_reproduces_the_orifice_law_over_a_gas_surge(tmp_path):
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [
-    ({"holes": 0}, "holes = 0: must be an integer >= 1"),
+    ({"holes": 0}, "holes = 0: must be an integer >= 1$"),
+    ({"holes": 2.5}, "holes = 2.5: must be an integer >= 1$"),
+    ({"holes": True}, "holes = True: must be an integer >= 1$"),
     ({"loss_coefficient": -1.0}, r"loss_coefficient = -1.0 1: must be finite and > 0"),
     ({"holes": 200}, r"holes = 200, hole_diameter = 0.05 m: the holes' area .* must be below the bore's"),
 ])

@@ -106,7 +106,8 @@ def test_profile_geometry():
     ("distance [m],elevation [m]\n0,0\n0,1\n", r"row 2: distance \[m\] = 0.0 does not exceed"),
     ("distance [m],elevation [m]\n5,0\n10,1\n", r"distance \[m\] must start at 0"),
     ("distance [m],elevation [m]\n0,0\n10,abc\n", r"elevation \[m\] = 'abc' is not a number"),
-    ("distance [m],elevation [m],inner_diameter [m]\n0,0,1\n10,0,-1\n", r"inner_diameter \[m\] = -1.0"),
+    ("distance [m],elevation [m],inner_diameter [m]\n0,0,1\n10,0,-1\n",
+     r"p.csv', row 2: inner_diameter = -1.0 m: must be finite and > 0$"),
 ])
 def test_bad_profile_files(tmp_path, text, match):
     p = tmp_path / "p.csv"

@@ -77,16 +77,16 @@ def _with(column, k, value):
 
 
 @pytest.mark.parametrize(("columns", "message"), [
-    ((X, _with(Z, 2500, math.inf), D), "row 2501: elevation [m] = inf is not finite"),
-    ((_with(X, 1700, math.nan), Z, D), "row 1701: distance [m] = nan is not finite"),
-    ((X, Z, _with(D, 2900, 0.0)), "row 2901: inner_diameter [m] = 0.0: must be > 0"),
-    ((X, _with(Z, 2000, -math.inf), _with(D, 1999, -0.5)), "row 2000: inner_diameter [m] = -0.5: must be > 0"),
-    ((X, _with(Z, 40, math.nan), _with(D, 40, -1.0)), "row 41: elevation [m] = nan is not finite"),
-    ((X, _with(Z, 40, math.inf), _with(D, 40, -math.inf)), "row 41: elevation [m] = inf is not finite"),
+    ((X, _with(Z, 2500, math.inf), D), "row 2501: elevation = inf m: must be finite"),
+    ((_with(X, 1700, math.nan), Z, D), "row 1701: distance = nan m: must be finite"),
+    ((X, Z, _with(D, 2900, 0.0)), "row 2901: inner_diameter = 0.0 m: must be finite and > 0"),
+    ((X, _with(Z, 2000, -math.inf), _with(D, 1999, -0.5)), "row 2000: inner_diameter = -0.5 m: must be finite and > 0"),
+    ((X, _with(Z, 40, math.nan), _with(D, 40, -1.0)), "row 41: elevation = nan m: must be finite"),
+    ((X, _with(Z, 40, math.inf), _with(D, 40, -math.inf)), "row 41: elevation = inf m: must be finite"),
     ((_with(X, 1234, X[1233]), Z, D), f"row 1235: distance [m] = {X[1233]!r} does not exceed the previous "
                                       f"{X[1233]!r}"),
     ((_with(X, 2999, 5.0), Z, D), "row 3000: distance [m] = 5.0 does not exceed the previous 29980.0"),
-    ((_with(X, 0, 1.0), Z, _with(D, 7, 0.0)), "row 8: inner_diameter [m] = 0.0: must be > 0"),
+    ((_with(X, 0, 1.0), Z, _with(D, 7, 0.0)), "row 8: inner_diameter = 0.0 m: must be finite and > 0"),
     ((_with(X, 0, 1.0), Z, D), "distance [m] must start at 0, got 1.0"),
 ])
 def test_the_first_bad_row_of_a_long_profile_is_named(columns, message):

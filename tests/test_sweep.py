@@ -156,8 +156,8 @@ def test_failed_runs_are_recorded_and_the_others_complete(tmp_path, fmu_dir, sch
     assert counts["ran"] == 3 and counts["failed"] == 2
     rec = RunStore(tmp_path / "out").records()
     assert [rec[i]["status"] for i in range(3)] == ["not_arrived", "refused", "stalled"]
-    assert rec[1]["reason"].endswith("pig.seal_contact_force = -1.0: must be finite and >= 0 [N] (the value of "
-                                     "pig.seal_contact_force this sweep run drew)"), rec[1]["reason"]
+    assert rec[1]["reason"].endswith("paper_water.toml: pig.seal_contact_force = -1.0 N: must be finite and >= 0.0 "
+                                     "(the value of pig.seal_contact_force this sweep run drew)"), rec[1]["reason"]
     assert rec[2]["reason"].startswith("stuck at x = 0 m from t = 0 s to the stop time 120 s")
     timeout = _write(tmp_path, text.replace(f"stop_time = {STOP}", "timeout = 1e-6\nstop_time = 600.0"), "t.toml")
     run_sweep(load_sweep(timeout), tmp_path / "t", scheduler=scheduler, fmu_dir=fmu_dir, progress=False)
@@ -241,9 +241,9 @@ def test_setting_a_bypass_diameter_replaces_the_target_speed(tmp_path):
      r"sweep.toml: sweep.base: scenario '.*everest': not a bundled scenario"),
     ('[sweep]\nbase = "paper_water"\n[extra]\n', r"sweep.toml: unknown table \[extra\]; allowed: \[sweep\]"),
     ('[sweep]\nbase = "paper_water"\n[grid]\npig.mass = {start = 1.0, stop = 2.0, num = 0}',
-     r"sweep.toml: grid.pig.mass.num = 0: must be finite and >= 1$"),
+     r"sweep.toml: grid.pig.mass.num = 0: must be an integer >= 1$"),
     ('[sweep]\nbase = "paper_water"\n[grid]\npig.mass = {start = 1.0, stop = 2.0, num = 1.5}',
-     r"sweep.toml: grid.pig.mass.num = 1.5: must be an integer$"),
+     r"sweep.toml: grid.pig.mass.num = 1.5: must be an integer >= 1$"),
     ('[sweep]\nbase = "paper_water"\n[grid]\npig.mass = {start = nan, stop = 2.0, num = 2}',
      r"sweep.toml: grid.pig.mass.start = nan: must be finite$"),
     ('[sweep]\nbase = "paper_water"\n[random]\npig.mass = {dist = "normal", mean = 1.0, sd = -1.0}',
@@ -252,13 +252,39 @@ def test_setting_a_bypass_diameter_replaces_the_target_speed(tmp_path):
      r"sweep.toml: sweep.step = True: must be a number$"),
     # numbers echoed as written (samples = 0, not 0.0), and a non-finite grid value refused
     ('[sweep]\nbase = "paper_water"\nsamples = 0\n[random]\npig.mass = {dist = "normal", mean = 1.0, sd = 0.1}',
-     r"sweep.toml: sweep.samples = 0: must be finite and >= 1$"),
+     r"sweep.toml: sweep.samples = 0: must be an integer >= 1$"),
     ('[sweep]\nbase = "paper_water"\n[grid]\npig.mass = {values = [1500.0, nan]}',
      r"sweep.toml: grid.pig.mass.values\[1\] = nan: must be finite$"),
+    # every number by pig_model.checks.check_number: infinities, strings, bools, counts and their bounds
+    ('[sweep]\nbase = "paper_water"\n[grid]\npig.mass = {values = [1500.0, -inf]}',
+     r"sweep.toml: grid.pig.mass.values\[1\] = -inf: must be finite$"),
+    ('[sweep]\nbase = "paper_water"\n[grid]\npig.mass = {start = 1.0, stop = inf, num = 2}',
+     r"sweep.toml: grid.pig.mass.stop = inf: must be finite$"),
+    ('[sweep]\nbase = "paper_water"\n[grid]\npig.mass = {start = "one", stop = 2.0, num = 2}',
+     r"sweep.toml: grid.pig.mass.start = 'one': must be a number$"),
+    ('[sweep]\nbase = "paper_water"\n[grid]\npig.mass = {start = 1.0, stop = 2.0, num = true}',
+     r"sweep.toml: grid.pig.mass.num = True: must be an integer >= 1$"),
+    ('[sweep]\nbase = "paper_water"\nseed = -1\n[random]\npig.mass = {dist = "normal", mean = 1.0, sd = 0.1}',
+     r"sweep.toml: sweep.seed = -1: must be an integer >= 0$"),
+    ('[sweep]\nbase = "paper_water"\nsamples = 2.5\n[random]\npig.mass = {dist = "normal", mean = 1.0, sd = 0.1}',
+     r"sweep.toml: sweep.samples = 2.5: must be an integer >= 1$"),
+    ('[sweep]\nbase = "paper_water"\n[random]\npig.mass = {dist = "lognormal", median = 0, sigma = 0.1}',
+     r"sweep.toml: random.pig.mass.median = 0: must be finite and > 0$"),
+    ('[sweep]\nbase = "paper_water"\ntimeout = inf\n[grid]\npig.mass = {values = [1.0]}',
+     r"sweep.toml: sweep.timeout = inf: must be finite and > 0$"),
 ])
 def test_bad_sweep_files_are_refused_with_file_key_and_what_is_allowed(tmp_path, text, message):
     with pytest.raises(SweepError, match=message):
         load_sweep(_write(tmp_path, text))
+
+
+def test_counts_written_as_whole_floats_are_counts(tmp_path):
+    """A count is a whole number, as a scenario's cells are (a sweep writes every value as a float)."""
+    text = ('[sweep]\nbase = "paper_water"\nsamples = 2.0\n[grid]\npig.mass = {start = 1.0, stop = 2.0, num = 3.0}\n'
+            '[random]\npig.friction_coefficient = {dist = "uniform", low = 0.4, high = 0.5}')
+    sweep = load_sweep(_write(tmp_path, text))
+    assert sweep.samples == 2 and isinstance(sweep.samples, int)
+    assert dict(sweep.grid)["pig.mass"] == (1.0, 1.5, 2.0)
 
 
 def test_bundled_example_is_packaged_and_valid():

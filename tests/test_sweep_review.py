@@ -92,21 +92,28 @@ def test_out_naming_a_file_is_refused(tmp_path, capsys, out):
 
 @pytest.mark.parametrize(("option", "value"), [("--limit", "-1"), ("--limit", "0"), ("--chunk", "0"),
                                                ("--chunk", "-2"), ("--workers", "-1"), ("--workers", "0"),
-                                               ("--workers", "two")])
+                                               ("--workers", "two"), ("--chunk", "2.5"), ("--limit", "nan")])
 def test_counts_out_of_range_are_refused_at_parsing(tmp_path, capsys, option, value):
     spec = _write(tmp_path, ONE)
     with pytest.raises(SystemExit) as exit_:
         main(["sweep", str(spec), "--out", str(tmp_path / "out"), option, value])
-    shown = value if value == "two" else int(value)
+    shown = int(value) if value.lstrip("-").isdigit() else value  # as written: -1, not '-1'; '2.5' as text
     assert exit_.value.code == 2
     assert capsys.readouterr().err.endswith(f"error: argument {option}: {option} = {shown!r}: must be an integer "
                                             ">= 1\n")
     assert not (tmp_path / "out").exists()
 
 
-def test_run_sweep_refuses_counts_under_one(tmp_path):
-    with pytest.raises(SweepError, match=r"^limit = -1: must be an integer >= 1$"):
-        run_sweep(load_sweep(_write(tmp_path, ONE)), tmp_path / "out", limit=-1)
+@pytest.mark.parametrize(("count", "value", "message"), [
+    ("limit", -1, "limit = -1: must be an integer >= 1"),
+    ("chunk", True, "chunk = True: must be an integer >= 1"),
+    ("workers", 1.5, "workers = 1.5: must be an integer >= 1"),
+    ("limit", "3", "limit = '3': must be an integer >= 1"),
+])
+def test_run_sweep_refuses_counts_under_one(tmp_path, count, value, message):
+    with pytest.raises(SweepError) as info:
+        run_sweep(load_sweep(_write(tmp_path, ONE)), tmp_path / "out", **{count: value})
+    assert str(info.value) == message
     assert not (tmp_path / "out").exists()
 
 

@@ -1,0 +1,63 @@
+"""pig_model.checks.check_number: the one check of a number, its forms and its exact messages."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pig_model.checks import SHOWN, check_number
+
+
+class FieldError(ValueError):
+    """A front end's own error (as ScenarioError or SweepError)."""
+
+
+@pytest.mark.parametrize(("args", "kwargs", "message"), [
+    (("pig_mass", 0.0, "kg"), {"low": 0.0, "low_open": True}, "pig_mass = 0.0 kg: must be finite and > 0.0"),
+    (("pig_mass", math.nan, "kg"), {"low": 0.0, "low_open": True}, "pig_mass = nan kg: must be finite and > 0.0"),
+    (("x", math.inf, "m"), {}, "x = inf m: must be finite"),
+    (("x", -math.inf), {}, "x = -inf: must be finite"),  # no unit: no space before the colon
+    (("d", 0.9868, "m"), {"low": 0, "low_open": True, "high": 0.9868, "high_open": True},
+     "d = 0.9868 m: must be finite and > 0 and < 0.9868"),
+    (("d", 2, "m"), {"high": 1.0}, "d = 2 m: must be finite and <= 1.0"),  # as written: 2, not 2.0
+    (("d", np.float64(-1.5), "m"), {"low": 0.0}, "d = -1.5 m: must be finite and >= 0.0"),  # not np.float64(..)
+    (("mass", True, "kg"), {}, "mass = True: must be a number [kg]"),
+    (("mass", "1500", "kg"), {}, "mass = '1500': must be a number [kg]"),
+    (("mass", None), {}, "mass = None: must be a number"),
+    (("cells", 20.5), {"integer": True, "low": 4, "high": 100}, "cells = 20.5: must be an integer >= 4 and <= 100"),
+    (("cells", 2), {"integer": True, "low": 4}, "cells = 2: must be an integer >= 4"),
+    (("cells", math.nan), {"integer": True, "low": 4}, "cells = nan: must be an integer >= 4"),
+    (("cells", math.inf), {"integer": True}, "cells = inf: must be an integer"),
+    (("cells", False), {"integer": True, "low": 0}, "cells = False: must be an integer >= 0"),
+    (("cells", "8"), {"integer": True, "low": 4}, "cells = '8': must be an integer >= 4"),
+])
+def test_refusals_name_the_field_the_value_as_written_and_what_is_allowed(args, kwargs, message):
+    with pytest.raises(ValueError) as info:
+        check_number(*args, **kwargs)
+    assert str(info.value) == message
+
+
+def test_a_long_value_is_cut_in_the_message():
+    """An int beyond the floats is not finite; a list in place of a number is shown cut to SHOWN characters."""
+    with pytest.raises(ValueError) as info:
+        check_number("x", 10**400, "m")
+    assert str(info.value) == "x = 1" + "0" * (SHOWN - 1) + "... m: must be finite"
+    with pytest.raises(ValueError) as info:
+        check_number("mass", list(range(100)), "kg")
+    assert str(info.value) == f"mass = {list(range(100))!r}"[:7 + SHOWN] + "...: must be a number [kg]"
+
+
+def test_values_come_back_as_floats_or_whole_numbers_as_ints():
+    assert check_number("x", 2) == 2.0 and type(check_number("x", 2)) is float
+    assert type(check_number("x", np.float32(0.5))) is float
+    for whole in (20, 20.0, np.int64(20), np.float64(20.0)):
+        value = check_number("cells", whole, integer=True, low=4)
+        assert value == 20 and type(value) is int
+    assert check_number("d", 1.0, high=1.0) == 1.0 and check_number("d", 0.0, low=0.0) == 0.0  # closed bounds
+
+
+def test_the_error_type_is_the_callers():
+    with pytest.raises(FieldError, match=r"^file.toml: run.step = 0 s: must be finite and > 0$"):
+        check_number("file.toml: run.step", 0, "s", low=0, low_open=True, error=FieldError)
+    with pytest.raises(FieldError, match=r"^--workers = 'two': must be an integer >= 1$"):
+        check_number("--workers", "two", integer=True, low=1, error=FieldError)
