@@ -50,8 +50,6 @@ INLET_SET = {"pressure": ("inlet_set_pressure", "inlet_pressure", "Pa"),
              "flow": ("inlet_set_flow", "inlet_flow", "m3/s"),
              "mass_flow": ("inlet_set_mass_flow", "inlet_mass_flow", "kg/s")}
 """Per inlet mode: the constant's parameter, the schedule column and its unit."""
-GAS_SPEED_LIMIT = 200.0
-"""Largest PIG speed input [m/s]: our assumption, several times the tens of m/s of gas-line surges."""
 MAX_CELLS = 100000
 """Most cells [1]: our assumption, 10 m cells on 1000 km, beyond any co-simulation budget."""
 
@@ -69,7 +67,7 @@ class CompressibleLine(Fmi2Slave):
     BOUNDS: ClassVar[dict] = {
         "pig_position": (0.0, fmu_support.LENGTH_LIMIT),
         "pig_pressure_drop": (-fmu_support.PRESSURE_LIMIT, fmu_support.PRESSURE_LIMIT),
-        "pig_speed": (-GAS_SPEED_LIMIT, GAS_SPEED_LIMIT),
+        "pig_speed": (-fmu_support.SPEED_LIMIT, fmu_support.SPEED_LIMIT),
         "cells": (4.0, MAX_CELLS),
         "wall_roughness": (0.0, 0.01),  # as PipelineFlow
         # upper limits, our assumptions (tests/test_fmu_hostile.py found 1e300 accepted): 1000 K above any

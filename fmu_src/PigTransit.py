@@ -64,8 +64,8 @@ class PigTransit(Fmi2Slave):
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=60000.0, step_size=1.0)
 
     BOUNDS: ClassVar[dict] = {  # variable: (min, max), refused outside; written into modelDescription.xml
-        # inputs: |U| and launch speed up to 30 m/s, our assumption (liquid lines run at 1-3 m/s; an order
-        # of magnitude above), the bypass inside the bore, the inclination of a vertical riser at most
+        # inputs: |U| and launch speed up to SPEED_LIMIT (several times a gas surge's speeds), the bypass
+        # inside the bore, the inclination of a vertical riser at most
         "fluid_velocity": (-fmu_support.SPEED_LIMIT, fmu_support.SPEED_LIMIT),
         "bypass_diameter": (fmu_support.SMALLEST_DIAMETER, None),
         "inclination": (-math.pi / 2, math.pi / 2),

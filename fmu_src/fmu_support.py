@@ -65,9 +65,11 @@ ulps); a backward, skipped or repeated step misses by a whole step.
 """
 
 # Physical limits the FMUs refuse values beyond (each slave's BOUNDS; also the model
-# description's min/max). Our assumptions, each far outside any real liquid line:
-SPEED_LIMIT = 30.0
-"""Largest fluid or PIG speed [m/s]: liquid lines run at 1 to 3 m/s, an order of magnitude above."""
+# description's min/max). Our assumptions, each far outside any real line:
+SPEED_LIMIT = 200.0
+"""Largest fluid or PIG speed [m/s], for every FMU: several times the tens of m/s a PIG and the gas behind it
+reach in a gas line's surge (a liquid line runs at 1 to 3 m/s). It was 30 m/s, a liquid line's bound, which
+refused a gas surge whose gas at the PIG passed 30 m/s (``tests/test_gas_surge_speeds.py``)."""
 DENSITY_LIMIT = 3000.0
 """Largest liquid density [kg/m3]: above heavy brines and drilling muds (about 2500)."""
 LENGTH_LIMIT = 1.0e7

@@ -106,6 +106,8 @@ SCENARIO_DESCRIPTIONS = {
                     "along the line",
     "gas_surge": "20 km natural-gas line at 20 bar: the PIG sticks at a heavy-wall spool at 4 km, breaks out "
                  "when the pressure behind it has built, and surges above its speed window",
+    "gas_surge_severe": "gas_surge with a smaller bypass and a tighter spool on 5 km: the PIG is held until 2.5 MPa "
+                        "have built behind it, then surges past 30 m/s (the gas at it too)",
 }
 """What each bundled scenario shows (``pig-transit run --list``)."""
 BUNDLED_SCENARIOS = tuple(SCENARIO_DESCRIPTIONS)

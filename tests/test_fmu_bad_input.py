@@ -64,7 +64,7 @@ def discarded(slave, match, kept=("position", "speed")) -> None:
 
 @pytest.mark.parametrize(("name", "value", "match"), [
     ("fluid_velocity", NAN, "fluid_velocity = nan m/s"),
-    ("fluid_velocity", 30.5, "fluid_velocity = 30.5 m/s: must be finite and >= -30.0 and <= 30.0"),
+    ("fluid_velocity", 200.5, "fluid_velocity = 200.5 m/s: must be finite and >= -200.0 and <= 200.0"),
     ("fluid_velocity", -INF, "fluid_velocity = -inf m/s"),
     ("bypass_diameter", NAN, "bypass_diameter = nan m"),
     ("bypass_diameter", 5e-4, "bypass_diameter = 0.0005 m: must be finite and >= 0.001"),
@@ -123,10 +123,10 @@ def test_restored_input_out_of_bounds_discards_the_step(pig_fmu):
         for s in (a, b):
             set_list(s, PIG_INPUTS)
             s.step(1.0)
-        set_list(a, PIG_INPUTS | {"fluid_velocity": 31.0})
-        discarded(a, "fluid_velocity = 31.0 m/s")
+        set_list(a, PIG_INPUTS | {"fluid_velocity": 201.0})
+        discarded(a, "fluid_velocity = 201.0 m/s")
         b.fmu.setFMUstate(a.fmu.getFMUstate())
-        discarded(b, "fluid_velocity = 31.0 m/s")
+        discarded(b, "fluid_velocity = 201.0 m/s")
         set_list(b, PIG_INPUTS)
         b.step(1.0)
         assert b.all_reals_finite()

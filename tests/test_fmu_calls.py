@@ -178,8 +178,8 @@ def test_first_step_must_start_at_the_start_time(pig_fmu):
     ("PigTransit", "fluid_density", 1e40, "fluid_density = 1e+40 kg/m3: must be finite and >= 0.0 and <= 3000.0"),
     ("PigTransit", "pig_mass", 1e300, "pig_mass = 1e+300 kg: must be finite and >= 1.0 and <= 100000.0"),
     ("PigTransit", "pipe_length", 1e300, "pipe_length = 1e+300 m"),
-    ("PigTransit", "initial_speed", -1e300, "initial_speed = -1e+300 m/s: must be finite and >= -30.0"),
-    ("PigTransit", "fluid_velocity", 1e300, "fluid_velocity = 1e+300 m/s: must be finite and >= -30.0"),
+    ("PigTransit", "initial_speed", -1e300, "initial_speed = -1e+300 m/s: must be finite and >= -200.0"),
+    ("PigTransit", "fluid_velocity", 1e300, "fluid_velocity = 1e+300 m/s: must be finite and >= -200.0"),
     ("PipelineFlow", "pig_pressure_drop", 1e150, "pig_pressure_drop = 1e+150 Pa: must be finite"),
     ("PipelineFlow", "fluid_density", 1e40, "fluid_density = 1e+40 kg/m3"),
 ])
@@ -195,7 +195,7 @@ def test_out_of_bound_parameters_refused_at_initialisation(fmu_dir, fmu, name, v
 
 
 @pytest.mark.parametrize(("fmu", "name", "value", "reason"), [
-    ("PigTransit", "fluid_velocity", 1e300, "fluid_velocity = 1e+300 m/s: must be finite and >= -30.0 and <= 30.0"),
+    ("PigTransit", "fluid_velocity", 1e300, "fluid_velocity = 1e+300 m/s: must be finite and >= -200.0 and <= 200.0"),
     ("PigTransit", "fluid_velocity", -1e300, "fluid_velocity = -1e+300 m/s"),
     ("PipelineFlow", "pig_pressure_drop", 1e150, "pig_pressure_drop = 1e+150 Pa: must be finite and "
                                                  ">= -100000000.0 and <= 100000000.0"),
