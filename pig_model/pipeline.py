@@ -128,11 +128,9 @@ class FlowSchedule:
         if len(self.time) < 1 or len(self.time) != len(self.flow_rate):
             raise ScheduleError("flow schedule: needs at least one (time, flow_rate) point")
         for k, (t, q) in enumerate(zip(self.time, self.flow_rate, strict=True)):
-            if not (math.isfinite(t) and math.isfinite(q)):
-                raise ScheduleError(f"flow schedule point {k + 1}: ({t!r} s, {q!r} m3/s) is not finite")
-            if abs(q) > MAX_FLOW_RATE:
-                raise ScheduleError(f"flow schedule point {k + 1}: flow_rate [m3/s] = {q!r}: must be within "
-                                    f"+-{MAX_FLOW_RATE:g} (MAX_FLOW_RATE)")
+            check_number(f"flow schedule point {k + 1}: time", t, "s", error=ScheduleError)
+            check_number(f"flow schedule point {k + 1}: flow_rate", q, "m3/s", -MAX_FLOW_RATE, MAX_FLOW_RATE,
+                         error=ScheduleError)
             if k and t <= self.time[k - 1]:
                 raise ScheduleError(f"flow schedule point {k + 1}: time [s] = {t!r} does not exceed "
                                     f"the previous {self.time[k - 1]!r}")

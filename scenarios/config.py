@@ -93,7 +93,7 @@ from pig_model.tables import not_a_file
 __all__ = ["ScenarioError", "Scenario", "PipelineConfig", "PigConfig", "ControllerConfig", "RunConfig",
            "load_scenario", "BUNDLED_SCENARIOS", "SCENARIO_DESCRIPTIONS", "scenario_path", "DEFAULT_SCENARIO",
            "MAX_SCENARIO_BYTES", "MAX_KEY_DEPTH", "TABLE_KEYS", "EXCLUSIVE_KEYS", "read_scenario_data", "read_toml",
-           "scenario_from_data", "CompressibleConfig", "PIPELINE_MODELS", "COMPRESSIBLE_QUANTITIES"]
+           "scenario_from_data", "CompressibleConfig", "PIPELINE_MODELS", "COMPRESSIBLE_QUANTITIES", "RUN_TIME_BOUNDS"]
 
 HERE = Path(__file__).resolve().parent
 SCENARIO_DESCRIPTIONS = {
@@ -142,6 +142,10 @@ COMPRESSIBLE_QUANTITIES = ("mass_flow", "pressure")
 """Schedule quantities only the compressible line takes (its inlet modes ``mass_flow`` and ``pressure``)."""
 MAX_CELLS = 100000
 """Most cells [1] of a compressible line (the CompressibleLine FMU's own limit)."""
+RUN_TIME_BOUNDS = {"low": 0.0, "low_open": True}
+"""The bounds (:func:`~pig_model.checks.check_number`'s) of ``run.stop_time``, ``run.step`` and ``run.held_step``
+[s]: > 0, the step also at most the stop time and the held step at most the step; the master checks a step or
+stop time given for a run by the same (``pig_transit.master._checked_times``)."""
 
 
 class ScenarioError(ValueError):
@@ -563,8 +567,8 @@ def _contact_friction(pg: _Table) -> tuple:
 
 def _run(path: Path, data) -> RunConfig:
     rn = _Table(path, "run", data)
-    stop = rn.number("stop_time", low=0.0, low_open=True, unit="s")
-    step = rn.number("step", 1.0, low=0.0, low_open=True, high=stop, unit="s")
+    stop = rn.number("stop_time", **RUN_TIME_BOUNDS, unit="s")
+    step = rn.number("step", 1.0, **RUN_TIME_BOUNDS, high=stop, unit="s")
     window = parameters.SPEED_WINDOW
     if rn.has("speed_window"):
         w = rn.raw("speed_window")
@@ -574,7 +578,7 @@ def _run(path: Path, data) -> RunConfig:
             raise ScenarioError(f"{path}: run.speed_window = {w!r}: must be [low, high] speeds [m/s] "
                                 "with 0 <= low < high")
         window = (float(w[0]), float(w[1]))
-    held = rn.number("held_step", low=0.0, low_open=True, high=step, unit="s") if rn.has("held_step") else None
+    held = rn.number("held_step", **RUN_TIME_BOUNDS, high=step, unit="s") if rn.has("held_step") else None
     return RunConfig(stop, step, window, held)
 
 

@@ -50,6 +50,7 @@ from fmpy.fmi2 import (
     fmi2ValueReference,
 )
 
+from pig_model.checks import check_number
 from pig_model.compressible import PRESSURE_PROBES
 from pig_model.forcemap import MapRangeError
 from pig_model.forces import GRAVITY
@@ -58,7 +59,7 @@ from pig_model.mapio import load_map
 from pig_model.profile import load_profile
 from pig_model.steady import bypass_for_speed, steady_speed
 
-from .config import Scenario, ScenarioError
+from .config import RUN_TIME_BOUNDS, Scenario, ScenarioError
 
 __all__ = ["TransitResult", "run_scenario", "TRACE_COLUMNS", "TRACE_BINDINGS", "COUPLINGS", "CONTROLLER_COUPLINGS",
            "COMPRESSIBLE_COUPLINGS", "COMPRESSIBLE_TRACE_BINDINGS", "trace_bindings", "SimulationError",
@@ -163,6 +164,13 @@ FINE_HOLD = 5.0
 """Time [s] the master keeps stepping at ``run.held_step`` after the PIG was last held or in a transient: our
 assumption, ten acoustic times of a 200 m gas cell (``dx / a``, 0.54 s), so the line's answer to a stop, a
 break-out or a bore change has settled before the steps grow."""
+STEP_SNAP = 1e-9
+"""Shortest remainder [1, relative to the communication step ``h``] a step may leave before the next grid point
+``k h`` or the stop time: a step that would end closer than ``STEP_SNAP h`` below either ends on it instead, and
+a time that close below a grid point counts as on it. It bounds the rounding that launch sub-steps and held
+steps add up (4.2e-14 s, 1.7e-14 ``h``, after the 1,000 launch sub-steps and held steps of a 2.5 s step) and
+that of ``k h`` against a stop time (``3 * 0.3`` is 1.1e-16 s below 0.9 s): without it the master would step
+the FMUs by that much."""
 UNIFORM_BORE = 1e-12
 """Relative bore spread [1] below which a line counts as one bore (pressures either side of the PIG exact)."""
 
@@ -183,11 +191,11 @@ class StepCounts:
         The held step [s] the master stepped at while the PIG was held or in a transient (``run.held_step``,
         at most the communication step); ``None`` without one (also for an archive run at fixed steps).
     held : int
-        The steps [1] taken at ``held_step``: one that would pass a grid point or the stop time ends there,
-        shorter.
+        The steps [1] taken at ``held_step``: one that would pass a grid point or the stop time, or end less
+        than ``STEP_SNAP h`` short of it, ends there.
     launch : int
         The launch sub-steps [1] (``h / LAUNCH_SUBSTEPS`` inside the first step while the PIG launches; one
-        that would pass ``h`` or the stop time ends there, shorter).
+        that would pass ``h`` or the stop time, or end less than ``STEP_SNAP h`` short of it, ends there).
 
     The other ``steps - held - launch`` steps are on the grid of the communication step (a step cut short
     by the stop time, or ending on the grid after held steps, included).
@@ -586,11 +594,21 @@ def _step_failure(t: float, slaves: dict[str, _Slave], what: str) -> SimulationE
 
 def _next_time(t: float, h: float, t_stop: float, launching: bool, held: float | None = None) -> float:
     """The next communication point [s]: the grid ``k h``, a launch sub-step inside the first step, or
-    ``t + held`` (not past the grid) while ``held`` [s] is given (the PIG held or in a transient)."""
-    if launching:
-        return min(t + h / LAUNCH_SUBSTEPS, h, t_stop)
-    grid = min((math.floor(t / h + 1e-9) + 1) * h, t_stop)
-    return grid if held is None else min(t + held, grid)
+    ``t + held`` while ``held`` [s] is given (the PIG held or in a transient).
+
+    No step passes the next grid point or the stop time, nor ends less than :data:`STEP_SNAP` ``h`` short of
+    it: it ends there instead, so no step of a rounding's length follows.
+    """
+    snap = STEP_SNAP * h
+    end = (math.floor(t / h + STEP_SNAP) + 1) * h  # t within snap below k h counts as on it
+    if end > t_stop - snap:
+        end = t_stop
+    if launching:  # t < h: end is h (or a stop time within snap of it)
+        held = h / LAUNCH_SUBSTEPS
+    if held is None:
+        return end
+    t_next = t + held
+    return end if t_next > end - snap else t_next
 
 
 def _in_transient(wiring: _Wiring, dv: float, dt: float) -> bool:
@@ -713,15 +731,13 @@ def _trace(rows: list, scenario: Scenario) -> dict:
 
 
 def _checked_times(scenario: Scenario, step, stop_time) -> tuple[float, float]:
-    """The step and stop time [s]: the arguments when given (``None``: the scenario's), checked."""
-    h = float(scenario.run.step if step is None else step)
-    t_stop = float(scenario.run.stop_time if stop_time is None else stop_time)
-    if not (math.isfinite(h) and h > 0):
-        raise ScenarioError(f"step = {h!r} s: must be finite and > 0")
-    if not (math.isfinite(t_stop) and t_stop > 0):
-        raise ScenarioError(f"stop_time = {t_stop!r} s: must be finite and > 0")
-    if h > t_stop:
-        raise ScenarioError(f"step = {h!r} s: must not exceed the stop time {t_stop!r} s")
+    """The step and stop time [s]: the arguments when given (``None``: the scenario's), checked as the scenario's
+    ``run.step`` and ``run.stop_time`` are (:data:`~pig_transit.config.RUN_TIME_BOUNDS`, the step at most the
+    stop time)."""
+    t_stop = check_number("stop_time", scenario.run.stop_time if stop_time is None else stop_time, "s",
+                          **RUN_TIME_BOUNDS, error=ScenarioError)
+    h = check_number("step", scenario.run.step if step is None else step, "s", **RUN_TIME_BOUNDS, high=t_stop,
+                     error=ScenarioError)
     return h, t_stop
 
 
@@ -746,7 +762,7 @@ def run_scenario(scenario: Scenario, *, step: float | None = None, stop_time: fl
     scenario : Scenario
         From :func:`pig_transit.config.load_scenario`.
     step : float, optional
-        Communication step [s], > 0; default (``None``) the scenario's.
+        Communication step [s], > 0 and at most the stop time; default (``None``) the scenario's.
     stop_time : float, optional
         Stop time [s], > 0; default (``None``) the scenario's (for shortened runs).
     fmu_dir : Path, optional
@@ -763,7 +779,7 @@ def run_scenario(scenario: Scenario, *, step: float | None = None, stop_time: fl
     Raises
     ------
     ScenarioError
-        For a step or stop time that is not finite and > 0.
+        For a step or stop time that is not finite and > 0, or a step above the stop time.
     SimulationError
         If an FMU refuses its parameters or a step (with the FMU's log).
     KeyboardInterrupt

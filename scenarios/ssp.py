@@ -43,6 +43,8 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
+from pig_model.checks import check_number
+
 from . import master
 from .config import Scenario, ScenarioError, read_scenario_data, scenario_from_data
 
@@ -204,7 +206,8 @@ def read_ssd(text: bytes, where: str = SSD_NAME) -> tuple[dict, tuple, float, fl
     Raises
     ------
     ScenarioError
-        If the SSD is not XML, or lacks a component, the fixed step or the stop time.
+        If the SSD is not XML, or lacks a component, the fixed step or the stop time, or a Real value, the step
+        or the stop time is not a finite number.
     """
     try:
         root = ET.fromstring(text)
@@ -228,17 +231,20 @@ def read_ssd(text: bytes, where: str = SSD_NAME) -> tuple[dict, tuple, float, fl
             or algo.get("baseStepSize") is None or exp.get("stopTime") is None):
         raise ScenarioError(f"{where}: needs components line and pig (and optionally ctrl), a DefaultExperiment "
                             f"stopTime and an osp:FixedStepAlgorithm baseStepSize; got components {sorted(comps)}")
-    return comps, links, _real(where, algo, algo, "baseStepSize"), _real(where, exp, exp, "stopTime")
+    return comps, links, _real(where, algo, algo, "baseStepSize", "s"), _real(where, exp, exp, "stopTime", "s")
 
 
-def _real(where: str, owner, element, attribute: str = "value") -> float:
-    """The number in ``element``'s ``attribute``, refused naming ``where`` and ``owner`` if it is not one."""
+def _real(where: str, owner, element, attribute: str = "value", unit: str = "") -> float:
+    """The number [``unit``] in ``element``'s ``attribute``; one that is missing, not a number or not finite
+    is refused by :func:`~pig_model.checks.check_number`, naming ``where`` (the file) and ``owner`` (the
+    parameter, or the element)."""
     text = element.get(attribute)
     try:
-        return float(text)
-    except (TypeError, ValueError) as exc:
-        name = owner.get("name") or owner.tag.split("}")[-1]
-        raise ScenarioError(f"{where}: {name} {attribute} = {text!r}: not a number") from exc
+        value = float(text)
+    except (TypeError, ValueError):
+        value = text  # refused below, as written
+    name = owner.get("name") or owner.tag.split("}")[-1]
+    return check_number(f"{where}: {name} {attribute}", value, unit, error=ScenarioError)
 
 
 def _archive(path: Path) -> zipfile.ZipFile:

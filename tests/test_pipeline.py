@@ -133,12 +133,28 @@ def test_schedule_file_and_errors(tmp_path):
         load_schedule(p)
     with pytest.raises(ScheduleError, match=r"point 2: time \[s\] = 0.0 does not exceed"):
         FlowSchedule((0.0, 0.0), (1.0, 1.0))
-    with pytest.raises(ScheduleError, match=r"^flow schedule point 2: flow_rate \[m3/s\] = 1e\+160: must be within "
-                                            r"\+-100 \(MAX_FLOW_RATE\)$"):  # an inlet pressure of inf, before
+    with pytest.raises(ScheduleError, match=r"^flow schedule point 2: flow_rate = 1e\+160 m3/s: must be finite and "
+                                            r">= -100.0 and <= 100.0$"):  # an inlet pressure of inf, before
         FlowSchedule((0.0, 10.0), (1.0, 1e160))
     with pytest.raises(ScheduleError, match=r"^flow schedule point 2: the ramp from point 1 over 1e-320 s is too "
                                             r"steep \(its dQ/dt overflows\)$"):
         FlowSchedule((0.0, 1e-320), (1.0, 5.0))
+
+
+@pytest.mark.parametrize(("time", "flow_rate", "message"), [
+    ((0.0, math.nan), (1.0, 2.0), "flow schedule point 2: time = nan s: must be finite"),
+    ((0.0, 10.0), (1.0, -math.inf), "flow schedule point 2: flow_rate = -inf m3/s: must be finite and >= -100.0 and "
+                                    "<= 100.0"),
+    ((0.0,), (-100.5,), "flow schedule point 1: flow_rate = -100.5 m3/s: must be finite and >= -100.0 and <= 100.0"),
+    ((0.0, 10.0), (1.0, "2"), "flow schedule point 2: flow_rate = '2': must be a number [m3/s]"),
+])
+def test_a_schedule_point_that_is_not_a_finite_number_in_range_is_refused_naming_it(time, flow_rate, message):
+    """By :func:`~pig_model.checks.check_number`, as every number of the models. Before: ``(nan s, 2.0 m3/s) is not
+    finite`` for either column, ``flow_rate [m3/s] = -100.5: must be within +-100 (MAX_FLOW_RATE)``, and a
+    ``TypeError`` from ``math.isfinite`` for a string."""
+    with pytest.raises(ScheduleError) as info:
+        FlowSchedule(time, flow_rate)
+    assert str(info.value) == message
 
 
 def test_a_steep_scheduled_ramp_is_refused_not_published_as_inf():

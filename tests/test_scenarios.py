@@ -128,6 +128,25 @@ def test_bad_scenario_files(tmp_path, edit, match):
         load_scenario(_write(tmp_path, BASE.replace(*edit)))
 
 
+@pytest.mark.parametrize(("times", "message"), [
+    ({"step": 0}, "step = 0 s: must be finite and > 0.0 and <= 600.0"),  # as written: 0, not 0.0
+    ({"step": 100.0, "stop_time": 50.0}, "step = 100.0 s: must be finite and > 0.0 and <= 50.0"),
+    ({"step": float("nan")}, "step = nan s: must be finite and > 0.0 and <= 600.0"),
+    ({"stop_time": float("inf")}, "stop_time = inf s: must be finite and > 0.0"),
+    ({"stop_time": -1, "step": float("nan")}, "stop_time = -1 s: must be finite and > 0.0"),
+    ({"step": "1"}, "step = '1': must be a number [s]"),
+])
+def test_a_step_or_stop_time_given_for_a_run_is_checked_as_the_scenarios_run_step(times, message, tmp_path):
+    """``run_scenario(step=, stop_time=)`` by the bounds of ``run.step`` and ``run.stop_time``
+    (``RUN_TIME_BOUNDS``), before any FMU is made. Before: ``step = 0.0 s: must be finite and > 0`` and
+    ``step = 100.0 s: must not exceed the stop time 50.0 s``; a string a ``ValueError`` from ``float``."""
+    scenario = load_scenario("paper_water")
+    assert scenario.run.stop_time == 600.0
+    with pytest.raises(ScenarioError) as info:
+        run_scenario(scenario, fmu_dir=tmp_path, **times)
+    assert str(info.value) == message
+
+
 @pytest.mark.parametrize(("key", "edit"), [
     ("pipeline.profile", ('profile = "study_line"', 'profile = "no_such_line.csv"')),
     ("pig.map", ("[pig]", '[pig]\nmap = "no_such_map.csv"')),

@@ -9,12 +9,13 @@ import pytest
 
 from pig_transit import master
 from pig_transit.config import load_scenario
-from pig_transit.master import LAUNCH_SUBSTEPS, TransitResult, run_scenario
+from pig_transit.master import LAUNCH_SUBSTEPS, STEP_SNAP, TransitResult, run_scenario
 from pig_transit.report import step_counts, summarise
 
 CUT_STOP = 22.52
 """Stop time [s] of gas_surge (0.5 s steps, 0.02 s held step) whose last step, from 22.5 s, is a grid step cut
-to 0.02 s: the PIG's launch transient ended and its held steps with it at 21.54 s."""
+to 0.02 s: the PIG's launch transient ended and its held steps with it at 21.52 s (``FINE_HOLD`` after the last
+transient, at 16.52 s; 21.54 s while the held steps' times carried their rounding, 1e-13 s short)."""
 
 
 def _spied_run(scenario, **kw) -> tuple[TransitResult, collections.Counter]:
@@ -40,12 +41,13 @@ def cut_run(fmu_dir):
 
 def test_a_grid_step_cut_by_the_stop_time_to_the_held_length_is_not_a_held_step(cut_run):
     """Before: the last step, from 22.5 s to the stop time, is 0.02 s long and was counted as held (610
-    held steps); the master took it on the grid (609)."""
+    held steps); the master took it on the grid (608; 609 while a held step ending 1e-14 s short of a grid
+    point was not snapped to it, and the held steps ended 1e-13 s short of ``FINE_HOLD``, one step later)."""
     result, kinds = cut_run
     t = result.trace["time"]
     assert t[-2] == 22.5 and t[-1] - t[-2] == pytest.approx(0.02, rel=1e-9)
     s = step_counts(result)
-    assert s["held_step [s]"] == 0.02 and s["held_steps [1]"] == kinds["held"] == 609
+    assert s["held_step [s]"] == 0.02 and s["held_steps [1]"] == kinds["held"] == 608
     at_held_length = np.isclose(np.diff(t), 0.02, rtol=1e-6, atol=0.0)
     assert int(np.sum(at_held_length)) == s["held_steps [1]"] + 1  # what the trace's dt says
 
@@ -66,13 +68,20 @@ def test_the_counts_add_up_to_the_steps_and_match_the_steps_the_master_asked_for
     assert summarise(result)["steps"] == s["steps"]
 
 
-def test_held_steps_of_the_launch_sub_step_length_are_not_launch_sub_steps(fmu_dir):
+@pytest.fixture(scope="module")
+def fine_run(fmu_dir):
+    """gas_surge at 2.5 s steps with a 0.0025 s held step (``h / LAUNCH_SUBSTEPS``), stopped at 2.5 s, with
+    the kinds of its steps counted by a spy."""
+    gas = load_scenario("gas_surge")
+    scenario = dataclasses.replace(gas, run=dataclasses.replace(gas.run, held_step=2.5 / LAUNCH_SUBSTEPS))
+    return _spied_run(scenario, step=2.5, stop_time=2.5, fmu_dir=fmu_dir)
+
+
+def test_held_steps_of_the_launch_sub_step_length_are_not_launch_sub_steps(fine_run):
     """gas_surge at 2.5 s steps with a 0.0025 s held step (``h / LAUNCH_SUBSTEPS``): the launch ends at
     about 2.06 s, inside the first step, and the PIG's transient keeps the master at the held step up to
     2.5 s. Before: all 1,000 steps of that length counted as launch sub-steps and none as held."""
-    gas = load_scenario("gas_surge")
-    scenario = dataclasses.replace(gas, run=dataclasses.replace(gas.run, held_step=2.5 / LAUNCH_SUBSTEPS))
-    result, kinds = _spied_run(scenario, step=2.5, stop_time=2.5, fmu_dir=fmu_dir)
+    result, kinds = fine_run
     s = step_counts(result)
     assert (s["held_steps [1]"], s["launch_substeps [1]"]) == (kinds["held"], kinds["launch"])
     assert s["held_steps [1]"] > 100 and 0 < s["launch_substeps [1]"] < LAUNCH_SUBSTEPS
@@ -86,3 +95,42 @@ def test_a_result_without_the_masters_counts_counts_only_its_steps():
     result = TransitResult(load_scenario("gas_surge"), trace, 1.0, False, float("nan"), 0.1, 0.0, 0.5)
     assert step_counts(result) == {"steps": 3, "held_step [s]": 0.02, "held_steps [1]": None,
                                    "launch_substeps [1]": None}
+
+
+def test_the_last_sub_step_before_the_stop_time_ends_on_it_not_a_rounding_short(fine_run):
+    """The launch sub-steps and held steps of :func:`fine_run` add up to 2.499999999999958 s. Before: the master
+    then stepped the FMUs by the 4.2e-14 s left to the stop time (1,001 steps, the last counted as held). Now
+    the held step that would end there ends on the stop time: 1,000 steps of 0.0025 s, none shorter than
+    ``STEP_SNAP h``, the counts adding up, and the run ending on the stop time exactly."""
+    result, kinds = fine_run
+    t, h = result.trace["time"], result.step
+    assert t[-1] == 2.5 and np.diff(t).min() >= STEP_SNAP * h
+    assert np.allclose(np.diff(t), h / LAUNCH_SUBSTEPS, rtol=1e-9, atol=0.0)
+    counts = result.step_counts
+    assert counts.steps == len(t) - 1 == 1000 == counts.held + counts.launch + kinds["grid"]
+
+
+def _walk(h: float, t_stop: float, held: float | None, launch_until: float) -> np.ndarray:
+    """The communication points :func:`master._next_time` gives from 0 to ``t_stop`` [s]: launch sub-steps
+    below ``launch_until`` [s] (inside the first step), then steps of ``held`` [s] (``None``: on the grid)."""
+    t = [0.0]
+    while t[-1] < t_stop:
+        t.append(master._next_time(t[-1], h, t_stop, t[-1] < min(h, launch_until), held))
+    return np.array(t)
+
+
+@pytest.mark.parametrize(("h", "t_stop", "held", "launch_until"), [
+    (0.3, 0.9, None, 0.0),  # 3 * 0.3 = 0.8999999999999999: before, a last step of 1.1e-16 s
+    (0.3, 1.8, None, 0.0),  # 6 * 0.3: 2.2e-16 s
+    (2.5, 2.5, 2.5 / LAUNCH_SUBSTEPS, 2.06),  # fine_run's steps: 4.2e-14 s
+    (0.5, 22.52, 0.02, 0.0),  # held steps from 0 s: 3.9e-13 s
+    (1.0, 3.0, 0.1, 0.0),
+])
+def test_no_step_leaves_a_remainder_shorter_than_step_snap(h, t_stop, held, launch_until):
+    """Every step at least ``STEP_SNAP h`` long and at most ``STEP_SNAP h`` longer than its kind's length
+    (the sub-step, the held step, the grid step), none crossing a grid point, the last ending on ``t_stop``."""
+    t = _walk(h, t_stop, held, launch_until)
+    dt, snap = np.diff(t), STEP_SNAP * h
+    assert t[-1] == t_stop and dt.min() >= snap
+    assert dt.max() <= (h if held is None else max(held, h / LAUNCH_SUBSTEPS)) + snap
+    assert np.all(np.floor(t[:-1] / h + STEP_SNAP) == np.floor(t[1:] / h - STEP_SNAP))  # within one grid step

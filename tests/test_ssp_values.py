@@ -1,0 +1,79 @@
+"""The numbers of an SSP archive's SSD: a start value, the fixed step or the stop time that is not a finite number
+is refused naming the file, the parameter and the value (``ssp._real``, by ``check_number``), before any FMU
+is made. Crafted archives: the SSD only, written by ``ssp.system_structure`` and edited."""
+
+import zipfile
+
+import pytest
+
+from pig_transit.cli import main
+from pig_transit.config import ScenarioError, load_scenario
+from pig_transit.ssp import SSD_NAME, experiment, read_ssd, run_ssp, system_structure
+
+VALUES = {"line": {"fluid_density": 998.0, "profile": "paper_line"}, "pig": {"pig_mass": 25.0}}
+"""Start values of the crafted SSD (a Real and a String parameter)."""
+STEP, STOP = 0.5, 60.0
+"""The crafted SSD's fixed step and stop time [s]."""
+
+
+def _ssd(old: str = "", new: str = "") -> bytes:
+    """The SSD of paper_water with :data:`VALUES`, ``old`` (an attribute as written) replaced by ``new``."""
+    text = system_structure(load_scenario("paper_water"), VALUES, STEP, STOP).decode()
+    assert old in text
+    return text.replace(old, new).encode()
+
+
+def _archive(tmp_path, ssd: bytes):
+    path = tmp_path / "crafted.ssp"
+    with zipfile.ZipFile(path, "w") as z:
+        z.writestr(SSD_NAME, ssd)
+    return path
+
+
+def test_the_crafted_ssd_reads_back():
+    comps, _, step, stop = read_ssd(_ssd())
+    assert (step, stop) == (STEP, STOP)
+    assert {inst: values for inst, (_, values) in comps.items()} == VALUES
+
+
+@pytest.mark.parametrize(("written", "shown"), [
+    ("NaN", "fluid_density value = nan: must be finite"),
+    ("inf", "fluid_density value = inf: must be finite"),
+    ("-Infinity", "fluid_density value = -inf: must be finite"),
+    ("1e999", "fluid_density value = inf: must be finite"),  # beyond the floats
+    ("0x10", "fluid_density value = '0x10': must be a number"),
+    ("", "fluid_density value = '': must be a number"),
+])
+def test_a_start_value_that_is_not_a_finite_number_is_refused_naming_file_parameter_and_value(tmp_path, written,
+                                                                                              shown):
+    """Before: ``float(text)`` let NaN and inf through to the FMU's start values; text that is no number said
+    ``fluid_density value = '0x10': not a number``."""
+    path = _archive(tmp_path, _ssd('value="998.0"', f'value="{written}"'))
+    for read in (run_ssp, experiment):
+        with pytest.raises(ScenarioError) as info:
+            read(path)
+        assert str(info.value) == f"{path}: {SSD_NAME}: {shown}"
+
+
+@pytest.mark.parametrize(("old", "new", "shown"), [
+    (f'stopTime="{STOP!r}"', 'stopTime="nan"', "DefaultExperiment stopTime = nan s: must be finite"),
+    (f'baseStepSize="{STEP!r}"', 'baseStepSize="inf"', "FixedStepAlgorithm baseStepSize = inf s: must be finite"),
+    (f'baseStepSize="{STEP!r}"', 'baseStepSize="half"', "FixedStepAlgorithm baseStepSize = 'half': must be a "
+                                                        "number [s]"),
+])
+def test_a_step_or_stop_time_that_is_not_a_finite_number_is_refused_naming_the_file(tmp_path, old, new, shown):
+    """Before: a NaN stop time or an infinite step was read, and refused later without the file's name
+    (``stop_time = nan s: must be finite and > 0``)."""
+    path = _archive(tmp_path, _ssd(old, new))
+    with pytest.raises(ScenarioError) as info:
+        experiment(path)
+    assert str(info.value) == f"{path}: {SSD_NAME}: {shown}"
+
+
+def test_the_run_command_refuses_such_an_archive_naming_it(tmp_path, capsys):
+    path = _archive(tmp_path, _ssd('value="25.0"', 'value="nan"'))
+    out = tmp_path / "o"
+    assert main(["run", str(path), "--out", str(out)]) == 2
+    assert capsys.readouterr().err == (f"pig-transit run: error: {path}: {SSD_NAME}: pig_mass value = nan: "
+                                       "must be finite\n")
+    assert not out.exists()
