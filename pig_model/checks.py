@@ -14,6 +14,9 @@ __all__ = ["check_number", "all_finite"]
 
 SHOWN = 60
 """Most characters of a refused value's ``repr`` in a message (a list in place of a number may be long)."""
+EXACT_INTEGERS = 2.0 ** 53
+"""Largest float magnitude [1] taken as a whole number: beyond it a float holds no exact integer (``1e300`` is
+not the 301-digit int it would convert to; every bound a count meets lies far below it)."""
 
 
 def _shown(value) -> str:
@@ -37,8 +40,8 @@ def _bounds(low, high, low_open: bool, high_open: bool) -> list[str]:
 
 def _as_number(value, integer: bool):
     """``value`` as an int (``integer``) or a float, or ``None`` if it is not one (a bool is not a number)."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        return None
+    if type(value) is not int and (isinstance(value, bool) or not isinstance(value, numbers.Real)):
+        return None  # (an int skips the abstract classes' slower checks)
     if not integer:
         try:
             return float(value)
@@ -47,16 +50,16 @@ def _as_number(value, integer: bool):
     if isinstance(value, numbers.Integral):
         return int(value)
     v = float(value)
-    return int(v) if v.is_integer() else None
+    return int(v) if v.is_integer() and abs(v) <= EXACT_INTEGERS else None
 
 
 def check_number(name: str, value, unit: str = "", low=None, high=None, low_open: bool = False,
                  high_open: bool = False, *, integer: bool = False, error: type[Exception] = ValueError):
     """Return ``value`` as a float (an int if ``integer``), or raise ``error`` unless it is one in range.
 
-    A number is an int or float (a NumPy one too), not a bool or a string; it must be finite. A whole
-    number is an int or a float with no fraction (``20.0``, as a sweep writes every value), returned as
-    an int.
+    A number is an int or float (a NumPy scalar too, not an array), not a bool or a string; it must be
+    finite. A whole number is an int or a float with no fraction (``20.0``, as a sweep writes every value)
+    up to :data:`EXACT_INTEGERS`, returned as an int.
 
     Parameters
     ----------
@@ -85,7 +88,10 @@ def check_number(name: str, value, unit: str = "", low=None, high=None, low_open
         ``"<name> = <value> <unit>: must be finite and > <low>"``, ``"<name> = <value>: must be a number
         [<unit>]"`` or ``"<name> = <value>: must be an integer >= <low>"``, the value as written.
     """
-    v = value if type(value) is float and not integer else _as_number(value, integer)  # the models' every step
+    if isinstance(value, float) and not integer:  # the models' every step (a NumPy float is a float)
+        v = float(value)
+    else:
+        v = _as_number(value, integer)
     if v is not None and (integer or math.isfinite(v)) \
             and (low is None or (v > low if low_open else v >= low)) \
             and (high is None or (v < high if high_open else v <= high)):

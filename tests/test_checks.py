@@ -30,6 +30,9 @@ class FieldError(ValueError):
     (("cells", math.inf), {"integer": True}, "cells = inf: must be an integer"),
     (("cells", False), {"integer": True, "low": 0}, "cells = False: must be an integer >= 0"),
     (("cells", "8"), {"integer": True, "low": 4}, "cells = '8': must be an integer >= 4"),
+    # a float beyond EXACT_INTEGERS holds no exact integer: refused as written, not as its 301-digit int
+    (("num", 1e300), {"integer": True, "low": 1}, "num = 1e+300: must be an integer >= 1"),
+    (("num", -2.0 ** 60), {"integer": True}, "num = -1.152921504606847e+18: must be an integer"),
 ])
 def test_refusals_name_the_field_the_value_as_written_and_what_is_allowed(args, kwargs, message):
     with pytest.raises(ValueError) as info:
@@ -61,3 +64,12 @@ def test_the_error_type_is_the_callers():
         check_number("file.toml: run.step", 0, "s", low=0, low_open=True, error=FieldError)
     with pytest.raises(FieldError, match=r"^--workers = 'two': must be an integer >= 1$"):
         check_number("--workers", "two", integer=True, low=1, error=FieldError)
+
+
+def test_whole_floats_up_to_the_exact_integers_are_counts_and_numpy_floats_numbers():
+    from pig_model.checks import EXACT_INTEGERS
+
+    assert check_number("n", EXACT_INTEGERS, integer=True) == 2 ** 53
+    assert check_number("n", np.float64(20.0), integer=True) == 20
+    v = check_number("x", np.float64(1.5), "m", low=0.0)
+    assert v == 1.5 and type(v) is float
