@@ -330,7 +330,8 @@ def _launch_line(s: dict) -> str:
 
 
 def _steps_line(s: dict) -> str:
-    """``27606 steps of 0.5 s (21000 of them of 0.02 s while held or in a transient)``, and the launch's."""
+    """The steps line: ``N steps of h s, of them H of held_step s (held_step: ...) and L launch sub-steps of
+    h/1000 s, in W s wall time`` (the kinds only where there are some)."""
     held, launch = s["held_steps [1]"], s["launch_substeps [1]"]
     parts = []
     if held:
