@@ -179,13 +179,15 @@ class CompressibleLine(Fmi2Slave):
             raise ValueError(f"inlet_mode = {mode!r}: must be one of pressure, flow, mass_flow, pump")
         param, column, unit = INLET_SET[mode]
         if self.inlet_schedule:  # its values within the constant's bounds
-            return Inlet(mode, load_value_schedule(self.inlet_schedule, column, unit, *self.BOUNDS[param]))
+            path = fmu_support.data_file(self, self.inlet_schedule)
+            return Inlet(mode, load_value_schedule(path, column, unit, *self.BOUNDS[param]))
         return Inlet(mode, Schedule.constant(column, unit, getattr(self, param)))
 
     def _outlet(self):
         opening = None
         if self.valve_schedule:
-            opening = load_value_schedule(self.valve_schedule, "valve_opening", "1", 0.0, 1.0)
+            opening = load_value_schedule(fmu_support.data_file(self, self.valve_schedule), "valve_opening", "1",
+                                          0.0, 1.0)
         return Outlet(self.outlet_mode, self.outlet_set_pressure, self.valve_area, opening)
 
     def _build(self):
@@ -195,7 +197,7 @@ class CompressibleLine(Fmi2Slave):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name} = {getattr(self, name)!r}: must be one of {', '.join(allowed)}")
         fluid = self._fluid()
-        profile = load_profile(self.profile, fmu_support.data_dir(self))
+        profile = load_profile(fmu_support.data_file(self, self.profile), fmu_support.data_dir(self))
         line = Line(profile, fluid, self._inlet(), self._outlet(), cells=int(self.cells),
                     roughness=self.wall_roughness, wall_thickness=self.wall_thickness or None,
                     pig_mode=self.pig_mode)

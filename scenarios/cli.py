@@ -339,8 +339,14 @@ def _export_ssp(args) -> int:
     from .config import load_scenario
     from .ssp import export_ssp
 
-    path = export_ssp(load_scenario(args.scenario), Path(args.out), step=args.step, stop_time=args.stop_time)
+    scenario = load_scenario(args.scenario)
+    path = export_ssp(scenario, Path(args.out), step=args.step, stop_time=args.stop_time)
     print(f"wrote {path}")
+    held, step = scenario.run.held_step, args.step or scenario.run.step
+    if held is not None and held < step:
+        print(f"pig-transit export-ssp: note: {scenario.name} steps at run.held_step = {held!r} s while the PIG is "
+              f"held or in a transient; `pig-transit run {path}` does too, but hosts that step at the archive's "
+              f"fixed step (OSP libcosim, ecos) do not: export with --step {held!r} for them", file=sys.stderr)
     return 0
 
 

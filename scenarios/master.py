@@ -63,7 +63,8 @@ from .config import RUN_TIME_BOUNDS, Scenario, ScenarioError
 
 __all__ = ["TransitResult", "run_scenario", "TRACE_COLUMNS", "TRACE_BINDINGS", "COUPLINGS", "CONTROLLER_COUPLINGS",
            "COMPRESSIBLE_COUPLINGS", "COMPRESSIBLE_TRACE_BINDINGS", "trace_bindings", "SimulationError",
-           "LAUNCH_FRACTION", "LAUNCH_SUBSTEPS", "extract_fmus", "FmuInstances", "step_refinement", "StepCounts"]
+           "LAUNCH_FRACTION", "LAUNCH_SUBSTEPS", "extract_fmus", "FmuInstances", "step_refinement", "StepCounts",
+           "line_start", "LINE_FMUS"]
 
 COUPLINGS = (
     # (FMU input, source): "fmu.variable" names; "master.*" are the master's own values
@@ -91,6 +92,10 @@ COMPRESSIBLE_COUPLINGS = (
 speed input: a moving PIG displaces fluid; the PIG follows the local density and bore). The PIG's other
 inputs come from the same outputs as from PipelineFlow. On the rigid line the PIG keeps the scenario's
 density and the map's bore (``pipe_inner_diameter`` 0)."""
+
+
+LINE_FMUS = {"rigid": "PipelineFlow", "compressible": "CompressibleLine"}
+"""The line FMU of each ``pipeline.model``."""
 
 
 def couplings(with_controller: bool, compressible: bool = False) -> tuple:
@@ -504,6 +509,13 @@ def _compressible_values(scenario: Scenario, folder: Path) -> dict:
                      "inlet_schedule": _table_file(folder, "inlet.csv", ("time [s]", column), _flow_points(scenario))}
 
 
+def line_start(scenario: Scenario, folder: Path) -> tuple[str, dict]:
+    """``(model, start values)`` of the scenario's line FMU: CompressibleLine on a compressible line, else
+    PipelineFlow (its data files written into ``folder``)."""
+    model = LINE_FMUS[scenario.pipeline.model]
+    return model, (_compressible_values if model == "CompressibleLine" else _line_values)(scenario, folder)
+
+
 def launch_steady_speed(scenario: Scenario, u0: float, a0: float, d0: float) -> float:
     """The PIG's local equilibrium speed [m/s] at launch: flow ``u0`` [m/s], inclination ``a0`` [rad], bypass
     ``d0`` [m]; NaN if the map does not reach it."""
@@ -827,9 +839,9 @@ def _cosimulate(scenario: Scenario, h: float, t_stop: float, make: Callable, sla
     """Instantiate (``make(model, name)``) and start the FMUs into ``slaves`` (line first: the PIG needs its
     flow), run; the caller frees or keeps the instances."""
     compressible = scenario.pipeline.model == "compressible"
-    line_fmu = "CompressibleLine" if compressible else "PipelineFlow"
+    line_fmu, values = line_start(scenario, tmp)
     line = slaves["line"] = make(line_fmu, "line")
-    line.start((_compressible_values if compressible else _line_values)(scenario, tmp), line_fmu)
+    line.start(values, line_fmu)
     names = ("fluid_velocity_at_pig", "inclination_at_pig", "line_length")
     u0, a0, length = line.fmu.getReal([line.vars[k].valueReference for k in names])
     d0, v0 = _launch(scenario, u0, a0)

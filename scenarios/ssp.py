@@ -59,15 +59,18 @@ NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations"}
 """XML namespaces; libcosim reads the prefixes literally (``ssd:``, ``ssv:``, ``osp:``)."""
 MODELS = {"line": "PipelineFlow", "pig": "PigTransit", "ctrl": "SpeedController"}
-"""SSD component (the master's instance name): FMU model."""
+"""SSD component (the master's instance name): FMU model; on a compressible line ``line`` is CompressibleLine
+(:data:`pig_transit.master.LINE_FMUS`, :func:`models`)."""
 PARAMETER_SET = "initialValues"
 """Name of every component's inline parameter set: ecos applies a set by name (``--parameterSet``) across components."""
-FILE_PARAMETERS = {"line": ("profile", "flow_schedule"), "pig": ("force_map", "friction_table")}
+FILE_PARAMETERS = {"line": ("profile", "flow_schedule", "inlet_schedule", "valve_schedule"),
+                   "pig": ("force_map", "friction_table")}
 """String parameters that may name a file (a bundled name is left as it is)."""
-ARCHIVED_FILES = {("pipeline", "profile"): ("line", "profile"), ("pig", "map"): ("pig", "force_map"),
-                  ("pipeline", "flow_schedule", "file"): ("line", "flow_schedule")}
-"""The scenario keys that may name a file, and the start value ``(component, parameter)`` that names the file's
-copy in the archive (``ssp/<name>``, in ``resources/``): the archive's scenario is read with these."""
+ARCHIVED_FILES = {("pipeline", "profile"): ("line", ("profile",)), ("pig", "map"): ("pig", ("force_map",)),
+                  ("pipeline", "flow_schedule", "file"): ("line", ("flow_schedule", "inlet_schedule"))}
+"""The scenario keys that may name a file, and the start values ``(component, parameters)`` that may name the
+file's copy in the archive (``ssp/<name>``, in ``resources/``; a schedule is PipelineFlow's ``flow_schedule``,
+CompressibleLine's ``inlet_schedule``): the archive's scenario is read with these."""
 
 for _prefix, _uri in NS.items():
     ET.register_namespace(_prefix, _uri)
@@ -78,13 +81,20 @@ def _q(tag: str) -> str:
     return f"{{{NS[prefix]}}}{name}"
 
 
+def models(scenario: Scenario, components) -> dict[str, str]:
+    """The FMU model of each of the SSD ``components`` of ``scenario`` (its line's by ``pipeline.model``)."""
+    return {inst: master.LINE_FMUS[scenario.pipeline.model] if inst == "line" else MODELS[inst]
+            for inst in components}
+
+
 def system_values(scenario: Scenario, fmu_dir: Path, tmp: Path) -> dict[str, dict]:
     """The start values of every FMU of ``scenario``, as the master sets them (the line is run to get its flow)."""
     messages: list = []
-    line = master._Slave(fmu_dir / "PipelineFlow.fmu", "line", messages, tmp / "line")
+    model, line_values = master.line_start(scenario, tmp)
+    line = master._Slave(fmu_dir / f"{model}.fmu", "line", messages, tmp / "line")
     try:
-        values = {"line": master._line_values(scenario, tmp)}
-        line.start(values["line"], "PipelineFlow")
+        values = {"line": line_values}
+        line.start(values["line"], model)
         names = ("fluid_velocity_at_pig", "inclination_at_pig", "line_length")
         u0, a0, length = line.fmu.getReal([line.vars[k].valueReference for k in names])
     finally:
@@ -109,8 +119,8 @@ def _bundle_files(values: dict[str, dict]) -> dict[str, Path]:
     return files
 
 
-def _component(system_elements, inst: str, values: dict, links: tuple) -> None:
-    comp = ET.SubElement(system_elements, _q("ssd:Component"), name=inst, source=f"resources/{MODELS[inst]}.fmu",
+def _component(system_elements, inst: str, model: str, values: dict, links: tuple) -> None:
+    comp = ET.SubElement(system_elements, _q("ssd:Component"), name=inst, source=f"resources/{model}.fmu",
                          type="application/x-fmu-sharedlibrary")
     connectors = ET.SubElement(comp, _q("ssd:Connectors"))
     for dst, src in links:
@@ -132,13 +142,14 @@ def _component(system_elements, inst: str, values: dict, links: tuple) -> None:
 
 def system_structure(scenario: Scenario, values: dict[str, dict], step: float, stop_time: float) -> bytes:
     """The ``SystemStructure.ssd`` of a scenario with start ``values`` per component."""
-    links = tuple(c for c in master.couplings("ctrl" in values) if not c[1].startswith("master."))
+    compressible = scenario.pipeline.model == "compressible"
+    links = tuple(c for c in master.couplings("ctrl" in values, compressible) if not c[1].startswith("master."))
     root = ET.Element(_q("ssd:SystemStructureDescription"), version="1.0", name=scenario.name,
                       generationTool="pig-transit export-ssp")
     system = ET.SubElement(root, _q("ssd:System"), name=scenario.name, description=scenario.description or "")
     elements = ET.SubElement(system, _q("ssd:Elements"))
-    for inst in values:
-        _component(elements, inst, values[inst], links)
+    for inst, model in models(scenario, values).items():
+        _component(elements, inst, model, values[inst], links)
     connections = ET.SubElement(system, _q("ssd:Connections"))
     for dst, src in links:
         (se, sc), (ee, ec) = src.split("."), dst.split(".")
@@ -181,9 +192,9 @@ def export_ssp(scenario: Scenario, out: Path, *, fmu_dir: Path | None = None, st
         partial = tmp / out.name
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr(SSD_NAME, system_structure(scenario, values, h, t_stop))
-            for inst in values:
+            for inst, model in models(scenario, values).items():
                 mine = {a: p for a, p in files.items() if a in values[inst].values()}
-                _write_fmu(Path(fmu_dir) / f"{MODELS[inst]}.fmu", z, f"resources/{MODELS[inst]}.fmu", mine)
+                _write_fmu(Path(fmu_dir) / f"{model}.fmu", z, f"resources/{model}.fmu", mine)
             for arc, path in files.items():
                 z.write(path, f"resources/{arc}")
             z.write(scenario.path, SCENARIO_NAME)
@@ -310,11 +321,12 @@ def _scenario_in(folder: Path, comps: dict, path: Path) -> Scenario:
     replaced by the archive's copy (a relative path would otherwise be looked for beside the extracted
     ``scenario.toml``, an absolute one on this machine)."""
     toml, data = read_scenario_data(folder / SCENARIO_NAME)
-    for keys, (inst, parameter) in ARCHIVED_FILES.items():
+    for keys, (inst, parameters) in ARCHIVED_FILES.items():
         table = data
         for key in keys[:-1]:
             table = table.get(key) if isinstance(table, dict) else None
-        copy = comps.get(inst, (None, {}))[1].get(parameter)
+        given = comps.get(inst, (None, {}))[1]
+        copy = next((given[p] for p in parameters if isinstance(given.get(p), str)), None)
         if isinstance(table, dict) and isinstance(table.get(keys[-1]), str) and isinstance(copy, str) \
                 and copy.startswith("ssp/"):
             table[keys[-1]] = str(folder / "resources" / copy)
@@ -364,8 +376,8 @@ def _cosimulate(scenario, comps, links, h, t_stop, tmp: Path, progress, fixed_st
     try:
         for inst, (source, values) in comps.items():
             slaves[inst] = master._Slave(tmp / "ssp" / source, inst, messages, tmp / inst)
-            slaves[inst].start(values, MODELS[inst])
-        wiring = master._Wiring(slaves, links)
+            slaves[inst].start(values, Path(source).stem)
+        wiring = master._Wiring(slaves, links, master.trace_bindings(scenario.pipeline.model == "compressible"))
         wiring.master[1] = pig["bypass_diameter"]
         if wiring.read() > 1:
             raise master.SimulationError("reading the initial outputs failed")

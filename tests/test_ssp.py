@@ -1,9 +1,12 @@
 """SSP export: schema-valid archives that run unchanged in libcosim, ecos and ``pig-transit run FILE.ssp``.
 
-crude_trunkline and speed_control are shortened to 1500 s for CI and compared
-by final PIG position; hilly_stall runs to its arrival and is compared by
-arrival time. ecos runs under ``env -i PATH=/usr/bin:/bin`` with
-``--parameterSet initialValues`` (ecos applies SSP parameter sets by name).
+crude_trunkline, speed_control and liquid_surge (the compressible line) are
+shortened to 1500 s for CI and compared by final PIG position; hilly_stall
+runs to its arrival and is compared by arrival time. gas_surge, to 1400 s
+(past its stall and break-out), runs in the master only: it needs its
+``held_step``, which hosts stepping at the archive's fixed step do not take.
+ecos runs under ``env -i PATH=/usr/bin:/bin`` with ``--parameterSet
+initialValues`` (ecos applies SSP parameter sets by name).
 """
 
 import math
@@ -28,15 +31,17 @@ SCHEMAS = Path(pyssp_standard.__file__).parent / "resources"
 """The SSP 1.0 XSDs pyssp-standard ships (SystemStructureDescription.xsd says 'Version: 1.0')."""
 HOST_AGREEMENT = 1e-3
 """Relative bound on arrival time or final position between hosts (the issue's 0.1 %)."""
-RUNS = {"crude_trunkline": 1500.0, "speed_control": 1500.0, "hilly_stall": None}
-"""Scenario: stop time [s] (None: the scenario's, to arrival)."""
+RUNS = {"crude_trunkline": 1500.0, "speed_control": 1500.0, "hilly_stall": None, "liquid_surge": 1500.0}
+"""Scenario: stop time [s] (None: the scenario's, to arrival), in the three hosts."""
+MASTER_ONLY = {"gas_surge": 1400.0}
+"""Scenario: stop time [s], run by ``pig-transit run FILE.ssp`` only (stepped at ``run.held_step``)."""
 
 
 @pytest.fixture(scope="module")
 def archives(fmu_dir, tmp_path_factory):
     out = tmp_path_factory.mktemp("ssp")
     return {name: export_ssp(load_scenario(name), out / f"{name}.ssp", fmu_dir=fmu_dir, stop_time=stop)
-            for name, stop in RUNS.items()}
+            for name, stop in (RUNS | MASTER_ONLY).items()}
 
 
 def _schema(name: str):
@@ -114,12 +119,27 @@ def test_run_command_accepts_an_ssp_file(archives, tmp_path, capsys):
     assert (tmp_path / "trace.csv").is_file() and (tmp_path / "summary.json").is_file()
 
 
-@pytest.mark.parametrize("name", ["speed_control", "hilly_stall"])
+@pytest.mark.parametrize("name", ["speed_control", "hilly_stall", "gas_surge"])
 def test_the_master_runs_an_archive_as_it_runs_its_scenario(archives, fmu_dir, name):
     """Launch sub-steps and held_step as for the scenario file: every summary figure the same, launch
-    included (before: peak 3.35 against 2.76 m/s on speed_control, no time to 95 % of the steady speed)."""
+    included (before: peak 3.35 against 2.76 m/s on speed_control, no time to 95 % of the steady speed; a
+    compressible scenario's archive held PipelineFlow, the rigid line, and ran nothing like it)."""
     ours = summarise(run_ssp(archives[name]))
-    theirs = summarise(run_scenario(load_scenario(name), stop_time=RUNS[name], fmu_dir=fmu_dir))
+    theirs = summarise(run_scenario(load_scenario(name), stop_time=(RUNS | MASTER_ONLY)[name], fmu_dir=fmu_dir))
     assert ours["launch_substeps [1]"] > 0 and ours["launch"]["time_to_95_percent_of_steady_speed [s]"] is not None
     assert {k: v for k, v in ours.items() if k != "wall_time [s]"} == \
         {k: v for k, v in theirs.items() if k != "wall_time [s]"}
+
+
+def test_a_compressible_scenario_exports_its_line_and_files(archives):
+    """The CompressibleLine FMU, the compressible couplings and the files it reads (inside its own resources)."""
+    with zipfile.ZipFile(archives["gas_surge"]) as z, tempfile.TemporaryDirectory() as tmp:
+        names = set(z.namelist())
+        assert {"resources/CompressibleLine.fmu", "resources/ssp/gas_surge_profile.csv",
+                "resources/ssp/inlet.csv"} <= names and "resources/PipelineFlow.fmu" not in names
+        doc = lxml_etree.fromstring(z.read(SSD_NAME))
+        ends = {(c.get("endElement"), c.get("endConnector")) for c in doc.iterfind(".//ssd:Connection", NS)}
+        assert {("line", "pig_speed"), ("pig", "fluid_density"), ("pig", "pipe_inner_diameter")} <= ends
+        z.extract("resources/CompressibleLine.fmu", tmp)
+        inner = set(zipfile.ZipFile(Path(tmp) / "resources" / "CompressibleLine.fmu").namelist())
+        assert {"resources/ssp/gas_surge_profile.csv", "resources/ssp/inlet.csv"} <= inner

@@ -77,3 +77,15 @@ def test_the_run_command_refuses_such_an_archive_naming_it(tmp_path, capsys):
     assert capsys.readouterr().err == (f"pig-transit run: error: {path}: {SSD_NAME}: pig_mass value = nan: "
                                        "must be finite\n")
     assert not out.exists()
+
+
+def test_export_of_a_scenario_with_a_held_step_says_fixed_step_hosts_need_it(cache, tmp_path, capsys):
+    """gas_surge steps at its 0.02 s held_step while the PIG is held: libcosim and ecos step at the archive's
+    0.5 s only, so the export says which step they need; a scenario without a held step gets no note."""
+    assert main(["export-ssp", "gas_surge", "--out", str(tmp_path / "gs.ssp")]) == 0
+    err = capsys.readouterr().err
+    assert (f"pig-transit export-ssp: note: gas_surge steps at run.held_step = 0.02 s while the PIG is held or in a "
+            f"transient; `pig-transit run {tmp_path / 'gs.ssp'}` does too, but hosts that step at the archive's "
+            "fixed step (OSP libcosim, ecos) do not: export with --step 0.02 for them") in err
+    assert main(["export-ssp", "paper_water", "--out", str(tmp_path / "pw.ssp")]) == 0
+    assert "note" not in capsys.readouterr().err
