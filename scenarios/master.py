@@ -633,9 +633,11 @@ def _in_transient(wiring: _Wiring, dv: float, dt: float) -> bool:
 def step_refinement(scenario, v_steady: float, h: float) -> tuple[float, float | None]:
     """``(v_launch [m/s], held step [s] or None)`` of :func:`_simulate` for ``scenario`` at the step ``h`` [s]: the
     first step in launch sub-steps below ``LAUNCH_FRACTION`` of the launch's steady speed ``v_steady`` [m/s]
-    (none without one), and ``run.held_step`` (at most ``h``) while the PIG is held or in a transient."""
+    (none without one), and ``run.held_step`` while the PIG is held or in a transient (None if it is not below
+    ``h``: every step is as short already, and none counts as held)."""
     v_launch = LAUNCH_FRACTION * v_steady if math.isfinite(v_steady) else -math.inf
-    return v_launch, None if scenario.run.held_step is None else min(scenario.run.held_step, h)
+    held = scenario.run.held_step
+    return v_launch, held if held is not None and held < h else None
 
 
 def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress,

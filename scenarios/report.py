@@ -175,13 +175,13 @@ def step_counts(result: TransitResult) -> dict:
     cut short by the stop time or ending on the grid after held steps may have the held step's length, and a
     held step at ``h / LAUNCH_SUBSTEPS`` that of a launch sub-step. A result without the master's counts
     (``step_counts`` ``None``: made elsewhere) has its steps counted from the trace and ``None`` for the
-    counts of each kind (unknown), with the scenario's held step (at most ``h``).
+    counts of each kind (unknown), with the scenario's held step (None unless it is below ``h``).
     """
     counts = result.step_counts
     if counts is None:
         held = result.scenario.run.held_step
         return {"steps": len(result.trace["time"]) - 1,
-                "held_step [s]": None if held is None else min(float(held), float(result.step)),
+                "held_step [s]": float(held) if held is not None and held < result.step else None,
                 "held_steps [1]": None, "launch_substeps [1]": None}
     return {"steps": counts.steps, "held_step [s]": None if counts.held_step is None else float(counts.held_step),
             "held_steps [1]": counts.held, "launch_substeps [1]": counts.launch}

@@ -90,7 +90,7 @@ def test_held_steps_of_the_launch_sub_step_length_are_not_launch_sub_steps(fine_
 
 def test_a_result_without_the_masters_counts_counts_only_its_steps():
     """A result made elsewhere (``step_counts`` None): its steps from the trace, the kinds unknown (None),
-    not guessed from the time differences; the scenario's held step, at most the communication step."""
+    not guessed from the time differences; the scenario's held step if below the communication step."""
     trace = {"time": np.array([0.0, 0.5, 1.0, 1.02])}
     result = TransitResult(load_scenario("gas_surge"), trace, 1.0, False, float("nan"), 0.1, 0.0, 0.5)
     assert step_counts(result) == {"steps": 3, "held_step [s]": 0.02, "held_steps [1]": None,
@@ -134,3 +134,15 @@ def test_no_step_leaves_a_remainder_shorter_than_step_snap(h, t_stop, held, laun
     assert t[-1] == t_stop and dt.min() >= snap
     assert dt.max() <= (h if held is None else max(held, h / LAUNCH_SUBSTEPS)) + snap
     assert np.all(np.floor(t[:-1] / h + STEP_SNAP) == np.floor(t[1:] / h - STEP_SNAP))  # within one grid step
+
+
+def test_a_held_step_not_below_the_step_is_none_and_no_step_counts_as_held(fmu_dir):
+    """gas_surge (held_step 0.02 s) at 0.02 s steps: every step is a grid step as short as the held step, so
+    there is no held step (before: all 250 steps after the launch counted as held, held_step 0.02 s)."""
+    res = run_scenario(load_scenario("gas_surge"), step=0.02, stop_time=5.0, fmu_dir=fmu_dir)
+    s = step_counts(res)
+    assert s["held_step [s]"] is None and s["held_steps [1]"] == 0
+    assert s["launch_substeps [1]"] == LAUNCH_SUBSTEPS and s["steps"] == LAUNCH_SUBSTEPS + round(5.0 / 0.02) - 1
+    trace = {"time": res.trace["time"]}  # the same for a result without the master's counts
+    bare = TransitResult(res.scenario, trace, 1.0, False, float("nan"), 0.1, 0.0, 0.02)
+    assert step_counts(bare)["held_step [s]"] is None
