@@ -32,7 +32,7 @@ from .checks import check_number
 from .forces import GRAVITY
 from .geometry import circle_area
 from .profile import PipelineProfile
-from .schedule import read_schedule_columns
+from .schedule import check_schedule_points, read_schedule_columns
 from .solver import exponential_euler_step, integrate
 from .state import Stateful
 
@@ -127,14 +127,11 @@ class FlowSchedule:
     def __post_init__(self) -> None:
         if len(self.time) < 1 or len(self.time) != len(self.flow_rate):
             raise ScheduleError("flow schedule: needs at least one (time, flow_rate) point")
-        for k, (t, q) in enumerate(zip(self.time, self.flow_rate, strict=True)):
-            check_number(f"flow schedule point {k + 1}: time", t, "s", error=ScheduleError)
-            check_number(f"flow schedule point {k + 1}: flow_rate", q, "m3/s", -MAX_FLOW_RATE, MAX_FLOW_RATE,
-                         error=ScheduleError)
-            if k and t <= self.time[k - 1]:
-                raise ScheduleError(f"flow schedule point {k + 1}: time [s] = {t!r} does not exceed "
-                                    f"the previous {self.time[k - 1]!r}")
-            if k and not math.isfinite((q - self.flow_rate[k - 1]) / (t - self.time[k - 1])):
+        check_schedule_points("flow schedule", "flow_rate", "m3/s", self.time, self.flow_rate, -MAX_FLOW_RATE,
+                              MAX_FLOW_RATE, error=ScheduleError)
+        for k in range(1, len(self.time)):
+            t, q = self.time[k], self.flow_rate[k]
+            if not math.isfinite((q - self.flow_rate[k - 1]) / (t - self.time[k - 1])):
                 raise ScheduleError(f"flow schedule point {k + 1}: the ramp from point {k} over "
                                     f"{t - self.time[k - 1]!r} s is too steep (its dQ/dt overflows)")
 

@@ -16,7 +16,42 @@ import numpy as np
 from .checks import check_number
 from .tables import read_rows
 
-__all__ = ["Schedule", "load_value_schedule"]
+__all__ = ["Schedule", "load_value_schedule", "check_schedule_points"]
+
+
+def check_schedule_points(what: str, name: str, unit: str, time, value, low=None, high=None,
+                          error: type[Exception] = ValueError) -> None:
+    """Raise ``error`` for the first point of a schedule whose time or value is refused.
+
+    The one check of a schedule's points (:class:`Schedule`, :class:`~pig_model.pipeline.FlowSchedule`):
+    each time [s] and value must be a finite number, the value within ``[low, high]``, and each time must
+    exceed the one before it.
+
+    Parameters
+    ----------
+    what : str
+        The schedule, leading every message (``"valve_opening schedule"``).
+    name, unit : str
+        The value's name and unit (``"valve_opening"``, ``"1"``).
+    time, value : sequence of float
+        The points' times [s] and values, of equal length.
+    low, high : float, optional
+        Allowed range of the values.
+    error : type of Exception
+        What to raise.
+
+    Raises
+    ------
+    error
+        Naming the point, the field, the value as written and what is allowed
+        (``"... point 2: time = 0.0 s does not exceed the previous 0.0 s"``).
+    """
+    for k, (t, v) in enumerate(zip(time, value, strict=True)):
+        where = f"{what} point {k + 1}"
+        check_number(f"{where}: time", t, "s", error=error)
+        check_number(f"{where}: {name}", v, unit, low, high, error=error)
+        if k and t <= time[k - 1]:
+            raise error(f"{where}: time = {t!r} s does not exceed the previous {time[k - 1]!r} s")
 
 
 @dataclass(frozen=True)
@@ -48,12 +83,8 @@ class Schedule:
         if len(self.time) < 1 or len(self.time) != len(self.value):
             raise ValueError(f"{self.name} schedule: needs at least one (time, value) point, "
                              f"got {len(self.time)} times and {len(self.value)} values")
-        for k, (t, v) in enumerate(zip(self.time, self.value, strict=True)):
-            check_number(f"{self.name} schedule point {k + 1}: time", t, "s")
-            check_number(f"{self.name} schedule point {k + 1}: {self.name}", v, self.unit, self.low, self.high)
-            if k and t <= self.time[k - 1]:
-                raise ValueError(f"{self.name} schedule point {k + 1}: time = {t!r} s does not exceed "
-                                 f"the previous {self.time[k - 1]!r} s")
+        check_schedule_points(f"{self.name} schedule", self.name, self.unit, self.time, self.value,
+                              self.low, self.high)
         object.__setattr__(self, "_t", np.asarray(self.time, dtype=float))
         object.__setattr__(self, "_v", np.asarray(self.value, dtype=float))
 

@@ -50,14 +50,19 @@ RUN_PLOTS = {"speed_profile": "speed_profile.png", "speed_time": "speed_time.png
 draw (``--no-plots``: all), so the folder never shows an earlier run's charts beside this run's outputs."""
 
 
-def _number(option: str, unit: str, low: float | None = 0.0, low_open: bool = True, high: float | None = None):
-    """An argparse ``type`` refusing a value that is not finite or out of range, naming option, value and range."""
-    def parse(text: str) -> float:
+def _number(option: str, unit: str = "", low: float | None = 0.0, low_open: bool = True, high: float | None = None,
+            *, integer: bool = False):
+    """An argparse ``type`` refusing a value that is not finite or out of range, naming option, value and range.
+
+    With ``integer``, the value must be written as a whole number (``8``; ``8.0`` is refused as written, as
+    ``--workers`` refuses it) and is returned as an int (:func:`~pig_model.checks.check_number`).
+    """
+    def parse(text: str) -> float | int:
         try:
-            value = float(text)
+            value = int(text) if integer else float(text)
         except ValueError:
             value = text  # refused below, as written
-        return check_number(option, value, unit, low=low, high=high, low_open=low_open,
+        return check_number(option, value, unit, low=low, high=high, low_open=low_open, integer=integer,
                             error=argparse.ArgumentTypeError)
 
     return parse
@@ -387,13 +392,17 @@ def _add_map(sub) -> None:
     mp = sub.add_parser("map", help="write a force map from a law")
     laws = mp.add_subparsers(dest="law", required=True)
     orf = laws.add_parser("orifice", help="orifice law dp = K (rho/2) (Q_bypass/A_holes)^2 (pig_model/orifice.py)")
-    orf.add_argument("--holes", type=int, required=True, help="number of bypass holes")
-    orf.add_argument("--hole-diameter", type=float, required=True, help="diameter of each hole [m]")
-    orf.add_argument("--loss-coefficient", type=float, required=True, help="orifice loss coefficient K [1]")
-    orf.add_argument("--pipe-diameter", type=float, required=True, help="pipe bore [m]")
-    orf.add_argument("--density", type=float, required=True, help="reference density of the map [kg/m3]")
+    orf.add_argument("--holes", type=_number("--holes", low=1, low_open=False, integer=True), required=True,
+                     help="number of bypass holes")
+    orf.add_argument("--hole-diameter", type=_number("--hole-diameter", "m"), required=True,
+                     help="diameter of each hole [m]")
+    orf.add_argument("--loss-coefficient", type=_number("--loss-coefficient", "1"), required=True,
+                     help="orifice loss coefficient K [1]")
+    orf.add_argument("--pipe-diameter", type=_number("--pipe-diameter", "m"), required=True, help="pipe bore [m]")
+    orf.add_argument("--density", type=_number("--density", "kg/m3"), required=True,
+                     help="reference density of the map [kg/m3]")
     orf.add_argument("--medium", default="gas", help="medium name written into the map (default gas)")
-    orf.add_argument("--max-slip", type=float, default=MAX_SLIP,
+    orf.add_argument("--max-slip", type=_number("--max-slip", "m/s", low=1.0), default=MAX_SLIP,
                      help=f"largest slip velocity [m/s] (default {MAX_SLIP:g})")
     orf.add_argument("--out", required=True, help="the map CSV to write")
     orf.set_defaults(func=_map_orifice)

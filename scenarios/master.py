@@ -63,8 +63,8 @@ from .config import RUN_TIME_BOUNDS, Scenario, ScenarioError
 
 __all__ = ["TransitResult", "run_scenario", "TRACE_COLUMNS", "TRACE_BINDINGS", "COUPLINGS", "CONTROLLER_COUPLINGS",
            "COMPRESSIBLE_COUPLINGS", "COMPRESSIBLE_TRACE_BINDINGS", "trace_bindings", "SimulationError",
-           "LAUNCH_FRACTION", "LAUNCH_SUBSTEPS", "extract_fmus", "FmuInstances", "step_refinement", "StepCounts",
-           "line_start", "LINE_FMUS"]
+           "FmuRefusalError", "LAUNCH_FRACTION", "LAUNCH_SUBSTEPS", "extract_fmus", "FmuInstances",
+           "step_refinement", "StepCounts", "line_start", "LINE_FMUS"]
 
 COUPLINGS = (
     # (FMU input, source): "fmu.variable" names; "master.*" are the master's own values
@@ -184,6 +184,15 @@ class SimulationError(RuntimeError):
     """An FMU refused to initialise or to step; the message carries its log."""
 
 
+class FmuRefusalError(SimulationError):
+    """An FMU refused the scenario's start values (at initialisation, before any step); the message is
+    ``"<FMU> refused the scenario: <its log>"``.
+
+    A sweep records it as a refused run, as a value the scenario schema refuses; any other
+    :class:`SimulationError` (a failed step) is an error.
+    """
+
+
 @dataclass(frozen=True)
 class StepCounts:
     """The steps :func:`_simulate` took, by the kind it chose for each as it took it.
@@ -274,7 +283,7 @@ class _Slave:
         return "; ".join(own or lines) or "no message logged"
 
     def start(self, values: dict, label: str) -> None:
-        """Set the start values and initialise; a refusal raises :class:`SimulationError` with the log."""
+        """Set the start values and initialise; a refusal raises :class:`FmuRefusalError` with the log."""
         f = self.fmu
         try:
             f.setupExperiment(startTime=0.0)
@@ -286,9 +295,9 @@ class _Slave:
                     f.setReal([self.vars[key].valueReference], [float(value)])
             f.exitInitializationMode()
         except FMICallException as exc:
-            raise SimulationError(f"{label} refused the scenario: {self.log()}") from exc
+            raise FmuRefusalError(f"{label} refused the scenario: {self.log()}") from exc
         if any(st >= 3 for n, st, _ in self.messages if n == self.name):
-            raise SimulationError(f"{label} refused the scenario: {self.log()}")
+            raise FmuRefusalError(f"{label} refused the scenario: {self.log()}")
 
     def close(self):
         try:
@@ -794,8 +803,10 @@ def run_scenario(scenario: Scenario, *, step: float | None = None, stop_time: fl
     ------
     ScenarioError
         For a step or stop time that is not finite and > 0, or a step above the stop time.
+    FmuRefusalError
+        If an FMU refuses its parameters (a :class:`SimulationError`, with the FMU's log).
     SimulationError
-        If an FMU refuses its parameters or a step (with the FMU's log).
+        If an FMU refuses a step (with the FMU's log).
     KeyboardInterrupt
         On Ctrl-C, between two steps.
     """

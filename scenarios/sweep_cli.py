@@ -27,45 +27,47 @@ def _count(option: str):
 def _sweep(args) -> int:
     from .outputs import output_folder
     from .sweep import SweepError, load_sweep
-    from .sweep_run import SweepInterruptedError, run_sweep
+    from .sweep_run import RunStore, SweepInterruptedError, run_sweep
 
     if (args.spec is None) == (args.report is None):
         raise SweepError("give a sweep file to run, or --report DIR to redraw a sweep's results (not both)")
     if args.report is not None:
         with output_folder(args.report, "--report", completes=False) as (out, written):  # the runs' marker stays
-            return _report(out, written, args)
+            return _report(RunStore(out), written, args)
     sweep = load_sweep(args.spec)
     try:
         with output_folder(args.out or Path("results") / "sweeps" / sweep.path.stem) as (out, written):
+            store = RunStore(out)  # the sweep's and its report's: each damaged runs.jsonl line warned once
             try:
-                counts = run_sweep(sweep, out, workers=args.workers, scheduler=args.scheduler, traces=args.traces,
+                counts = run_sweep(sweep, store, workers=args.workers, scheduler=args.scheduler, traces=args.traces,
                                    limit=args.limit, chunk=args.chunk, progress=not args.quiet, written=written)
             except SweepInterruptedError:  # the table of the runs kept; the folder stays marked INCOMPLETE
                 with contextlib.suppress(SweepError):  # no run recorded yet: no table to write
-                    _redraw(out, plots=False)
+                    _redraw(store, plots=False)
                 raise
             redo = f", {counts['redo']} timed out or lost found and run again" if counts["redo"] else ""
             print(f"{counts['ran']} runs now ({counts['failed']} failed), {counts['before']} found done{redo}, "
                   f"{counts['total']} in the sweep")
-            return _report(out, written, args)
+            return _report(store, written, args)
     except SweepInterruptedError as exc:
         print(f"pig-transit sweep: {exc}", file=sys.stderr)
         return 130
 
 
-def _redraw(out: Path, plots: bool) -> list[Path]:
+def _redraw(store, plots: bool) -> list[Path]:
+    """Redraw the report of the sweep in ``store`` (a :class:`~pig_transit.sweep_run.RunStore`); print its notes."""
     from .sweep_report import redraw
 
     notes: list[str] = []
-    written = redraw(out, plots=plots, notes=notes)
+    written = redraw(store, plots=plots, notes=notes)
     for note in notes:
         print(f"pig-transit sweep: note: {note}", file=sys.stderr)
     return written
 
 
-def _report(out: Path, written: list, args) -> int:
-    written += _redraw(out, plots=not args.no_plots)
-    print((out / "answer.txt").read_text(encoding="utf-8"), end="")
+def _report(store, written: list, args) -> int:
+    written += _redraw(store, plots=not args.no_plots)
+    print((store.folder / "answer.txt").read_text(encoding="utf-8"), end="")
     print("wrote " + ", ".join(str(p) for p in written if p.name != "sweep.json"))
     return 0
 

@@ -43,8 +43,7 @@ def find_column(columns, *starts: str) -> str | None:
     return None
 
 
-def _records(folder: Path) -> tuple[dict, list[dict]]:
-    store = RunStore(folder)
+def _records(store: RunStore) -> tuple[dict, list[dict]]:
     meta = store.meta()
     return meta, [r for _, r in sorted(store.records(len(meta["plan"])).items())]
 
@@ -216,13 +215,14 @@ def answer(meta: dict, table: dict, records: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def redraw(folder: str | Path, *, plots: bool = True, notes: list | None = None) -> list[Path]:
+def redraw(folder: str | Path | RunStore, *, plots: bool = True, notes: list | None = None) -> list[Path]:
     """Write the results table, ``answer.txt`` and (with ``plots``) the charts of the sweep in ``folder``.
 
     Parameters
     ----------
-    folder : path
-        The sweep's output folder.
+    folder : path or RunStore
+        The sweep's output folder, or a store of it (:meth:`RunStore.of`: the sweep's own store does not
+        repeat its warnings about damaged ``runs.jsonl`` lines).
     plots : bool
         Draw the charts too.
     notes : list, optional
@@ -235,8 +235,9 @@ def redraw(folder: str | Path, *, plots: bool = True, notes: list | None = None)
     """
     from .sweep import SweepError
 
-    folder = Path(folder)
-    meta, records = _records(folder)
+    store = RunStore.of(folder)
+    folder = store.folder
+    meta, records = _records(store)
     if not records:
         raise SweepError(f"{folder}: no runs recorded yet")
     table = results_table(meta, records)

@@ -42,7 +42,7 @@ import numpy as np
 from pig_model.checks import check_number
 
 from .config import ScenarioError
-from .master import TRACE_COLUMNS, FmuInstances, SimulationError, extract_fmus, run_scenario
+from .master import TRACE_COLUMNS, FmuInstances, FmuRefusalError, extract_fmus, run_scenario
 from .outputs import atomic_file
 from .report import plain_json, summarise, write_trace
 from .sweep import Sweep, SweepError, design, flatten_summary, scenario_for
@@ -179,9 +179,9 @@ def _run_one(job: dict, instances: FmuInstances, index: int, inputs: dict) -> di
         record.update(status="refused", reason=str(exc))
     except RunTimeoutError as exc:
         record.update(status="timeout", reason=str(exc))
-    except SimulationError as exc:  # an FMU refusing a parameter is a refusal, as the schema's
-        record.update(status="refused" if " refused the scenario: " in str(exc) else "error",
-                      reason=f"{type(exc).__name__}: {exc}")
+    except FmuRefusalError as exc:  # an FMU refusing a parameter is a refusal, as the schema's; the reason
+        # names SimulationError (its base class), as the records written before FmuRefusalError do
+        record.update(status="refused", reason=f"SimulationError: {exc}")
     except Exception as exc:  # a failed run is recorded, never stops the sweep
         record.update(status="error", reason=f"{type(exc).__name__}: {exc}")
     else:
@@ -204,16 +204,6 @@ META_KEYS = {"sweep": str, "digest": str, "base_path": str, "plan": list, "grid"
 """Keys ``sweep.json`` must hold for a resume and a report, with their JSON types."""
 RECORD_KEYS = {"run": int, "inputs": dict, "status": str, "reason": str, "summary": dict}
 """Keys every ``runs.jsonl`` line must hold, with their JSON types."""
-_WARNED: set = set()
-"""Warnings about damaged ``runs.jsonl`` lines already printed by this process (each is printed once)."""
-
-
-def _warn_once(message: str) -> None:
-    if message not in _WARNED:
-        _WARNED.add(message)
-        print(f"pig-transit sweep: warning: {message}", file=sys.stderr)
-
-
 def _record_problem(rec, total: int | None) -> str | None:
     """What is wrong with a parsed ``runs.jsonl`` line (``None``: a usable run record)."""
     if not isinstance(rec, dict):
@@ -241,13 +231,31 @@ class RunStore:
 
     A ``sweep.json`` that is not the JSON object a sweep writes is refused (:class:`SweepError` naming the
     file). A ``runs.jsonl`` line that is not a run record is skipped with a warning naming the file, the
-    line and what is wrong: that run counts as not run, and a resume does it again.
+    line and what is wrong: that run counts as not run, and a resume does it again. Each warning is printed
+    once per store (:attr:`warned`): a sweep and its report share one store (:meth:`of`), so they warn once
+    between them, and another store of the same folder (another sweep or report) warns again.
+
+    Attributes
+    ----------
+    warned : set of str
+        The warnings this store has printed.
     """
 
     def __init__(self, folder: str | Path):
         self.folder = Path(folder)
         self.meta_path = self.folder / "sweep.json"
         self.runs_path = self.folder / "runs.jsonl"
+        self.warned: set[str] = set()
+
+    @classmethod
+    def of(cls, folder: str | Path | RunStore) -> RunStore:
+        """``folder`` itself if it is a store (its warnings already printed stay printed), else a new store of it."""
+        return folder if isinstance(folder, cls) else cls(folder)
+
+    def _warn_once(self, message: str) -> None:
+        if message not in self.warned:
+            self.warned.add(message)
+            print(f"pig-transit sweep: warning: {message}", file=sys.stderr)
 
     def begin(self, meta: dict) -> None:
         """Start or resume: refuse a folder holding another sweep; drop a line cut by a crash.
@@ -331,7 +339,7 @@ class RunStore:
             else:
                 problem = _record_problem(rec, total)
             if problem:
-                _warn_once(f"{self.runs_path} line {number}: {problem}: skipped; that run counts as not run "
+                self._warn_once(f"{self.runs_path} line {number}: {problem}: skipped; that run counts as not run "
                            "and a resume does it again")
                 continue
             out[rec["run"]] = rec
@@ -513,13 +521,18 @@ def redone(record: dict) -> bool:
     return record["status"] == "timeout" or record["reason"].startswith(LOST)
 
 
-def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None, scheduler: str | None = None,
+def run_sweep(sweep: Sweep, out: str | Path | RunStore, *, workers: int | None = None, scheduler: str | None = None,
               traces: bool = False, limit: int | None = None, chunk: int | None = None,
               fmu_dir: str | Path | None = None, progress: bool | None = None, written: list | None = None) -> dict:
     """Run the runs of ``sweep`` missing from the output folder ``out``, and those to redo (:func:`redone`).
 
     Parameters
     ----------
+    sweep : Sweep
+        The sweep to run.
+    out : path or RunStore
+        The output folder, or a store of it (:meth:`RunStore.of`: a report drawn with the same store does not
+        repeat the sweep's warnings about damaged ``runs.jsonl`` lines).
     workers, scheduler : int, str, optional
         Worker processes of a local cluster (default one per core), or the address of an existing
         ``dask.distributed`` scheduler to run on instead.
@@ -564,9 +577,9 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None, sche
 
 
 def _begun(out, meta: dict, written: list | None) -> RunStore:
-    """The run store of the folder ``out``, begun for the sweep of ``meta`` (:meth:`RunStore.begin`), its
-    ``sweep.json`` added to ``written`` if given."""
-    store = RunStore(out)
+    """The run store of the folder ``out`` (:meth:`RunStore.of`), begun for the sweep of ``meta``
+    (:meth:`RunStore.begin`), its ``sweep.json`` added to ``written`` if given."""
+    store = RunStore.of(out)
     store.begin(meta)
     if written is not None:
         written.append(store.meta_path)

@@ -45,8 +45,28 @@ def test_bad_orifice_input_refused(kwargs, match):
         orifice_map(**{**args, **kwargs})
 
 
-def test_cli_refuses_bad_input_with_status_2(tmp_path, capsys):
+ORIFICE_ARGS = {"--holes": "8", "--hole-diameter": "0.05", "--loss-coefficient": "1.5", "--pipe-diameter": "0.6",
+                "--density": "40"}
+"""A valid ``pig-transit map orifice`` command line, by option."""
+
+
+@pytest.mark.parametrize(("option", "text", "message"), [
+    # before: argparse's "invalid int value: '2.0'", and range errors naming the field (holes), not the option
+    ("--holes", "2.0", "--holes = '2.0': must be an integer >= 1"),
+    ("--holes", "0", "--holes = 0: must be an integer >= 1"),
+    ("--holes", "many", "--holes = 'many': must be an integer >= 1"),
+    ("--hole-diameter", "0", "--hole-diameter = 0.0 m: must be finite and > 0.0"),
+    ("--hole-diameter", "wide", "--hole-diameter = 'wide': must be a number [m]"),
+    ("--loss-coefficient", "0", "--loss-coefficient = 0.0 1: must be finite and > 0.0"),
+    ("--pipe-diameter", "nan", "--pipe-diameter = nan m: must be finite and > 0.0"),
+    ("--density", "-40", "--density = -40.0 kg/m3: must be finite and > 0.0"),
+    ("--max-slip", "1", "--max-slip = 1.0 m/s: must be finite and > 1.0"),
+])
+def test_cli_refuses_bad_input_naming_the_option(option, text, message, tmp_path, capsys):
     out = tmp_path / "m.csv"
-    assert main(["map", "orifice", "--holes", "8", "--hole-diameter", "0.05", "--loss-coefficient", "0",
-                 "--pipe-diameter", "0.6", "--density", "40", "--out", str(out)]) == 2
-    assert "loss_coefficient = 0.0 1: must be finite and > 0" in capsys.readouterr().err and not out.exists()
+    argv = [x for k, v in ({**ORIFICE_ARGS, option: text}).items() for x in (k, v)]
+    with pytest.raises(SystemExit) as exc:
+        main(["map", "orifice", *argv, "--out", str(out)])
+    assert exc.value.code == 2
+    assert capsys.readouterr().err.endswith(f"pig-transit map orifice: error: argument {option}: {message}\n")
+    assert not out.exists()

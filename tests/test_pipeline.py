@@ -131,8 +131,9 @@ def test_schedule_file_and_errors(tmp_path):
     p.write_text("t,q\n0,1\n")
     with pytest.raises(ScheduleError, match=r"header must be 'time \[s\],flow_rate \[m3/s\]'"):
         load_schedule(p)
-    with pytest.raises(ScheduleError, match=r"point 2: time \[s\] = 0.0 does not exceed"):
-        FlowSchedule((0.0, 0.0), (1.0, 1.0))
+    with pytest.raises(ScheduleError,
+                       match=r"^flow schedule point 2: time = 0.0 s does not exceed the previous 0.0 s$"):
+        FlowSchedule((0.0, 0.0), (1.0, 1.0))  # before: "time [s] = 0.0 does not exceed the previous 0.0"
     with pytest.raises(ScheduleError, match=r"^flow schedule point 2: flow_rate = 1e\+160 m3/s: must be finite and "
                                             r">= -100.0 and <= 100.0$"):  # an inlet pressure of inf, before
         FlowSchedule((0.0, 10.0), (1.0, 1e160))

@@ -201,13 +201,14 @@ def test_run_command_writes_trace_summary_and_plots(tmp_path, fmu_dir, monkeypat
 
 
 def test_fmu_refusal_is_reported_with_the_fmu_log(tmp_path, fmu_dir):
-    from pig_transit.master import SimulationError
+    from pig_transit.master import FmuRefusalError, SimulationError
 
     sc = load_scenario(_write(tmp_path, BASE))
     # a profile the loader would refuse (below), given past it: the line FMU refuses it at its start
     sc = dataclasses.replace(sc, pipeline=dataclasses.replace(sc.pipeline, profile=str(tmp_path / "no_such_line.csv")))
-    with pytest.raises(SimulationError, match=r"PipelineFlow refused the scenario: .*no_such_line.csv") as err:
+    with pytest.raises(FmuRefusalError, match=r"^PipelineFlow refused the scenario: .*no_such_line.csv") as err:
         run_scenario(sc, fmu_dir=fmu_dir)
+    assert isinstance(err.value, SimulationError)  # a refusal is a SimulationError too, as before its own type
     # the FMU's reason alone, without pythonfmu's line for the same refusal
     assert str(err.value).endswith("every step will be discarded"), str(err.value)
 

@@ -9,7 +9,9 @@ import json
 import pytest
 from test_sweep import _write
 
+from pig_transit import sweep_run
 from pig_transit.cli import main
+from pig_transit.master import FmuRefusalError, SimulationError
 from pig_transit.outputs import output_folder
 from pig_transit.sweep import MAX_RUNS, SweepError, design, load_sweep, same_value, value_label
 from pig_transit.sweep_report import redraw
@@ -179,6 +181,31 @@ def test_damaged_runs_lines_are_skipped_with_a_warning_and_count_as_not_run(tmp_
     assert "partial sweep: 1 of 2 runs not run yet" in (store.folder / "answer.txt").read_text()
 
 
+def test_damaged_runs_lines_are_warned_once_per_sweep_or_report(tmp_path, capsys):
+    """Before: warned once per process, so a second report (or sweep) in the same process said nothing of its
+    folder's damaged lines."""
+    done = {"run": 0, "inputs": {"pig.bypass_diameter": 0.3}, "status": "ok", "reason": "",
+            "summary": {"fraction_in_speed_window [1]": None}, "envelope": None}
+    stores = [_planned(tmp_path, out=out) for out in ("a", "b")]
+    for store in stores:
+        store.append([done])
+        with store.runs_path.open("a") as fh:
+            fh.write("garbage\n")
+    warning = ("pig-transit sweep: warning: {} line 2: not JSON (Expecting value: line 1 column 1 (char 0)): "
+               "skipped; that run counts as not run and a resume does it again")
+    a, b = (warning.format(store.runs_path) for store in stores)
+    # a sweep with every run done (no worker started) and its report read the folder twice: one warning
+    assert main(["sweep", str(tmp_path / "a.toml"), "--out", str(stores[0].folder), "--quiet", "--no-plots"]) == 0
+    assert capsys.readouterr().err.splitlines() == [a]
+    for store, message in [(stores[0], a), (stores[1], b), (stores[0], a)]:  # each report warns of its folder
+        assert main(["sweep", "--report", str(store.folder), "--no-plots"]) == 0
+        assert capsys.readouterr().err.splitlines() == [message]
+    assert list(stores[1].records()) == [0]
+    assert capsys.readouterr().err.splitlines() == [b]
+    redraw(stores[1], plots=False)  # a report drawn with a store already read (as a sweep's is): no repeat
+    assert capsys.readouterr().err == ""
+
+
 def test_an_unknown_share_in_the_window_is_not_shown_as_nan(tmp_path):
     store = _planned(tmp_path)
     store.append([{"run": 0, "inputs": {"pig.bypass_diameter": 0.3}, "status": "ok", "reason": "",
@@ -209,6 +236,24 @@ def test_an_fmu_refusal_is_recorded_as_refused(tmp_path, fmu_dir):
     rec = _in_process(tmp_path, text, fmu_dir).records()
     assert rec[0]["status"] == "refused"
     assert rec[0]["reason"].startswith("SimulationError: PigTransit refused the scenario: ")
+
+
+@pytest.mark.parametrize(("raised", "status", "reason"), [
+    # before: a step failure whose FMU log quoted " refused the scenario: " was recorded as refused, by its text
+    (SimulationError("step at t = 1.0 s: PigTransit failed; FMU log: x refused the scenario: y"), "error",
+     "SimulationError: step at t = 1.0 s: PigTransit failed; FMU log: x refused the scenario: y"),
+    (FmuRefusalError("PigTransit refused the scenario: pig_mass = -1.0"), "refused",
+     "SimulationError: PigTransit refused the scenario: pig_mass = -1.0"),  # the reason as before its own type
+])
+def test_a_run_is_refused_by_the_type_of_its_error_not_its_text(raised, status, reason, monkeypatch):
+    def run_scenario(*args, **kwargs):
+        raise raised
+
+    monkeypatch.setattr(sweep_run, "scenario_for", lambda *args: None)
+    monkeypatch.setattr(sweep_run, "run_scenario", run_scenario)
+    job = {"base_path": "x.toml", "base_data": {}, "step": None, "stop_time": STOP, "timeout": 600.0}
+    record = sweep_run._run_one(job, None, 0, {})
+    assert (record["status"], record["reason"]) == (status, reason)
 
 
 def test_a_second_sweep_into_a_locked_folder_is_refused(tmp_path, capsys):
