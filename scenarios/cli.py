@@ -28,12 +28,12 @@ from pathlib import Path
 import numpy as np
 
 from pig_model import parameters
-from pig_model.checks import check_number
 from pig_model.forcemap import MapFormatError, MapRangeError
 from pig_model.mapio import BUNDLED_MAPS, format_map, load_map
 from pig_model.orifice import MAX_SLIP, orifice_map
 from pig_model.steady import bypass_for_speed, stall_diameter, steady_speed
 
+from .argtypes import count, number
 from .outputs import OutputFolderError, atomic_file, output_folder
 from .sweep_cli import add_sweep_parser
 
@@ -48,24 +48,6 @@ RUN_PLOTS = {"speed_profile": "speed_profile.png", "speed_time": "speed_time.png
              "bypass": "bypass.png"}
 """Every chart ``pig-transit run`` may draw: its file in the output folder. A run removes those it did not
 draw (``--no-plots``: all), so the folder never shows an earlier run's charts beside this run's outputs."""
-
-
-def _number(option: str, unit: str = "", low: float | None = 0.0, low_open: bool = True, high: float | None = None,
-            *, integer: bool = False):
-    """An argparse ``type`` refusing a value that is not finite or out of range, naming option, value and range.
-
-    With ``integer``, the value must be written as a whole number (``8``; ``8.0`` is refused as written, as
-    ``--workers`` refuses it) and is returned as an int (:func:`~pig_model.checks.check_number`).
-    """
-    def parse(text: str) -> float | int:
-        try:
-            value = int(text) if integer else float(text)
-        except ValueError:
-            value = text  # refused below, as written
-        return check_number(option, value, unit, low=low, high=high, low_open=low_open, integer=integer,
-                            error=argparse.ArgumentTypeError)
-
-    return parse
 
 
 class _Progress:
@@ -144,10 +126,10 @@ def _add_steady(sub) -> None:
     st = sub.add_parser("steady", help="steady speed against bypass diameter, bypass sizing, charts")
     st.add_argument("--medium", choices=BUNDLED_MAPS, default="water", help="bundled force map (default water)")
     st.add_argument("--map", help="path of a force-map CSV file instead of --medium")
-    st.add_argument("--density", type=_number("--density", "kg/m3"), help="fluid density [kg/m3] (default: the map's)")
-    st.add_argument("--flow-velocity", type=_number("--flow-velocity", "m/s"), default=parameters.FLOW_VELOCITY,
+    st.add_argument("--density", type=number("--density", "kg/m3"), help="fluid density [kg/m3] (default: the map's)")
+    st.add_argument("--flow-velocity", type=number("--flow-velocity", "m/s"), default=parameters.FLOW_VELOCITY,
                     help=f"bulk fluid velocity U [m/s], > 0 and inside the map (default {parameters.FLOW_VELOCITY})")
-    st.add_argument("--target-speed", type=_number("--target-speed", "m/s"),
+    st.add_argument("--target-speed", type=number("--target-speed", "m/s"),
                     help="size the bypass for this steady PIG speed [m/s]")
     st.add_argument("--out", default="results/steady", help="directory for the PNG charts")
     st.add_argument("--no-plots", action="store_true", help="print the table only")
@@ -327,9 +309,9 @@ def _add_run(sub) -> None:
                     help="bundled scenario name, path to a scenario TOML file, or an SSP archive (.ssp)")
     rn.add_argument("--list", action="store_true", help="name the bundled scenarios and what each shows")
     rn.add_argument("--out", help="output directory (default results/SCENARIO)")
-    rn.add_argument("--step", type=_number("--step", "s"),
+    rn.add_argument("--step", type=number("--step", "s"),
                     help="communication step [s], > 0 (default: the scenario's)")
-    rn.add_argument("--stop-time", type=_number("--stop-time", "s"),
+    rn.add_argument("--stop-time", type=number("--stop-time", "s"),
                     help="stop time [s], > 0 (default: the scenario's)")
     rn.add_argument("--no-step-check", action="store_true",
                     help="skip the step-halving check of a step other than a bundled scenario's own")
@@ -359,8 +341,8 @@ def _add_export_ssp(sub) -> None:
     ex = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (FMUs, connections, values)")
     ex.add_argument("scenario", help="bundled scenario name or path to a scenario TOML file")
     ex.add_argument("--out", required=True, help="the .ssp file to write")
-    ex.add_argument("--step", type=_number("--step", "s"), help="communication step [s] (default: the scenario's)")
-    ex.add_argument("--stop-time", type=_number("--stop-time", "s"), help="stop time [s] (default: the scenario's)")
+    ex.add_argument("--step", type=number("--step", "s"), help="communication step [s] (default: the scenario's)")
+    ex.add_argument("--stop-time", type=number("--stop-time", "s"), help="stop time [s] (default: the scenario's)")
     ex.set_defaults(func=_export_ssp)
 
 
@@ -392,17 +374,17 @@ def _add_map(sub) -> None:
     mp = sub.add_parser("map", help="write a force map from a law")
     laws = mp.add_subparsers(dest="law", required=True)
     orf = laws.add_parser("orifice", help="orifice law dp = K (rho/2) (Q_bypass/A_holes)^2 (pig_model/orifice.py)")
-    orf.add_argument("--holes", type=_number("--holes", low=1, low_open=False, integer=True), required=True,
+    orf.add_argument("--holes", type=count("--holes"), required=True,
                      help="number of bypass holes")
-    orf.add_argument("--hole-diameter", type=_number("--hole-diameter", "m"), required=True,
+    orf.add_argument("--hole-diameter", type=number("--hole-diameter", "m"), required=True,
                      help="diameter of each hole [m]")
-    orf.add_argument("--loss-coefficient", type=_number("--loss-coefficient", "1"), required=True,
+    orf.add_argument("--loss-coefficient", type=number("--loss-coefficient", "1"), required=True,
                      help="orifice loss coefficient K [1]")
-    orf.add_argument("--pipe-diameter", type=_number("--pipe-diameter", "m"), required=True, help="pipe bore [m]")
-    orf.add_argument("--density", type=_number("--density", "kg/m3"), required=True,
+    orf.add_argument("--pipe-diameter", type=number("--pipe-diameter", "m"), required=True, help="pipe bore [m]")
+    orf.add_argument("--density", type=number("--density", "kg/m3"), required=True,
                      help="reference density of the map [kg/m3]")
     orf.add_argument("--medium", default="gas", help="medium name written into the map (default gas)")
-    orf.add_argument("--max-slip", type=_number("--max-slip", "m/s", low=1.0), default=MAX_SLIP,
+    orf.add_argument("--max-slip", type=number("--max-slip", "m/s", low=1.0), default=MAX_SLIP,
                      help=f"largest slip velocity [m/s] (default {MAX_SLIP:g})")
     orf.add_argument("--out", required=True, help="the map CSV to write")
     orf.set_defaults(func=_map_orifice)

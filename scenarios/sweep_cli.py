@@ -2,26 +2,13 @@
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import sys
 from pathlib import Path
 
-from pig_model.checks import check_number
+from .argtypes import count
 
 __all__ = ["add_sweep_parser"]
-
-
-def _count(option: str):
-    """An argparse ``type`` for an integer option ``>= 1`` (:func:`~pig_model.checks.check_number`)."""
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            value = text  # refused below, as written
-        return check_number(option, value, integer=True, low=1, error=argparse.ArgumentTypeError)
-
-    return parse
 
 
 def _sweep(args) -> int:
@@ -79,12 +66,12 @@ def add_sweep_parser(sub) -> None:
     sw.add_argument("--report", metavar="DIR", help="redraw the table, answer and plots of the sweep in DIR")
     sw.add_argument("--out", help="output folder (default results/sweeps/SPEC); a rerun does only missing runs "
                                   "and those timed out or lost")
-    sw.add_argument("--workers", type=_count("--workers"), metavar="N",
+    sw.add_argument("--workers", type=count("--workers"), metavar="N",
                     help="local worker processes, >= 1 (default: one per core)")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="run on the dask.distributed scheduler at ADDRESS")
     sw.add_argument("--traces", action="store_true", help="keep a thinned trace per run in OUT/traces/")
-    sw.add_argument("--limit", type=_count("--limit"), metavar="N", help="do at most N >= 1 runs now")
-    sw.add_argument("--chunk", type=_count("--chunk"), metavar="N",
+    sw.add_argument("--limit", type=count("--limit"), metavar="N", help="do at most N >= 1 runs now")
+    sw.add_argument("--chunk", type=count("--chunk"), metavar="N",
                     help="runs per Dask task, >= 1 (default: about 2 s of runs, fewer towards the end)")
     sw.add_argument("--no-plots", action="store_true", help="results table and answer only")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")

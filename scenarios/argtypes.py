@@ -1,0 +1,32 @@
+"""Argparse ``type`` callables for the command-line options of :mod:`.cli` and :mod:`.sweep_cli`."""
+
+from __future__ import annotations
+
+import argparse
+
+from pig_model.checks import check_number
+
+__all__ = ["count", "number"]
+
+
+def number(option: str, unit: str = "", low: float | None = 0.0, low_open: bool = True, high: float | None = None,
+           *, integer: bool = False):
+    """An argparse ``type`` refusing a value that is not finite or out of range, naming option, value and range.
+
+    With ``integer``, the value must be written as a whole number (``8``; ``8.0`` is refused as written) and
+    is returned as an int (:func:`~pig_model.checks.check_number`).
+    """
+    def parse(text: str) -> float | int:
+        try:
+            value = int(text) if integer else float(text)
+        except ValueError:
+            value = text  # refused below, as written
+        return check_number(option, value, unit, low=low, high=high, low_open=low_open, integer=integer,
+                            error=argparse.ArgumentTypeError)
+
+    return parse
+
+
+def count(option: str):
+    """An argparse ``type`` for a whole number ``>= 1`` written as such (:func:`number` with ``integer``)."""
+    return number(option, low=1, low_open=False, integer=True)
