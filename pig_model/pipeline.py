@@ -125,8 +125,6 @@ class FlowSchedule:
     flow_rate: tuple
 
     def __post_init__(self) -> None:
-        if len(self.time) < 1 or len(self.time) != len(self.flow_rate):
-            raise ScheduleError("flow schedule: needs at least one (time, flow_rate) point")
         check_schedule_points("flow schedule", "flow_rate", "m3/s", self.time, self.flow_rate, -MAX_FLOW_RATE,
                               MAX_FLOW_RATE, error=ScheduleError)
         for k in range(1, len(self.time)):

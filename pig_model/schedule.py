@@ -24,8 +24,8 @@ def check_schedule_points(what: str, name: str, unit: str, time, value, low=None
     """Raise ``error`` for the first point of a schedule whose time or value is refused.
 
     The one check of a schedule's points (:class:`Schedule`, :class:`~pig_model.pipeline.FlowSchedule`):
-    each time [s] and value must be a finite number, the value within ``[low, high]``, and each time must
-    exceed the one before it.
+    there must be at least one point, as many times as values; each time [s] and value must be a finite
+    number, the value within ``[low, high]``, and each time must exceed the one before it.
 
     Parameters
     ----------
@@ -46,6 +46,9 @@ def check_schedule_points(what: str, name: str, unit: str, time, value, low=None
         Naming the point, the field, the value as written and what is allowed
         (``"... point 2: time = 0.0 s does not exceed the previous 0.0 s"``).
     """
+    if len(time) < 1 or len(time) != len(value):
+        raise error(f"{what}: needs at least one (time, {name}) point, "
+                    f"got {len(time)} times and {len(value)} values")
     for k, (t, v) in enumerate(zip(time, value, strict=True)):
         where = f"{what} point {k + 1}"
         check_number(f"{where}: time", t, "s", error=error)
@@ -80,9 +83,6 @@ class Schedule:
     high: float | None = None
 
     def __post_init__(self) -> None:
-        if len(self.time) < 1 or len(self.time) != len(self.value):
-            raise ValueError(f"{self.name} schedule: needs at least one (time, value) point, "
-                             f"got {len(self.time)} times and {len(self.value)} values")
         check_schedule_points(f"{self.name} schedule", self.name, self.unit, self.time, self.value,
                               self.low, self.high)
         object.__setattr__(self, "_t", np.asarray(self.time, dtype=float))

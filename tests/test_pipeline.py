@@ -17,6 +17,7 @@ from pig_model.pipeline import (
     load_schedule,
 )
 from pig_model.profile import PipelineProfile, ProfileError, load_profile
+from pig_model.schedule import Schedule
 
 RHO, MU, EPS = 850.0, 0.02, 4.5e-5
 RIDE_ROUNDOFF = 2e-14
@@ -312,3 +313,18 @@ def test_held_friction_loss_gives_a_fresh_lines_inlet_pressure():
         assert line.inlet_pressure == (line.p_out + line.static_head + line.friction_loss(q) + load
                                        + line.inertance * dq)
     assert held > 150
+
+
+@pytest.mark.parametrize(("time", "values", "shown"), [
+    ((), (), "got 0 times and 0 values"),
+    ((0.0, 10.0), (1.0,), "got 2 times and 1 values"),
+])
+def test_a_schedule_without_points_or_with_unequal_columns_is_refused_in_the_same_words(time, values, shown):
+    """Both schedules through one check (:func:`~pig_model.schedule.check_schedule_points`). Before: the flow
+    schedule gave no counts, and a value schedule said ``(time, value)`` whatever its value was."""
+    with pytest.raises(ScheduleError) as flow:
+        FlowSchedule(time, values)
+    assert str(flow.value) == f"flow schedule: needs at least one (time, flow_rate) point, {shown}"
+    with pytest.raises(ValueError) as opening:
+        Schedule("valve_opening", "1", time, values, 0.0, 1.0)
+    assert str(opening.value) == f"valve_opening schedule: needs at least one (time, valve_opening) point, {shown}"
