@@ -11,7 +11,8 @@ Python install has moved.
 
 Every numeric argument is range-checked (the message names the argument,
 the value and what is allowed); nothing is replaced by a default. Exit
-status: 0 done, 2 bad input or a refusal, 130 interrupted (Ctrl-C).
+status: 0 done, 2 bad input or a refusal, 130 interrupted (Ctrl-C), 143 terminated (SIGTERM, which stops
+a command as Ctrl-C does: the output folder stays marked ``INCOMPLETE``).
 Each subcommand is one ``_add_*`` function registered in :func:`build_parser`.
 """
 
@@ -19,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import tempfile
 import time
@@ -34,6 +36,7 @@ from pig_model.orifice import MAX_SLIP, orifice_map
 from pig_model.steady import bypass_for_speed, stall_diameter, steady_speed
 
 from .argtypes import count, number
+from .interrupts import exit_status, signal_of, stopped, terminable
 from .outputs import OutputFolderError, atomic_file, output_folder
 from .sweep_cli import add_sweep_parser
 
@@ -400,14 +403,21 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit status (2 bad input or a refusal, 130 interrupted)."""
+    """Entry point; returns the exit status (2 bad input or a refusal, 130 Ctrl-C, 143 SIGTERM).
+
+    SIGTERM stops a command as Ctrl-C does (:func:`~pig_transit.interrupts.terminable`): the same message
+    (``terminated (SIGTERM)`` for ``interrupted``), the output folder left marked ``INCOMPLETE``, a sweep's
+    table of the runs done kept; the exit status is 128 + the signal number.
+    """
     args = build_parser().parse_args(argv)
     try:
-        return args.func(args)
-    except KeyboardInterrupt:
+        with terminable():
+            return args.func(args)
+    except KeyboardInterrupt as exc:
         where = f"; {args.out or 'the output folder'} is marked INCOMPLETE" if args.command == "run" else ""
-        print(f"\npig-transit {args.command}: interrupted{where}", file=sys.stderr)
-        return 130
+        echo = "\n" if signal_of(exc) == signal.SIGINT else ""  # off the line of the terminal's ^C
+        print(f"{echo}pig-transit {args.command}: {stopped(exc)}{where}", file=sys.stderr)
+        return exit_status(exc)
     except (ValueError, MapFormatError, MapRangeError, FileNotFoundError, RuntimeError, OutputFolderError) as exc:
         print(f"pig-transit {args.command}: error: {exc}", file=sys.stderr)
         return 2

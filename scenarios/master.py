@@ -28,11 +28,8 @@ calls ``callback(time [s], position [m])`` after every step.
 
 from __future__ import annotations
 
-import contextlib
 import math
-import signal
 import tempfile
-import threading
 import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -60,6 +57,7 @@ from pig_model.profile import load_profile
 from pig_model.steady import bypass_for_speed, steady_speed
 
 from .config import RUN_TIME_BOUNDS, Scenario, ScenarioError
+from .interrupts import deferred
 
 __all__ = ["TransitResult", "run_scenario", "TRACE_COLUMNS", "TRACE_BINDINGS", "COUPLINGS", "CONTROLLER_COUPLINGS",
            "COMPRESSIBLE_COUPLINGS", "COMPRESSIBLE_TRACE_BINDINGS", "trace_bindings", "SimulationError",
@@ -582,32 +580,6 @@ def _pig_values(scenario: Scenario, length: float, u0: float, a0: float, d0: flo
             "bypass_diameter": d0, "inclination": a0}
 
 
-@contextlib.contextmanager
-def _deferred_sigint():
-    """Hold Ctrl-C back from the FMUs: a SIGINT sets a flag the loop checks between steps.
-
-    Inside an FMU's Python code a ``KeyboardInterrupt`` would become an
-    error status ("refused the inputs"); deferred, the loop raises it
-    itself. Only in the main thread and only over Python's default handler.
-    """
-    flag = [False]
-    if threading.current_thread() is not threading.main_thread() or \
-            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
-        yield flag
-        return
-
-    def handler(signum, frame):
-        flag[0] = True
-
-    previous = signal.signal(signal.SIGINT, handler)
-    try:
-        yield flag
-    finally:
-        signal.signal(signal.SIGINT, previous)
-    if flag[0]:
-        raise KeyboardInterrupt
-
-
 def _step_failure(t: float, slaves: dict[str, _Slave], what: str) -> SimulationError:
     logs = "; ".join(f"{s.md.coSimulation.modelIdentifier}: {s.log(2)}" for s in slaves.values())
     return SimulationError(f"step at t = {t} s: {what}; FMU log: {logs}")
@@ -666,7 +638,7 @@ def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress,
     rows = [wiring.row()]
     t, dv, dt, fine_until = 0.0, 0.0, h, -math.inf
     n_held = n_launch = 0
-    with _deferred_sigint() as interrupted:
+    with deferred() as interrupted:  # Ctrl-C and SIGTERM wait for the end of a step
         while t < t_stop and not interrupted[0]:
             v = wiring.value("pig.speed")
             if held_step and _in_transient(wiring, dv, dt):
@@ -808,7 +780,8 @@ def run_scenario(scenario: Scenario, *, step: float | None = None, stop_time: fl
     SimulationError
         If an FMU refuses a step (with the FMU's log).
     KeyboardInterrupt
-        On Ctrl-C, between two steps.
+        On Ctrl-C (and on SIGTERM under :func:`~pig_transit.interrupts.terminable`, as the command line runs),
+        between two steps (:func:`~pig_transit.interrupts.deferred`).
     """
     h, t_stop = _checked_times(scenario, step, stop_time)
     if fmu_dir is None and instances is None:

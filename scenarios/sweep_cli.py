@@ -6,18 +6,28 @@ import contextlib
 import sys
 from pathlib import Path
 
-from .argtypes import count
+from .argtypes import count, number
 
 __all__ = ["add_sweep_parser"]
 
 
+def _workers(text: str) -> int:
+    """The argparse ``type`` of ``--workers``: a whole number from 1 to
+    :func:`~pig_transit.sweep_run.most_local_workers` (a few per core)."""
+    from .sweep_run import most_local_workers
+
+    return number("--workers", low=1, low_open=False, high=most_local_workers(), integer=True)(text)
+
+
 def _sweep(args) -> int:
+    from .interrupts import exit_status
     from .outputs import output_folder
     from .sweep import SweepError, load_sweep
-    from .sweep_run import RunStore, SweepInterruptedError, run_sweep
+    from .sweep_run import RunStore, SweepInterruptedError, check_pool, run_sweep
 
     if (args.spec is None) == (args.report is None):
         raise SweepError("give a sweep file to run, or --report DIR to redraw a sweep's results (not both)")
+    check_pool(args.workers, args.scheduler, ("--workers", "--scheduler"))
     if args.report is not None:
         with output_folder(args.report, "--report", completes=False) as (out, written):  # the runs' marker stays
             return _report(RunStore(out), written, args)
@@ -38,7 +48,7 @@ def _sweep(args) -> int:
             return _report(store, written, args)
     except SweepInterruptedError as exc:
         print(f"pig-transit sweep: {exc}", file=sys.stderr)
-        return 130
+        return exit_status(exc)
 
 
 def _redraw(store, plots: bool) -> list[Path]:
@@ -66,9 +76,10 @@ def add_sweep_parser(sub) -> None:
     sw.add_argument("--report", metavar="DIR", help="redraw the table, answer and plots of the sweep in DIR")
     sw.add_argument("--out", help="output folder (default results/sweeps/SPEC); a rerun does only missing runs "
                                   "and those timed out or lost")
-    sw.add_argument("--workers", type=count("--workers"), metavar="N",
-                    help="local worker processes, >= 1 (default: one per core)")
-    sw.add_argument("--scheduler", metavar="ADDRESS", help="run on the dask.distributed scheduler at ADDRESS")
+    sw.add_argument("--workers", type=_workers, metavar="N",
+                    help="local worker processes, 1 to 4 per core (default: one per core); not with --scheduler")
+    sw.add_argument("--scheduler", metavar="ADDRESS",
+                    help="run on the dask.distributed scheduler at ADDRESS, on its cluster's own workers")
     sw.add_argument("--traces", action="store_true", help="keep a thinned trace per run in OUT/traces/")
     sw.add_argument("--limit", type=count("--limit"), metavar="N", help="do at most N >= 1 runs now")
     sw.add_argument("--chunk", type=count("--chunk"), metavar="N",

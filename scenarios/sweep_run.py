@@ -42,13 +42,15 @@ import numpy as np
 from pig_model.checks import check_number
 
 from .config import ScenarioError
+from .interrupts import Interrupted, deferred, sigint_blocked, signal_of, stopped
 from .master import TRACE_COLUMNS, FmuInstances, FmuRefusalError, extract_fmus, run_scenario
 from .outputs import atomic_file
 from .report import plain_json, summarise, write_trace
 from .sweep import Sweep, SweepError, design, flatten_summary, scenario_for
 
 __all__ = ["run_sweep", "run_chunk", "RunStore", "SweepInterruptedError", "RunTimeoutError", "FAILED_STATUSES",
-           "local_cluster", "client_for", "WORKER_CONFIG", "redone"]
+           "local_cluster", "client_for", "WORKER_CONFIG", "redone", "check_pool", "most_local_workers",
+           "WORKERS_PER_CORE"]
 
 STATIONS = 200
 """Stations along the line at which each run's speed is kept for the envelope."""
@@ -80,12 +82,20 @@ stack every 10 ms and keeps the samples: memory that grows with the runs, and CP
 (bench/sweep.py prints a worker's memory per run, with the profiler off).
 A cluster of your own: set ``distributed.worker.profile.enabled: false`` in its Dask configuration."""
 
+WORKERS_PER_CORE = 4
+"""Most worker processes of the local pool per core (:func:`most_local_workers`). A worker runs one
+single-threaded transit at a time, so past one per core (the default) more workers only share the cores:
+no sweep ends sooner, while each worker still costs a process, its start-up and some 90 MB once its FMUs are
+loaded (bench/sweep.py). Up to 4 per core leaves room to overlap runs that wait (a slow disk, a loaded
+machine); far past it (``--workers 100000``) a pool would start processes until memory or the process table
+runs out, long before its first run."""
+
 _WORKER: dict = {}
 """Per worker process: FMU folder -> the instances kept between runs (made from its extracted copy)."""
 
 
-class SweepInterruptedError(KeyboardInterrupt):
-    """A sweep stopped by the user; the runs done are kept."""
+class SweepInterruptedError(Interrupted):
+    """A sweep stopped by Ctrl-C or SIGTERM (its ``signum``); the runs done are kept."""
 
 
 class RunTimeoutError(RuntimeError):
@@ -414,28 +424,42 @@ class _Bar:
             self.stream.write("\n")
 
 
+def most_local_workers() -> int:
+    """The most worker processes a local pool may have: :data:`WORKERS_PER_CORE` per core of this machine."""
+    return WORKERS_PER_CORE * (os.cpu_count() or 1)
+
+
 def local_cluster(workers: int | None = None):
     """A ``LocalCluster`` of ``workers`` single-threaded worker processes (default one per core), as the local
-    pool runs sweeps: with :data:`WORKER_CONFIG`."""
+    pool runs sweeps: with :data:`WORKER_CONFIG`, and SIGINT blocked in its worker processes
+    (:func:`~pig_transit.interrupts.sigint_blocked`): Ctrl-C at a terminal, sent to the whole process group,
+    stops the driver, which stops the pool, instead of each worker with a traceback."""
     import dask
     from dask.distributed import LocalCluster
 
-    with dask.config.set(WORKER_CONFIG):  # the nannies pass the config they were made with to their workers
+    # the nannies pass the config they were made with to their workers; the workers never see Ctrl-C
+    with dask.config.set(WORKER_CONFIG), sigint_blocked():
         return LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
                             dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
 
 
 @contextlib.contextmanager
 def client_for(scheduler: str | None, workers: int | None):
-    """A Dask client: of the cluster at ``scheduler``, or of a new :func:`local_cluster` of ``workers``."""
+    """A Dask client: of the cluster at ``scheduler``, or of a new :func:`local_cluster` of ``workers``.
+
+    Ctrl-C and SIGTERM wait for the local pool to start (:func:`~pig_transit.interrupts.deferred`), then stop
+    it: a pool stopped half-started is not closed (Dask fails closing it at exit, with a traceback).
+    """
     from dask.distributed import Client
 
     if scheduler is not None:
         with Client(scheduler, timeout="30s") as client:
             yield client
         return
-    with local_cluster(workers) as cluster, Client(cluster) as client:
-        yield client
+    with contextlib.ExitStack() as stack:
+        with deferred():  # raises on leaving, once the pool is on the stack to close
+            cluster = stack.enter_context(local_cluster(workers))
+        yield stack.enter_context(Client(cluster))
 
 
 def _lost(chunk: list, plan: list, exc: BaseException) -> list[dict]:
@@ -498,10 +522,11 @@ def _execute(client, job: dict, plan: list, chunks: _Chunks, store: RunStore, ba
             counts["ran"] += len(records)
             counts["failed"] += sum(r["status"] in FAILED_STATUSES for r in records)
             bar.update(counts["before"] + counts["ran"], counts["failed"])
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         client.cancel(list(futures))
-        raise SweepInterruptedError(f"interrupted: {len(store.records(counts['total']))} of {counts['total']} runs "
-                                    f"kept in {store.folder}; run the same command again to do the rest") from None
+        raise SweepInterruptedError(f"{stopped(exc)}: {len(store.records(counts['total']))} of {counts['total']} "
+                                    f"runs kept in {store.folder}; run the same command again to do the rest",
+                                    signum=signal_of(exc)) from None
 
 
 def _job(sweep: Sweep, meta: dict, traces: bool, fmu_dir, scheduler) -> dict:
@@ -534,8 +559,8 @@ def run_sweep(sweep: Sweep, out: str | Path | RunStore, *, workers: int | None =
         The output folder, or a store of it (:meth:`RunStore.of`: a report drawn with the same store does not
         repeat the sweep's warnings about damaged ``runs.jsonl`` lines).
     workers, scheduler : int, str, optional
-        Worker processes of a local cluster (default one per core), or the address of an existing
-        ``dask.distributed`` scheduler to run on instead.
+        Worker processes of a local cluster (default one per core, at most :func:`most_local_workers`), or
+        the address of an existing ``dask.distributed`` scheduler to run on instead (not both).
     traces : bool
         Keep a thinned trace of every run in ``out/traces/``.
     limit, chunk : int, optional
@@ -556,10 +581,10 @@ def run_sweep(sweep: Sweep, out: str | Path | RunStore, *, workers: int | None =
     Raises
     ------
     SweepError
-        For ``workers``, ``limit`` or ``chunk`` under 1, or an output folder holding another sweep or damaged.
+        For ``workers``, ``limit`` or ``chunk`` under 1, ``workers`` above :func:`most_local_workers` or with
+        ``scheduler`` (:func:`check_pool`), or an output folder holding another sweep or damaged.
     """
-    workers, limit, chunk = (None if value is None else check_number(name, value, integer=True, low=1, error=SweepError)
-                             for name, value in (("workers", workers), ("limit", limit), ("chunk", chunk)))
+    workers, limit, chunk = _counts(workers, scheduler, limit, chunk)
     plan = design(sweep)
     meta = sweep_meta(sweep, plan)
     store = _begun(out, meta, written)
@@ -574,6 +599,32 @@ def run_sweep(sweep: Sweep, out: str | Path | RunStore, *, workers: int | None =
         finally:
             bar.close()
     return counts
+
+
+def check_pool(workers, scheduler, names: tuple[str, str] = ("workers", "scheduler")) -> None:
+    """Refuse a local pool's size ``workers`` given with the address ``scheduler`` of a cluster to run on.
+
+    ``names``: what the message calls them (the command line: ``("--workers", "--scheduler")``).
+
+    Raises
+    ------
+    SweepError
+        If both are given (not ``None``), naming both: the cluster runs on its own workers, and ``workers``
+        would be ignored.
+    """
+    if workers is not None and scheduler is not None:
+        w, s = names
+        raise SweepError(f"{w} = {workers!r} with {s} = {scheduler!r}: {w} sizes a local pool, and the cluster at "
+                         f"{s} runs the sweep on its own workers; give {w} or {s}, not both")
+
+
+def _counts(workers, scheduler, limit, chunk) -> tuple:
+    """``(workers, limit, chunk)`` checked as :func:`run_sweep` takes them (ints, or ``None``: the default)."""
+    check_pool(workers, scheduler)
+    most = {"workers": most_local_workers()}
+    return tuple(None if value is None else check_number(name, value, integer=True, low=1, high=most.get(name),
+                                                         error=SweepError)
+                 for name, value in (("workers", workers), ("limit", limit), ("chunk", chunk)))
 
 
 def _begun(out, meta: dict, written: list | None) -> RunStore:

@@ -190,8 +190,13 @@ def test_interrupted_write_leaves_no_truncated_file_and_marks_the_folder(cache, 
     assert (out / "INCOMPLETE").exists() and not list(out.glob(".*.part-*"))
 
 
-def test_ctrl_c_during_the_simulation_exits_130(cache, tmp_path):
-    """Before: reported as 'an FMU refused the inputs', exit 2."""
+@pytest.mark.parametrize(("signum", "status", "message"), ids=["SIGINT", "SIGTERM"], argvalues=[
+    (signal.SIGINT, 130, "\npig-transit run: interrupted; {out} is marked INCOMPLETE\n"),
+    # before: SIGTERM (kill, a CI timeout, a job scheduler) killed Python silently, exit -15
+    (signal.SIGTERM, 143, "pig-transit run: terminated (SIGTERM); {out} is marked INCOMPLETE\n"),
+])
+def test_a_signal_during_the_simulation_stops_the_run_as_ctrl_c_does(cache, tmp_path, signum, status, message):
+    """Before (Ctrl-C): reported as 'an FMU refused the inputs', exit 2."""
     out = tmp_path / "o"
     env = dict(os.environ, PIG_TRANSIT_CACHE=str(cache))
     proc = subprocess.Popen([sys.executable, "-m", "pig_transit.cli", "run", "crude_trunkline", "--step", "0.25",
@@ -201,11 +206,10 @@ def test_ctrl_c_during_the_simulation_exits_130(cache, tmp_path):
         deadline = time.monotonic() + 60
         while not (out / "INCOMPLETE").exists() and time.monotonic() < deadline and proc.poll() is None:
             time.sleep(0.05)
-        time.sleep(1.5)  # into the stepping loop (FMU start-up takes well under a second)
-        proc.send_signal(signal.SIGINT)
+        time.sleep(1.0)  # into the stepping loop (FMU start-up takes well under a second), mostly in FMU code
+        proc.send_signal(signum)
         _, err = proc.communicate(timeout=60)
     finally:
         proc.kill()
-    assert proc.returncode == 130, err
-    assert "pig-transit run: interrupted" in err and "refused" not in err
+    assert (proc.returncode, err) == (status, message.format(out=out))
     assert (out / "INCOMPLETE").exists() and not (out / "trace.csv").exists()

@@ -5,6 +5,7 @@ Short paper_water runs in this process (``run_chunk``, as a worker runs them) or
 """
 
 import json
+import os
 
 import pytest
 from test_sweep import _write
@@ -95,24 +96,56 @@ def test_out_naming_a_file_is_refused(tmp_path, capsys, out):
 @pytest.mark.parametrize(("option", "value"), [("--limit", "-1"), ("--limit", "0"), ("--chunk", "0"),
                                                ("--chunk", "-2"), ("--workers", "-1"), ("--workers", "0"),
                                                ("--workers", "two"), ("--chunk", "2.5"), ("--limit", "nan")])
-def test_counts_out_of_range_are_refused_at_parsing(tmp_path, capsys, option, value):
+def test_counts_out_of_range_are_refused_at_parsing(tmp_path, capsys, monkeypatch, option, value):
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
     spec = _write(tmp_path, ONE)
     with pytest.raises(SystemExit) as exit_:
         main(["sweep", str(spec), "--out", str(tmp_path / "out"), option, value])
     shown = int(value) if value.lstrip("-").isdigit() else value  # as written: -1, not '-1'; '2.5' as text
+    rule = ">= 1 and <= 8" if option == "--workers" else ">= 1"  # a local pool: at most 4 workers per core
     assert exit_.value.code == 2
     assert capsys.readouterr().err.endswith(f"error: argument {option}: {option} = {shown!r}: must be an integer "
-                                            ">= 1\n")
+                                            f"{rule}\n")
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(("cores", "workers"), [(2, "9"), (3, "13"), (2, "100000")])
+def test_a_local_pool_of_more_than_4_workers_per_core_is_refused(tmp_path, capsys, monkeypatch, cores, workers):
+    """Before: --workers 100000 set out to start 100000 worker processes."""
+    monkeypatch.setattr(os, "cpu_count", lambda: cores)
+    with pytest.raises(SystemExit) as exit_:
+        main(["sweep", str(_write(tmp_path, ONE)), "--out", str(tmp_path / "out"), "--workers", workers])
+    assert exit_.value.code == 2
+    assert capsys.readouterr().err.endswith(f"pig-transit sweep: error: argument --workers: --workers = {workers}: "
+                                            f"must be an integer >= 1 and <= {4 * cores}\n")
+    with pytest.raises(SweepError, match=rf"^workers = {workers}: must be an integer >= 1 and <= {4 * cores}$"):
+        run_sweep(load_sweep(_write(tmp_path, ONE)), tmp_path / "out", workers=int(workers))
+    assert not (tmp_path / "out").exists()
+
+
+def test_workers_with_a_scheduler_are_refused_naming_both(tmp_path, capsys):
+    """Before: --workers was ignored without a word, the sweep running on the cluster's own workers."""
+    spec = _write(tmp_path, ONE)
+    address = "tcp://127.0.0.1:8786"
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "out"), "--workers", "2", "--scheduler", address]) == 2
+    assert capsys.readouterr().err == (f"pig-transit sweep: error: --workers = 2 with --scheduler = '{address}': "
+                                       "--workers sizes a local pool, and the cluster at --scheduler runs the sweep "
+                                       "on its own workers; give --workers or --scheduler, not both\n")
+    with pytest.raises(SweepError, match=r"^workers = 2 with scheduler = 'tcp://127.0.0.1:8786': workers sizes a "
+                                         "local pool, and the cluster at scheduler runs the sweep on its own "
+                                         "workers; give workers or scheduler, not both$"):
+        run_sweep(load_sweep(spec), tmp_path / "out", workers=2, scheduler=address)
     assert not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize(("count", "value", "message"), [
     ("limit", -1, "limit = -1: must be an integer >= 1"),
     ("chunk", True, "chunk = True: must be an integer >= 1"),
-    ("workers", 1.5, "workers = 1.5: must be an integer >= 1"),
+    ("workers", 1.5, "workers = 1.5: must be an integer >= 1 and <= 8"),
     ("limit", "3", "limit = '3': must be an integer >= 1"),
 ])
-def test_run_sweep_refuses_counts_under_one(tmp_path, count, value, message):
+def test_run_sweep_refuses_counts_under_one(tmp_path, monkeypatch, count, value, message):
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
     with pytest.raises(SweepError) as info:
         run_sweep(load_sweep(_write(tmp_path, ONE)), tmp_path / "out", **{count: value})
     assert str(info.value) == message

@@ -1,0 +1,133 @@
+"""Stopping a command: Ctrl-C (SIGINT) and SIGTERM take one path, held back from the FMUs' code.
+
+* :func:`terminable` (the command line's, around a command): SIGTERM, what
+  ``kill``, CI timeouts and job schedulers send, raises :class:`Interrupted`,
+  a ``KeyboardInterrupt``, as Ctrl-C raises one. Every ``except
+  KeyboardInterrupt`` of the commands is then the path of both: the output
+  folder stays marked ``INCOMPLETE``, a sweep keeps its table of the runs
+  done, and the command exits with :func:`exit_status` (128 + the signal
+  number: 130 for SIGINT, 143 for SIGTERM).
+* :func:`deferred` (the master's stepping loop, the local Dask pool's
+  start): while an FMU's Python code runs, either signal only sets a flag,
+  checked between steps (inside that code the exception would become an FMU
+  error status); a pool half started is not stopped half started.
+* :func:`sigint_blocked` (starting the local Dask pool): its worker
+  processes never see Ctrl-C, which a terminal sends to the whole process
+  group: the driver stops the pool itself, without a traceback per worker.
+
+This module imports nothing heavy: the command line installs its handler before any command is imported.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+
+__all__ = ["Interrupted", "SIGNALS", "terminable", "deferred", "sigint_blocked", "signal_of", "exit_status", "stopped"]
+
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+"""The signals that stop a command as an exception (``KeyboardInterrupt``), not by killing the process."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """A ``KeyboardInterrupt`` for the signal ``signum`` (SIGINT or SIGTERM); the CLI exits with 128 + it."""
+
+    def __init__(self, *args, signum: int = signal.SIGINT):
+        super().__init__(*args)
+        self.signum = int(signum)
+
+
+def _raise(signum, frame):
+    """The SIGTERM handler of :func:`terminable`: stop as Ctrl-C does."""
+    raise Interrupted(signum=signum)
+
+
+def signal_of(exc: BaseException) -> int:
+    """The signal that raised the ``KeyboardInterrupt`` ``exc``: its ``signum``, else SIGINT (Ctrl-C)."""
+    return int(getattr(exc, "signum", signal.SIGINT))
+
+
+def exit_status(exc: BaseException) -> int:
+    """The exit status of a command stopped by ``exc``: 128 + :func:`signal_of` (130 Ctrl-C, 143 SIGTERM)."""
+    return 128 + signal_of(exc)
+
+
+def stopped(exc: BaseException) -> str:
+    """How the command was stopped, for its message: ``"interrupted"`` (Ctrl-C), ``"terminated (SIGTERM)"``."""
+    signum = signal_of(exc)
+    return "interrupted" if signum == signal.SIGINT else f"terminated ({signal.Signals(signum).name})"
+
+
+def _main_thread() -> bool:
+    """Whether this is the main thread, the only one Python runs signal handlers in and lets set them."""
+    return threading.current_thread() is threading.main_thread()
+
+
+@contextlib.contextmanager
+def terminable():
+    """In the block, SIGTERM raises :class:`Interrupted` as Ctrl-C raises ``KeyboardInterrupt``; the previous
+    handler is restored after. Only in the main thread (elsewhere Python cannot set a handler)."""
+    if not _main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _raise)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+@contextlib.contextmanager
+def deferred():
+    """Hold Ctrl-C and SIGTERM back from the FMUs: either signal sets a flag the loop checks between steps.
+
+    Yields a one-item list, ``[None]`` until a signal arrives, then ``[signum]`` (the first). Inside an FMU's
+    Python code a ``KeyboardInterrupt`` would become an error status ("refused the inputs"); deferred, the
+    block ending raises :class:`Interrupted` for that signal itself, also in place of an ``Exception`` the
+    block raised after the signal (a failure the signal caused: the command was stopped). Only in the main
+    thread, and only for a signal whose handler raises (Python's default for SIGINT, :func:`terminable`'s for
+    SIGTERM); the previous handlers are restored after.
+    """
+    flag: list = [None]
+    held = [s for s in SIGNALS if signal.getsignal(s) in (signal.default_int_handler, _raise)] \
+        if _main_thread() else []
+
+    def handler(signum, frame):
+        flag[0] = flag[0] or signum
+
+    previous = {s: signal.signal(s, handler) for s in held}
+    try:
+        yield flag
+    except Exception:
+        if flag[0] is None:
+            raise
+        # failed after the signal (a worker process it stopped, ...): stopped by the signal all the same
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+    if flag[0] is not None:
+        raise Interrupted(signum=flag[0])
+
+
+@contextlib.contextmanager
+def sigint_blocked():
+    """Block Ctrl-C (SIGINT) in this thread for the block, then restore its signal mask.
+
+    Threads started in the block keep SIGINT blocked, and so do the processes they start (a signal mask
+    survives ``fork`` and ``exec``): Dask's worker processes, which Ctrl-C at a terminal, sent to the whole
+    process group, would otherwise stop each with a traceback of its own; the driver stops them itself. A
+    Ctrl-C during the block is not lost: another thread takes it, or it stays pending until the block ends.
+    SIGTERM is left alone: Dask stops its workers with it.
+
+    Multiprocessing's resource tracker is started first: starting it unblocks SIGINT in the thread that
+    does (``resource_tracker.ensure_running``, CPython 3.11), which would be the pool's event-loop thread.
+    """
+    from multiprocessing import resource_tracker
+
+    resource_tracker.ensure_running()
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
