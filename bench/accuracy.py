@@ -35,9 +35,9 @@ def main(argv=None) -> int:
     rows = []
     for h in args.steps:
         s = summarise(run_scenario(sc, step=h, fmu_dir=fmu_dir, progress=False))
-        rows.append((h, s["arrival_time [s]"], s["mean_speed [m/s]"], s["wall_time [s]"], s["steps"]))
+        rows.append((h, s["arrival_time [s]"], s["mean_speed [m/s]"], s["wall_time [s]"], s["steps [1]"]))
         print(f"{h:9g} {rows[-1][1]:14.3f} {rows[-1][2]:17.6f} {rows[-1][3]:9.2f} "
-              f"{s['steps']:9d}", flush=True)
+              f"{s['steps [1]']:9d}", flush=True)
     arr = [r[1] for r in rows]
     spd = [r[2] for r in rows]
     spread_t = (max(arr) - min(arr)) / (sum(arr) / len(arr))

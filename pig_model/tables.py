@@ -192,8 +192,8 @@ def read_header(fields: list[str], columns: dict[str, str], required, error: typ
             raise error(f"{where}: unknown column{shown} (field {k + 1}); known: {known}")
         name, unit = parsed
         if unit != columns[name]:
-            raise error(f"{where}: column {label.strip()!r} must be '{name} [{columns[name]}]' (it has unit "
-                        f"{unit!r})")
+            has = "no unit" if unit is None else f"unit {unit!r}"
+            raise error(f"{where}: column {label.strip()!r} must be '{name} [{columns[name]}]' (it has {has})")
         cols[name] = k
     for name in required:
         if name not in cols:

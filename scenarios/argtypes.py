@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from pig_model.checks import check_number
 
-__all__ = ["count", "number"]
+__all__ = ["count", "number", "file_out"]
 
 
 def number(option: str, unit: str = "", low: float | None = 0.0, low_open: bool = True, high: float | None = None,
@@ -30,3 +31,14 @@ def number(option: str, unit: str = "", low: float | None = 0.0, low_open: bool 
 def count(option: str):
     """An argparse ``type`` for a whole number ``>= 1`` written as such (:func:`number` with ``integer``)."""
     return number(option, low=1, low_open=False, integer=True)
+
+
+def file_out(option: str):
+    """An argparse ``type`` for a file to write: a path naming an existing folder is refused (before any work)."""
+    def parse(text: str) -> Path:
+        path = Path(text)
+        if path.is_dir():
+            raise argparse.ArgumentTypeError(f"{option} {text}: is a folder, not a file; name the file to write")
+        return path
+
+    return parse

@@ -35,7 +35,7 @@ from pig_model.mapio import BUNDLED_MAPS, format_map, load_map
 from pig_model.orifice import MAX_SLIP, orifice_map
 from pig_model.steady import bypass_for_speed, stall_diameter, steady_speed
 
-from .argtypes import count, number
+from .argtypes import count, file_out, number
 from .interrupts import exit_status, signal_of, stopped, terminable
 from .outputs import OutputFolderError, atomic_file, output_folder
 from .sweep_cli import add_sweep_parser
@@ -134,7 +134,7 @@ def _add_steady(sub) -> None:
                     help=f"bulk fluid velocity U [m/s], > 0 and inside the map (default {parameters.FLOW_VELOCITY})")
     st.add_argument("--target-speed", type=number("--target-speed", "m/s"),
                     help="size the bypass for this steady PIG speed [m/s]")
-    st.add_argument("--out", default="results/steady", help="directory for the PNG charts")
+    st.add_argument("--out", default="results/steady", help="directory for the PNG charts (default results/steady)")
     st.add_argument("--no-plots", action="store_true", help="print the table only")
     st.set_defaults(func=_steady)
 
@@ -283,7 +283,7 @@ def _run_scenario(args, scenario) -> int:
     from .report import format_summary, summarise, summary_json, write_trace
 
     out = Path(args.out) if args.out else Path("results") / scenario.name
-    with output_folder(out) as (folder, written):
+    with output_folder(out, record="summary.json") as (folder, written):
         fmu_dir = None if _is_archive(args) else _fmus()  # an archive carries its FMUs
         result = _simulate(scenario, args, fmu_dir)
         step_check = _step_check(scenario, result, args, fmu_dir)
@@ -343,7 +343,7 @@ def _export_ssp(args) -> int:
 def _add_export_ssp(sub) -> None:
     ex = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (FMUs, connections, values)")
     ex.add_argument("scenario", help="bundled scenario name or path to a scenario TOML file")
-    ex.add_argument("--out", required=True, help="the .ssp file to write")
+    ex.add_argument("--out", type=file_out("--out"), required=True, help="the .ssp file to write")
     ex.add_argument("--step", type=number("--step", "s"), help="communication step [s] (default: the scenario's)")
     ex.add_argument("--stop-time", type=number("--stop-time", "s"), help="stop time [s] (default: the scenario's)")
     ex.set_defaults(func=_export_ssp)
@@ -389,7 +389,7 @@ def _add_map(sub) -> None:
     orf.add_argument("--medium", default="gas", help="medium name written into the map (default gas)")
     orf.add_argument("--max-slip", type=number("--max-slip", "m/s", low=1.0), default=MAX_SLIP,
                      help=f"largest slip velocity [m/s] (default {MAX_SLIP:g})")
-    orf.add_argument("--out", required=True, help="the map CSV to write")
+    orf.add_argument("--out", type=file_out("--out"), required=True, help="the map CSV to write")
     orf.set_defaults(func=_map_orifice)
 
 

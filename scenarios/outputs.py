@@ -4,9 +4,12 @@
   with a message), takes an exclusive ``fcntl`` lock on ``.pig-transit.lock``
   inside it, so a second run into the same folder is refused instead of
   mixing its files with the first's, and writes an ``INCOMPLETE`` marker
-  that is removed only when every output has been written. A run refused
-  before it wrote an output leaves no trace: no marker, no lock file it
-  created, and no folder it created.
+  that is removed only when every output has been written. A run's
+  completion record (``record``: ``summary.json`` for ``pig-transit run``)
+  is set aside when it starts, so an interrupted run never leaves an earlier
+  run's record claiming the folder complete. A run refused before it wrote an
+  output leaves no trace: no marker, no lock file it created, no folder it
+  created, and the earlier record back in place.
 * :func:`atomic_file` writes to a temporary name beside the target and
   renames it into place, so an interrupted write never leaves a truncated
   file under the real name.
@@ -94,19 +97,37 @@ def _take(lock, path: Path, option: str) -> None:
     lock.flush()
 
 
+def _open_lock(path: Path, option: str, created: list[Path]):
+    """The lock file of the folder ``path``, opened for appending (not yet locked); on failure the folders
+    ``created`` are removed and :class:`OutputFolderError` names ``option``, the folder and the reason."""
+    try:
+        return open(path / LOCK, "a+", encoding="utf-8")  # held for the whole block
+    except OSError as exc:
+        _remove_created(created, None)
+        raise OutputFolderError(f"{option} {path}: cannot write there ({exc.strerror})") from exc
+
+
+def _set_aside(record: Path | None) -> Path | None:
+    """Rename an earlier run's completion ``record`` to a hidden name beside it; returns that name, or ``None``."""
+    if record is None or not (record.is_file() or record.is_symlink()):
+        return None
+    aside = record.with_name(f".{record.name}.earlier-{os.getpid()}")
+    os.replace(record, aside)
+    return aside
+
+
 @contextlib.contextmanager
-def output_folder(path: str | Path, option: str = "--out", completes: bool = True):
+def output_folder(path: str | Path, option: str = "--out", completes: bool = True, record: str | None = None):
     """Create, lock and mark the output folder for one run; yields its path.
 
-    The ``INCOMPLETE`` marker is removed when the block completes. It stays
-    when the block is interrupted (Ctrl-C) or fails after writing a file,
-    saying the folder may hold a partial run. A refusal before any output
-    was written (``written`` stays empty) leaves the marker as it found it
-    (an earlier interrupted run's stays), and a
-    lock file this call created is removed, and so is a folder it created
-    (and any parent folder it created), so a refused run leaves nothing behind.
-    ``completes=False`` (redrawing a report of what is there): the marker is left
-    as found when the block completes too, since the block does not complete the run.
+    The ``INCOMPLETE`` marker is removed when the block completes. It stays when the block is interrupted
+    (Ctrl-C) or fails after writing a file, saying the folder may hold a partial run. A refusal before any
+    output was written (``written`` stays empty) leaves the marker as it found it, and removes a lock file
+    and the folders this call created: a refused run leaves nothing behind. ``completes=False`` (redrawing
+    a report of what is there): the marker is left as found when the block completes too.
+    ``record``: the name of the run's completion record in the folder (``"summary.json"``, written last):
+    an earlier run's is set aside under a hidden name when the block starts, put back on a refusal that
+    wrote nothing, and deleted otherwise, so an interrupted run (Ctrl-C) leaves ``INCOMPLETE`` and no record.
 
     Raises
     ------
@@ -117,12 +138,7 @@ def output_folder(path: str | Path, option: str = "--out", completes: bool = Tru
     path = Path(path)
     created = _make_folder(path, option)
     new_lock = None if (path / LOCK).exists() else path / LOCK  # an earlier run's lock file stays
-    try:
-        lock = open(path / LOCK, "a+", encoding="utf-8")  # held for the whole block
-    except OSError as exc:
-        _remove_created(created, None)
-        raise OutputFolderError(f"{option} {path}: cannot write there ({exc.strerror})") from exc
-    with lock:
+    with _open_lock(path, option, created) as lock:
         _take(lock, path, option)
         marker = path / MARKER
         found = marker.exists()  # an earlier run's, interrupted
@@ -130,15 +146,22 @@ def output_folder(path: str | Path, option: str = "--out", completes: bool = Tru
             fh.write("a pig-transit run started writing here and has not finished; the files may be partial "
                      "or from an earlier run\n")
         written: list[Path] = []
+        aside = _set_aside(None if record is None else path / record)
         try:
             yield path, written
         except KeyboardInterrupt:
             raise
         except BaseException:
             if not written:
+                if aside is not None:
+                    os.replace(aside, path / record)  # refused: the earlier run's record, as found
+                    aside = None
                 if not found:
                     marker.unlink(missing_ok=True)
                 _remove_created(created, new_lock)  # still holding the lock: no other run is inside
             raise
+        finally:
+            if aside is not None:
+                aside.unlink(missing_ok=True)
         if completes or not found:
             marker.unlink(missing_ok=True)

@@ -23,12 +23,12 @@ the run:
 * **excursions**: the peak speed over the whole run (where and when), the time
   and distance above the speed window's top after the launch, and the peak
   line pressure after the launch, where and when (:func:`peak_line_pressure`);
-* **steps**: the number of steps, and of them those at ``run.held_step``
+* **steps**: the number of steps (``steps [1]``), and of them those at ``run.held_step``
   (``held_steps [1]``: the PIG held or in a transient) and the launch
   sub-steps of the first step (``launch_substeps [1]``, ``h / LAUNCH_SUBSTEPS``),
   as the master counted them while choosing each step (:func:`step_counts`).
 
-Schema version 2 still: these keys were added to it, none changed.
+Schema version 3: ``steps`` became ``steps [1]``, as every other key carries its unit; the rest as in 2.
 """
 
 from __future__ import annotations
@@ -46,8 +46,9 @@ __all__ = ["summarise", "write_trace", "write_summary", "summary_json", "plain_j
            "left_launcher", "step_counts"]
 
 SCHEMA = "pig-transit transit summary"
-SCHEMA_VERSION = 2
-"""2: units in the keys (``"arrival_time [s]"``), launch and stalls reported apart. 1 had ``arrival_time_s``."""
+SCHEMA_VERSION = 3
+"""3: ``steps [1]`` (was ``steps``). 2: units in the keys (``"arrival_time [s]"``), launch and stalls reported
+apart. 1 had ``arrival_time_s``."""
 
 
 def launch_end(result: TransitResult) -> tuple[int, float | None]:
@@ -180,10 +181,10 @@ def step_counts(result: TransitResult) -> dict:
     counts = result.step_counts
     if counts is None:
         held = result.scenario.run.held_step
-        return {"steps": len(result.trace["time"]) - 1,
+        return {"steps [1]": len(result.trace["time"]) - 1,
                 "held_step [s]": float(held) if held is not None and held < result.step else None,
                 "held_steps [1]": None, "launch_substeps [1]": None}
-    return {"steps": counts.steps, "held_step [s]": None if counts.held_step is None else float(counts.held_step),
+    return {"steps [1]": counts.steps, "held_step [s]": None if counts.held_step is None else float(counts.held_step),
             "held_steps [1]": counts.held, "launch_substeps [1]": counts.launch}
 
 
@@ -339,7 +340,7 @@ def _steps_line(s: dict) -> str:
     if launch:
         parts.append(f"{launch} launch sub-steps of {s['communication_step [s]'] / LAUNCH_SUBSTEPS:g} s")
     detail = f", of them {' and '.join(parts)}," if parts else ""
-    return (f"  {_count(s['steps'], 'step')} of {s['communication_step [s]']} s{detail} in "
+    return (f"  {_count(s['steps [1]'], 'step')} of {s['communication_step [s]']} s{detail} in "
             f"{s['wall_time [s]']:.2f} s wall time")
 
 

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import shutil
 import tempfile
 import time as _time
@@ -199,8 +200,13 @@ def export_ssp(scenario: Scenario, out: Path, *, fmu_dir: Path | None = None, st
                 z.write(path, f"resources/{arc}")
             z.write(scenario.path, SCENARIO_NAME)
         out.parent.mkdir(parents=True, exist_ok=True)
-        shutil.move(partial, out.with_suffix(".ssp.partial"))
-        out.with_suffix(".ssp.partial").replace(out)
+        beside = out.with_name(f".{out.name}.partial-{os.getpid()}")
+        try:
+            shutil.move(partial, beside)
+            beside.replace(out)
+        except BaseException:
+            beside.unlink(missing_ok=True)  # never left beside the target
+            raise
     return out
 
 

@@ -94,7 +94,7 @@ def test_json_prints_the_summary_to_stdout(cache, tmp_path, capsys):
     assert main(["run", "paper_water", "--out", str(out), "--quiet", "--no-plots", "--json"]) == 0
     printed = json.loads(capsys.readouterr().out)
     assert printed == json.loads((out / "summary.json").read_text())
-    assert printed["schema_version"] == 2 and printed["complete"] is True
+    assert printed["schema_version"] == 3 and printed["complete"] is True
     assert all("[" in k for k, v in printed.items() if isinstance(v, float))  # every figure has its unit
 
 
@@ -188,6 +188,33 @@ def test_interrupted_write_leaves_no_truncated_file_and_marks_the_folder(cache, 
     assert "pig-transit run: interrupted" in capsys.readouterr().err
     assert (out / "trace.csv").read_text() == first  # the earlier complete file, untouched
     assert (out / "INCOMPLETE").exists() and not list(out.glob(".*.part-*"))
+
+
+def test_an_interrupted_run_leaves_no_earlier_summary_claiming_the_folder_complete(cache, tmp_path, monkeypatch,
+                                                                                   capsys):
+    """Before: Ctrl-C during the simulation kept the earlier run's summary.json, ``"complete": true``, beside
+    INCOMPLETE. A run refused before it writes anything still leaves the earlier summary as it was."""
+    from pig_transit import cli
+
+    out = tmp_path / "o"
+    assert main(["run", "paper_water", "--out", str(out), "--quiet", "--no-plots"]) == 0
+    first = (out / "summary.json").read_text()
+
+    def refused(*args, **kwargs):
+        raise ValueError("an FMU refused the inputs")
+
+    monkeypatch.setattr(cli, "_simulate", refused)
+    assert main(["run", "paper_water", "--out", str(out), "--quiet", "--no-plots"]) == 2
+    assert (out / "summary.json").read_text() == first and not (out / "INCOMPLETE").exists()
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "_simulate", interrupted)
+    assert main(["run", "paper_water", "--out", str(out), "--quiet", "--no-plots"]) == 130
+    assert "pig-transit run: interrupted" in capsys.readouterr().err
+    assert (out / "INCOMPLETE").exists() and not (out / "summary.json").exists()
+    assert sorted(p.name for p in out.iterdir()) == [".pig-transit.lock", "INCOMPLETE", "trace.csv"]
 
 
 @pytest.mark.parametrize(("signum", "status", "message"), ids=["SIGINT", "SIGTERM"], argvalues=[

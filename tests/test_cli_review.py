@@ -165,7 +165,7 @@ def test_the_steps_line_names_the_held_step_and_the_launch_sub_steps(cache, tmp_
                  "--no-step-check"]) == 0
     text = capsys.readouterr().out
     s = json.loads((out / "summary.json").read_text())
-    n, held, launch = s["steps"], s["held_steps [1]"], s["launch_substeps [1]"]
+    n, held, launch = s["steps [1]"], s["held_steps [1]"], s["launch_substeps [1]"]
     assert held > 0 and launch > 0 and s["held_step [s]"] == 0.02
     assert (f"  {n} steps of 0.5 s, of them {held} of 0.02 s (held_step: the PIG held or in a transient) and "
             f"{launch} launch sub-steps of 0.0005 s, in ") in text
@@ -207,3 +207,21 @@ def test_an_archive_of_a_scenario_with_its_own_files_runs_and_plots_from_its_cop
     skip = {"wall_time [s]", "scenario", "step_check"}
     assert {k: v for k, v in ours.items() if k not in skip} == {k: v for k, v in theirs.items() if k not in skip}
     assert all((out / RUN_PLOTS[key]).is_file() for key in ("speed_profile", "speed_time", "position", "hydraulics"))
+
+
+@pytest.mark.parametrize("command", [
+    ["export-ssp", "speed_control"],
+    ["map", "orifice", "--holes", "1", "--hole-diameter", "0.05", "--loss-coefficient", "1", "--pipe-diameter",
+     "0.5", "--density", "1000"],
+])
+def test_a_file_output_naming_a_folder_is_refused_before_any_work(tmp_path, capsys, command):
+    """Before: export-ssp built the archive, then died with an IsADirectoryError traceback and left
+    ``adir.ssp.partial`` beside the folder; map orifice died with a traceback from the atomic rename."""
+    folder = tmp_path / "adir"
+    folder.mkdir()
+    with pytest.raises(SystemExit) as exit_:
+        main([*command, "--out", str(folder)])
+    assert exit_.value.code == 2
+    assert capsys.readouterr().err.splitlines()[-1].endswith(
+        f"error: argument --out: --out {folder}: is a folder, not a file; name the file to write")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["adir"] and not list(folder.iterdir())

@@ -103,6 +103,8 @@ def test_profile_geometry():
 @pytest.mark.parametrize(("text", "match"), [
     ("distance [km],elevation [m]\n0,0\n1,0\n", r"column 'distance \[km\]' must be 'distance \[m\]'"),
     ("distance [m],height [m]\n0,0\n1,0\n", r"unknown column 'height \[m\]'"),
+    ("distance,elevation [m]\n0,0\n1,0\n",  # before: "(it has unit None)"
+     r"line 1: column 'distance' must be 'distance \[m\]' \(it has no unit\)$"),
     ("distance [m]\n0\n1\n", r"missing column 'elevation \[m\]'"),
     ("distance [m],elevation [m]\n0,0\n0,1\n", r"row 2: distance \[m\] = 0.0 does not exceed"),
     ("distance [m],elevation [m]\n5,0\n10,1\n", r"distance \[m\] must start at 0"),

@@ -189,7 +189,7 @@ def test_run_command_writes_trace_summary_and_plots(tmp_path, fmu_dir, monkeypat
                 "elevation [m]", "out_of_map [1]", "acceleration [m/s2]"):
         assert col in header
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["schema"] == "pig-transit transit summary" and summary["schema_version"] == 2
+    assert summary["schema"] == "pig-transit transit summary" and summary["schema_version"] == 3
     assert summary["complete"] is True and not (out / "INCOMPLETE").exists()
     for key in ("arrival_time [s]", "distance [m]", "mean_speed [m/s]", "min_speed [m/s]", "max_speed [m/s]",
                 "fraction_in_speed_window [1]", "stalls", "max_pressure_drop [Pa]", "wall_time [s]", "launch"):

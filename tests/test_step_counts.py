@@ -59,13 +59,13 @@ def test_the_counts_add_up_to_the_steps_and_match_the_steps_the_master_asked_for
     s, counts = step_counts(result), result.step_counts
     t, h = result.trace["time"], result.step
     dt = np.diff(t)
-    assert s["steps"] == len(t) - 1 == sum(kinds.values()) == counts.steps
+    assert s["steps [1]"] == len(t) - 1 == sum(kinds.values()) == counts.steps
     assert (s["held_steps [1]"], s["launch_substeps [1]"]) == (kinds["held"], kinds["launch"])
-    assert s["steps"] - s["held_steps [1]"] - s["launch_substeps [1]"] == kinds["grid"] > 0
+    assert s["steps [1]"] - s["held_steps [1]"] - s["launch_substeps [1]"] == kinds["grid"] > 0
     assert s["held_steps [1]"] > 0 and s["launch_substeps [1]"] == LAUNCH_SUBSTEPS
     launch = dt[:s["launch_substeps [1]"]]  # the first steps: the PIG launches from rest
     assert t[s["launch_substeps [1]"]] == pytest.approx(h) and np.allclose(launch, h / LAUNCH_SUBSTEPS)
-    assert summarise(result)["steps"] == s["steps"]
+    assert summarise(result)["steps [1]"] == s["steps [1]"]
 
 
 @pytest.fixture(scope="module")
@@ -85,7 +85,7 @@ def test_held_steps_of_the_launch_sub_step_length_are_not_launch_sub_steps(fine_
     s = step_counts(result)
     assert (s["held_steps [1]"], s["launch_substeps [1]"]) == (kinds["held"], kinds["launch"])
     assert s["held_steps [1]"] > 100 and 0 < s["launch_substeps [1]"] < LAUNCH_SUBSTEPS
-    assert s["steps"] == s["held_steps [1]"] + s["launch_substeps [1]"] + kinds["grid"]
+    assert s["steps [1]"] == s["held_steps [1]"] + s["launch_substeps [1]"] + kinds["grid"]
 
 
 def test_a_result_without_the_masters_counts_counts_only_its_steps():
@@ -93,7 +93,7 @@ def test_a_result_without_the_masters_counts_counts_only_its_steps():
     not guessed from the time differences; the scenario's held step if below the communication step."""
     trace = {"time": np.array([0.0, 0.5, 1.0, 1.02])}
     result = TransitResult(load_scenario("gas_surge"), trace, 1.0, False, float("nan"), 0.1, 0.0, 0.5)
-    assert step_counts(result) == {"steps": 3, "held_step [s]": 0.02, "held_steps [1]": None,
+    assert step_counts(result) == {"steps [1]": 3, "held_step [s]": 0.02, "held_steps [1]": None,
                                    "launch_substeps [1]": None}
 
 
@@ -142,7 +142,7 @@ def test_a_held_step_not_below_the_step_is_none_and_no_step_counts_as_held(fmu_d
     res = run_scenario(load_scenario("gas_surge"), step=0.02, stop_time=5.0, fmu_dir=fmu_dir)
     s = step_counts(res)
     assert s["held_step [s]"] is None and s["held_steps [1]"] == 0
-    assert s["launch_substeps [1]"] == LAUNCH_SUBSTEPS and s["steps"] == LAUNCH_SUBSTEPS + round(5.0 / 0.02) - 1
+    assert s["launch_substeps [1]"] == LAUNCH_SUBSTEPS and s["steps [1]"] == LAUNCH_SUBSTEPS + round(5.0 / 0.02) - 1
     trace = {"time": res.trace["time"]}  # the same for a result without the master's counts
     bare = TransitResult(res.scenario, trace, 1.0, False, float("nan"), 0.1, 0.0, 0.02)
     assert step_counts(bare)["held_step [s]"] is None
