@@ -284,6 +284,7 @@ def _run_scenario(args, scenario) -> int:
 
     out = Path(args.out) if args.out else Path("results") / scenario.name
     with output_folder(out, record="summary.json") as (folder, written):
+        args.marked = folder  # for main's message: from here an interruption leaves this folder INCOMPLETE
         fmu_dir = None if _is_archive(args) else _fmus()  # an archive carries its FMUs
         result = _simulate(scenario, args, fmu_dir)
         step_check = _step_check(scenario, result, args, fmu_dir)
@@ -414,7 +415,8 @@ def main(argv: list[str] | None = None) -> int:
         with terminable():
             return args.func(args)
     except KeyboardInterrupt as exc:
-        where = f"; {args.out or 'the output folder'} is marked INCOMPLETE" if args.command == "run" else ""
+        marked = getattr(args, "marked", None)  # None: interrupted before the run took its output folder
+        where = f"; {marked} is marked INCOMPLETE" if marked is not None else ""
         echo = "\n" if signal_of(exc) == signal.SIGINT else ""  # off the line of the terminal's ^C
         print(f"{echo}pig-transit {args.command}: {stopped(exc)}{where}", file=sys.stderr)
         return exit_status(exc)

@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -240,3 +241,23 @@ def test_a_signal_during_the_simulation_stops_the_run_as_ctrl_c_does(cache, tmp_
         proc.kill()
     assert (proc.returncode, err) == (status, message.format(out=out))
     assert (out / "INCOMPLETE").exists() and not (out / "trace.csv").exists()
+
+
+def test_an_interruption_names_the_default_folder_it_marks_and_none_before_it_took_one(cache, tmp_path, monkeypatch,
+                                                                                         capsys):
+    """Before: without --out the message said "the output folder is marked INCOMPLETE", and it said so too
+    for an interruption while the scenario was still loading, before any folder was made."""
+    from pig_transit import cli
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(cli, "_simulate", interrupted)
+    assert main(["run", "paper_water", "--quiet", "--no-plots"]) == 130
+    folder = Path("results") / "paper_water"
+    assert capsys.readouterr().err == f"\npig-transit run: interrupted; {folder} is marked INCOMPLETE\n"
+    assert (tmp_path / folder / "INCOMPLETE").exists()
+    monkeypatch.setattr(cli, "_load", interrupted)
+    assert main(["run", "paper_water", "--quiet", "--no-plots", "--out", "elsewhere"]) == 130
+    assert capsys.readouterr().err == "\npig-transit run: interrupted\n" and not (tmp_path / "elsewhere").exists()
