@@ -37,7 +37,7 @@ from pig_model.steady import bypass_for_speed, stall_diameter, steady_speed
 
 from .argtypes import count, file_out, number
 from .interrupts import exit_status, signal_of, stopped, terminable
-from .outputs import OutputFolderError, atomic_file, output_folder
+from .outputs import OutputFolderError, atomic_file, output_folder, remove_stale_charts
 from .sweep_cli import add_sweep_parser
 
 __all__ = ["main", "build_parser"]
@@ -262,16 +262,6 @@ def _plots(scenario, result, summary, folder: Path) -> list[Path]:
     return paths
 
 
-def _remove_stale_plots(folder: Path, written: list[Path]) -> list[Path]:
-    """Remove the charts of :data:`RUN_PLOTS` in ``folder`` that this run did not write; returns them."""
-    mine = {p.name for p in written}
-    stale = [folder / name for name in RUN_PLOTS.values()
-             if name not in mine and ((folder / name).is_file() or (folder / name).is_symlink())]
-    for path in stale:
-        path.unlink()
-    return stale
-
-
 def _run(args) -> int:
     if args.list:
         return _list_scenarios()
@@ -294,10 +284,10 @@ def _run_scenario(args, scenario) -> int:
         written.append(folder / "trace.csv")
         if not args.no_plots:
             written.extend(_plots(scenario, result, summary, folder))
-        stale = _remove_stale_plots(folder, written)  # an earlier run's charts: never mistaken for this run's
-        if stale:
-            print(f"pig-transit run: removed {', '.join(p.name for p in stale)} from {folder}: an earlier run's "
-                  f"charts, not drawn by this run" + (" (--no-plots)" if args.no_plots else ""), file=sys.stderr)
+        removed = remove_stale_charts(folder, RUN_PLOTS.values(), written, "run",
+                                      "--no-plots" if args.no_plots else "")
+        if removed:
+            print(f"pig-transit run: {removed}", file=sys.stderr)
         summary["complete"] = True  # written last: the folder holds every output of this run
         with atomic_file(folder / "summary.json") as fh:
             fh.write(summary_json(summary))

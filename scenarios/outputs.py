@@ -13,6 +13,9 @@
 * :func:`atomic_file` writes to a temporary name beside the target and
   renames it into place, so an interrupted write never leaves a truncated
   file under the real name.
+* :func:`remove_stale_charts` removes the charts a command may draw that it
+  did not draw this time, so a folder never shows an earlier command's
+  charts beside this one's outputs.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import fcntl
 import os
 from pathlib import Path
 
-__all__ = ["OutputFolderError", "output_folder", "atomic_file", "MARKER", "LOCK"]
+__all__ = ["OutputFolderError", "output_folder", "atomic_file", "remove_stale_charts", "MARKER", "LOCK"]
 
 MARKER = "INCOMPLETE"
 LOCK = ".pig-transit.lock"
@@ -49,6 +52,39 @@ def atomic_file(path: str | Path, mode: str = "w"):
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+def remove_stale_charts(folder: Path, charts, written: list[Path], by: str, reason: str = "") -> str | None:
+    """Remove the files named ``charts`` in ``folder`` that are not among ``written``; what it removed, in words.
+
+    Parameters
+    ----------
+    folder : Path
+        The output folder.
+    charts : iterable of str
+        The file names of every chart the command may draw.
+    written : list of Path
+        The files the command wrote.
+    by : str
+        What drew the charts (``"run"``, ``"report"``), for the message.
+    reason : str, optional
+        Why this one drew none or fewer (``"--no-plots"``), for the message.
+
+    Returns
+    -------
+    str or None
+        ``removed a.png, b.png from FOLDER: an earlier run's charts, not drawn by this run (--no-plots)``, or
+        ``None`` if there was none to remove.
+    """
+    mine = {p.name for p in written}
+    stale = [name for name in charts
+             if name not in mine and ((folder / name).is_file() or (folder / name).is_symlink())]
+    for name in stale:
+        (folder / name).unlink()
+    if not stale:
+        return None
+    return (f"removed {', '.join(stale)} from {folder}: an earlier {by}'s charts, not drawn by this {by}"
+            + (f" ({reason})" if reason else ""))
 
 
 def _make_folder(path: Path, option: str) -> list[Path]:

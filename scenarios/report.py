@@ -41,9 +41,9 @@ import numpy as np
 
 from .master import LAUNCH_FRACTION, LAUNCH_SUBSTEPS, TransitResult, trace_bindings
 
-__all__ = ["summarise", "write_trace", "write_summary", "summary_json", "plain_json", "format_summary", "SCHEMA",
-           "SCHEMA_VERSION", "LAUNCH_FRACTION", "launch_end", "stall_events", "peak_line_pressure", "profile_columns",
-           "left_launcher", "step_counts"]
+__all__ = ["summarise", "write_trace", "trace_table", "write_table", "write_summary", "summary_json", "plain_json",
+           "format_summary", "SCHEMA", "SCHEMA_VERSION", "LAUNCH_FRACTION", "launch_end", "stall_events",
+           "peak_line_pressure", "profile_columns", "left_launcher", "step_counts"]
 
 SCHEMA = "pig-transit transit summary"
 SCHEMA_VERSION = 3
@@ -251,18 +251,27 @@ def summarise(result: TransitResult) -> dict:
     }
 
 
-def write_trace(result: TransitResult, fh) -> None:
-    """Write the trace as CSV with ``name [unit]`` headers to the open text file ``fh``.
+def trace_table(result: TransitResult, keep: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """The trace as ``{"name [unit]": values}``, its columns in order, the samples ``keep`` (default: all).
 
     The columns of :data:`~pig_transit.master.TRACE_COLUMNS`, and for a compressible line those of
     :data:`~pig_transit.master.COMPRESSIBLE_TRACE_BINDINGS` after them.
     """
-    columns = [(n, u) for n, u, _ in trace_bindings(result.scenario.pipeline.model == "compressible")]
-    cols = [result.trace[n] for n, _ in columns]
+    bindings = trace_bindings(result.scenario.pipeline.model == "compressible")
+    return {f"{n} [{u}]": result.trace[n] if keep is None else result.trace[n][keep] for n, u, _ in bindings}
+
+
+def write_table(table: dict, fh) -> None:
+    """Write ``{"name [unit]": values}`` (:func:`trace_table`) as CSV to the open text file ``fh``."""
     w = csv.writer(fh, lineterminator="\n")
-    w.writerow([f"{n} [{u}]" for n, u in columns])
-    for row in zip(*cols, strict=True):
+    w.writerow(list(table))
+    for row in zip(*table.values(), strict=True):
         w.writerow([f"{v:.10g}" for v in row])
+
+
+def write_trace(result: TransitResult, fh) -> None:
+    """Write the trace (:func:`trace_table`) as CSV with ``name [unit]`` headers to the open text file ``fh``."""
+    write_table(trace_table(result), fh)
 
 
 def plain_json(value):

@@ -370,11 +370,14 @@ def flatten_summary(summary: dict, prefix: str = "") -> dict:
 
     Numbers and booleans are kept, ``None`` becomes NaN, nested tables join
     their keys with ``.``, lists of numbers become ``name[i]``, other lists
-    (empty ones too) ``name.count``; strings are dropped.
+    (empty ones too) ``name.count [1]``; strings are dropped. A key's unit
+    stays last: ``speed_window [m/s]`` gives ``speed_window[0] [m/s]``, and
+    the count of ``stall_durations [s]`` is ``stall_durations.count [1]``.
     """
     out = {}
     for key, value in summary.items():
         name = f"{prefix}{key}"
+        base, unit = name.split(" [", 1) if name.endswith("]") and " [" in name else (name, None)
         if isinstance(value, bool):
             out[name] = value
         elif isinstance(value, (int, float)):
@@ -385,7 +388,7 @@ def flatten_summary(summary: dict, prefix: str = "") -> dict:
             out.update(flatten_summary(value, name + "."))
         elif isinstance(value, (list, tuple)):
             if value and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
-                out.update({f"{name}[{i}]": float(v) for i, v in enumerate(value)})
+                out.update({f"{base}[{i}]" + (f" [{unit}" if unit else ""): float(v) for i, v in enumerate(value)})
             else:
-                out[f"{name}.count"] = float(len(value))
+                out[f"{base}.count [1]"] = float(len(value))
     return out

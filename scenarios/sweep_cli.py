@@ -40,7 +40,7 @@ def _sweep(args) -> int:
                                    limit=args.limit, chunk=args.chunk, progress=not args.quiet, written=written)
             except SweepInterruptedError:  # the table of the runs kept; the folder stays marked INCOMPLETE
                 with contextlib.suppress(SweepError):  # no run recorded yet: no table to write
-                    _redraw(store, plots=False)
+                    _redraw(store, plots=False, reason="interrupted: the table and answer only")
                 raise
             redo = f", {counts['redo']} timed out or lost found and run again" if counts["redo"] else ""
             print(f"{counts['ran']} runs now ({counts['failed']} failed), {counts['before']} found done{redo}, "
@@ -51,19 +51,27 @@ def _sweep(args) -> int:
         return exit_status(exc)
 
 
-def _redraw(store, plots: bool) -> list[Path]:
-    """Redraw the report of the sweep in ``store`` (a :class:`~pig_transit.sweep_run.RunStore`); print its notes."""
-    from .sweep_report import redraw
+def _redraw(store, plots: bool, reason: str = "") -> list[Path]:
+    """Redraw the report of the sweep in ``store`` (a :class:`~pig_transit.sweep_run.RunStore`); print its notes.
+
+    The charts of :data:`~pig_transit.sweep_report.SWEEP_PLOTS` it did not draw are removed, saying so (and
+    ``reason``, why it drew none or fewer: ``"--no-plots"``), as ``pig-transit run`` removes its own.
+    """
+    from .outputs import remove_stale_charts
+    from .sweep_report import SWEEP_PLOTS, redraw
 
     notes: list[str] = []
     written = redraw(store, plots=plots, notes=notes)
     for note in notes:
         print(f"pig-transit sweep: note: {note}", file=sys.stderr)
+    removed = remove_stale_charts(store.folder, SWEEP_PLOTS.values(), written, "report", reason)
+    if removed:
+        print(f"pig-transit sweep: {removed}", file=sys.stderr)
     return written
 
 
 def _report(store, written: list, args) -> int:
-    written += _redraw(store, plots=not args.no_plots)
+    written += _redraw(store, plots=not args.no_plots, reason="--no-plots" if args.no_plots else "")
     print((store.folder / "answer.txt").read_text(encoding="utf-8"), end="")
     print("wrote " + ", ".join(str(p) for p in written if p.name != "sweep.json"))
     return 0

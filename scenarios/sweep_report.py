@@ -22,10 +22,14 @@ from .sweep_run import FAILED_STATUSES, TRANSIT_STATUSES, RunStore
 
 _NO_TRANSIT = ", ".join(s for s in FAILED_STATUSES if s not in TRANSIT_STATUSES)
 
-__all__ = ["results_table", "write_results", "redraw", "answer", "find_column", "IN_WINDOW"]
+__all__ = ["results_table", "write_results", "redraw", "answer", "find_column", "IN_WINDOW", "SWEEP_PLOTS"]
 
 IN_WINDOW = 0.99
 """Share of its time in the speed window [1] from which a run counts as kept in the window."""
+SWEEP_PLOTS = {"speed_envelope": "speed_envelope.png", "arrival_times": "arrival_times.png",
+               "grid_map": "grid_map.png", "sensitivity": "sensitivity.png"}
+"""Every chart a sweep's report may draw: its file in the output folder (``pig-transit sweep`` removes those a
+report did not draw, as ``pig-transit run`` does its own)."""
 TARGETS = (("max_speed", "peak speed"), ("arrival_time", "arrival time"))
 """Summary figures of the sensitivity chart: (start of the summary key, label)."""
 
@@ -68,7 +72,8 @@ def numeric_factor(meta: dict, key: str) -> bool:
 
 
 def results_table(meta: dict, records: list[dict]) -> dict[str, list]:
-    """One row per run: run, status, reason, every varied input, every summary figure, run wall time, worker."""
+    """One row per run: run, status, reason, every varied input, every summary figure (units last, ``name [unit]``:
+    :func:`~pig_transit.sweep.flatten_summary`), ``run_wall_time [s]``, worker."""
     inputs = list(meta["plan"][0]) if meta["plan"] else []
     summary = []
     for r in records:
@@ -77,7 +82,7 @@ def results_table(meta: dict, records: list[dict]) -> dict[str, list]:
             "reason": [r["reason"] for r in records]}
     cols |= {k: [r["inputs"].get(k) for r in records] for k in inputs}
     cols |= {k: [r["summary"].get(k) for r in records] for k in summary}
-    cols |= {"run_wall_s": [r.get("run_wall_s") for r in records], "worker": [r.get("worker") for r in records]}
+    cols |= {"run_wall_time [s]": [r.get("run_wall_s") for r in records], "worker": [r.get("worker") for r in records]}
     return {k: _one_kind(v) for k, v in cols.items()}
 
 
@@ -260,14 +265,14 @@ def _charts(folder: Path, meta: dict, records: list[dict], table: dict, notes: l
     if env is not None:
         prof = meta["profile"]
         out.append(sp.envelope_chart(*env[:4], meta["speed_window"], prof["distance"], prof["elevation"], env[4],
-                                     title, folder / "speed_envelope.png"))
+                                     title, folder / SWEEP_PLOTS["speed_envelope"]))
     t = facts["arrival_time"]
     out.append(sp.arrival_chart(t[np.isfinite(t)], int(np.sum(~np.isfinite(t))), title,
-                                folder / "arrival_times.png"))
+                                folder / SWEEP_PLOTS["arrival_times"]))
     maps = _grid_maps(meta, records, facts)
     if maps is not None:
         out.append(sp.grid_map_chart(*maps, f"{title} (kept = >= {100 * IN_WINDOW:g} % of the time in the window)",
-                                     folder / "grid_map.png"))
+                                     folder / SWEEP_PLOTS["grid_map"]))
     factors, rho = _sensitivity(meta, table, facts)
     text = [k for k, v in meta["grid"] if len(v) > 1 and not numeric_factor(meta, k)]
     if text:
@@ -275,5 +280,5 @@ def _charts(folder: Path, meta: dict, records: list[dict], table: dict, notes: l
                      + ("" if factors else "; no factor left, chart not drawn"))
     if factors:
         out.append(sp.sensitivity_chart(factors, rho, [label for _, label in TARGETS], title,
-                                        folder / "sensitivity.png"))
+                                        folder / SWEEP_PLOTS["sensitivity"]))
     return out

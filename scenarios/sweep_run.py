@@ -35,7 +35,6 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 
@@ -43,19 +42,20 @@ from pig_model.checks import check_number
 
 from .config import ScenarioError
 from .interrupts import Interrupted, deferred, sigint_blocked, signal_of, stopped
-from .master import TRACE_COLUMNS, FmuInstances, FmuRefusalError, extract_fmus, run_scenario
+from .master import FmuInstances, FmuRefusalError, extract_fmus, run_scenario
 from .outputs import atomic_file
-from .report import plain_json, summarise, write_trace
+from .report import plain_json, summarise, trace_table, write_table
 from .sweep import Sweep, SweepError, design, flatten_summary, scenario_for
 
 __all__ = ["run_sweep", "run_chunk", "RunStore", "SweepInterruptedError", "RunTimeoutError", "FAILED_STATUSES",
-           "local_cluster", "client_for", "WORKER_CONFIG", "redone", "check_pool", "most_local_workers",
+           "local_cluster", "client_for", "connect", "WORKER_CONFIG", "redone", "check_pool", "most_local_workers",
            "WORKERS_PER_CORE"]
 
 STATIONS = 200
 """Stations along the line at which each run's speed is kept for the envelope."""
 TRACE_POINTS = 500
-"""At most this many samples of a run's trace are kept with ``traces`` (every n-th and the last)."""
+"""At most this many samples of a run's trace are kept with ``traces``, spread evenly (the first and the last
+among them)."""
 FAILED_STATUSES = ("refused", "error", "stalled", "timeout")
 """Run statuses counted as failed; the others are ``ok`` (arrived) and ``not_arrived`` (moving at the stop)."""
 LOST = "task lost: "
@@ -151,10 +151,12 @@ def _envelope(trace: dict, stations: np.ndarray) -> list:
     return [None if math.isnan(x) else float(x) for x in v]
 
 
-def _thinned(trace: dict) -> dict:
-    n = len(trace["time"])
-    keep = np.unique(np.r_[np.arange(0, n, max(1, math.ceil(n / TRACE_POINTS))), n - 1])
-    return {name: [float(x) for x in trace[name][keep]] for name, _ in TRACE_COLUMNS}
+def _thinned(result) -> dict:
+    """The trace of ``result`` as ``{"name [unit]": [value, ...]}`` (:func:`~pig_transit.report.trace_table`), at
+    most :data:`TRACE_POINTS` samples spread evenly over it, the first and the last among them."""
+    n = len(result.trace["time"])
+    keep = np.unique(np.linspace(0, n - 1, min(n, TRACE_POINTS)).round().astype(int))
+    return {name: [float(x) for x in values] for name, values in trace_table(result, keep).items()}
 
 
 def _outcome(result, job: dict) -> dict:
@@ -174,7 +176,7 @@ def _outcome(result, job: dict) -> dict:
             out["status"] = "not_arrived"
             out["reason"] = f"moving at x = {tr['position'][-1]:.0f} m at the stop time {tr['time'][-1]:.0f} s"
     if job["traces"]:
-        out["trace"] = _thinned(tr)
+        out["trace"] = _thinned(result)
     return out
 
 
@@ -358,18 +360,22 @@ class RunStore:
     def append(self, records: list[dict]) -> None:
         """Append records with one write (a line cut by a crash is dropped by :meth:`begin`).
 
-        Traces go to ``traces/run-NNNNNN.csv``.
+        Traces go to ``traces/run-NNNNNN.csv``, after the records: a trace that cannot be written (a full disk)
+        is warned about and the sweep goes on, its run's record kept.
         """
-        for rec in records:
-            trace = rec.pop("trace", None)
-            if trace is not None:
-                folder = self.folder / "traces"
-                folder.mkdir(exist_ok=True)
-                with atomic_file(folder / f"run-{rec['run']:06d}.csv") as fh:
-                    write_trace(SimpleNamespace(trace={k: np.asarray(v) for k, v in trace.items()}), fh)
+        traces = [(rec["run"], rec.pop("trace")) for rec in records if "trace" in rec]
         text = "".join(json.dumps(plain_json(r)) + "\n" for r in records)
         with self.runs_path.open("a", encoding="utf-8") as fh:
             fh.write(text)
+        for run, trace in traces:
+            path = self.folder / "traces" / f"run-{run:06d}.csv"
+            try:
+                path.parent.mkdir(exist_ok=True)
+                with atomic_file(path) as fh:
+                    write_table(trace, fh)
+            except OSError as exc:
+                self._warn_once(f"{path}: not written ({exc.strerror or exc}); run {run} is recorded in "
+                                f"{self.runs_path.name}, without its trace")
 
 
 def sweep_meta(sweep: Sweep, plan: list[dict]) -> dict:
@@ -445,7 +451,8 @@ def local_cluster(workers: int | None = None):
 
 @contextlib.contextmanager
 def client_for(scheduler: str | None, workers: int | None):
-    """A Dask client: of the cluster at ``scheduler``, or of a new :func:`local_cluster` of ``workers``.
+    """A Dask client: of the cluster at ``scheduler`` (:func:`connect`), or of a new :func:`local_cluster` of
+    ``workers``.
 
     Ctrl-C and SIGTERM wait for the local pool to start (:func:`~pig_transit.interrupts.deferred`), then stop
     it: a pool stopped half-started is not closed (Dask fails closing it at exit, with a traceback).
@@ -453,13 +460,35 @@ def client_for(scheduler: str | None, workers: int | None):
     from dask.distributed import Client
 
     if scheduler is not None:
-        with Client(scheduler, timeout="30s") as client:
+        with connect(scheduler) as client:
             yield client
         return
     with contextlib.ExitStack() as stack:
         with deferred():  # raises on leaving, once the pool is on the stack to close
             cluster = stack.enter_context(local_cluster(workers))
         yield stack.enter_context(Client(cluster))
+
+
+def connect(scheduler: str):
+    """A Dask client of the cluster whose scheduler is at the address ``scheduler``.
+
+    It waits for the scheduler to answer as long as Dask's ``distributed.comm.timeouts.connect`` (30 s unless
+    set otherwise: ``DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT=5s``).
+
+    Raises
+    ------
+    SweepError
+        If no scheduler answers there in that time, or the address is not one, naming the address.
+    """
+    from dask.distributed import Client
+
+    try:
+        return Client(scheduler)
+    except OSError as exc:
+        raise SweepError(f"no dask.distributed scheduler answered at {scheduler} ({exc}): start it, or check the "
+                         "address; the wait is Dask's distributed.comm.timeouts.connect") from None
+    except ValueError as exc:
+        raise SweepError(f"scheduler address {scheduler!r}: {exc}") from None
 
 
 def _lost(chunk: list, plan: list, exc: BaseException) -> list[dict]:
@@ -492,10 +521,15 @@ class _Chunks:
         return [self.left.popleft() for _ in range(min(size, len(self.left)))]
 
 
-def _execute(client, job: dict, plan: list, chunks: _Chunks, store: RunStore, bar: _Bar, counts: dict) -> None:
+def _execute(client, job: dict, plan: list, todo: list, chunk: int | None, store: RunStore, progress: bool | None,
+             counts: dict) -> None:
+    """Run the runs ``todo`` on ``client``'s cluster in tasks of :class:`_Chunks` (``chunk`` runs if given),
+    ``IN_FLIGHT`` per worker, saving each task's records in ``store`` as it ends and counting them in ``counts``;
+    a progress bar if ``progress``."""
     from dask.distributed import as_completed
 
-    bar.t0 = time.perf_counter()  # the rate and time left count from here, after the cluster started
+    chunks = _Chunks(todo, len(client.scheduler_info()["workers"]) or 1, chunk)
+    bar = _Bar(counts["total"], counts["before"], progress)  # the rate and time left count from here
     futures: dict = {}
     done = as_completed()
 
@@ -527,6 +561,8 @@ def _execute(client, job: dict, plan: list, chunks: _Chunks, store: RunStore, ba
         raise SweepInterruptedError(f"{stopped(exc)}: {len(store.records(counts['total']))} of {counts['total']} "
                                     f"runs kept in {store.folder}; run the same command again to do the rest",
                                     signum=signal_of(exc)) from None
+    finally:
+        bar.close()
 
 
 def _job(sweep: Sweep, meta: dict, traces: bool, fmu_dir, scheduler) -> dict:
@@ -556,20 +592,19 @@ def run_sweep(sweep: Sweep, out: str | Path | RunStore, *, workers: int | None =
     sweep : Sweep
         The sweep to run.
     out : path or RunStore
-        The output folder, or a store of it (:meth:`RunStore.of`: a report drawn with the same store does not
-        repeat the sweep's warnings about damaged ``runs.jsonl`` lines).
+        The output folder, or its store (:meth:`RunStore.of`: a report drawn with it repeats no warning).
     workers, scheduler : int, str, optional
-        Worker processes of a local cluster (default one per core, at most :func:`most_local_workers`), or
-        the address of an existing ``dask.distributed`` scheduler to run on instead (not both).
+        Worker processes of a local cluster (default one per core, at most :func:`most_local_workers`), or the
+        address of an existing ``dask.distributed`` scheduler to run on instead (not both; :func:`connect`).
     traces : bool
-        Keep a thinned trace of every run in ``out/traces/``.
+        Keep a thinned trace of every run in ``out/traces/`` (:data:`TRACE_POINTS` samples at most).
     limit, chunk : int, optional
-        Do at most ``limit`` runs now (the rest on a later call); runs per Dask task, default sized as the
-        sweep goes (:class:`_Chunks`: about :data:`TASK_SECONDS` of runs, fewer towards the end).
+        Do at most ``limit`` runs now (the rest on a later call); runs per Dask task (default: :class:`_Chunks`,
+        about :data:`TASK_SECONDS` of runs, fewer towards the end).
     fmu_dir : path, optional
         Folder with the built FMUs, seen by every worker; default: ``ensure_built`` (on each worker).
     progress : bool, optional
-        Progress bar on stderr; default when stderr is a terminal.
+        Progress bar on stderr (default: when stderr is a terminal).
     written : list, optional
         :func:`~pig_transit.outputs.output_folder`'s files written: ``sweep.json`` joins once it is this sweep's.
 
@@ -582,22 +617,20 @@ def run_sweep(sweep: Sweep, out: str | Path | RunStore, *, workers: int | None =
     ------
     SweepError
         For ``workers``, ``limit`` or ``chunk`` under 1, ``workers`` above :func:`most_local_workers` or with
-        ``scheduler`` (:func:`check_pool`), or an output folder holding another sweep or damaged.
+        ``scheduler`` (:func:`check_pool`), a ``scheduler`` that does not answer (:func:`connect`, before any
+        file is written), or an output folder holding another sweep or damaged.
     """
     workers, limit, chunk = _counts(workers, scheduler, limit, chunk)
     plan = design(sweep)
     meta = sweep_meta(sweep, plan)
-    store = _begun(out, meta, written)
-    todo, counts = _resume(store, len(plan), limit)
-    if todo:
-        job = _job(sweep, meta, traces, fmu_dir, scheduler)
-        bar = _Bar(len(plan), counts["before"], progress)
-        try:
-            with client_for(scheduler, workers) as client:
-                n = len(client.scheduler_info()["workers"]) or 1
-                _execute(client, job, plan, _Chunks(todo, n, chunk), store, bar, counts)
-        finally:
-            bar.close()
+    with contextlib.ExitStack() as stack:  # a cluster to run on first: refused if it does not answer
+        client = None if scheduler is None else stack.enter_context(client_for(scheduler, None))
+        store = _begun(out, meta, written)
+        todo, counts = _resume(store, len(plan), limit)
+        if todo:
+            job = _job(sweep, meta, traces, fmu_dir, scheduler)
+            client = client or stack.enter_context(client_for(None, workers))
+            _execute(client, job, plan, todo, chunk, store, progress, counts)
     return counts
 
 

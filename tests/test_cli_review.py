@@ -123,7 +123,7 @@ def test_a_pig_that_never_leaves_the_launcher_stalls_at_launch(cache, tmp_path, 
     assert "; 0 stop-starts; " in text and "95 %" not in text
     # a sweep records this run as stalled: the summary's stall figures say the same
     run = _outcome(run_scenario(load_scenario(path), fmu_dir=fmu_dir), {"stations": [0.0], "traces": False})
-    assert run["status"] == "stalled" and run["summary"]["stalls.count"] == 1
+    assert run["status"] == "stalled" and run["summary"]["stalls.count [1]"] == 1
 
 
 def test_a_pig_held_at_launch_until_the_flow_rises_is_one_stop_start(cache, tmp_path, capsys):

@@ -321,10 +321,12 @@ def test_report_finds_summary_figures_whatever_their_unit_suffix():
 
 def test_summary_flattened_whatever_its_keys():
     flat = flatten_summary({"scenario": "x", "arrived": False, "arrival_time [s]": None, "steps": 3,
-                            "speed_window [m/s]": [0.5, 4.0], "stalls": [], "launch": {"peak [m/s2]": 1.5}})
-    assert flat.keys() == {"arrived", "arrival_time [s]", "steps", "speed_window [m/s][0]", "speed_window [m/s][1]",
-                           "stalls.count", "launch.peak [m/s2]"}
-    assert math.isnan(flat["arrival_time [s]"]) and flat["stalls.count"] == 0.0 and flat["steps"] == 3.0
+                            "speed_window [m/s]": [0.5, 4.0], "stalls": [], "stall_durations [s]": [1.0],
+                            "launch": {"peak [m/s2]": 1.5}})
+    # the unit stays last (a count is [1], not the unit of what it counts)
+    assert flat.keys() == {"arrived", "arrival_time [s]", "steps", "speed_window[0] [m/s]", "speed_window[1] [m/s]",
+                           "stalls.count [1]", "stall_durations[0] [s]", "launch.peak [m/s2]"}
+    assert math.isnan(flat["arrival_time [s]"]) and flat["stalls.count [1]"] == 0.0 and flat["steps"] == 3.0
 
 
 def test_interrupted_sweep_keeps_its_runs(tmp_path, fmu_dir, scheduler, monkeypatch):
