@@ -46,9 +46,10 @@ def check_schedule_points(what: str, name: str, unit: str, time, value, low=None
         Naming the point, the field, the value as written and what is allowed
         (``"... point 2: time = 0.0 s does not exceed the previous 0.0 s"``).
     """
-    if len(time) < 1 or len(time) != len(value):
-        raise error(f"{what}: needs at least one (time, {name}) point, "
-                    f"got {len(time)} times and {len(value)} values")
+    if len(time) != len(value):
+        raise error(f"{what}: {len(time)} times against {len(value)} {name} values; each time needs one value")
+    if len(time) < 1:
+        raise error(f"{what}: needs at least one (time, {name}) point, got none")
     for k, (t, v) in enumerate(zip(time, value, strict=True)):
         where = f"{what} point {k + 1}"
         check_number(f"{where}: time", t, "s", error=error)

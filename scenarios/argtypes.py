@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 from pig_model.checks import check_number
@@ -34,11 +35,18 @@ def count(option: str):
 
 
 def file_out(option: str):
-    """An argparse ``type`` for a file to write: a path naming an existing folder is refused (before any work)."""
+    """An argparse ``type`` for a file to write, checked before any work: the path must not name a folder,
+    and its nearest existing folder must be a folder this process may write in (the command creates the
+    missing ones)."""
     def parse(text: str) -> Path:
         path = Path(text)
         if path.is_dir():
             raise argparse.ArgumentTypeError(f"{option} {text}: is a folder, not a file; name the file to write")
+        base = next(p for p in path.absolute().parents if p.exists())
+        if not base.is_dir():
+            raise argparse.ArgumentTypeError(f"{option} {text}: a part of the path is a file, not a folder")
+        if not os.access(base, os.W_OK | os.X_OK):
+            raise argparse.ArgumentTypeError(f"{option} {text}: cannot write in {base} (permission denied)")
         return path
 
     return parse

@@ -357,6 +357,7 @@ def _map_orifice(args) -> int:
     """``pig-transit map orifice``: write the orifice-law map (atomically)."""
     fmap = orifice_map(args.holes, args.hole_diameter, args.loss_coefficient, args.pipe_diameter, args.density,
                        args.medium, args.max_slip)
+    args.out.parent.mkdir(parents=True, exist_ok=True)  # as export-ssp does (file_out checked the path)
     with atomic_file(args.out) as fh:
         fh.write(format_map(fmap))
     print(f"wrote {args.out}: d = {fmap.d[0]:.4f} to {fmap.d[-1]:.4f} m, slip {fmap.w_range[0]:g} to "

@@ -50,7 +50,8 @@ def atomic_file(path: str | Path, mode: str = "w"):
             os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
-        tmp.unlink(missing_ok=True)
+        with contextlib.suppress(OSError):  # (a path through a file: the first error is the one to show)
+            tmp.unlink(missing_ok=True)
         raise
 
 
@@ -143,13 +144,49 @@ def _open_lock(path: Path, option: str, created: list[Path]):
         raise OutputFolderError(f"{option} {path}: cannot write there ({exc.strerror})") from exc
 
 
-def _set_aside(record: Path | None) -> Path | None:
-    """Rename an earlier run's completion ``record`` to a hidden name beside it; returns that name, or ``None``."""
-    if record is None or not (record.is_file() or record.is_symlink()):
+def _clear_leftovers(path: Path, record: str | None) -> None:
+    """Remove what a run killed outright (``kill -9``) left in the folder ``path``: ``atomic_file``'s
+    temporary files and a record set aside (:func:`_set_aside`). Called with the folder's lock held."""
+    leftovers = [*path.glob(".*.part-*"), *([path / f".{record}.earlier"] if record else [])]
+    for leftover in leftovers:
+        if leftover.is_file() or leftover.is_symlink():
+            leftover.unlink(missing_ok=True)
+
+
+def _set_aside(path: Path, record: str | None, option: str) -> Path | None:
+    """Rename an earlier run's completion ``record`` in ``path`` to a hidden name beside it; returns that name,
+    or ``None`` (no record, or none there).
+
+    Raises
+    ------
+    OutputFolderError
+        If the record is a folder, or cannot be renamed, naming ``option``, the folder and the reason.
+    """
+    if record is None:
         return None
-    aside = record.with_name(f".{record.name}.earlier-{os.getpid()}")
-    os.replace(record, aside)
+    earlier, aside = path / record, path / f".{record}.earlier"
+    if earlier.is_dir():
+        raise OutputFolderError(f"{option} {path}: {record} there is a folder, not a file; remove it or "
+                                f"choose another {option}")
+    if not (earlier.is_file() or earlier.is_symlink()):
+        return None
+    try:
+        os.replace(earlier, aside)
+    except OSError as exc:
+        raise OutputFolderError(f"{option} {path}: cannot set aside the earlier run's {record} "
+                                f"({exc.strerror})") from exc
     return aside
+
+
+def _begin(path: Path, option: str, record: str | None, created: list[Path], new_lock: Path | None):
+    """With the lock of ``path`` held: clear a killed run's leftovers and set the earlier ``record`` aside
+    (:func:`_set_aside`, whose return this is); a refusal removes the lock file and folders this run created."""
+    _clear_leftovers(path, record)
+    try:
+        return _set_aside(path, record, option)
+    except OutputFolderError:
+        _remove_created(created, new_lock)
+        raise
 
 
 @contextlib.contextmanager
@@ -162,7 +199,7 @@ def output_folder(path: str | Path, option: str = "--out", completes: bool = Tru
     and the folders this call created: a refused run leaves nothing behind. ``completes=False`` (redrawing
     a report of what is there): the marker is left as found when the block completes too.
     ``record``: the name of the run's completion record in the folder (``"summary.json"``, written last):
-    an earlier run's is set aside under a hidden name when the block starts, put back on a refusal that
+    an earlier run's is set aside as ``.<record>.earlier`` when the block starts, put back on a refusal that
     wrote nothing, and deleted otherwise, so an interrupted run (Ctrl-C) leaves ``INCOMPLETE`` and no record.
 
     Raises
@@ -176,13 +213,13 @@ def output_folder(path: str | Path, option: str = "--out", completes: bool = Tru
     new_lock = None if (path / LOCK).exists() else path / LOCK  # an earlier run's lock file stays
     with _open_lock(path, option, created) as lock:
         _take(lock, path, option)
+        aside = _begin(path, option, record, created, new_lock)  # before the marker: a refusal leaves nothing
         marker = path / MARKER
         found = marker.exists()  # an earlier run's, interrupted
         with atomic_file(marker) as fh:
             fh.write("a pig-transit run started writing here and has not finished; the files may be partial "
                      "or from an earlier run\n")
         written: list[Path] = []
-        aside = _set_aside(None if record is None else path / record)
         try:
             yield path, written
         except KeyboardInterrupt:

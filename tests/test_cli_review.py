@@ -225,3 +225,27 @@ def test_a_file_output_naming_a_folder_is_refused_before_any_work(tmp_path, caps
     assert capsys.readouterr().err.splitlines()[-1].endswith(
         f"error: argument --out: --out {folder}: is a folder, not a file; name the file to write")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["adir"] and not list(folder.iterdir())
+
+
+@pytest.mark.parametrize("command", [
+    ["export-ssp", "speed_control"],
+    ["map", "orifice", "--holes", "1", "--hole-diameter", "0.05", "--loss-coefficient", "1", "--pipe-diameter",
+     "0.5", "--density", "1000"],
+])
+def test_a_file_output_under_a_file_is_refused_before_any_work(tmp_path, capsys, command):
+    """Before: export-ssp built the archive, then died with a FileExistsError traceback; map orifice showed a
+    NotADirectoryError traceback from its own clean-up, which hid the first error."""
+    (tmp_path / "afile").write_text("")
+    with pytest.raises(SystemExit) as exit_:
+        main([*command, "--out", str(tmp_path / "afile" / "x")])
+    assert exit_.value.code == 2
+    assert capsys.readouterr().err.splitlines()[-1].endswith(
+        f"error: argument --out: --out {tmp_path / 'afile' / 'x'}: a part of the path is a file, not a folder")
+
+
+def test_map_orifice_creates_the_folders_of_its_output_as_export_ssp_does(tmp_path, capsys):
+    """Before: ``No such file or directory: 'nodir/.x.csv.part-PID'``, naming a temporary file, not --out."""
+    out = tmp_path / "new" / "deep" / "x.csv"
+    assert main(["map", "orifice", "--holes", "1", "--hole-diameter", "0.05", "--loss-coefficient", "1",
+                 "--pipe-diameter", "0.5", "--density", "1000", "--out", str(out)]) == 0
+    assert capsys.readouterr().out.startswith(f"wrote {out}: ") and out.read_text().startswith("#")

@@ -317,16 +317,18 @@ def test_held_friction_loss_gives_a_fresh_lines_inlet_pressure():
     assert held > 150
 
 
-@pytest.mark.parametrize(("time", "values", "shown"), [
-    ((), (), "got 0 times and 0 values"),
-    ((0.0, 10.0), (1.0,), "got 2 times and 1 values"),
+@pytest.mark.parametrize(("time", "values", "flow", "opening"), [
+    ((), (), "needs at least one (time, flow_rate) point, got none",
+     "needs at least one (time, valve_opening) point, got none"),
+    ((0.0, 10.0), (1.0,), "2 times against 1 flow_rate values; each time needs one value",
+     "2 times against 1 valve_opening values; each time needs one value"),
 ])
-def test_a_schedule_without_points_or_with_unequal_columns_is_refused_in_the_same_words(time, values, shown):
+def test_a_schedule_without_points_or_with_unequal_columns_is_refused_in_the_same_words(time, values, flow, opening):
     """Both schedules through one check (:func:`~pig_model.schedule.check_schedule_points`). Before: the flow
     schedule gave no counts, and a value schedule said ``(time, value)`` whatever its value was."""
-    with pytest.raises(ScheduleError) as flow:
+    with pytest.raises(ScheduleError) as flow_error:
         FlowSchedule(time, values)
-    assert str(flow.value) == f"flow schedule: needs at least one (time, flow_rate) point, {shown}"
-    with pytest.raises(ValueError) as opening:
+    assert str(flow_error.value) == f"flow schedule: {flow}"
+    with pytest.raises(ValueError) as opening_error:
         Schedule("valve_opening", "1", time, values, 0.0, 1.0)
-    assert str(opening.value) == f"valve_opening schedule: needs at least one (time, valve_opening) point, {shown}"
+    assert str(opening_error.value) == f"valve_opening schedule: {opening}"
