@@ -27,18 +27,9 @@ import time
 from contextlib import ExitStack
 from pathlib import Path
 
-import numpy as np
-
-from pig_model import parameters
-from pig_model.forcemap import MapFormatError, MapRangeError
-from pig_model.mapio import BUNDLED_MAPS, format_map, load_map
-from pig_model.orifice import MAX_SLIP, orifice_map
-from pig_model.steady import bypass_for_speed, stall_diameter, steady_speed
-
-from .argtypes import count, file_out, number
-from .interrupts import exit_status, signal_of, stopped, terminable
-from .outputs import OutputFolderError, atomic_file, output_folder, remove_stale_charts
-from .sweep_cli import add_sweep_parser
+# Only the standard library and interrupts.py here: main installs the SIGTERM handler before anything heavy is
+# imported (numpy, the models, argparse's option types), inside the commands and the parser's build.
+from .interrupts import deferred, exit_status, signal_of, stopped, terminable
 
 __all__ = ["main", "build_parser"]
 
@@ -78,6 +69,10 @@ class _Progress:
 # -- steady ------------------------------------------------------------------------------------------------------
 def _steady_table(fmap, label: str, u: float) -> list[str]:
     """The lines of the steady table; computed whole first, so a refused ``u`` prints nothing."""
+    import numpy as np
+
+    from pig_model.steady import steady_speed
+
     lo, hi = fmap.d_range
     rows = [(d, steady_speed(fmap, d, u)) for d in np.linspace(lo, hi, TABLE_ROWS)]
     return [f"Steady speed of a bypass PIG, {label}, density {fmap.density} kg/m3, U = {u} m/s",
@@ -87,7 +82,12 @@ def _steady_table(fmap, label: str, u: float) -> list[str]:
 
 
 def _steady_charts(fmap, label: str, u: float, d_stall, sized, out: Path) -> list[Path]:
+    import numpy as np
+
+    from pig_model.steady import steady_speed
+
     from . import plotting
+    from .outputs import output_folder
 
     lo, hi = fmap.d_range
     grid = np.linspace(lo, hi, CHART_POINTS)
@@ -106,6 +106,9 @@ def _steady_charts(fmap, label: str, u: float, d_stall, sized, out: Path) -> lis
 
 
 def _steady(args) -> int:
+    from pig_model.mapio import load_map
+    from pig_model.steady import bypass_for_speed, stall_diameter, steady_speed
+
     label = args.map or args.medium
     fmap = load_map(label, density=args.density)
     u = args.flow_velocity
@@ -126,6 +129,11 @@ def _steady(args) -> int:
 
 
 def _add_steady(sub) -> None:
+    from pig_model import parameters
+    from pig_model.mapio import BUNDLED_MAPS
+
+    from .argtypes import number
+
     st = sub.add_parser("steady", help="steady speed against bypass diameter, bypass sizing, charts")
     st.add_argument("--medium", choices=BUNDLED_MAPS, default="water", help="bundled force map (default water)")
     st.add_argument("--map", help="path of a force-map CSV file instead of --medium")
@@ -231,6 +239,8 @@ def _step_check(scenario, result, args, fmu_dir) -> dict:
 
 
 def _plots(scenario, result, summary, folder: Path) -> list[Path]:
+    import numpy as np
+
     from pig_model.profile import load_profile
 
     from . import plotting
@@ -270,11 +280,14 @@ def _run(args) -> int:
 
 
 def _run_scenario(args, scenario) -> int:
+    from .outputs import atomic_file, output_folder, remove_stale_charts
     from .report import format_summary, summarise, summary_json, write_trace
 
     out = Path(args.out) if args.out else Path("results") / scenario.name
-    with output_folder(out, record="summary.json") as (folder, written):
-        args.marked = folder  # for main's message: from here an interruption leaves this folder INCOMPLETE
+    with ExitStack() as stack:
+        with deferred():  # a signal as the folder is marked waits until main's message can name it
+            folder, written = stack.enter_context(output_folder(out, record="summary.json"))
+            args.marked = folder  # for main's message: from here an interruption leaves this folder INCOMPLETE
         fmu_dir = None if _is_archive(args) else _fmus()  # an archive carries its FMUs
         result = _simulate(scenario, args, fmu_dir)
         step_check = _step_check(scenario, result, args, fmu_dir)
@@ -298,6 +311,8 @@ def _run_scenario(args, scenario) -> int:
 
 
 def _add_run(sub) -> None:
+    from .argtypes import number
+
     rn = sub.add_parser("run", help="co-simulate a transit scenario (default crude_trunkline; --list names them)")
     rn.add_argument("scenario", nargs="?", default="crude_trunkline",
                     help="bundled scenario name, path to a scenario TOML file, or an SSP archive (.ssp)")
@@ -332,6 +347,8 @@ def _export_ssp(args) -> int:
 
 
 def _add_export_ssp(sub) -> None:
+    from .argtypes import file_out, number
+
     ex = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (FMUs, connections, values)")
     ex.add_argument("scenario", help="bundled scenario name or path to a scenario TOML file")
     ex.add_argument("--out", type=file_out("--out"), required=True, help="the .ssp file to write")
@@ -355,6 +372,11 @@ def _add_fmu_env(sub) -> None:
 
 def _map_orifice(args) -> int:
     """``pig-transit map orifice``: write the orifice-law map (atomically)."""
+    from pig_model.mapio import format_map
+    from pig_model.orifice import orifice_map
+
+    from .outputs import atomic_file
+
     fmap = orifice_map(args.holes, args.hole_diameter, args.loss_coefficient, args.pipe_diameter, args.density,
                        args.medium, args.max_slip)
     args.out.parent.mkdir(parents=True, exist_ok=True)  # as export-ssp does (file_out checked the path)
@@ -366,6 +388,10 @@ def _map_orifice(args) -> int:
 
 
 def _add_map(sub) -> None:
+    from pig_model.orifice import MAX_SLIP
+
+    from .argtypes import count, file_out, number
+
     mp = sub.add_parser("map", help="write a force map from a law")
     laws = mp.add_subparsers(dest="law", required=True)
     orf = laws.add_parser("orifice", help="orifice law dp = K (rho/2) (Q_bypass/A_holes)^2 (pig_model/orifice.py)")
@@ -387,6 +413,8 @@ def _add_map(sub) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``pig-transit``: one ``_add_*`` call per subcommand."""
+    from .sweep_cli import add_sweep_parser
+
     ap = argparse.ArgumentParser(prog="pig-transit", description="Bypass PIG transit simulator")
     sub = ap.add_subparsers(dest="command", required=True)
     for add in (_add_run, _add_steady, _add_export_ssp, _add_map, _add_fmu_env, add_sweep_parser):
@@ -394,24 +422,40 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _refusals() -> tuple:
+    """The exceptions a command reports as one error line, exit status 2 (imported once one is raised)."""
+    from pig_model.forcemap import MapFormatError, MapRangeError
+
+    from .outputs import OutputFolderError
+
+    return ValueError, MapFormatError, MapRangeError, FileNotFoundError, RuntimeError, OutputFolderError
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status (2 bad input or a refusal, 130 Ctrl-C, 143 SIGTERM).
 
-    SIGTERM stops a command as Ctrl-C does (:func:`~pig_transit.interrupts.terminable`): the same message
-    (``terminated (SIGTERM)`` for ``interrupted``), the output folder left marked ``INCOMPLETE``, a sweep's
-    table of the runs done kept; the exit status is 128 + the signal number.
+    SIGTERM stops a command as Ctrl-C does (:func:`~pig_transit.interrupts.terminable`, installed before the
+    arguments are parsed): the same message (``terminated (SIGTERM)`` for ``interrupted``), the output folder
+    left marked ``INCOMPLETE``, a sweep's table of the runs done kept; the exit status is 128 + the signal
+    number. While the arguments are parsed (which imports numpy and the models for the option types and
+    defaults) either signal is held back (:func:`~pig_transit.interrupts.deferred`), then raised: an import
+    is never cut short, and the message names the command. Only arguments argparse refuses (``--help``
+    too) end the command before it is raised.
     """
-    args = build_parser().parse_args(argv)
+    args = argparse.Namespace(command=None)
     try:
         with terminable():
+            with deferred():  # the parser's imports (numpy, the models) are not cut short: raised once parsed
+                args = build_parser().parse_args(argv)
             return args.func(args)
     except KeyboardInterrupt as exc:
         marked = getattr(args, "marked", None)  # None: interrupted before the run took its output folder
         where = f"; {marked} is marked INCOMPLETE" if marked is not None else ""
         echo = "\n" if signal_of(exc) == signal.SIGINT else ""  # off the line of the terminal's ^C
-        print(f"{echo}pig-transit {args.command}: {stopped(exc)}{where}", file=sys.stderr)
+        command = f"pig-transit {args.command}" if args.command else "pig-transit"  # None: before parsing
+        print(f"{echo}{command}: {stopped(exc)}{where}", file=sys.stderr)
         return exit_status(exc)
-    except (ValueError, MapFormatError, MapRangeError, FileNotFoundError, RuntimeError, OutputFolderError) as exc:
+    except _refusals() as exc:
         print(f"pig-transit {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

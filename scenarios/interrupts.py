@@ -7,15 +7,23 @@
   folder stays marked ``INCOMPLETE``, a sweep keeps its table of the runs
   done, and the command exits with :func:`exit_status` (128 + the signal
   number: 130 for SIGINT, 143 for SIGTERM).
-* :func:`deferred` (the master's stepping loop, the local Dask pool's
-  start): while an FMU's Python code runs, either signal only sets a flag,
-  checked between steps (inside that code the exception would become an FMU
-  error status); a pool half started is not stopped half started.
+* :func:`deferred` (the master, over the FMUs' whole lifetime: made,
+  started, stepped, freed; the local Dask pool's start and close; the
+  command line parsing its arguments, importing numpy and the models): while an
+  FMU's Python code runs, either signal only sets a flag, checked between
+  steps (inside that code the exception would become an FMU error status, a
+  failed instantiation, or worse); the block raises it on leaving, once the
+  FMUs are freed. A pool is not stopped half started, nor half closed.
+* :func:`ignored` (a stopped sweep writing the table of its runs): a second
+  Ctrl-C or SIGTERM does not cut the table short.
 * :func:`sigint_blocked` (starting the local Dask pool): its worker
   processes never see Ctrl-C, which a terminal sends to the whole process
   group: the driver stops the pool itself, without a traceback per worker.
 
-This module imports nothing heavy: the command line installs its handler before any command is imported.
+This module imports only the standard library: the command line (``pig_transit.cli``, which imports nothing
+heavier at its top) installs :func:`terminable` before it parses the arguments, and so before numpy, the
+models or any command is imported. A signal before that (the interpreter starting, ``pig_transit.cli`` being
+imported: some 20 ms) still stops Python as the signal's default does.
 """
 
 from __future__ import annotations
@@ -24,7 +32,8 @@ import contextlib
 import signal
 import threading
 
-__all__ = ["Interrupted", "SIGNALS", "terminable", "deferred", "sigint_blocked", "signal_of", "exit_status", "stopped"]
+__all__ = ["Interrupted", "SIGNALS", "terminable", "deferred", "ignored", "sigint_blocked", "signal_of",
+           "exit_status", "stopped"]
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 """The signals that stop a command as an exception (``KeyboardInterrupt``), not by killing the process."""
@@ -83,7 +92,10 @@ def deferred():
     """Hold Ctrl-C and SIGTERM back from the FMUs: either signal sets a flag the loop checks between steps.
 
     Yields a one-item list, ``[None]`` until a signal arrives, then ``[signum]`` (the first). Inside an FMU's
-    Python code a ``KeyboardInterrupt`` would become an error status ("refused the inputs"); deferred, the
+    Python code a ``KeyboardInterrupt`` would become an error status ("refused the inputs", "Failed to
+    instantiate model"), or be lost (freeing it); so the master holds the signals from the first FMU made to
+    the last freed, in one block, and its loop checks the flag. The local Dask pool's start and close, and
+    the command line's parsing (its imports), are held the same way, so none is cut short. Deferred, the
     block ending raises :class:`Interrupted` for that signal itself, also in place of an ``Exception`` the
     block raised after the signal (a failure the signal caused: the command was stopped). Only in the main
     thread, and only for a signal whose handler raises (Python's default for SIGINT, :func:`terminable`'s for
@@ -108,6 +120,21 @@ def deferred():
             signal.signal(s, h)
     if flag[0] is not None:
         raise Interrupted(signum=flag[0])
+
+
+@contextlib.contextmanager
+def ignored():
+    """Ignore Ctrl-C and SIGTERM in the block (``SIG_IGN``), then restore the previous handlers.
+
+    For what a command stopped by one of them still writes (a sweep's table of the runs kept): a second
+    signal, a second Ctrl-C a moment after the first, would otherwise cut it short. Only in the main thread.
+    """
+    previous = {s: signal.signal(s, signal.SIG_IGN) for s in SIGNALS} if _main_thread() else {}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
 
 
 @contextlib.contextmanager

@@ -621,8 +621,8 @@ def step_refinement(scenario, v_steady: float, h: float) -> tuple[float, float |
     return v_launch, held if held is not None and held < h else None
 
 
-def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress,
-              v_launch: float = -math.inf, held_step: float | None = None) -> tuple[list, bool, StepCounts]:
+def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress, v_launch: float = -math.inf,
+              held_step: float | None = None, interrupted: list | None = None) -> tuple[list, bool, StepCounts]:
     """The stepping loop: couple, step every FMU, read, record; returns ``(rows, arrived, step counts)``.
 
     While the PIG is held by static friction or accelerates faster than :data:`FINE_ACCELERATION`, steps are
@@ -631,44 +631,56 @@ def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress,
     Inside the first step, while the PIG is below ``v_launch`` [m/s], the steps are
     ``h / LAUNCH_SUBSTEPS`` long, so the launch transient is resolved whatever ``h``. The steps of both kinds
     are counted as they are chosen (:class:`StepCounts`), in their branches only.
+
+    ``interrupted``: the flag of the :func:`~pig_transit.interrupts.deferred` the caller holds Ctrl-C and
+    SIGTERM back with (:func:`_run_instances`: over the FMUs' whole lifetime); the loop stops between steps
+    once it is set. Without one the loop holds them back itself, and raises on leaving.
     """
+    if interrupted is not None:
+        return _steps(wiring, slaves, h, t_stop, progress, v_launch, held_step, interrupted)
+    with deferred() as flag:
+        return _steps(wiring, slaves, h, t_stop, progress, v_launch, held_step, flag)
+
+
+def _steps(wiring: _Wiring, slaves, h: float, t_stop: float, progress, v_launch: float, held_step: float | None,
+           interrupted: list) -> tuple[list, bool, StepCounts]:
+    """The loop of :func:`_simulate`, stopping between steps once ``interrupted[0]`` is set."""
     steppers = [(s.fmu.dll.fmi2DoStep, s.fmu.component) for s in slaves.values()]
     master = wiring.master
     wiring.couple()  # the inputs the first step will hold, for the launch row
     rows = [wiring.row()]
     t, dv, dt, fine_until = 0.0, 0.0, h, -math.inf
     n_held = n_launch = 0
-    with deferred() as interrupted:  # Ctrl-C and SIGTERM wait for the end of a step
-        while t < t_stop and not interrupted[0]:
-            v = wiring.value("pig.speed")
-            if held_step and _in_transient(wiring, dv, dt):
-                fine_until = t + FINE_HOLD
-            if t < h and v < v_launch:
-                n_launch += 1
-                t_next = _next_time(t, h, t_stop, True)
-            elif t < fine_until:  # only ever set with a held step
-                n_held += 1
-                t_next = _next_time(t, h, t_stop, False, held_step)
-            else:
-                t_next = _next_time(t, h, t_stop, False)
-            dt = t_next - t
-            # statuses are 0 (ok) to 4 (fatal): their bitwise or exceeds 1 iff one exceeds 1
-            status = wiring.couple()
-            for do_step, component in steppers:
-                status |= do_step(component, t, dt, 1)
-            if status > 1:
-                if interrupted[0]:
-                    break
-                raise _step_failure(t, slaves, "an FMU refused the inputs or discarded the step")
-            if wiring.read() > 1:
-                raise _step_failure(t, slaves, "reading the outputs failed")
-            t = master[0] = t_next
-            dv = wiring.value("pig.speed") - v
-            rows.append(wiring.row())
-            if progress:
-                progress(t, wiring.value("pig.position"))
-            if wiring.value("pig.arrived"):
+    while t < t_stop and not interrupted[0]:
+        v = wiring.value("pig.speed")
+        if held_step and _in_transient(wiring, dv, dt):
+            fine_until = t + FINE_HOLD
+        if t < h and v < v_launch:
+            n_launch += 1
+            t_next = _next_time(t, h, t_stop, True)
+        elif t < fine_until:  # only ever set with a held step
+            n_held += 1
+            t_next = _next_time(t, h, t_stop, False, held_step)
+        else:
+            t_next = _next_time(t, h, t_stop, False)
+        dt = t_next - t
+        # statuses are 0 (ok) to 4 (fatal): their bitwise or exceeds 1 iff one exceeds 1
+        status = wiring.couple()
+        for do_step, component in steppers:
+            status |= do_step(component, t, dt, 1)
+        if status > 1:
+            if interrupted[0]:
                 break
+            raise _step_failure(t, slaves, "an FMU refused the inputs or discarded the step")
+        if wiring.read() > 1:
+            raise _step_failure(t, slaves, "reading the outputs failed")
+        t = master[0] = t_next
+        dv = wiring.value("pig.speed") - v
+        rows.append(wiring.row())
+        if progress:
+            progress(t, wiring.value("pig.position"))
+        if wiring.value("pig.arrived"):
+            break
     return rows, bool(wiring.value("pig.arrived")), StepCounts(len(rows) - 1, held_step, n_held, n_launch)
 
 
@@ -781,7 +793,8 @@ def run_scenario(scenario: Scenario, *, step: float | None = None, stop_time: fl
         If an FMU refuses a step (with the FMU's log).
     KeyboardInterrupt
         On Ctrl-C (and on SIGTERM under :func:`~pig_transit.interrupts.terminable`, as the command line runs),
-        between two steps (:func:`~pig_transit.interrupts.deferred`).
+        held back from the FMUs while they are made, started, stepped and freed
+        (:func:`~pig_transit.interrupts.deferred`), raised once they are freed.
     """
     h, t_stop = _checked_times(scenario, step, stop_time)
     if fmu_dir is None and instances is None:
@@ -798,7 +811,12 @@ def run_scenario(scenario: Scenario, *, step: float | None = None, stop_time: fl
 def _run_instances(scenario: Scenario, h: float, t_stop: float, fmu_dir, instances: FmuInstances | None,
                    tmp: Path, progress) -> TransitResult:
     """Run with fresh instances from ``fmu_dir`` (freed after) or instances of the pool ``instances``
-    (reset into it after a completed run, freed after a failed one)."""
+    (reset into it after a completed run, freed after a failed or interrupted one).
+
+    Ctrl-C and SIGTERM are held back from the FMUs' Python code from the first instance made to the last freed
+    (:func:`~pig_transit.interrupts.deferred`, one for the whole run); either then raises
+    :class:`~pig_transit.interrupts.Interrupted`, also in place of a failure it caused.
+    """
     messages: list = []
     slaves: dict[str, _Slave] = {}
 
@@ -807,23 +825,27 @@ def _run_instances(scenario: Scenario, h: float, t_stop: float, fmu_dir, instanc
             return instances.take(model, name, messages)
         return _Slave(Path(fmu_dir) / f"{model}.fmu", name, messages, tmp / name)
 
-    completed = False
-    try:
-        result = _cosimulate(scenario, h, t_stop, make, slaves, tmp, progress, messages)
-        completed = True
-    finally:
-        if instances is not None:
-            instances.give_back(slaves, reuse=completed)
-        else:
-            for slave in slaves.values():
-                slave.close()
+    # Ctrl-C and SIGTERM held back over the FMUs' whole lifetime (made, started, stepped, freed): the loop stops
+    # between steps once one came, and it is raised here, on leaving, after the instances are freed or kept
+    with deferred() as interrupted:
+        completed = False
+        try:
+            result = _cosimulate(scenario, h, t_stop, make, slaves, tmp, progress, messages, interrupted)
+            completed = interrupted[0] is None
+        finally:
+            if instances is not None:
+                instances.give_back(slaves, reuse=completed)
+            else:
+                for slave in slaves.values():
+                    slave.close()
     return result
 
 
 def _cosimulate(scenario: Scenario, h: float, t_stop: float, make: Callable, slaves: dict, tmp: Path, progress,
-                messages: list) -> TransitResult:
+                messages: list, interrupted: list) -> TransitResult:
     """Instantiate (``make(model, name)``) and start the FMUs into ``slaves`` (line first: the PIG needs its
-    flow), run; the caller frees or keeps the instances."""
+    flow), run until the end or the flag ``interrupted`` is set (:func:`_simulate`); the caller frees or keeps
+    the instances."""
     compressible = scenario.pipeline.model == "compressible"
     line_fmu, values = line_start(scenario, tmp)
     line = slaves["line"] = make(line_fmu, "line")
@@ -842,7 +864,8 @@ def _cosimulate(scenario: Scenario, h: float, t_stop: float, make: Callable, sla
     wiring.master[1] = d0
     if wiring.read() > 1:
         raise SimulationError("reading the initial outputs failed")
-    rows, arrived, counts = _simulate(wiring, slaves, h, t_stop, progress, *step_refinement(scenario, v_steady, h))
+    rows, arrived, counts = _simulate(wiring, slaves, h, t_stop, progress, *step_refinement(scenario, v_steady, h),
+                                      interrupted)
     arrival = wiring.value("pig.arrival_time") if arrived else math.nan
     return TransitResult(scenario, _trace(rows, scenario), length, arrived, arrival, d0, math.nan, h, messages, v0,
                          v_steady, counts)

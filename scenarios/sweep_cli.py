@@ -6,21 +6,20 @@ import contextlib
 import sys
 from pathlib import Path
 
-from .argtypes import count, number
-
 __all__ = ["add_sweep_parser"]
 
 
 def _workers(text: str) -> int:
     """The argparse ``type`` of ``--workers``: a whole number from 1 to
     :func:`~pig_transit.sweep_run.most_local_workers` (a few per core)."""
+    from .argtypes import number
     from .sweep_run import most_local_workers
 
     return number("--workers", low=1, low_open=False, high=most_local_workers(), integer=True)(text)
 
 
 def _sweep(args) -> int:
-    from .interrupts import exit_status
+    from .interrupts import exit_status, ignored
     from .outputs import output_folder
     from .sweep import SweepError, load_sweep
     from .sweep_run import RunStore, SweepInterruptedError, check_pool, run_sweep
@@ -39,7 +38,8 @@ def _sweep(args) -> int:
                 counts = run_sweep(sweep, store, workers=args.workers, scheduler=args.scheduler, traces=args.traces,
                                    limit=args.limit, chunk=args.chunk, progress=not args.quiet, written=written)
             except SweepInterruptedError:  # the table of the runs kept; the folder stays marked INCOMPLETE
-                with contextlib.suppress(SweepError):  # no run recorded yet: no table to write
+                # a second Ctrl-C or SIGTERM does not cut it short; no run recorded yet: no table to write
+                with ignored(), contextlib.suppress(SweepError):
                     _redraw(store, plots=False, reason="interrupted: the table and answer only")
                 raise
             redo = f", {counts['redo']} timed out or lost found and run again" if counts["redo"] else ""
@@ -79,6 +79,8 @@ def _report(store, written: list, args) -> int:
 
 def add_sweep_parser(sub) -> None:
     """Add the ``sweep`` subcommand to the ``pig-transit`` subparsers ``sub``."""
+    from .argtypes import count
+
     sw = sub.add_parser("sweep", help="run a design sweep or Monte-Carlo study (Dask), or redraw its report")
     sw.add_argument("spec", nargs="?", help="sweep TOML file (see pig_transit.sweep)")
     sw.add_argument("--report", metavar="DIR", help="redraw the table, answer and plots of the sweep in DIR")

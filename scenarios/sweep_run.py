@@ -455,7 +455,8 @@ def client_for(scheduler: str | None, workers: int | None):
     ``workers``.
 
     Ctrl-C and SIGTERM wait for the local pool to start (:func:`~pig_transit.interrupts.deferred`), then stop
-    it: a pool stopped half-started is not closed (Dask fails closing it at exit, with a traceback).
+    it: a pool stopped half-started is not closed (Dask fails closing it at exit, with a traceback). They wait
+    for it to close too, then are raised (unless the block raised already: its exception is the one raised).
     """
     from dask.distributed import Client
 
@@ -463,10 +464,18 @@ def client_for(scheduler: str | None, workers: int | None):
         with connect(scheduler) as client:
             yield client
         return
-    with contextlib.ExitStack() as stack:
+    stack = contextlib.ExitStack()
+    try:
         with deferred():  # raises on leaving, once the pool is on the stack to close
             cluster = stack.enter_context(local_cluster(workers))
-        yield stack.enter_context(Client(cluster))
+            client = stack.enter_context(Client(cluster))
+        yield client
+    except BaseException:
+        with contextlib.suppress(KeyboardInterrupt), deferred():  # the block's exception is the one raised
+            stack.close()
+        raise
+    with deferred():
+        stack.close()
 
 
 def connect(scheduler: str):
@@ -556,11 +565,9 @@ def _execute(client, job: dict, plan: list, todo: list, chunk: int | None, store
             counts["ran"] += len(records)
             counts["failed"] += sum(r["status"] in FAILED_STATUSES for r in records)
             bar.update(counts["before"] + counts["ran"], counts["failed"])
-    except KeyboardInterrupt as exc:
+    except KeyboardInterrupt:  # run_sweep says what is kept
         client.cancel(list(futures))
-        raise SweepInterruptedError(f"{stopped(exc)}: {len(store.records(counts['total']))} of {counts['total']} "
-                                    f"runs kept in {store.folder}; run the same command again to do the rest",
-                                    signum=signal_of(exc)) from None
+        raise
     finally:
         bar.close()
 
@@ -615,6 +622,9 @@ def run_sweep(sweep: Sweep, out: str | Path | RunStore, *, workers: int | None =
 
     Raises
     ------
+    SweepInterruptedError
+        On Ctrl-C or SIGTERM (under :func:`~pig_transit.interrupts.terminable`) wherever they come, the local
+        pool starting, running or closing: the runs done are kept in ``out``, and the message says how many.
     SweepError
         For ``workers``, ``limit`` or ``chunk`` under 1, ``workers`` above :func:`most_local_workers` or with
         ``scheduler`` (:func:`check_pool`), a ``scheduler`` that does not answer (:func:`connect`, before any
@@ -622,16 +632,37 @@ def run_sweep(sweep: Sweep, out: str | Path | RunStore, *, workers: int | None =
     """
     workers, limit, chunk = _counts(workers, scheduler, limit, chunk)
     plan = design(sweep)
+    store = RunStore.of(out)
+    try:
+        return _run_stored(sweep, plan, store, written, (workers, scheduler, limit, chunk),
+                           {"traces": traces, "fmu_dir": fmu_dir, "progress": progress})
+    except KeyboardInterrupt as exc:  # wherever it came: the pool starting, running, closing
+        raise _interrupted(exc, store, len(plan)) from None
+
+
+def _run_stored(sweep: Sweep, plan: list, store: RunStore, written: list | None, pool: tuple, options: dict) -> dict:
+    """:func:`run_sweep` of the ``plan`` into ``store``, with its ``(workers, scheduler, limit, chunk)`` checked
+    (``pool``) and its ``traces``, ``fmu_dir`` and ``progress`` (``options``); returns its counts."""
+    workers, scheduler, limit, chunk = pool
     meta = sweep_meta(sweep, plan)
     with contextlib.ExitStack() as stack:  # a cluster to run on first: refused if it does not answer
         client = None if scheduler is None else stack.enter_context(client_for(scheduler, None))
-        store = _begun(out, meta, written)
+        _begun(store, meta, written)
         todo, counts = _resume(store, len(plan), limit)
         if todo:
-            job = _job(sweep, meta, traces, fmu_dir, scheduler)
+            job = _job(sweep, meta, options["traces"], options["fmu_dir"], scheduler)
             client = client or stack.enter_context(client_for(None, workers))
-            _execute(client, job, plan, todo, chunk, store, progress, counts)
+            _execute(client, job, plan, todo, chunk, store, options["progress"], counts)
     return counts
+
+
+def _interrupted(exc: KeyboardInterrupt, store: RunStore, total: int) -> SweepInterruptedError:
+    """The :class:`SweepInterruptedError` of a sweep of ``total`` runs into ``store`` stopped by ``exc``: the
+    signal, the runs kept and where."""
+    kept = len(store.records(total))
+    rest = "do the rest" if kept < total else "draw the report"
+    return SweepInterruptedError(f"{stopped(exc)}: {kept} of {total} runs kept in {store.folder}; run the same "
+                                 f"command again to {rest}", signum=signal_of(exc))
 
 
 def check_pool(workers, scheduler, names: tuple[str, str] = ("workers", "scheduler")) -> None:

@@ -224,7 +224,7 @@ def test_an_interrupted_run_leaves_no_earlier_summary_claiming_the_folder_comple
     (signal.SIGTERM, 143, "pig-transit run: terminated (SIGTERM); {out} is marked INCOMPLETE\n"),
 ])
 def test_a_signal_during_the_simulation_stops_the_run_as_ctrl_c_does(cache, tmp_path, signum, status, message):
-    """Before (Ctrl-C): reported as 'an FMU refused the inputs', exit 2."""
+    """Before (Ctrl-C): reported as 'an FMU refused the inputs', exit 2; in FMU start-up, a traceback."""
     out = tmp_path / "o"
     env = dict(os.environ, PIG_TRANSIT_CACHE=str(cache))
     proc = subprocess.Popen([sys.executable, "-m", "pig_transit.cli", "run", "crude_trunkline", "--step", "0.25",
@@ -234,7 +234,8 @@ def test_a_signal_during_the_simulation_stops_the_run_as_ctrl_c_does(cache, tmp_
         deadline = time.monotonic() + 60
         while not (out / "INCOMPLETE").exists() and time.monotonic() < deadline and proc.poll() is None:
             time.sleep(0.05)
-        time.sleep(1.0)  # into the stepping loop (FMU start-up takes well under a second), mostly in FMU code
+        # at once: wherever the run is (FMUs made, started, stepping, freed) the signal is held back from their
+        # code and stops the run the same way (tests/test_signals.py sends one from each stage)
         proc.send_signal(signum)
         _, err = proc.communicate(timeout=60)
     finally:
