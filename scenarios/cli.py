@@ -431,6 +431,15 @@ def _refusals() -> tuple:
     return ValueError, MapFormatError, MapRangeError, FileNotFoundError, RuntimeError, OutputFolderError
 
 
+def _marked(args) -> Path | None:
+    """The output folder a stopped command leaves marked ``INCOMPLETE``: None before the run took one, or if
+    its marker is gone (the signal came as the folder was completed, its outputs all written)."""
+    from .outputs import MARKER
+
+    marked = getattr(args, "marked", None)
+    return marked if marked is not None and (Path(marked) / MARKER).exists() else None
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status (2 bad input or a refusal, 130 Ctrl-C, 143 SIGTERM).
 
@@ -449,7 +458,7 @@ def main(argv: list[str] | None = None) -> int:
                 args = build_parser().parse_args(argv)
             return args.func(args)
     except KeyboardInterrupt as exc:
-        marked = getattr(args, "marked", None)  # None: interrupted before the run took its output folder
+        marked = _marked(args)
         where = f"; {marked} is marked INCOMPLETE" if marked is not None else ""
         echo = "\n" if signal_of(exc) == signal.SIGINT else ""  # off the line of the terminal's ^C
         command = f"pig-transit {args.command}" if args.command else "pig-transit"  # None: before parsing

@@ -253,3 +253,14 @@ def test_a_second_ctrl_c_while_the_table_is_written_does_not_cut_it_short(tmp_pa
     assert (out / "results.parquet").exists() and (out / "INCOMPLETE").exists()
     assert "partial sweep: 1 of 2 runs not run yet" in (out / "answer.txt").read_text()
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # ignored while the table was written only
+
+
+def test_a_signal_once_the_run_completed_its_folder_does_not_call_it_incomplete(cache, tmp_path, monkeypatch, capsys):
+    """Before: ``...; OUT is marked INCOMPLETE`` for a folder whose marker was gone, every output written."""
+    from pig_transit import report
+
+    monkeypatch.setattr(report, "format_summary", _kill_then(signal.SIGTERM, report.format_summary))
+    out = tmp_path / "o"
+    assert main(["run", "paper_water", "--out", str(out), "--no-plots", "--quiet"]) == 143
+    assert capsys.readouterr().err == "pig-transit run: terminated (SIGTERM)\n"
+    assert json.loads((out / "summary.json").read_text())["complete"] and not (out / "INCOMPLETE").exists()
