@@ -47,8 +47,17 @@ class Interrupted(KeyboardInterrupt):
         self.signum = int(signum)
 
 
+RECEIVED: list = [None]
+"""The first signal of :data:`SIGNALS` the command of :func:`terminable` received (``[None]``: none). Kept
+because the exception a signal handler raises can be swallowed: raised inside a weakref callback or a
+finaliser (the import system's module-lock callback, seen here), Python prints "Exception ignored" and goes
+on, and a broad ``except`` anywhere may catch it too. :func:`deferred` starts from it, and
+:func:`terminable` raises it on leaving, so a signal once received always stops the command."""
+
+
 def _raise(signum, frame):
-    """The SIGTERM handler of :func:`terminable`: stop as Ctrl-C does."""
+    """The handler of :func:`terminable`: record the signal (:data:`RECEIVED`), then stop as Ctrl-C does."""
+    RECEIVED[0] = RECEIVED[0] or signum
     raise Interrupted(signum=signum)
 
 
@@ -58,7 +67,12 @@ def signal_of(exc: BaseException) -> int:
 
 
 def exit_status(exc: BaseException) -> int:
-    """The exit status of a command stopped by ``exc``: 128 + :func:`signal_of` (130 Ctrl-C, 143 SIGTERM)."""
+    """The exit status of a command stopped by ``exc``: 128 + :func:`signal_of` (130 Ctrl-C, 143 SIGTERM).
+
+    The command reports its stop with it, so the signal counts as handled: :data:`RECEIVED` is cleared, and
+    :func:`terminable` raises nothing more on leaving.
+    """
+    RECEIVED[0] = None
     return 128 + signal_of(exc)
 
 
@@ -75,16 +89,23 @@ def _main_thread() -> bool:
 
 @contextlib.contextmanager
 def terminable():
-    """In the block, SIGTERM raises :class:`Interrupted` as Ctrl-C raises ``KeyboardInterrupt``; the previous
-    handler is restored after. Only in the main thread (elsewhere Python cannot set a handler)."""
+    """In the block, SIGTERM raises :class:`Interrupted` as Ctrl-C raises ``KeyboardInterrupt`` (Ctrl-C too,
+    where its handler is Python's default: by :func:`_raise`, which records it); the previous handlers are
+    restored after. A signal received whose exception was swallowed (:data:`RECEIVED`) is raised on leaving.
+    Only in the main thread (elsewhere Python cannot set a handler)."""
     if not _main_thread():
         yield
         return
-    previous = signal.signal(signal.SIGTERM, _raise)
+    RECEIVED[0] = None
+    mine = [s for s in SIGNALS if s == signal.SIGTERM or signal.getsignal(s) is signal.default_int_handler]
+    previous = {s: signal.signal(s, _raise) for s in mine}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for s, h in previous.items():
+            signal.signal(s, h)
+    if RECEIVED[0] is not None:  # received, but its exception swallowed: the command still stops
+        raise Interrupted(signum=RECEIVED[0])
 
 
 @contextlib.contextmanager
@@ -101,7 +122,7 @@ def deferred():
     thread, and only for a signal whose handler raises (Python's default for SIGINT, :func:`terminable`'s for
     SIGTERM); the previous handlers are restored after.
     """
-    flag: list = [None]
+    flag: list = [RECEIVED[0]]  # a signal whose exception was swallowed before: stop at once
     held = [s for s in SIGNALS if signal.getsignal(s) in (signal.default_int_handler, _raise)] \
         if _main_thread() else []
 
@@ -119,6 +140,7 @@ def deferred():
         for s, h in previous.items():
             signal.signal(s, h)
     if flag[0] is not None:
+        RECEIVED[0] = None  # delivered: raised here, where nothing swallows it
         raise Interrupted(signum=flag[0])
 
 

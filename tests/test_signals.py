@@ -264,3 +264,27 @@ def test_a_signal_once_the_run_completed_its_folder_does_not_call_it_incomplete(
     assert main(["run", "paper_water", "--out", str(out), "--no-plots", "--quiet"]) == 143
     assert capsys.readouterr().err == "pig-transit run: terminated (SIGTERM)\n"
     assert json.loads((out / "summary.json").read_text())["complete"] and not (out / "INCOMPLETE").exists()
+
+
+def test_a_signal_whose_exception_is_swallowed_still_stops_the_run(cache, tmp_path, monkeypatch, capsys):
+    """Seen in about 1 run in 25 of ``tests/test_cli.py``'s SIGTERM case: the handler's exception, raised inside
+    the import system's module-lock weakref callback, was "ignored" by Python, and the run went on to exit 0
+    with every output written. The signal is recorded as it is received (``interrupts.RECEIVED``): the next
+    hold of the FMUs starts stopped, and the run ends as any other stopped run does."""
+    from pig_transit import cli
+
+    real = cli._fmus
+
+    def swallowing():
+        with contextlib.suppress(KeyboardInterrupt):  # as a weakref callback's exception is ignored
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(1.0)  # the handler runs here
+        return real()
+
+    monkeypatch.setattr(cli, "_fmus", swallowing)
+    out = tmp_path / "o"
+    assert main(["run", "paper_water", "--out", str(out), "--quiet", "--no-plots"]) == 143
+    assert capsys.readouterr().err == f"pig-transit run: terminated (SIGTERM); {out} is marked INCOMPLETE\n"
+    assert (out / "INCOMPLETE").exists() and not (out / "trace.csv").exists()
+    monkeypatch.setattr(cli, "_fmus", real)
+    assert main(["run", "paper_water", "--out", str(out), "--quiet", "--no-plots"]) == 0  # a new command: no signal
