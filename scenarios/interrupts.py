@@ -88,6 +88,18 @@ def _main_thread() -> bool:
 
 
 @contextlib.contextmanager
+def _handling(signals, handler):
+    """``handler`` for each of ``signals`` in the block, the previous handlers restored after (the one
+    mechanism of :func:`terminable`, :func:`deferred` and :func:`ignored`). Only in the main thread."""
+    previous = {s: signal.signal(s, handler) for s in signals} if _main_thread() else {}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+@contextlib.contextmanager
 def terminable():
     """In the block, SIGTERM raises :class:`Interrupted` as Ctrl-C raises ``KeyboardInterrupt`` (Ctrl-C too,
     where its handler is Python's default: by :func:`_raise`, which records it); the previous handlers are
@@ -98,12 +110,8 @@ def terminable():
         return
     RECEIVED[0] = None
     mine = [s for s in SIGNALS if s == signal.SIGTERM or signal.getsignal(s) is signal.default_int_handler]
-    previous = {s: signal.signal(s, _raise) for s in mine}
-    try:
+    with _handling(mine, _raise):
         yield
-    finally:
-        for s, h in previous.items():
-            signal.signal(s, h)
     if RECEIVED[0] is not None:  # received, but its exception swallowed: the command still stops
         raise Interrupted(signum=RECEIVED[0])
 
@@ -129,16 +137,13 @@ def deferred():
     def handler(signum, frame):
         flag[0] = flag[0] or signum
 
-    previous = {s: signal.signal(s, handler) for s in held}
-    try:
-        yield flag
-    except Exception:
-        if flag[0] is None:
-            raise
-        # failed after the signal (a worker process it stopped, ...): stopped by the signal all the same
-    finally:
-        for s, h in previous.items():
-            signal.signal(s, h)
+    with _handling(held, handler):
+        try:
+            yield flag
+        except Exception:
+            if flag[0] is None:
+                raise
+            # failed after the signal (a worker process it stopped, ...): stopped by the signal all the same
     if flag[0] is not None:
         RECEIVED[0] = None  # delivered: raised here, where nothing swallows it
         raise Interrupted(signum=flag[0])
@@ -151,12 +156,8 @@ def ignored():
     For what a command stopped by one of them still writes (a sweep's table of the runs kept): a second
     signal, a second Ctrl-C a moment after the first, would otherwise cut it short. Only in the main thread.
     """
-    previous = {s: signal.signal(s, signal.SIG_IGN) for s in SIGNALS} if _main_thread() else {}
-    try:
+    with _handling(SIGNALS, signal.SIG_IGN):
         yield
-    finally:
-        for s, h in previous.items():
-            signal.signal(s, h)
 
 
 @contextlib.contextmanager

@@ -621,30 +621,21 @@ def step_refinement(scenario, v_steady: float, h: float) -> tuple[float, float |
     return v_launch, held if held is not None and held < h else None
 
 
-def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress, v_launch: float = -math.inf,
-              held_step: float | None = None, interrupted: list | None = None) -> tuple[list, bool, StepCounts]:
+def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress, v_launch: float,
+              held_step: float | None, interrupted: list) -> tuple[list, bool, StepCounts]:
     """The stepping loop: couple, step every FMU, read, record; returns ``(rows, arrived, step counts)``.
 
     While the PIG is held by static friction or accelerates faster than :data:`FINE_ACCELERATION`, steps are
-    ``held_step`` [s] long if given (``run.held_step``).
+    ``held_step`` [s] long if given (``run.held_step``; ``None``: none).
 
-    Inside the first step, while the PIG is below ``v_launch`` [m/s], the steps are
+    Inside the first step, while the PIG is below ``v_launch`` [m/s] (``-inf``: never), the steps are
     ``h / LAUNCH_SUBSTEPS`` long, so the launch transient is resolved whatever ``h``. The steps of both kinds
     are counted as they are chosen (:class:`StepCounts`), in their branches only.
 
     ``interrupted``: the flag of the :func:`~pig_transit.interrupts.deferred` the caller holds Ctrl-C and
-    SIGTERM back with (:func:`_run_instances`: over the FMUs' whole lifetime); the loop stops between steps
-    once it is set. Without one the loop holds them back itself, and raises on leaving.
+    SIGTERM back with over the FMUs' whole lifetime (:func:`_run_instances`, the SSP runner); the loop stops
+    between steps once it is set.
     """
-    if interrupted is not None:
-        return _steps(wiring, slaves, h, t_stop, progress, v_launch, held_step, interrupted)
-    with deferred() as flag:
-        return _steps(wiring, slaves, h, t_stop, progress, v_launch, held_step, flag)
-
-
-def _steps(wiring: _Wiring, slaves, h: float, t_stop: float, progress, v_launch: float, held_step: float | None,
-           interrupted: list) -> tuple[list, bool, StepCounts]:
-    """The loop of :func:`_simulate`, stopping between steps once ``interrupted[0]`` is set."""
     steppers = [(s.fmu.dll.fmi2DoStep, s.fmu.component) for s in slaves.values()]
     master = wiring.master
     wiring.couple()  # the inputs the first step will hold, for the launch row
