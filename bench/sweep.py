@@ -141,7 +141,7 @@ def _rounds(args, tmp: Path, fmu_dir: Path, extracted: Path) -> dict:
 def _pool(args, tmp: Path, fmu_dir: Path) -> dict:
     """The default local pool: its cluster start [s] alone, then a sweep of N runs starting its own cluster."""
     t0 = time.perf_counter()
-    with client_for(None, args.workers) as client:
+    with client_for(args.workers) as client:
         start = time.perf_counter() - t0
         client.run(os.getpid)  # every worker answers
     return {"start": start} | _timed_sweep(_sweep(tmp, args.runs), tmp / "pool", workers=args.workers,

@@ -29,9 +29,10 @@ def number(option: str, unit: str = "", low: float | None = 0.0, low_open: bool 
     return parse
 
 
-def count(option: str):
-    """An argparse ``type`` for a whole number ``>= 1`` written as such (:func:`number` with ``integer``)."""
-    return number(option, low=1, low_open=False, integer=True)
+def count(option: str, high: int | None = None):
+    """An argparse ``type`` for a whole number ``>= 1`` (and ``<= high``, if given) written as such
+    (:func:`number` with ``integer``)."""
+    return number(option, low=1, low_open=False, high=high, integer=True)
 
 
 def file_out(option: str):

@@ -62,7 +62,7 @@ from .interrupts import deferred
 __all__ = ["TransitResult", "run_scenario", "TRACE_COLUMNS", "TRACE_BINDINGS", "COUPLINGS", "CONTROLLER_COUPLINGS",
            "COMPRESSIBLE_COUPLINGS", "COMPRESSIBLE_TRACE_BINDINGS", "trace_bindings", "SimulationError",
            "FmuRefusalError", "LAUNCH_FRACTION", "LAUNCH_SUBSTEPS", "extract_fmus", "FmuInstances",
-           "step_refinement", "StepCounts", "line_start", "LINE_FMUS"]
+           "step_refinement", "held_step", "StepCounts", "line_start", "LINE_FMUS"]
 
 COUPLINGS = (
     # (FMU input, source): "fmu.variable" names; "master.*" are the master's own values
@@ -617,8 +617,14 @@ def step_refinement(scenario, v_steady: float, h: float) -> tuple[float, float |
     (none without one), and ``run.held_step`` while the PIG is held or in a transient (None if it is not below
     ``h``: every step is as short already, and none counts as held)."""
     v_launch = LAUNCH_FRACTION * v_steady if math.isfinite(v_steady) else -math.inf
+    return v_launch, held_step(scenario, h)
+
+
+def held_step(scenario, h: float) -> float | None:
+    """The scenario's ``run.held_step`` [s] if it is below the step ``h`` [s], else ``None`` (every step is as
+    short already, and none counts as held)."""
     held = scenario.run.held_step
-    return v_launch, held if held is not None and held < h else None
+    return held if held is not None and held < h else None
 
 
 def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress, v_launch: float,

@@ -39,7 +39,7 @@ import math
 
 import numpy as np
 
-from .master import LAUNCH_FRACTION, LAUNCH_SUBSTEPS, TransitResult, trace_bindings
+from .master import LAUNCH_FRACTION, LAUNCH_SUBSTEPS, TransitResult, held_step, trace_bindings
 
 __all__ = ["summarise", "write_trace", "trace_table", "write_table", "write_summary", "summary_json", "plain_json",
            "format_summary", "SCHEMA", "SCHEMA_VERSION", "LAUNCH_FRACTION", "launch_end", "stall_events",
@@ -180,9 +180,8 @@ def step_counts(result: TransitResult) -> dict:
     """
     counts = result.step_counts
     if counts is None:
-        held = result.scenario.run.held_step
-        return {"steps [1]": len(result.trace["time"]) - 1,
-                "held_step [s]": float(held) if held is not None and held < result.step else None,
+        held = held_step(result.scenario, result.step)
+        return {"steps [1]": len(result.trace["time"]) - 1, "held_step [s]": None if held is None else float(held),
                 "held_steps [1]": None, "launch_substeps [1]": None}
     return {"steps [1]": counts.steps, "held_step [s]": None if counts.held_step is None else float(counts.held_step),
             "held_steps [1]": counts.held, "launch_substeps [1]": counts.launch}
@@ -251,14 +250,14 @@ def summarise(result: TransitResult) -> dict:
     }
 
 
-def trace_table(result: TransitResult, keep: np.ndarray | None = None) -> dict[str, np.ndarray]:
-    """The trace as ``{"name [unit]": values}``, its columns in order, the samples ``keep`` (default: all).
+def trace_table(result: TransitResult) -> dict[str, np.ndarray]:
+    """The trace as ``{"name [unit]": values}``, its columns in order.
 
     The columns of :data:`~pig_transit.master.TRACE_COLUMNS`, and for a compressible line those of
     :data:`~pig_transit.master.COMPRESSIBLE_TRACE_BINDINGS` after them.
     """
     bindings = trace_bindings(result.scenario.pipeline.model == "compressible")
-    return {f"{n} [{u}]": result.trace[n] if keep is None else result.trace[n][keep] for n, u, _ in bindings}
+    return {f"{n} [{u}]": result.trace[n] for n, u, _ in bindings}
 
 
 def write_table(table: dict, fh) -> None:

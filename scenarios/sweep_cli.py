@@ -12,10 +12,10 @@ __all__ = ["add_sweep_parser"]
 def _workers(text: str) -> int:
     """The argparse ``type`` of ``--workers``: a whole number from 1 to
     :func:`~pig_transit.sweep_run.most_local_workers` (a few per core)."""
-    from .argtypes import number
+    from .argtypes import count
     from .sweep_run import most_local_workers
 
-    return number("--workers", low=1, low_open=False, high=most_local_workers(), integer=True)(text)
+    return count("--workers", high=most_local_workers())(text)
 
 
 def _sweep(args) -> int:

@@ -156,7 +156,7 @@ def _thinned(result) -> dict:
     most :data:`TRACE_POINTS` samples spread evenly over it, the first and the last among them."""
     n = len(result.trace["time"])
     keep = np.unique(np.linspace(0, n - 1, min(n, TRACE_POINTS)).round().astype(int))
-    return {name: [float(x) for x in values] for name, values in trace_table(result, keep).items()}
+    return {name: [float(x) for x in values[keep]] for name, values in trace_table(result).items()}
 
 
 def _outcome(result, job: dict) -> dict:
@@ -450,9 +450,8 @@ def local_cluster(workers: int | None = None):
 
 
 @contextlib.contextmanager
-def client_for(scheduler: str | None, workers: int | None):
-    """A Dask client: of the cluster at ``scheduler`` (:func:`connect`), or of a new :func:`local_cluster` of
-    ``workers``.
+def client_for(workers: int | None):
+    """A Dask client of a new :func:`local_cluster` of ``workers`` (a cluster at an address: :func:`connect`).
 
     Ctrl-C and SIGTERM wait for the local pool to start (:func:`~pig_transit.interrupts.deferred`), then stop
     it: a pool stopped half-started is not closed (Dask fails closing it at exit, with a traceback). They wait
@@ -460,10 +459,6 @@ def client_for(scheduler: str | None, workers: int | None):
     """
     from dask.distributed import Client
 
-    if scheduler is not None:
-        with connect(scheduler) as client:
-            yield client
-        return
     stack = contextlib.ExitStack()
     try:
         with deferred():  # raises on leaving, once the pool is on the stack to close
@@ -630,7 +625,8 @@ def run_sweep(sweep: Sweep, out: str | Path | RunStore, *, workers: int | None =
         ``scheduler`` (:func:`check_pool`), a ``scheduler`` that does not answer (:func:`connect`, before any
         file is written), or an output folder holding another sweep or damaged.
     """
-    workers, limit, chunk = _counts(workers, scheduler, limit, chunk)
+    check_pool(workers, scheduler)
+    workers, limit, chunk = _counts(workers, limit, chunk)
     plan = design(sweep)
     store = RunStore.of(out)
     try:
@@ -646,12 +642,14 @@ def _run_stored(sweep: Sweep, plan: list, store: RunStore, written: list | None,
     workers, scheduler, limit, chunk = pool
     meta = sweep_meta(sweep, plan)
     with contextlib.ExitStack() as stack:  # a cluster to run on first: refused if it does not answer
-        client = None if scheduler is None else stack.enter_context(client_for(scheduler, None))
-        _begun(store, meta, written)
+        client = None if scheduler is None else stack.enter_context(connect(scheduler))
+        store.begin(meta)
+        if written is not None:
+            written.append(store.meta_path)
         todo, counts = _resume(store, len(plan), limit)
         if todo:
             job = _job(sweep, meta, options["traces"], options["fmu_dir"], scheduler)
-            client = client or stack.enter_context(client_for(None, workers))
+            client = client or stack.enter_context(client_for(workers))
             _execute(client, job, plan, todo, chunk, store, options["progress"], counts)
     return counts
 
@@ -682,23 +680,12 @@ def check_pool(workers, scheduler, names: tuple[str, str] = ("workers", "schedul
                          f"{s} runs the sweep on its own workers; give {w} or {s}, not both")
 
 
-def _counts(workers, scheduler, limit, chunk) -> tuple:
+def _counts(workers, limit, chunk) -> tuple:
     """``(workers, limit, chunk)`` checked as :func:`run_sweep` takes them (ints, or ``None``: the default)."""
-    check_pool(workers, scheduler)
-    most = {"workers": most_local_workers()}
-    return tuple(None if value is None else check_number(name, value, integer=True, low=1, high=most.get(name),
-                                                         error=SweepError)
+    return tuple(None if value is None else
+                 check_number(name, value, integer=True, low=1, error=SweepError,
+                              high=most_local_workers() if name == "workers" else None)
                  for name, value in (("workers", workers), ("limit", limit), ("chunk", chunk)))
-
-
-def _begun(out, meta: dict, written: list | None) -> RunStore:
-    """The run store of the folder ``out`` (:meth:`RunStore.of`), begun for the sweep of ``meta``
-    (:meth:`RunStore.begin`), its ``sweep.json`` added to ``written`` if given."""
-    store = RunStore.of(out)
-    store.begin(meta)
-    if written is not None:
-        written.append(store.meta_path)
-    return store
 
 
 def _resume(store: RunStore, total: int, limit: int | None) -> tuple[list, dict]:
