@@ -632,15 +632,13 @@ def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress, v_laun
     """The stepping loop: couple, step every FMU, read, record; returns ``(rows, arrived, step counts)``.
 
     While the PIG is held by static friction or accelerates faster than :data:`FINE_ACCELERATION`, steps are
-    ``held_step`` [s] long if given (``run.held_step``; ``None``: none).
+    ``held_step`` [s] long if given (``run.held_step``; ``None``: none). Inside the first step, while the PIG
+    is below ``v_launch`` [m/s] (``-inf``: never), the steps are ``h / LAUNCH_SUBSTEPS`` long, so the launch
+    transient is resolved whatever ``h``. The steps of both kinds are counted as they are chosen
+    (:class:`StepCounts`), in their branches only.
 
-    Inside the first step, while the PIG is below ``v_launch`` [m/s] (``-inf``: never), the steps are
-    ``h / LAUNCH_SUBSTEPS`` long, so the launch transient is resolved whatever ``h``. The steps of both kinds
-    are counted as they are chosen (:class:`StepCounts`), in their branches only.
-
-    ``interrupted``: the flag of the :func:`~pig_transit.interrupts.deferred` the caller holds Ctrl-C and
-    SIGTERM back with over the FMUs' whole lifetime (:func:`_run_instances`, the SSP runner); the loop stops
-    between steps once it is set.
+    ``interrupted``: the flag of the caller's :func:`~pig_transit.interrupts.deferred` over the FMUs' lifetime
+    (:func:`_run_instances`, the SSP runner); the loop stops between steps once it is set.
     """
     steppers = [(s.fmu.dll.fmi2DoStep, s.fmu.component) for s in slaves.values()]
     master = wiring.master
