@@ -19,9 +19,12 @@ EXACT_INTEGERS = 2.0 ** 53
 not the 301-digit int it would convert to; every bound a count meets lies far below it)."""
 
 
-def _shown(value) -> str:
-    """``value`` as written: ``5`` stays ``5`` (not ``5.0``); a NumPy scalar as the Python number it holds."""
-    if isinstance(value, bool) or type(value) in (int, float):
+def _shown(value, written: str = "") -> str:
+    """``value`` as written: ``written`` if given (the text a number was read from), else ``5`` stays ``5`` (not
+    ``5.0``) and a NumPy scalar is shown as the Python number it holds."""
+    if written:
+        text = written
+    elif isinstance(value, bool) or type(value) in (int, float):
         text = repr(value)
     elif isinstance(value, numbers.Integral):
         text = repr(int(value))
@@ -56,7 +59,7 @@ def _as_number(value, integer: bool):
 
 def check_number(name: str, value, unit: str = "", low=None, high=None, low_open: bool = False,
                  high_open: bool = False, *, integer: bool = False, error: type[Exception] = ValueError,
-                 high_text: str = ""):
+                 high_text: str = "", written: str = ""):
     """Return ``value`` as a float (an int if ``integer``), or raise ``error`` unless it is one in range.
 
     A number is an int or float (a NumPy scalar too, not an array), not a bool or a string, and finite; a whole
@@ -78,6 +81,9 @@ def check_number(name: str, value, unit: str = "", low=None, high=None, low_open
         Whether ``value`` must be a whole number.
     error : type of Exception
         What to raise (``ValueError``; a front end's own error, such as ``ScenarioError``).
+    written : str
+        The text ``value`` was read from, shown in its place (``"1e400"``, not ``inf``); ``""``: ``value``'s own
+        ``repr``. For a value read from text (a command-line argument, an XML attribute).
 
     Raises
     ------
@@ -95,8 +101,8 @@ def check_number(name: str, value, unit: str = "", low=None, high=None, low_open
         return v
     rule = " and ".join(_bounds(low, high, low_open, high_open, high_text))
     if v is None and not integer:
-        raise error(f"{name} = {_shown(value)}: must be a number" + (f" [{unit}]" if unit else ""))
-    shown = f"{name} = {_shown(value)}" + (f" {unit}" if unit else "")
+        raise error(f"{name} = {_shown(value, written)}: must be a number" + (f" [{unit}]" if unit else ""))
+    shown = f"{name} = {_shown(value, written)}" + (f" {unit}" if unit else "")
     if integer:
         raise error(f"{shown}: must be an integer" + (f" {rule}" if rule else ""))
     raise error(f"{shown}: must be finite" + (f" and {rule}" if rule else ""))

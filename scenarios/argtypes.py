@@ -15,16 +15,17 @@ def number(option: str, unit: str = "", low: float | None = 0.0, low_open: bool 
            *, integer: bool = False):
     """An argparse ``type`` refusing a value that is not finite or out of range, naming option, value and range.
 
-    With ``integer``, the value must be written as a whole number (``8``; ``8.0`` is refused as written) and
-    is returned as an int (:func:`~pig_model.checks.check_number`).
+    The refusal shows the value as the user wrote it (``--step = 1e400 s``, not the ``inf`` it parses to; text
+    that is no number quoted, ``--step = 'fast'``). With ``integer``, the value must be written as a whole number
+    (``8``; ``8.0`` is refused as written) and is returned as an int (:func:`~pig_model.checks.check_number`).
     """
     def parse(text: str) -> float | int:
         try:
-            value = int(text) if integer else float(text)
+            value, written = int(text) if integer else float(text), text
         except ValueError:
-            value = text  # refused below, as written
+            value, written = text, ""  # refused below, as its repr: text, not a number
         return check_number(option, value, unit, low=low, high=high, low_open=low_open, integer=integer,
-                            error=argparse.ArgumentTypeError)
+                            error=argparse.ArgumentTypeError, written=written)
 
     return parse
 

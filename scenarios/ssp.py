@@ -257,14 +257,14 @@ def read_ssd(text: bytes, where: str = SSD_NAME) -> tuple[dict, tuple, float, fl
 def _real(where: str, owner, element, attribute: str = "value", unit: str = "") -> float:
     """The number [``unit``] in ``element``'s ``attribute``; one that is missing, not a number or not finite
     is refused by :func:`~pig_model.checks.check_number`, naming ``where`` (the file) and ``owner`` (the
-    parameter, or the element)."""
+    parameter, or the element) and showing it as written (``1e999``, not ``inf``)."""
     text = element.get(attribute)
     try:
-        value = float(text)
+        value, written = float(text), text
     except (TypeError, ValueError):
-        value = text  # refused below, as written
+        value, written = text, ""  # refused below, as its repr: text, not a number
     name = owner.get("name") or owner.tag.split("}")[-1]
-    return check_number(f"{where}: {name} {attribute}", value, unit, error=ScenarioError)
+    return check_number(f"{where}: {name} {attribute}", value, unit, error=ScenarioError, written=written)
 
 
 def _archive(path: Path) -> zipfile.ZipFile:

@@ -50,6 +50,21 @@ def test_a_long_value_is_cut_in_the_message():
     assert str(info.value) == f"mass = {list(range(100))!r}"[:7 + SHOWN] + "...: must be a number [kg]"
 
 
+def test_a_value_read_from_text_is_shown_as_written():
+    """``written``: the text the value was parsed from, in place of its repr (``1e400``, not ``inf``), cut as a
+    repr is; the value returned is the value, not the text."""
+    with pytest.raises(ValueError) as info:
+        check_number("--step", math.inf, "s", low=0.0, low_open=True, written="1e400")
+    assert str(info.value) == "--step = 1e400 s: must be finite and > 0.0"
+    with pytest.raises(ValueError) as info:
+        check_number("cells", 2, integer=True, low=4, written="02")
+    assert str(info.value) == "cells = 02: must be an integer >= 4"
+    with pytest.raises(ValueError) as info:
+        check_number("x", math.inf, "m", written="9" * 400)
+    assert str(info.value) == "x = " + "9" * SHOWN + "... m: must be finite"
+    assert check_number("x", 1000.0, written="1e3") == 1000.0
+
+
 def test_values_come_back_as_floats_or_whole_numbers_as_ints():
     assert check_number("x", 2) == 2.0 and type(check_number("x", 2)) is float
     assert type(check_number("x", np.float32(0.5))) is float

@@ -30,7 +30,7 @@ def test_steady_bad_input(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["steady", "--flow-velocity", "-2", "--no-plots"])
     assert exc.value.code == 2
-    assert "argument --flow-velocity: --flow-velocity = -2.0 m/s: must be finite and > 0" in capsys.readouterr().err
+    assert "argument --flow-velocity: --flow-velocity = -2 m/s: must be finite and > 0.0\n" in capsys.readouterr().err
     assert main(["steady", "--map", "/no/such/map.csv", "--no-plots"]) == 2
     assert "not a bundled map" in capsys.readouterr().err
 
@@ -49,19 +49,37 @@ def _refused(argv, capsys, *fragments):
 
 @pytest.mark.parametrize(("argv", "fragment"), [
     # before: --step 0 and --stop-time 0 were replaced by the scenario's values ("step or scenario.run.step")
-    (["run", "paper_water", "--step", "0"], "argument --step: --step = 0.0 s: must be finite and > 0"),
-    (["run", "paper_water", "--stop-time", "0"], "argument --stop-time: --stop-time = 0.0 s: must be finite and > 0"),
+    # the value as written (before: as parsed, "--step = 0.0 s", "--step = inf s" for 1e400)
+    (["run", "paper_water", "--step", "0"], "argument --step: --step = 0 s: must be finite and > 0.0\n"),
+    (["run", "paper_water", "--stop-time", "0"], "argument --stop-time: --stop-time = 0 s: must be finite and > 0"),
     (["run", "paper_water", "--step", "nan"], "argument --step: --step = nan s: must be finite and > 0"),
-    (["run", "paper_water", "--step", "-1"], "argument --step: --step = -1.0 s: must be finite and > 0"),
+    (["run", "paper_water", "--step", "NaN"], "argument --step: --step = NaN s: must be finite and > 0.0\n"),
+    (["run", "paper_water", "--step", "-1"], "argument --step: --step = -1 s: must be finite and > 0.0\n"),
+    (["run", "paper_water", "--step", "1e400"], "argument --step: --step = 1e400 s: must be finite and > 0.0\n"),
+    (["run", "paper_water", "--stop-time=-1e-400"], "argument --stop-time: --stop-time = -1e-400 s: must be "
+                                                    "finite and > 0.0\n"),  # parsed: -0.0
     (["run", "paper_water", "--stop-time", "inf"], "--stop-time = inf s: must be finite and > 0"),
     (["run", "paper_water", "--step", "fast"], "argument --step: --step = 'fast': must be a number [s]\n"),
-    (["steady", "--density", "0"], "argument --density: --density = 0.0 kg/m3: must be finite and > 0"),
-    (["steady", "--flow-velocity", "0"], "argument --flow-velocity: --flow-velocity = 0.0 m/s: must be finite"),
-    (["steady", "--target-speed", "-2"], "argument --target-speed: --target-speed = -2.0 m/s: must be finite"),
-    (["export-ssp", "paper_water", "--out", "x.ssp", "--step", "0"], "argument --step: --step = 0.0 s: must be"),
+    (["steady", "--density", "0"], "argument --density: --density = 0 kg/m3: must be finite and > 0"),
+    (["steady", "--density=-1E3"], "argument --density: --density = -1E3 kg/m3: must be finite and > 0.0\n"),
+    (["steady", "--flow-velocity", "0"], "argument --flow-velocity: --flow-velocity = 0 m/s: must be finite"),
+    (["steady", "--target-speed", "-2"], "argument --target-speed: --target-speed = -2 m/s: must be finite"),
+    (["export-ssp", "paper_water", "--out", "x.ssp", "--step", "0"], "argument --step: --step = 0 s: must be"),
+    (["export-ssp", "paper_water", "--out", "x.ssp", "--step", "1e400"], "argument --step: --step = 1e400 s: must "
+                                                                         "be finite and > 0.0\n"),
 ])
 def test_every_numeric_argument_is_range_checked(argv, fragment, capsys):
     _refused(argv, capsys, fragment)
+
+
+def test_the_text_as_written_is_for_the_message_only():
+    """A valid value is what ``float`` (``int``, for a count) makes of the text, as before it was shown as written."""
+    from pig_transit.argtypes import count, number
+
+    step = number("--step", "s")
+    assert [step(text) for text in ("1e3", "0.5", "1_0", " 2 ", "7")] == [1000.0, 0.5, 10.0, 2.0, 7.0]
+    assert type(step("7")) is float
+    assert count("--holes")("8") == 8 and type(count("--holes")("8")) is int
 
 
 def test_step_longer_than_the_stop_time_is_refused(cache, tmp_path, capsys):

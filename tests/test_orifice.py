@@ -51,16 +51,17 @@ ORIFICE_ARGS = {"--holes": "8", "--hole-diameter": "0.05", "--loss-coefficient":
 
 
 @pytest.mark.parametrize(("option", "text", "message"), [
-    # before: argparse's "invalid int value: '2.0'", and range errors naming the field (holes), not the option
+    # before: argparse's "invalid int value: '2.0'", and range errors naming the field (holes), not the option;
+    # then a number shown as parsed (--hole-diameter 0 as 0.0): now as written
     ("--holes", "2.0", "--holes = '2.0': must be an integer >= 1"),
     ("--holes", "0", "--holes = 0: must be an integer >= 1"),
     ("--holes", "many", "--holes = 'many': must be an integer >= 1"),
-    ("--hole-diameter", "0", "--hole-diameter = 0.0 m: must be finite and > 0.0"),
+    ("--hole-diameter", "0", "--hole-diameter = 0 m: must be finite and > 0.0"),
     ("--hole-diameter", "wide", "--hole-diameter = 'wide': must be a number [m]"),
-    ("--loss-coefficient", "0", "--loss-coefficient = 0.0 1: must be finite and > 0.0"),
+    ("--loss-coefficient", "0", "--loss-coefficient = 0 1: must be finite and > 0.0"),
     ("--pipe-diameter", "nan", "--pipe-diameter = nan m: must be finite and > 0.0"),
-    ("--density", "-40", "--density = -40.0 kg/m3: must be finite and > 0.0"),
-    ("--max-slip", "1", "--max-slip = 1.0 m/s: must be finite and > 1.0"),
+    ("--density", "-40", "--density = -40 kg/m3: must be finite and > 0.0"),
+    ("--max-slip", "1", "--max-slip = 1 m/s: must be finite and > 1.0"),
 ])
 def test_cli_refuses_bad_input_naming_the_option(option, text, message, tmp_path, capsys):
     out = tmp_path / "m.csv"

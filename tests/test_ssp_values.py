@@ -37,17 +37,17 @@ def test_the_crafted_ssd_reads_back():
 
 
 @pytest.mark.parametrize(("written", "shown"), [
-    ("NaN", "fluid_density value = nan: must be finite"),
+    ("NaN", "fluid_density value = NaN: must be finite"),  # as written, not as parsed (nan)
     ("inf", "fluid_density value = inf: must be finite"),
-    ("-Infinity", "fluid_density value = -inf: must be finite"),
-    ("1e999", "fluid_density value = inf: must be finite"),  # beyond the floats
+    ("-Infinity", "fluid_density value = -Infinity: must be finite"),
+    ("1e999", "fluid_density value = 1e999: must be finite"),  # beyond the floats: as written, not inf
     ("0x10", "fluid_density value = '0x10': must be a number"),
     ("", "fluid_density value = '': must be a number"),
 ])
 def test_a_start_value_that_is_not_a_finite_number_is_refused_naming_file_parameter_and_value(tmp_path, written,
                                                                                               shown):
     """Before: ``float(text)`` let NaN and inf through to the FMU's start values; text that is no number said
-    ``fluid_density value = '0x10': not a number``."""
+    ``fluid_density value = '0x10': not a number``; then a value was shown as parsed (``1e999`` as ``inf``)."""
     path = _archive(tmp_path, _ssd('value="998.0"', f'value="{written}"'))
     for read in (run_ssp, experiment):
         with pytest.raises(ScenarioError) as info:
@@ -58,6 +58,8 @@ def test_a_start_value_that_is_not_a_finite_number_is_refused_naming_file_parame
 @pytest.mark.parametrize(("old", "new", "shown"), [
     (f'stopTime="{STOP!r}"', 'stopTime="nan"', "DefaultExperiment stopTime = nan s: must be finite"),
     (f'baseStepSize="{STEP!r}"', 'baseStepSize="inf"', "FixedStepAlgorithm baseStepSize = inf s: must be finite"),
+    (f'baseStepSize="{STEP!r}"', 'baseStepSize="1e400"', "FixedStepAlgorithm baseStepSize = 1e400 s: must be "
+                                                         "finite"),  # as written, not inf
     (f'baseStepSize="{STEP!r}"', 'baseStepSize="half"', "FixedStepAlgorithm baseStepSize = 'half': must be a "
                                                         "number [s]"),
 ])
