@@ -46,7 +46,7 @@ from xml.etree import ElementTree as ET
 from pig_model.checks import check_number
 
 from . import master
-from .config import Scenario, ScenarioError, read_scenario_data, scenario_from_data
+from .config import RUN_TIME_BOUNDS, Scenario, ScenarioError, read_scenario_data, scenario_from_data
 
 __all__ = ["export_ssp", "run_ssp", "read_ssd", "experiment", "archive_scenario", "SSD_NAME", "SCENARIO_NAME", "NS"]
 
@@ -226,8 +226,9 @@ def read_ssd(text: bytes, where: str = SSD_NAME) -> tuple[dict, tuple, float, fl
     Raises
     ------
     ScenarioError
-        If the SSD is not XML, or lacks a component, the fixed step or the stop time, or a Real value, the step
-        or the stop time is not a finite number.
+        If the SSD is not XML, or lacks a component, the fixed step or the stop time, or a Real value is not a
+        finite number, or the step or the stop time is not one ``> 0``, the step at most the stop time
+        (:func:`_times`).
     """
     try:
         root = ET.fromstring(text)
@@ -251,20 +252,41 @@ def read_ssd(text: bytes, where: str = SSD_NAME) -> tuple[dict, tuple, float, fl
             or algo.get("baseStepSize") is None or exp.get("stopTime") is None):
         raise ScenarioError(f"{where}: needs components line and pig (and optionally ctrl), a DefaultExperiment "
                             f"stopTime and an osp:FixedStepAlgorithm baseStepSize; got components {sorted(comps)}")
-    return comps, links, _real(where, algo, algo, "baseStepSize", "s"), _real(where, exp, exp, "stopTime", "s")
+    return (comps, links, *_times(where, algo, exp))
 
 
-def _real(where: str, owner, element, attribute: str = "value", unit: str = "") -> float:
-    """The number [``unit``] in ``element``'s ``attribute``; one that is missing, not a number or not finite
-    is refused by :func:`~pig_model.checks.check_number`, naming ``where`` (the file) and ``owner`` (the
-    parameter, or the element) and showing it as written (``1e999``, not ``inf``)."""
+def _times(where: str, algo, exp) -> tuple[float, float]:
+    """``(step [s], stop time [s])`` of the SSD ``where``: its ``FixedStepAlgorithm baseStepSize`` and
+    ``DefaultExperiment stopTime``, each ``> 0`` and the step at most the stop time (as a scenario file's
+    ``run.step`` and ``run.stop_time``, :data:`~pig_transit.config.RUN_TIME_BOUNDS`).
+
+    An archive whose own times are not is refused even if the run gives its own (``--step``, ``--stop-time``),
+    as a scenario file's are: the archive is damaged, and every other host runs it at these.
+    """
+    stop = _real(where, exp, exp, "stopTime", "s", **RUN_TIME_BOUNDS)
+    step = _real(where, algo, algo, "baseStepSize", "s", **RUN_TIME_BOUNDS, high=stop,
+                 high_text=f"the stop time {stop!r} s ({_field(where, exp, 'stopTime')})")
+    return step, stop
+
+
+def _field(where: str, owner, attribute: str) -> str:
+    """How a refusal names ``owner``'s ``attribute`` in the SSD ``where``: ``<where>: <name> <attribute>``, the
+    name the parameter's, or the element's tag (``FixedStepAlgorithm baseStepSize``)."""
+    return f"{where}: {owner.get('name') or owner.tag.split('}')[-1]} {attribute}"
+
+
+def _real(where: str, owner, element, attribute: str = "value", unit: str = "", **bounds) -> float:
+    """The number [``unit``] in ``element``'s ``attribute``; one that is missing, not a number, not finite or out
+    of ``bounds`` (:func:`~pig_model.checks.check_number`'s) is refused by it, naming it by :func:`_field`
+    (``where`` the file, ``owner`` the parameter or the element) and showing it as written (``1e999``, not
+    ``inf``)."""
     text = element.get(attribute)
     try:
         value, written = float(text), text
     except (TypeError, ValueError):
         value, written = text, ""  # refused below, as its repr: text, not a number
-    name = owner.get("name") or owner.tag.split("}")[-1]
-    return check_number(f"{where}: {name} {attribute}", value, unit, error=ScenarioError, written=written)
+    return check_number(_field(where, owner, attribute), value, unit, **bounds, error=ScenarioError,
+                        written=written)
 
 
 def _archive(path: Path) -> zipfile.ZipFile:
@@ -364,7 +386,8 @@ def run_ssp(path: Path, *, step: float | None = None, stop_time: float | None = 
     ------
     ScenarioError
         For a file that is not a valid archive, or a step or stop time out of range (the archive's own named
-        as its SSD's ``FixedStepAlgorithm baseStepSize`` and ``DefaultExperiment stopTime``).
+        as its SSD's ``FixedStepAlgorithm baseStepSize`` and ``DefaultExperiment stopTime``, and refused even
+        where ``step`` or ``stop_time`` is given: :func:`read_ssd`).
     """
     path = Path(path)
     wall0 = _time.perf_counter()

@@ -1,6 +1,7 @@
 """The numbers of an SSP archive's SSD: a start value, the fixed step or the stop time that is not a finite number
-is refused naming the file, the parameter and the value (``ssp._real``, by ``check_number``), before any FMU
-is made. Crafted archives: the SSD only, written by ``ssp.system_structure`` and edited."""
+(the times: one not > 0, or the step above the stop time) is refused naming the file, the parameter and the value
+as written (``ssp._real``, by ``check_number``), before any FMU is made. Crafted archives: the SSD only, written
+by ``ssp.system_structure`` and edited."""
 
 import zipfile
 
@@ -56,20 +57,30 @@ def test_a_start_value_that_is_not_a_finite_number_is_refused_naming_file_parame
 
 
 @pytest.mark.parametrize(("old", "new", "shown"), [
-    (f'stopTime="{STOP!r}"', 'stopTime="nan"', "DefaultExperiment stopTime = nan s: must be finite"),
-    (f'baseStepSize="{STEP!r}"', 'baseStepSize="inf"', "FixedStepAlgorithm baseStepSize = inf s: must be finite"),
+    (f'stopTime="{STOP!r}"', 'stopTime="nan"', "DefaultExperiment stopTime = nan s: must be finite and > 0.0"),
+    (f'stopTime="{STOP!r}"', 'stopTime="0"', "DefaultExperiment stopTime = 0 s: must be finite and > 0.0"),
+    (f'baseStepSize="{STEP!r}"', 'baseStepSize="inf"', "FixedStepAlgorithm baseStepSize = inf s: must be finite "
+                                                       "and > 0.0 and <= the stop time 60.0 s ({where}: "
+                                                       "DefaultExperiment stopTime)"),
     (f'baseStepSize="{STEP!r}"', 'baseStepSize="1e400"', "FixedStepAlgorithm baseStepSize = 1e400 s: must be "
-                                                         "finite"),  # as written, not inf
+                                                         "finite and > 0.0 and <= the stop time 60.0 s ({where}: "
+                                                         "DefaultExperiment stopTime)"),  # as written, not inf
+    (f'baseStepSize="{STEP!r}"', 'baseStepSize="-0.5"', "FixedStepAlgorithm baseStepSize = -0.5 s: must be "
+                                                        "finite and > 0.0 and <= the stop time 60.0 s ({where}: "
+                                                        "DefaultExperiment stopTime)"),
     (f'baseStepSize="{STEP!r}"', 'baseStepSize="half"', "FixedStepAlgorithm baseStepSize = 'half': must be a "
                                                         "number [s]"),
 ])
-def test_a_step_or_stop_time_that_is_not_a_finite_number_is_refused_naming_the_file(tmp_path, old, new, shown):
-    """Before: a NaN stop time or an infinite step was read, and refused later without the file's name
-    (``stop_time = nan s: must be finite and > 0``)."""
+def test_a_step_or_stop_time_that_is_not_a_number_in_range_is_refused_naming_the_file(tmp_path, old, new, shown):
+    """Read as a scenario file's ``run.step`` and ``run.stop_time`` are (> 0, the step at most the stop time),
+    the value as written. Before: a NaN stop time or an infinite step was read, and refused later without the
+    file's name (``stop_time = nan s: must be finite and > 0``); a step of 0 or below was only refused when the
+    archive ran at it (not with ``--step``, tests/test_ssp_checks.py)."""
     path = _archive(tmp_path, _ssd(old, new))
     with pytest.raises(ScenarioError) as info:
         experiment(path)
-    assert str(info.value) == f"{path}: {SSD_NAME}: {shown}"
+    where = f"{path}: {SSD_NAME}"
+    assert str(info.value) == f"{where}: {shown.format(where=where)}"
 
 
 def test_the_run_command_refuses_such_an_archive_naming_it(tmp_path, capsys):
