@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import numbers
 
-__all__ = ["check_number", "all_finite"]
+__all__ = ["check_number", "read_number", "all_finite"]
 
 SHOWN = 60
 """Most characters of a refused value's ``repr`` in a message (a list in place of a number may be long)."""
@@ -55,6 +55,16 @@ def _as_number(value, integer: bool):
         return int(value)
     v = float(value)
     return int(v) if v.is_integer() and abs(v) <= EXACT_INTEGERS else None
+
+
+def read_number(text, integer: bool = False) -> tuple:
+    """``(value, written)`` for :func:`check_number`: ``text`` parsed as a float (an int if ``integer``) and
+    ``text`` itself, its ``written``; text that is no number (or ``None``, a missing value) as ``(text, "")``,
+    refused by :func:`check_number` as its ``repr`` (``'fast'``, ``None``)."""
+    try:
+        return (int(text) if integer else float(text)), text
+    except (TypeError, ValueError):
+        return text, ""
 
 
 def check_number(name: str, value, unit: str = "", low=None, high=None, low_open: bool = False,

@@ -6,7 +6,7 @@ import argparse
 import os
 from pathlib import Path
 
-from pig_model.checks import check_number
+from pig_model.checks import check_number, read_number
 
 __all__ = ["count", "number", "file_out"]
 
@@ -20,10 +20,7 @@ def number(option: str, unit: str = "", low: float | None = 0.0, low_open: bool 
     (``8``; ``8.0`` is refused as written) and is returned as an int (:func:`~pig_model.checks.check_number`).
     """
     def parse(text: str) -> float | int:
-        try:
-            value, written = int(text) if integer else float(text), text
-        except ValueError:
-            value, written = text, ""  # refused below, as its repr: text, not a number
+        value, written = read_number(text, integer)
         return check_number(option, value, unit, low=low, high=high, low_open=low_open, integer=integer,
                             error=argparse.ArgumentTypeError, written=written)
 

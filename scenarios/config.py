@@ -93,7 +93,8 @@ from pig_model.tables import not_a_file
 __all__ = ["ScenarioError", "Scenario", "PipelineConfig", "PigConfig", "ControllerConfig", "RunConfig",
            "load_scenario", "BUNDLED_SCENARIOS", "SCENARIO_DESCRIPTIONS", "scenario_path", "DEFAULT_SCENARIO",
            "MAX_SCENARIO_BYTES", "MAX_KEY_DEPTH", "TABLE_KEYS", "EXCLUSIVE_KEYS", "read_scenario_data", "read_toml",
-           "scenario_from_data", "CompressibleConfig", "PIPELINE_MODELS", "COMPRESSIBLE_QUANTITIES", "RUN_TIME_BOUNDS"]
+           "scenario_from_data", "CompressibleConfig", "PIPELINE_MODELS", "COMPRESSIBLE_QUANTITIES", "RUN_TIME_BOUNDS",
+           "check_run_times"]
 
 HERE = Path(__file__).resolve().parent
 SCENARIO_DESCRIPTIONS = {
@@ -145,7 +146,21 @@ MAX_CELLS = 100000
 RUN_TIME_BOUNDS = {"low": 0.0, "low_open": True}
 """The bounds (:func:`~pig_model.checks.check_number`'s) of ``run.stop_time``, ``run.step`` and ``run.held_step``
 [s]: > 0, the step also at most the stop time and the held step at most the step; the master checks a step or
-stop time given for a run by the same (``pig_transit.master.checked_times``)."""
+stop time given for a run, and an SSP archive's own, by the same (:func:`check_run_times`)."""
+
+
+def check_run_times(step, stop_time, names: tuple[str, str],
+                    written: tuple[str, str] = ("", "")) -> tuple[float, float]:
+    """``(step [s], stop time [s])`` of a run, checked: each within :data:`RUN_TIME_BOUNDS`, the step at most the
+    stop time; the stop time first.
+
+    A refusal (:class:`ScenarioError`) names each by ``names`` (step, stop time), the bound of the step saying
+    where the stop time came from, and shows each as ``written`` (the text it was read from; ``""``: its ``repr``).
+    """
+    step_name, stop_name = names
+    stop = check_number(stop_name, stop_time, "s", **RUN_TIME_BOUNDS, error=ScenarioError, written=written[1])
+    return check_number(step_name, step, "s", **RUN_TIME_BOUNDS, high=stop, error=ScenarioError,
+                        high_text=f"the stop time {stop!r} s ({stop_name})", written=written[0]), stop
 
 
 class ScenarioError(ValueError):

@@ -47,7 +47,6 @@ from fmpy.fmi2 import (
     fmi2ValueReference,
 )
 
-from pig_model.checks import check_number
 from pig_model.compressible import PRESSURE_PROBES
 from pig_model.forcemap import MapRangeError
 from pig_model.forces import GRAVITY
@@ -56,7 +55,7 @@ from pig_model.mapio import load_map
 from pig_model.profile import load_profile
 from pig_model.steady import bypass_for_speed, steady_speed
 
-from .config import RUN_TIME_BOUNDS, Scenario, ScenarioError
+from .config import Scenario, ScenarioError, check_run_times
 from .interrupts import deferred
 
 __all__ = ["TransitResult", "run_scenario", "TRACE_COLUMNS", "TRACE_BINDINGS", "COUPLINGS", "CONTROLLER_COUPLINGS",
@@ -768,9 +767,7 @@ def checked_times(scenario: Scenario, step, stop_time, names: tuple = RUN_TIME_N
         own = tuple(zip((scenario.run.step, scenario.run.stop_time), scenario_time_names(scenario), strict=True))
     (h, h_name), (stop, stop_name) = (mine if given is None else (given, name)
                                       for given, name, mine in zip((step, stop_time), names, own, strict=True))
-    t_stop = check_number(stop_name, stop, "s", **RUN_TIME_BOUNDS, error=ScenarioError)
-    return check_number(h_name, h, "s", **RUN_TIME_BOUNDS, high=t_stop, error=ScenarioError,
-                        high_text=f"the stop time {t_stop!r} s ({stop_name})"), t_stop
+    return check_run_times(h, stop, (h_name, stop_name))
 
 
 def extract_fmus(fmu_dir: Path, folder: Path) -> Path:

@@ -43,10 +43,10 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from pig_model.checks import check_number
+from pig_model.checks import check_number, read_number
 
 from . import master
-from .config import RUN_TIME_BOUNDS, Scenario, ScenarioError, read_scenario_data, scenario_from_data
+from .config import Scenario, ScenarioError, check_run_times, read_scenario_data, scenario_from_data
 
 __all__ = ["export_ssp", "run_ssp", "read_ssd", "experiment", "archive_scenario", "SSD_NAME", "SCENARIO_NAME", "NS"]
 
@@ -258,15 +258,14 @@ def read_ssd(text: bytes, where: str = SSD_NAME) -> tuple[dict, tuple, float, fl
 def _times(where: str, algo, exp) -> tuple[float, float]:
     """``(step [s], stop time [s])`` of the SSD ``where``: its ``FixedStepAlgorithm baseStepSize`` and
     ``DefaultExperiment stopTime``, each ``> 0`` and the step at most the stop time (as a scenario file's
-    ``run.step`` and ``run.stop_time``, :data:`~pig_transit.config.RUN_TIME_BOUNDS`).
+    ``run.step`` and ``run.stop_time``: :func:`~pig_transit.config.check_run_times`).
 
     An archive whose own times are not is refused even if the run gives its own (``--step``, ``--stop-time``),
     as a scenario file's are: the archive is damaged, and every other host runs it at these.
     """
-    stop = _real(where, exp, exp, "stopTime", "s", **RUN_TIME_BOUNDS)
-    step = _real(where, algo, algo, "baseStepSize", "s", **RUN_TIME_BOUNDS, high=stop,
-                 high_text=f"the stop time {stop!r} s ({_field(where, exp, 'stopTime')})")
-    return step, stop
+    (step, step_text), (stop, stop_text) = read_number(algo.get("baseStepSize")), read_number(exp.get("stopTime"))
+    return check_run_times(step, stop, (_field(where, algo, "baseStepSize"), _field(where, exp, "stopTime")),
+                           (step_text, stop_text))
 
 
 def _field(where: str, owner, attribute: str) -> str:
@@ -275,18 +274,12 @@ def _field(where: str, owner, attribute: str) -> str:
     return f"{where}: {owner.get('name') or owner.tag.split('}')[-1]} {attribute}"
 
 
-def _real(where: str, owner, element, attribute: str = "value", unit: str = "", **bounds) -> float:
-    """The number [``unit``] in ``element``'s ``attribute``; one that is missing, not a number, not finite or out
-    of ``bounds`` (:func:`~pig_model.checks.check_number`'s) is refused by it, naming it by :func:`_field`
-    (``where`` the file, ``owner`` the parameter or the element) and showing it as written (``1e999``, not
-    ``inf``)."""
-    text = element.get(attribute)
-    try:
-        value, written = float(text), text
-    except (TypeError, ValueError):
-        value, written = text, ""  # refused below, as its repr: text, not a number
-    return check_number(_field(where, owner, attribute), value, unit, **bounds, error=ScenarioError,
-                        written=written)
+def _real(where: str, owner, element) -> float:
+    """The number in ``element``'s ``value``; one that is missing, not a number or not finite is refused by
+    :func:`~pig_model.checks.check_number`, naming it by :func:`_field` (``where`` the file, ``owner`` the
+    parameter) and showing it as written (``1e999``, not ``inf``)."""
+    value, written = read_number(element.get("value"))
+    return check_number(_field(where, owner, "value"), value, error=ScenarioError, written=written)
 
 
 def _archive(path: Path) -> zipfile.ZipFile:

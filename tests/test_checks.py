@@ -1,11 +1,12 @@
 """pig_model.checks.check_number: the one check of a number, its forms and its exact messages."""
 
 import math
+import re
 
 import numpy as np
 import pytest
 
-from pig_model.checks import SHOWN, check_number
+from pig_model.checks import SHOWN, check_number, read_number
 
 
 class FieldError(ValueError):
@@ -88,3 +89,29 @@ def test_whole_floats_up_to_the_exact_integers_are_counts_and_numpy_floats_numbe
     assert check_number("n", np.float64(20.0), integer=True) == 20
     v = check_number("x", np.float64(1.5), "m", low=0.0)
     assert v == 1.5 and type(v) is float
+
+
+@pytest.mark.parametrize(("text", "integer", "parsed"), [
+    ("1e400", False, (math.inf, "1e400")),
+    ("-1E3", False, (-1000.0, "-1E3")),
+    ("8", True, (8, "8")),
+    ("8.0", True, ("8.0", "")),  # not a whole number as written: refused as text
+    ("fast", False, ("fast", "")),
+    (None, False, (None, "")),  # a missing attribute
+])
+def test_read_number_keeps_the_text_a_number_was_read_from(text, integer, parsed):
+    """``read_number``: the parsed value and its text (``check_number``'s ``written``), or text that is no number
+    with no ``written``, so ``check_number`` shows it as its repr."""
+    value, written = read_number(text, integer)
+    assert (type(value), written) == (type(parsed[0]), parsed[1])
+    assert value == parsed[0]
+
+
+def test_read_number_then_check_number_name_the_value_as_the_user_wrote_it():
+    """The pair read_number -> check_number, as the command line and the SSD reader use it."""
+    for text, message in (("1e400", "step = 1e400 s: must be finite and > 0.0"),
+                          ("fast", "step = 'fast': must be a number [s]"),
+                          ("-0.5", "step = -0.5 s: must be finite and > 0.0")):
+        value, written = read_number(text)
+        with pytest.raises(ValueError, match=f"^{re.escape(message)}$"):
+            check_number("step", value, "s", low=0.0, low_open=True, written=written)
