@@ -161,14 +161,15 @@ def _sensitivity(meta: dict, table: dict, facts: dict):
 
 
 def _envelope(meta: dict, records: list[dict]):
-    rows = [env for env in (r.get("envelope [m/s]") for r in records) if env and len(env) == len(meta["stations"])]
+    stations = meta["stations [m]"]
+    rows = [env for env in (r.get("envelope [m/s]") for r in records) if env and len(env) == len(stations)]
     env = np.array([[math.nan if v is None else v for v in row] for row in rows], dtype=float)
     if not len(env):
         return None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # a station no run reached stays NaN
         p5, p50, p95 = np.nanpercentile(env, [5, 50, 95], axis=0)
-    return np.array(meta["stations"]), p5, p50, p95, len(rows)
+    return np.array(stations), p5, p50, p95, len(rows)
 
 
 def answer(meta: dict, table: dict, records: list[dict]) -> str:
@@ -185,7 +186,7 @@ def answer(meta: dict, table: dict, records: list[dict]) -> str:
     key, values = meta["grid"][0]
     column = [r["inputs"].get(key) for r in records]
     lines.append(f"kept in the window = at least {100 * IN_WINDOW:g} % of the transit time inside "
-                 f"{meta['speed_window'][0]}-{meta['speed_window'][1]} m/s; over every other factor:")
+                 f"{meta['speed_window [m/s]'][0]}-{meta['speed_window [m/s]'][1]} m/s; over every other factor:")
     good, open_values = [], []
     for v in values:
         rows = _rows(column, v)
@@ -264,8 +265,8 @@ def _charts(folder: Path, meta: dict, records: list[dict], table: dict, notes: l
     env = _envelope(meta, records)
     if env is not None:
         prof = meta["profile"]
-        out.append(sp.envelope_chart(*env[:4], meta["speed_window"], prof["distance"], prof["elevation"], env[4],
-                                     title, folder / SWEEP_PLOTS["speed_envelope"]))
+        out.append(sp.envelope_chart(*env[:4], meta["speed_window [m/s]"], prof["distance [m]"], prof["elevation [m]"],
+                                     env[4], title, folder / SWEEP_PLOTS["speed_envelope"]))
     t = facts["arrival_time"]
     out.append(sp.arrival_chart(t[np.isfinite(t)], int(np.sum(~np.isfinite(t))), title,
                                 folder / SWEEP_PLOTS["arrival_times"]))

@@ -17,11 +17,14 @@
   the next start (no fsync: a run lost with the page cache is redone). ``sweep.json`` holds the run plan and a digest:
   a rerun into the same folder does the runs missing from ``runs.jsonl`` and those to redo (:func:`redone`: timed
   out, or lost with their task). The ``timeout`` is not in the digest (a wall-time limit, not a property of the
-  runs); ``sweep.json`` records the latest. A damaged ``sweep.json`` is refused, a damaged ``runs.jsonl`` line
-  skipped with a warning (:class:`RunStore`).
+  runs); ``sweep.json`` records the latest (``timeout [s]``). A damaged ``sweep.json`` is refused, a damaged
+  ``runs.jsonl`` line skipped with a warning (:class:`RunStore`).
 * **Schema:** ``sweep.json`` names the schema of the folder's records (:data:`SCHEMA_VERSION`) and of the run
   summaries in them (:data:`~pig_transit.report.SCHEMA_VERSION`); a folder of another schema, or of none (written
-  before sweep.json named it), is refused, by a resume and by a report: its records have other keys.
+  before sweep.json named it), is refused, by a resume and by a report: its records have other keys. Each record
+  names the schema it was written under too (a worker of another pig-transit version writes another): a record
+  of another schema is skipped with a warning naming the file, the line and the run, and counts as not run:
+  a report leaves it out (and says the sweep is partial), a resume runs it again.
 """
 
 from __future__ import annotations
@@ -199,7 +202,8 @@ def _run_times(job: dict, scenario, inputs: dict) -> tuple[float, float]:
 
 def _run_one(job: dict, instances: FmuInstances, index: int, inputs: dict) -> dict:
     t0 = time.perf_counter()
-    record = {"run": index, "inputs": inputs, "status": "ok", "reason": "", "summary": {}, "envelope [m/s]": None}
+    record = {"schema_version": SCHEMA_VERSION, "run": index, "inputs": inputs, "status": "ok", "reason": "",
+              "summary": {}, "envelope [m/s]": None}
     try:
         scenario = scenario_for(Path(job["base_path"]), job["base_data"], inputs)
         step, stop_time = _run_times(job, scenario, inputs)
@@ -229,29 +233,74 @@ def run_chunk(job: dict, runs: list) -> list[dict]:
 
 # ---------------------------------------------------------------- results on disk
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 """Version of a sweep folder's schema: the keys of ``sweep.json`` and of the ``runs.jsonl`` records. With the
 summaries' (:data:`~pig_transit.report.SCHEMA_VERSION`, as ``summary_schema_version``) it is written first in
-``sweep.json``, and a folder of other versions is refused (:meth:`RunStore.meta`).
+``sweep.json``, and a folder of other versions is refused (:meth:`RunStore.meta`); it is written first in each
+record too, and a record of another is skipped (:func:`_schema_problem`).
 
+4: units in ``sweep.json``'s keys, ``stop_time [s]``, ``step [s]``, ``timeout [s]``, ``samples [1]``,
+``speed_window [m/s]``, ``stations [m]`` and the ``profile``'s ``distance [m]`` and ``elevation [m]`` (were
+``stop_time``, ``step``, ``timeout``, ``samples``, ``speed_window``, ``stations``, ``distance``, ``elevation``);
+each record names its ``schema_version``.
 3: units in the records' keys, ``envelope [m/s]``, ``run_wall_time [s]``, ``worker_rss [B]``,
 ``finished_unix_time [s]`` (were ``envelope``, ``run_wall_s``, ``worker_rss_bytes``, ``finished_unix_s``).
 2: ``sweep.json`` names both versions. 1 (a ``sweep.json`` without ``schema_version``): neither, its summaries
 of schema 2 or 3."""
 META_KEYS = {"sweep": str, "digest": str, "base_path": str, "plan": list, "grid": list, "random": list,
-             "speed_window": list, "stations": list, "profile": dict}
+             "speed_window [m/s]": list, "stations [m]": list, "profile": dict}
 """Keys ``sweep.json`` must hold for a resume and a report, with their JSON types."""
+PROFILE_KEYS = ("distance [m]", "elevation [m]")
+"""Keys the ``profile`` of ``sweep.json`` must hold (JSON arrays): the line's profile, for the envelope chart."""
 RECORD_KEYS = {"run": int, "inputs": dict, "status": str, "reason": str, "summary": dict}
-"""Keys every ``runs.jsonl`` line must hold, with their JSON types. A run a worker did also has
+"""Keys every ``runs.jsonl`` line must hold, with their JSON types, besides its ``schema_version``
+(:data:`SCHEMA_VERSION`, :func:`_schema_problem`). A run a worker did also has
 ``envelope [m/s]`` (the speed at each station, ``None`` where the PIG never came), ``worker`` (``host:pid``),
 ``worker_rss [B]`` (the worker's resident memory after the run), ``run_wall_time [s]`` and
 ``finished_unix_time [s]`` (since the Unix epoch)."""
 
 
+def _schema_problem(rec: dict) -> str | None:
+    """What is wrong with the schema of the run record ``rec`` (``None``: this pig-transit's): its
+    ``schema_version`` is not :data:`SCHEMA_VERSION`, or its summary's not :data:`~pig_transit.report.SCHEMA_VERSION`
+    (when the summary names one), naming the run and the worker that wrote it where the record holds them: a
+    worker of another pig-transit version wrote it, and its keys may mean other things."""
+    summary = rec["summary"] if isinstance(rec.get("summary"), dict) else {}
+    if not _same_version(rec.get("schema_version"), SCHEMA_VERSION):
+        found = f"{_schema_shown(rec, 'schema_version')}, this one writes schema_version = {SCHEMA_VERSION}"
+    elif "schema_version" in summary and not _same_version(summary["schema_version"], SUMMARY_SCHEMA_VERSION):
+        found = (f"summary {_schema_shown(summary, 'schema_version')}, this one writes summary schema_version = "
+                 f"{SUMMARY_SCHEMA_VERSION}")
+    else:
+        return None
+    run = rec.get("run")
+    name = f"run {run}" if type(run) is int else "a record without a run index"
+    worker = f" (worker {rec['worker']})" if isinstance(rec.get("worker"), str) else ""
+    return f"{name} was written by another pig-transit version{worker}: {found}"
+
+
+def _same_version(value, want: int) -> bool:
+    """Whether the schema version ``value`` read from JSON is ``want`` (a summary's is a float: ``3.0``)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and value == want
+
+
+def _parsed(line: str, total: int | None) -> tuple:
+    """``(record, problem)`` of a ``runs.jsonl`` line: the parsed JSON (``None`` if it is not JSON) and what is
+    wrong with it (:func:`_record_problem`; ``None``: a usable run record)."""
+    try:
+        rec = json.loads(line)
+    except json.JSONDecodeError as exc:
+        return None, f"not JSON ({exc})"
+    return rec, _record_problem(rec, total)
+
+
 def _record_problem(rec, total: int | None) -> str | None:
-    """What is wrong with a parsed ``runs.jsonl`` line (``None``: a usable run record)."""
+    """What is wrong with a parsed ``runs.jsonl`` line (``None``: a usable run record); its schema first."""
     if not isinstance(rec, dict):
         return f"{json.dumps(rec)[:40]} is not a run record (a JSON object)"
+    schema = _schema_problem(rec)
+    if schema:
+        return schema
     for key, kind in RECORD_KEYS.items():
         if key not in rec:
             return f"no {key!r}"
@@ -275,9 +324,10 @@ class RunStore:
 
     A ``sweep.json`` that is not the JSON object a sweep writes is refused (:class:`SweepError` naming the
     file). A ``runs.jsonl`` line that is not a run record is skipped with a warning naming the file, the
-    line and what is wrong: that run counts as not run, and a resume does it again. Each warning is printed
-    once per store (:attr:`warned`): a sweep and its report share one store (:meth:`of`), so they warn once
-    between them, and another store of the same folder (another sweep or report) warns again.
+    line and what is wrong: that run counts as not run, and a resume does it again; so is a record of another
+    schema (a worker of another pig-transit version wrote it), unless a record of its run follows. Each warning is
+    printed once per store (:attr:`warned`): a sweep and its report share one store (:meth:`of`), so they warn
+    once between them, and another store of the same folder (another sweep or report) warns again.
 
     Attributes
     ----------
@@ -306,7 +356,7 @@ class RunStore:
         line cut by a crash.
 
         A resume with another ``timeout`` (not part of the digest: a wall-time limit, not a property of the
-        runs) records the new one in ``sweep.json``.
+        runs) records the new one in ``sweep.json`` (``timeout [s]``).
         """
         self.folder.mkdir(parents=True, exist_ok=True)
         if self.meta_path.is_file():
@@ -315,8 +365,8 @@ class RunStore:
                 raise SweepError(f"{self.folder}: holds the results of another sweep ({old['sweep']}, "
                                  f"digest {old['digest']}; this one {meta['digest']}): give another output "
                                  "folder or remove it")
-            if old.get("timeout") != meta["timeout"]:
-                self._write_meta(old | {"timeout": meta["timeout"]})
+            if old.get("timeout [s]") != meta["timeout [s]"]:
+                self._write_meta(old | {"timeout [s]": meta["timeout [s]"]})
         else:
             self._write_meta(meta)
         if self.runs_path.is_file():
@@ -346,13 +396,15 @@ class RunStore:
             raise self._damaged(f"not JSON ({exc})") from None
         if not isinstance(meta, dict):
             raise self._damaged(f"holds {json.dumps(meta)[:40]}, not the JSON object of a sweep")
+        self._check_schema(meta)  # first: a folder of another schema has other keys, not damaged ones
         for key, kind in META_KEYS.items():
             if key not in meta:
                 raise self._damaged(f"no {key!r}")
             if not isinstance(meta[key], kind):
                 raise self._damaged(f"{key} = {json.dumps(meta[key])[:40]}: must be a JSON "
                                     f"{'object' if kind is dict else 'array' if kind is list else 'string'}")
-        self._check_schema(meta)
+        if not all(isinstance(meta["profile"].get(k), list) for k in PROFILE_KEYS):
+            raise self._damaged(f"profile: must hold {' and '.join(PROFILE_KEYS)} (JSON arrays)")
         if not all(isinstance(p, dict) for p in meta["plan"]):
             raise self._damaged("plan: must be a list of run inputs (JSON objects)")
         if not all(isinstance(g, list) and len(g) == 2 and isinstance(g[0], str) and isinstance(g[1], list)
@@ -382,27 +434,32 @@ class RunStore:
     def records(self, total: int | None = None) -> dict[int, dict]:
         """The runs done, by run index (the last record of a run wins; complete lines only).
 
-        A line that is not a run record (of a run ``0 <= run < total``, when given) is skipped with a warning.
+        A line that is not a run record (of a run ``0 <= run < total``, when given) is skipped with a warning. A
+        record of another schema (:func:`_schema_problem`) is skipped too, and warned about unless a record of
+        its run follows it (the run done again, by a resume): then it is replaced, as a timed-out run's is.
         """
-        out = {}
+        out: dict[int, dict] = {}
         if not self.runs_path.is_file():
             return out
-        text = self.runs_path.read_text(encoding="utf-8", errors="replace")
-        lines = text.split("\n")
+        foreign: dict = {}  # run index (or the line, of none) -> (line number, warning) of its foreign records
+        lines = self.runs_path.read_text(encoding="utf-8", errors="replace").split("\n")
         for number, line in enumerate(lines[:-1], 1):  # lines[-1]: after the last newline, a line cut by a crash
             if not line.strip():
                 continue
-            try:
-                rec = json.loads(line)
-            except json.JSONDecodeError as exc:
-                problem = f"not JSON ({exc})"
-            else:
-                problem = _record_problem(rec, total)
+            rec, problem = _parsed(line, total)
             if problem:
-                self._warn_once(f"{self.runs_path} line {number}: {problem}: skipped; that run counts as not run "
-                           "and a resume does it again")
+                message = (f"{self.runs_path} line {number}: {problem}: skipped; that run counts as not run and a "
+                           "resume does it again")
+                if isinstance(rec, dict) and _schema_problem(rec):
+                    run = rec.get("run")
+                    foreign.setdefault(run if type(run) is int else ("line", number), []).append((number, message))
+                else:
+                    self._warn_once(message)
                 continue
             out[rec["run"]] = rec
+            foreign.pop(rec["run"], None)
+        for _, message in sorted(m for messages in foreign.values() for m in messages):
+            self._warn_once(message)
         return out
 
     def append(self, records: list[dict]) -> None:
@@ -431,8 +488,9 @@ SCHEMA_SHOWN = 20
 
 
 def _schema_shown(meta: dict, key: str) -> str:
-    """The schema key ``key`` of the ``sweep.json`` contents ``meta`` as a refusal states it: ``"key = value"``
-    (JSON, cut to :data:`SCHEMA_SHOWN` characters with ``...``), or ``"no key"``."""
+    """The schema key ``key`` of the ``sweep.json`` contents (or run record, or summary) ``meta`` as a refusal or
+    warning states it: ``"key = value"`` (JSON, cut to :data:`SCHEMA_SHOWN` characters with ``...``), or
+    ``"no key"``."""
     if key not in meta:
         return f"no {key}"
     text = json.dumps(meta[key])
@@ -449,14 +507,15 @@ def sweep_meta(sweep: Sweep, plan: list[dict]) -> dict:
     x0, length = base.pig.initial_position, float(prof.distance[-1])
     edges = np.linspace(x0, length, STATIONS + 1)
     defining = {"base_path": str(sweep.base_path), "base_data": sweep.base_data, "plan": plan,
-                "stop_time": sweep.stop_time, "step": sweep.step}
+                "stop_time [s]": sweep.stop_time, "step [s]": sweep.step}
     digest = hashlib.sha256(json.dumps(plain_json(defining), sort_keys=True).encode()).hexdigest()[:16]
     return {"schema_version": SCHEMA_VERSION, "summary_schema_version": SUMMARY_SCHEMA_VERSION,
             "sweep": str(sweep.path), "digest": digest, **defining,
             "grid": [[k, list(v)] for k, v in sweep.grid], "random": [list(r) for r in sweep.random],
-            "samples": sweep.samples, "seed": sweep.seed, "sampling": sweep.sampling, "timeout": sweep.timeout,
-            "speed_window": list(base.run.speed_window), "stations": list(0.5 * (edges[1:] + edges[:-1])),
-            "profile": {"distance": list(prof.distance), "elevation": list(prof.elevation)}}
+            "samples [1]": sweep.samples, "seed": sweep.seed, "sampling": sweep.sampling,
+            "timeout [s]": sweep.timeout, "speed_window [m/s]": list(base.run.speed_window),
+            "stations [m]": list(0.5 * (edges[1:] + edges[:-1])),
+            "profile": dict(zip(PROFILE_KEYS, (list(prof.distance), list(prof.elevation)), strict=True))}
 
 
 # ---------------------------------------------------------------- driver side
@@ -574,8 +633,8 @@ def connect(scheduler: str):
 
 def _lost(chunk: list, plan: list, exc: BaseException) -> list[dict]:
     """Records for a chunk whose task failed as a whole (a worker died, ...)."""
-    return [{"run": i, "inputs": plan[i], "status": "error", "reason": f"{LOST}{type(exc).__name__}: {exc}",
-             "summary": {}, "envelope [m/s]": None} for i in chunk]
+    return [{"schema_version": SCHEMA_VERSION, "run": i, "inputs": plan[i], "status": "error",
+             "reason": f"{LOST}{type(exc).__name__}: {exc}", "summary": {}, "envelope [m/s]": None} for i in chunk]
 
 
 class _Chunks:
@@ -635,7 +694,7 @@ def _execute(client, job: dict, plan: list, todo: list, chunk: int | None, store
             submit()
             store.append(records)
             counts["ran"] += len(records)
-            counts["failed"] += sum(r["status"] in FAILED_STATUSES for r in records)
+            counts["failed"] += sum(r.get("status") in FAILED_STATUSES for r in records)  # of any schema
             bar.update(counts["before"] + counts["ran"], counts["failed"])
     except KeyboardInterrupt:  # run_sweep says what is kept
         client.cancel(list(futures))
@@ -651,7 +710,7 @@ def _job(sweep: Sweep, meta: dict, traces: bool, fmu_dir, scheduler) -> dict:
 
         fmu_dir = ensure_built()
     return {"base_path": str(sweep.base_path), "base_data": sweep.base_data, "stop_time": sweep.stop_time,
-            "step": sweep.step, "timeout": sweep.timeout, "stations": meta["stations"],
+            "step": sweep.step, "timeout": sweep.timeout, "stations": meta["stations [m]"],
             "sweep_path": str(sweep.path), "traces": traces, "fmu_dir": str(fmu_dir) if fmu_dir else None}
 
 

@@ -14,9 +14,10 @@ from pig_transit import sweep_run
 from pig_transit.cli import main
 from pig_transit.master import FmuRefusalError, SimulationError
 from pig_transit.outputs import output_folder
+from pig_transit.report import SCHEMA_VERSION as SUMMARY_SCHEMA_VERSION
 from pig_transit.sweep import MAX_RUNS, SweepError, design, load_sweep, same_value, value_label
 from pig_transit.sweep_report import redraw
-from pig_transit.sweep_run import RunStore, _job, run_chunk, run_sweep, sweep_meta
+from pig_transit.sweep_run import SCHEMA_VERSION, RunStore, _job, run_chunk, run_sweep, sweep_meta
 
 STOP = 20.0  # shortened paper_water runs [s]
 BASE = f'[sweep]\nbase = "paper_water"\nstop_time = {STOP}\n\n[grid]\n'
@@ -179,14 +180,20 @@ def test_a_sweep_over_max_runs_is_refused_before_any_array(tmp_path, factors, me
         load_sweep(_write(tmp_path, '[sweep]\nbase = "paper_water"\n' + factors))
 
 
+THIS_SCHEMA = {"schema_version": SCHEMA_VERSION, "summary_schema_version": SUMMARY_SCHEMA_VERSION}
+"""The schema keys of a ``sweep.json`` this pig-transit writes: checked before the others."""
 DAMAGED = "a damaged sweep.json; give another output folder, or remove this one and run the sweep again"
 
 
 @pytest.mark.parametrize(("content", "problem"), [
     ("garbage", r"not JSON \(Expecting value: line 1 column 1 \(char 0\)\)"),
     ("[1]", r"holds \[1\], not the JSON object of a sweep"),
-    ("{}", "no 'sweep'"),
-    ('{"sweep": "s", "digest": "d", "base_path": "b", "plan": 5}', "plan = 5: must be a JSON array"),
+    (json.dumps(THIS_SCHEMA), "no 'sweep'"),
+    (json.dumps(THIS_SCHEMA | {"sweep": "s", "digest": "d", "base_path": "b", "plan": 5}),
+     "plan = 5: must be a JSON array"),
+    (json.dumps(THIS_SCHEMA | {"sweep": "s", "digest": "d", "base_path": "b", "plan": [], "grid": [], "random": [],
+                               "speed_window [m/s]": [0.5, 4.0], "stations [m]": [], "profile": {"distance": []}}),
+     r"profile: must hold distance \[m\] and elevation \[m\] \(JSON arrays\)"),
 ])
 def test_a_damaged_sweep_json_is_refused_naming_it(tmp_path, capsys, content, problem):
     store = _planned(tmp_path)
@@ -203,9 +210,10 @@ def test_a_damaged_sweep_json_is_refused_naming_it(tmp_path, capsys, content, pr
 
 def test_damaged_runs_lines_are_skipped_with_a_warning_and_count_as_not_run(tmp_path, capsys):
     store = _planned(tmp_path, ONE.replace("[0.3]", "[0.2, 0.3]"))
-    good = {"run": 1, "inputs": {"pig.bypass_diameter": 0.3}, "status": "refused", "reason": "x", "summary": {},
-            "envelope [m/s]": None}
-    store.runs_path.write_text("\n".join(['5', '{"run": 0}', 'garbage', json.dumps(good | {"run": 7}),
+    good = {"schema_version": SCHEMA_VERSION, "run": 1, "inputs": {"pig.bypass_diameter": 0.3}, "status": "refused",
+            "reason": "x", "summary": {}, "envelope [m/s]": None}
+    store.runs_path.write_text("\n".join(['5', json.dumps({"schema_version": SCHEMA_VERSION, "run": 0}), 'garbage',
+                                          json.dumps(good | {"run": 7}),
                                           json.dumps(good | {"summary": {"steps": "many"}}), json.dumps(good),
                                           '{"run": 0, "inp']))  # the last line cut by a crash: dropped silently
     assert list(store.records(2)) == [1]
@@ -224,7 +232,8 @@ def test_damaged_runs_lines_are_skipped_with_a_warning_and_count_as_not_run(tmp_
 def test_damaged_runs_lines_are_warned_once_per_sweep_or_report(tmp_path, capsys):
     """Before: warned once per process, so a second report (or sweep) in the same process said nothing of its
     folder's damaged lines."""
-    done = {"run": 0, "inputs": {"pig.bypass_diameter": 0.3}, "status": "ok", "reason": "",
+    done = {"schema_version": SCHEMA_VERSION, "run": 0, "inputs": {"pig.bypass_diameter": 0.3}, "status": "ok",
+            "reason": "",
             "summary": {"fraction_in_speed_window [1]": None}, "envelope [m/s]": None}
     stores = [_planned(tmp_path, out=out) for out in ("a", "b")]
     for store in stores:
@@ -248,8 +257,8 @@ def test_damaged_runs_lines_are_warned_once_per_sweep_or_report(tmp_path, capsys
 
 def test_an_unknown_share_in_the_window_is_not_shown_as_nan(tmp_path):
     store = _planned(tmp_path)
-    store.append([{"run": 0, "inputs": {"pig.bypass_diameter": 0.3}, "status": "ok", "reason": "",
-                   "summary": {"fraction_in_speed_window [1]": None}, "envelope [m/s]": None}])
+    store.append([{"schema_version": SCHEMA_VERSION, "run": 0, "inputs": {"pig.bypass_diameter": 0.3}, "status": "ok",
+                   "reason": "", "summary": {"fraction_in_speed_window [1]": None}, "envelope [m/s]": None}])
     redraw(store.folder, plots=False)
     text = (store.folder / "answer.txt").read_text()
     assert "; worst - (no transit's share known) of the time in the window\n" in text and "nan" not in text
@@ -261,12 +270,12 @@ def test_a_resume_redoes_timed_out_runs_with_its_timeout(tmp_path, fmu_dir):
     redraw(store.folder, plots=False)
     assert ("1 runs timed out: run the sweep again with the same --out (and a larger sweep.timeout if need be) "
             "to redo them") in (store.folder / "answer.txt").read_text()
-    assert store.meta()["timeout"] == 1e-6
+    assert store.meta()["timeout [s]"] == 1e-6
     again = load_sweep(_write(tmp_path, ONE, "again.toml"))  # the same sweep with the default timeout
     counts = run_sweep(again, store.folder, workers=1, fmu_dir=fmu_dir, progress=False)
     assert counts == {"total": 1, "before": 0, "redo": 1, "ran": 1, "failed": 0}
     assert [r["status"] for r in store.records().values()] == ["not_arrived"]  # the new record replaces it
-    assert store.meta()["timeout"] == 600.0  # sweep.json holds the timeout of the latest run
+    assert store.meta()["timeout [s]"] == 600.0  # sweep.json holds the timeout of the latest run
     assert len(store.runs_path.read_text().splitlines()) == 2  # append-only: both records kept
 
 
