@@ -154,7 +154,7 @@ def test_a_step_or_stop_time_a_sweep_run_drew_is_named_by_the_sweep_file(tmp_pat
     path = tmp_path / "s.toml"
     path.write_text(f'[sweep]\nbase = "paper_water"\n{sweep_times}\n[grid]\n{grid}\n')
     sweep = load_sweep(path)
-    job = sweep_run._job(sweep, {"stations": None}, False, tmp_path, None)
+    job = sweep_run._job(sweep, {"stations [m]": None}, False, tmp_path, None)
     record = sweep_run._run_one(job, None, 0, design(sweep)[0])
     assert (record["status"], record["reason"]) == ("refused", shown.format(path=path))
 
