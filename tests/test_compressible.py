@@ -1,14 +1,13 @@
 """The compressible line (pig_model.compressible) against closed forms, fluids and the rigid-column model."""
 
-import math
-
+import gas_figures
 import numpy as np
 import pytest
-from fluids.compressible import isothermal_gas
+from gas_figures import WATER, flat, gas_line, pressure_inlet, transit
 
-from pig_model.barotropic import IdealGas, Liquid, get_gas, korteweg_wave_speed
+from pig_model.barotropic import IdealGas, Liquid, korteweg_wave_speed
 from pig_model.compressible import CompressibleLine, Inlet, Outlet
-from pig_model.pipeline import FlowSchedule, PipelineFlow, Pump
+from pig_model.pipeline import Pump
 from pig_model.profile import PipelineProfile, ProfileError
 from pig_model.schedule import Schedule
 
@@ -25,103 +24,30 @@ ARRIVAL_TOL = 0.01
 BREAKOUT_TOL = 0.01
 """Bound on the relative error of the break-out time against the closed form."""
 
-WATER = Liquid("water", 998.2, 1.0e-3, wave_speed=1200.0)
-METHANE = get_gas("methane")
-
-
-def flat(length, bore):
-    """A flat line of one bore."""
-    return PipelineProfile((0.0, length), (0.0, 0.0), (bore, bore))
-
-
-def pressure_inlet(p):
-    """An inlet held at ``p`` [Pa]."""
-    return Inlet("pressure", Schedule.constant("inlet_pressure", "Pa", p))
-
-
-def transit(line, dp, step, x0=0.0):
-    """Arrival time [s] of a PIG carried at the local fluid velocity with pressure drop ``dp`` [Pa]."""
-    x, t, p_min = x0, 0.0, math.inf
-    length = line.profile.length
-    while x < length:
-        v = line.at_pig(x)["velocity"]
-        line.advance(step, x, dp, v)
-        p_min = min(p_min, float(line.pressure().min()))
-        x, t = x + v * step, t + step
-        assert t < 1e5, "PIG does not arrive"
-    return t - (x - length) / v, p_min
-
-
-def gas_line(cells):
-    """10 km of 0.5 m bore, 50 kg/s of methane into 40 bar, starting from the steady flow with the PIG."""
-    line = CompressibleLine(flat(10000.0, 0.5), METHANE,
-                            Inlet("mass_flow", Schedule.constant("inlet_mass_flow", "kg/s", 50.0)),
-                            Outlet("pressure", 40e5), cells=cells)
-    line.initialise_steady(0.0, 5e4)
-    return line
-
-
 def test_joukowsky_surge_and_return_time():
-    length, bore, a, rho = 500.0, 0.5, 1200.0, 998.2
-    closing = Schedule("valve_opening", "1", (0.0, 1e-9), (1.0, 0.0), 0.0, 1.0)
-    line = CompressibleLine(flat(length, bore), WATER, pressure_inlet(20e5),
-                            Outlet("valve", 1e5, valve_area=0.003, opening=closing), cells=200, roughness=0.0)
-    line.initialise_steady()
-    u0 = line.G[-1] / (rho * math.pi * bore * bore / 4)
-    p0 = line.pressure()[-1]
-    times, rise = [], []
-    for _ in range(int(3 * length / a / 1e-3)):
-        line.advance(1e-3)
-        times.append(line.time)
-        rise.append(line.pressure()[-1] - p0)
-    times, rise = np.array(times), np.array(rise)
-    jk = rho * a * u0
-    plateau = rise[(times > 0.2 * length / a) & (times < 1.8 * length / a)].mean()
-    assert plateau == pytest.approx(jk, rel=JOUKOWSKY_TOL)
-    back = times[np.argmax((times > length / a) & (rise < 0.5 * jk))]
-    assert back == pytest.approx(2 * length / a, rel=JOUKOWSKY_TOL)
+    jk = gas_figures.joukowsky()
+    assert jk.plateau == pytest.approx(jk.joukowsky, rel=JOUKOWSKY_TOL)
+    assert jk.back == pytest.approx(jk.return_time, rel=JOUKOWSKY_TOL)
 
 
 def test_steady_gas_pressure_drop_matches_fluids_isothermal_equation():
-    p1, p2, length, bore = 60e5, 40e5, 10000.0, 0.5
-    line = CompressibleLine(flat(length, bore), METHANE, pressure_inlet(p1),
-                            Outlet("pressure", p2), cells=50)
-    line.initialise_rest(p2)
-    for _ in range(60):
-        line.advance(10.0)
-    g = line.G
-    assert np.ptp(g) < 1e-6 * g.mean()  # steady: one mass flow along the line
-    fd = float(line.darcy(g[:1])[0])
-    p2_fluids = isothermal_gas(p1 / (METHANE.gas_constant * METHANE.temperature), fd, P1=p1, L=length, D=bore,
-                               m=float(g.mean()))
-    assert p1 - p2 == pytest.approx(p1 - p2_fluids, rel=GAS_DROP_TOL)
+    gd = gas_figures.steady_gas_drop()
+    assert gd.flow_spread < 1e-6  # steady: one mass flow along the line
+    assert gd.drop == pytest.approx(gd.fluids_drop, rel=GAS_DROP_TOL)
 
 
 def test_slow_liquid_transient_matches_rigid_column():
-    length, bore, p_out = 5000.0, 0.3, 10e5
-    ramp = np.linspace(0.0, 400.0, 41)  # 80 wave travel times L/a
-    flow = 0.1 * np.sin(0.5 * math.pi * ramp / 400.0) ** 2
-    profile = PipelineProfile((0.0, 2500.0, length), (0.0, 30.0, 10.0), (bore, bore, bore))
-    line = CompressibleLine(profile, Liquid("oil", 850.0, 0.01, wave_speed=1000.0),
-                            Inlet("flow", Schedule("inlet_flow", "m3/s", tuple(ramp), tuple(flow))),
-                            Outlet("pressure", p_out), cells=50)
-    line.initialise_steady()
-    rigid = PipelineFlow(profile, 850.0, 0.01, 4.5e-5, p_out, schedule=FlowSchedule(tuple(ramp), tuple(flow)))
-    for t in range(1, 501):
-        line.advance(1.0)
-        if t in (240, 320, 400, 500):
-            rigid.advance(t - 1.0, 1.0, 0.0)
-            q_out = line.G[-1] / line.density()[-1]
-            assert q_out == pytest.approx(rigid.flow_rate, rel=RIGID_TOL)
-            assert line.inlet_pressure() - p_out == pytest.approx(rigid.inlet_pressure - p_out, rel=RIGID_TOL)
+    rows = gas_figures.rigid_column()
+    assert len(rows) == 4
+    for q_out, q_rigid, rise, rise_rigid in rows:
+        assert q_out == pytest.approx(q_rigid, rel=RIGID_TOL)
+        assert rise == pytest.approx(rise_rigid, rel=RIGID_TOL)
 
 
 def test_mass_balance_over_a_transit_with_the_pig():
-    line = gas_line(50)
-    m0 = line.line_mass
-    _, p_min = transit(line, 5e4, 2.0)
-    assert abs(line.line_mass - m0 - (line.mass_in - line.mass_out)) <= MASS_TOL * m0
-    assert p_min > 0.0 and line.density().min() > 0.0
+    residual, m0, p_min = gas_figures.transit_mass_books()
+    assert abs(residual) <= MASS_TOL * m0
+    assert p_min > 0.0
 
 
 def test_arrival_time_converges_with_the_grid():
@@ -132,8 +58,7 @@ def test_arrival_time_converges_with_the_grid():
 
 def test_arrival_time_independent_of_step_up_to_the_limit_and_refused_above():
     line = gas_line(50)
-    v_max = 1.05 * max(line.at_pig(x)["velocity"] for x in (0.0, 10000.0))  # it speeds up as the gas expands
-    limit = line.dx / v_max
+    limit = gas_figures.step_limit(line)
     small, _ = transit(gas_line(50), 5e4, 0.25)
     large, _ = transit(gas_line(50), 5e4, limit)
     assert large == pytest.approx(small, rel=ARRIVAL_TOL)
@@ -143,28 +68,9 @@ def test_arrival_time_independent_of_step_up_to_the_limit_and_refused_above():
 
 
 def test_gas_pig_stuck_at_launch_breaks_out_at_the_closed_form_time():
-    a2 = METHANE.gas_constant * METHANE.temperature
-    length, bore, launch, p0 = 5000.0, 0.5, 500.0, 20e5
-    area = math.pi * bore * bore / 4
-    mdot, ramp, static = 5.0, 20.0, 1e5  # [kg/s], [s], [N]
-    line = CompressibleLine(flat(length, bore), METHANE,
-                            Inlet("mass_flow", Schedule("inlet_mass_flow", "kg/s", (0.0, ramp), (0.0, mdot))),
-                            Outlet("pressure", p0), cells=100, pig_mode="sealed")
-    line.initialise_rest(p0)
-    # isothermal gas behind the stuck PIG: dp = a^2 M(t) / V, M = mdot (t - ramp/2) after the ramp
-    closed = static * (area * launch) / (area * a2 * mdot) + ramp / 2
-    x, v, t, step, broke, peak = launch, 0.0, 0.0, 0.1, None, 0.0
-    while t < 120.0:
-        s = line.at_pig(x)
-        force = (s["up"] - s["down"]) * area
-        if broke is None and force > static:
-            broke = t
-        if broke is not None:  # kinetic friction half the static: the PIG surges
-            v = max(0.0, v + step * (force - 0.5 * static) / 1000.0)
-        line.advance(step, x, 0.0, v)
-        x, t, peak = x + v * step, t + step, max(peak, v)
-    assert broke == pytest.approx(closed, rel=BREAKOUT_TOL)
-    assert peak > 5 * mdot / (p0 / a2 * area)  # surges well above the gas speed that drove it
+    b = gas_figures.breakout_at_launch()
+    assert b.time == pytest.approx(b.closed, rel=BREAKOUT_TOL)
+    assert b.peak > 5 * b.gas_speed  # surges well above the gas speed that drove it
 
 
 def test_korteweg_wave_speed_of_water_in_steel():
@@ -275,30 +181,7 @@ COUPLING_TOL = 0.01
 
 def test_moving_bypass_pig_coupled_in_gas_runs_steady_and_consistent():
     """PigDynamics with an orifice map in a natural-gas line, Jacobi-coupled at 0.5 s steps."""
-    from pig_model.dynamics import PigDynamics, PigParameters
-    from pig_model.orifice import orifice_map
-
-    bore, launch = 0.6, 500.0
-    line = CompressibleLine(flat(10000.0, bore), get_gas("natural_gas"),
-                            Inlet("mass_flow", Schedule.constant("inlet_mass_flow", "kg/s", 60.0)),
-                            Outlet("pressure", 40e5), cells=200)
-    line.initialise_steady()
-    fmap = orifice_map(8, 0.04, 1.5, bore, line.at_pig(launch)["density"])
-    pig = PigDynamics(fmap, PigParameters(mass=800.0, pipe_length=10000.0, initial_position=launch,
-                                          seal_contact_force=2e4))
-    d, t, step, speeds, mismatch = 0.04 * math.sqrt(8), 0.0, 0.5, [], []
-    pig.update_outputs(line.at_pig(launch)["velocity"], d, 0.0)
-    while t < 300.0:
-        u = line.at_pig(pig.position)["velocity"]
-        line.advance(step, pig.position, pig.pressure_drop, pig.speed)
-        pig.advance(t, step, u, d, 0.0)
-        t += step
-        if t > 200.0:
-            c, _ = line.pig_faces(pig.position)
-            p, s = line.pressure(), line.at_pig(pig.position)
-            friction = 3.0 * (p[c - 4] - p[c - 3])  # the wall friction from cell c - 2 to cell c + 1 (up, down)
-            mismatch.append((s["up"] - s["down"] - friction) / pig.pressure_drop - 1.0)
-            speeds.append(pig.speed)
+    speeds, mismatch = gas_figures.moving_bypass_pig_in_gas()
     assert np.std(speeds) < COUPLING_TOL * np.mean(speeds) and np.mean(speeds) > 1.0
     assert abs(np.mean(mismatch)) < COUPLING_TOL
 

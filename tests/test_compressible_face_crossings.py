@@ -7,70 +7,28 @@ stepped by about 1 % there, the PIG's speed by up to 3 % (``bench/face_blips.py`
 now a ramp one cell wide (``CompressibleLine.pig_shares``) and the velocity is read with the same shares.
 """
 
-import math
-
 import numpy as np
 import pytest
+from gas_figures import FACE_SETTLED, face_crossing_excursion, face_crossing_travel
 
 from pig_model.barotropic import get_gas
 from pig_model.compressible import CompressibleLine, Inlet, Outlet
-from pig_model.dynamics import PigDynamics, PigParameters
-from pig_model.orifice import orifice_map
-from pig_model.parameters import PIPE_DIAMETER
 from pig_model.profile import PipelineProfile
 from pig_model.schedule import Schedule
-from pig_model.steady import steady_speed
 
-LENGTH, CELLS, LAUNCH, STEP = 10000.0, 50, 1000.0, 0.5
-"""``gas_surge``'s line [m], cells [1] (200 m, as there), launch [m] and communication step [s], 10 km long."""
-SETTLED = 150.0
-"""Time [s] from which the travel is steady: the launch's pressure waves, which return from the outlet every
-49 s (2 x 9 km at 370 m/s), have died down by then; the PIG crosses a face every 49 s."""
-STOP = 500.0
-"""Stop time [s]: seven face crossings after :data:`SETTLED`."""
 CROSSINGS = 6
 """Least number [1] of faces the PIG must cross in steady travel for the test to see the crossings."""
 EXCURSION_TOL = 0.003
 """Bound on the largest deviation of the PIG's speed from its linear trend in steady travel, over its mean
 speed: a tenth of the 3 % blips of ``gas_surge`` with the linear share (1.6 % on this line), ten times what is
-left with the ramp (0.01 %)."""
-
-
-def _steady_travel() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(time [s], speed [m/s], faces crossed [1])`` of ``gas_surge``'s PIG on 10 km of its line, coupled as
-    the master does (the line's gas velocity and density to the PIG, its drop and speed to the line)."""
-    bore = PIPE_DIAMETER
-    line = CompressibleLine(PipelineProfile((0.0, LENGTH), (0.0, 0.0), (bore, bore)), get_gas("natural_gas"),
-                            Inlet("mass_flow", Schedule.constant("inlet_mass_flow", "kg/s", 75.0)),
-                            Outlet("pressure", 20e5), cells=CELLS)
-    line.initialise_steady()
-    gas = line.at_pig(LAUNCH)
-    fmap = orifice_map(4, 0.1, 1.5, bore, gas["density"])
-    d = 0.1 * math.sqrt(4)  # one hole of the four's area, gas_surge's bypass_diameter [m]
-    trial = PigDynamics(fmap, PigParameters(mass=2500.0, pipe_length=LENGTH, initial_position=LAUNCH))
-    v0 = steady_speed(trial.map, d, gas["velocity"]).speed  # launched at its steady speed: a short transient
-    pig = PigDynamics(fmap, PigParameters(mass=2500.0, pipe_length=LENGTH, initial_position=LAUNCH,
-                                          initial_speed=v0))
-    pig.update_outputs(gas["velocity"], d, 0.0)
-    line.initialise_steady(LAUNCH, pig.pressure_drop)  # the line with the PIG's drop in it
-    t, rows = 0.0, []
-    while t < STOP:
-        gas = line.at_pig(pig.position)
-        pig.set_medium(gas["density"], bore)
-        line.advance(STEP, pig.position, pig.pressure_drop, pig.speed)
-        pig.advance(t, STEP, gas["velocity"], d, 0.0)
-        t += STEP
-        rows.append((t, pig.speed, pig.position))
-    time, speed, position = np.array(rows).T
-    return time, speed, np.floor(position / line.dx)
+left with the ramp (0.0091 %; ``python bench/gas_checks.py face_crossings`` prints it, and 1.64 % run on the code
+before the ramp, 0ed22ae^)."""
 
 
 def test_the_speed_in_steady_travel_is_smooth_across_cell_faces():
-    time, speed, faces = _steady_travel()
-    steady = time >= SETTLED
-    assert np.ptp(faces[steady]) >= CROSSINGS and speed.min() > 0.0  # travelling, over faces
-    trend = np.polyval(np.polyfit(time[steady], speed[steady], 1), time[steady])
-    assert np.abs(speed[steady] - trend).max() < EXCURSION_TOL * speed[steady].mean()
+    time, speed, faces = face_crossing_travel()
+    assert np.ptp(faces[time >= FACE_SETTLED]) >= CROSSINGS and speed.min() > 0.0  # travelling, over faces
+    assert face_crossing_excursion(time, speed) < EXCURSION_TOL
 
 
 def test_the_shares_are_the_ramp_s_cell_averages_and_continuous_as_the_nearest_face_changes():

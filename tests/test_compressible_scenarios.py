@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from gas_figures import gas_surge_break_out, sampled_mass_residual
 
 from pig_transit.config import TABLE_KEYS, ScenarioError, load_scenario
 from pig_transit.master import run_scenario
@@ -252,8 +253,7 @@ def test_gas_pig_sticks_at_the_heavy_wall_restarts_and_surges(gas):
     assert len(at_wall) == 1 and at_wall[0]["duration [s]"] > 60.0 and at_wall[0]["restart_time [s]"] is not None
     assert s["peak_speed [m/s]"] > 2 * gas.scenario.run.speed_window[1]  # a surge: over twice the window's top
     assert s["peak_speed_time [s]"] > at_wall[0]["restart_time [s]"] and s["time_above_window [s]"] > 0
-    booked = np.trapezoid(tr["inlet_mass_flow"] - tr["outlet_mass_flow"], tr["time"])
-    assert abs(tr["line_mass"][-1] - tr["line_mass"][0] - booked) < SAMPLED_MASS_TOL * tr["line_mass"][0]
+    assert abs(sampled_mass_residual(tr)) < SAMPLED_MASS_TOL * tr["line_mass"][0]
     pressures = [tr[k] for k in tr if k.startswith("pressure_profile_")] + [tr["pressure_upstream"],
                                                                              tr["pressure_downstream"]]
     assert np.min(pressures) > 0.0 and np.all(np.isfinite(pressures))
@@ -262,21 +262,13 @@ def test_gas_pig_sticks_at_the_heavy_wall_restarts_and_surges(gas):
 def test_gas_pig_breaks_out_when_the_drive_reaches_mu_s_n1_plus_the_contact_table(gas):
     """Closed form at the last held sample: F_drive = dp (A - A_h) in the 0.9552 m bore equals the static limit
     mu_s N1 + f_cs(0.9552 m) (pig_model.contact), N1 from the map at the sample's gas density and flow."""
-    from pig_model.contact import ContactFriction
     from pig_model.geometry import circle_area
-    from pig_model.mapio import load_map
 
-    sc, tr = gas.scenario, gas.trace
-    held = np.flatnonzero((tr["stuck"] != 0) & (tr["position"] > 4000.0))
-    k = held[-1]
+    tr, held = gas.trace, gas_surge_break_out(gas)
+    k = held.index
     assert tr["stuck"][k + 1] == 0  # the break-out follows
-    bore, d = 0.9552, sc.pig.bypass_diameter
-    # the PIG held the line's density of the sample before over the step (fluid_velocity is the PIG's own input)
-    fmap = load_map(sc.pig.map, density=tr["fluid_density"][k - 1], bore=bore, seal_contact_force=0.0)
-    F, mu_n1, dp, _ = fmap.evaluate(d, tr["fluid_velocity"][k])
-    assert dp == pytest.approx(tr["pressure_drop"][k], rel=1e-9)
-    assert F == pytest.approx(dp * (circle_area(bore) - circle_area(d)), rel=1e-12)
-    table = ContactFriction(*zip(*sc.pig.contact_friction, strict=True))
-    limit = sc.pig.static_friction_coefficient / sc.pig.friction_coefficient * mu_n1 + table.at(bore)[1]
-    assert abs(F / limit - 1.0) < BREAKOUT_TOL
-    assert tr["friction_force"][k] == pytest.approx(F, rel=1e-12)  # held: the static reaction is the drive
+    assert held.drop == pytest.approx(tr["pressure_drop"][k], rel=1e-9)
+    ring = circle_area(0.9552) - circle_area(gas.scenario.pig.bypass_diameter)  # the PIG's face in the spool [m2]
+    assert held.drive == pytest.approx(held.drop * ring, rel=1e-12)
+    assert abs(held.drive / held.limit - 1.0) < BREAKOUT_TOL
+    assert tr["friction_force"][k] == pytest.approx(held.drive, rel=1e-12)  # held: the static reaction is the drive
