@@ -38,6 +38,7 @@ def bench_cache(tmp_path_factory):
     ("loader_exit.py", ["--runs", "1", "--rounds", "2", "--python-runs", "1"], "loader_exit:"),
     ("signals.py", ["--runs", "1"], "signals: runs not stopped as documented"),
     ("face_blips.py", ["--cells", "25"], "face_blips: median"),
+    ("gas_checks.py", ["joukowsky", "face_crossings"], "gas_checks: 2 checks printed"),
 ])
 def test_bench_script_runs(script, args, summary, bench_cache):
     env = {**os.environ, "PIG_TRANSIT_CACHE": str(bench_cache)}
