@@ -312,34 +312,219 @@ def clean_stale_builds(root: Path) -> list[Path]:
     return removed
 
 
-def ensure_built(cache: Path | None = None) -> Path:
-    """Directory holding up-to-date FMUs, building them if the sources changed.
+CACHE_ENV = "PIG_TRANSIT_CACHE"
+"""Environment variable naming the FMU cache folder (default ``~/.cache/pig-transit``)."""
+CACHE_KEEP = 5
+"""Most ``fmus-<digest>`` folders [1] a build leaves in the cache, the one just built counted
+(:func:`prune_cache`): the others used last are kept, older ones removed, except any folder a running process
+uses. Overridden by ``$PIG_TRANSIT_CACHE_KEEP`` (:data:`CACHE_KEEP_ENV`)."""
+CACHE_KEEP_ENV = "PIG_TRANSIT_CACHE_KEEP"
+"""Environment variable overriding :data:`CACHE_KEEP`: an integer >= 1."""
+USE_STAMP = "last-use"
+"""File in each ``fmus-<digest>`` folder: its mtime is the folder's last use (:func:`use_folder`), and every
+process using the folder holds a shared ``fcntl.flock`` on it while it lives, which a prune needs exclusively."""
 
-    Default cache: ``$PIG_TRANSIT_CACHE`` or ``~/.cache/pig-transit``, one
-    folder per source digest. A build goes to ``building-<pid>-*`` and is renamed
-    into place when complete; interrupted ones are removed by the next call
-    (:func:`clean_stale_builds`).
+_HELD: dict[Path, int] = {}
+"""The folders this process uses: the open file descriptor of each one's :data:`USE_STAMP`, its shared lock held
+until the process ends (released by the kernel then, however the process ends)."""
+
+
+def cache_root(cache: Path | None = None) -> Path:
+    """The FMU cache folder: ``cache``, else ``$PIG_TRANSIT_CACHE``, else ``~/.cache/pig-transit``."""
+    import os
+
+    return Path(cache or os.environ.get(CACHE_ENV) or Path.home() / ".cache" / "pig-transit")
+
+
+def cache_keep(keep: int | None = None) -> int:
+    """How many FMU builds a prune keeps: ``keep``, else ``$PIG_TRANSIT_CACHE_KEEP``, else :data:`CACHE_KEEP`.
+
+    Raises
+    ------
+    ValueError
+        ``"PIG_TRANSIT_CACHE_KEEP = 0: must be an integer >= 1"`` (or ``keep = ...``) for anything else.
     """
     import os
 
-    root = Path(cache or os.environ.get("PIG_TRANSIT_CACHE") or Path.home() / ".cache" / "pig-transit")
+    from pig_model.checks import check_number, read_number
+
+    if keep is not None:
+        return check_number("keep", keep, low=1, integer=True)
+    text = os.environ.get(CACHE_KEEP_ENV)
+    if not text:  # unset or empty, as $PIG_TRANSIT_CACHE
+        return CACHE_KEEP
+    value, written = read_number(text.strip(), integer=True)
+    return check_number(CACHE_KEEP_ENV, value, low=1, integer=True, written=written)
+
+
+def _same_file(fd: int, path: Path) -> bool:
+    """Whether the open ``fd`` is still the file at ``path`` (not removed or replaced since it was opened)."""
+    import os
+
+    try:
+        here, there = os.stat(path), os.fstat(fd)
+    except OSError:
+        return False
+    return (here.st_dev, here.st_ino) == (there.st_dev, there.st_ino)
+
+
+def _open_stamp(folder: Path) -> int | None:
+    """An open file descriptor of ``folder``'s :data:`USE_STAMP` (created if missing); ``None`` if the folder
+    is gone. A cache this process may not write is opened for reading (a lock needs no more)."""
+    import os
+
+    stamp = folder / USE_STAMP
+    try:
+        return os.open(stamp, os.O_RDWR | os.O_CREAT, 0o644)
+    except PermissionError:
+        try:
+            return os.open(stamp, os.O_RDONLY)
+        except OSError:
+            return None
+    except OSError:
+        return None
+
+
+def use_folder(folder: Path) -> bool:
+    """Mark ``folder`` used by this process until it ends: a shared lock on its :data:`USE_STAMP`, whose mtime
+    is set to now. Waits while a prune removes it; ``False`` if it is gone (then it must be built again).
+
+    A cache this process cannot write (no stamp, and none can be made) is used unmarked: ``True``.
+    """
+    import fcntl
+    import os
+
+    fd = _HELD.get(folder)
+    if fd is None or not _same_file(fd, folder / USE_STAMP):
+        _release(folder)  # (removed by hand since)
+        fd = _open_stamp(folder)
+        if fd is None:
+            return folder.is_dir() and not os.access(folder, os.W_OK)
+        fcntl.flock(fd, fcntl.LOCK_SH)  # blocks while a prune holds it exclusively
+        if not _same_file(fd, folder / USE_STAMP):  # that prune removed the folder
+            os.close(fd)
+            return False
+        _HELD[folder] = fd
+    try:
+        os.utime(fd)
+    except OSError:  # another user's stamp in a shared cache: used, not dated
+        pass
+    return True
+
+
+def _remove_unused(folder: Path) -> bool:
+    """Remove ``folder`` unless a process uses it (holds its :data:`USE_STAMP`); whether it was removed.
+
+    Under the exclusive lock it is renamed ``removing-<pid>-<name>`` (so that a process waiting to use it
+    finds it gone), then deleted.
+    """
+    import fcntl
+    import os
+
+    fd = _open_stamp(folder)
+    if fd is None:
+        return False
+    gone = folder.with_name(f"removing-{os.getpid()}-{folder.name}")
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        if not _same_file(fd, folder / USE_STAMP):  # removed by another prune meanwhile
+            return False
+        folder.rename(gone)
+    except OSError:  # BlockingIOError: in use
+        return False
+    finally:
+        os.close(fd)
+    shutil.rmtree(gone, ignore_errors=True)
+    return True
+
+
+def _last_use(folder: Path) -> float | None:
+    """When ``folder`` was last used [s since the epoch]: its :data:`USE_STAMP`'s mtime, or (a folder of a
+    pig-transit that wrote none) its own; ``None`` if it is gone."""
+    for path in (folder / USE_STAMP, folder):
+        try:
+            return path.stat().st_mtime
+        except FileNotFoundError:
+            continue
+    return None
+
+
+def prune_cache(root: Path, current: Path, keep: int) -> list[Path]:
+    """Remove the ``fmus-<digest>`` folders under ``root`` beyond the ``keep`` used last; return them.
+
+    ``current`` is always kept and counts as one of the ``keep``; a folder some process uses (a shared lock on
+    its :data:`USE_STAMP`, :func:`use_folder`) is kept whatever its age, and ``building-*`` folders are not
+    touched. The leftovers of an interrupted prune (``removing-*``) are deleted.
+    """
+    dated = [(when, folder) for folder in root.glob("fmus-*")
+             if folder != current and (when := _last_use(folder)) is not None]
+    dated.sort(reverse=True)
+    removed = [folder for _, folder in dated[max(keep - 1, 0):] if _remove_unused(folder)]
+    for leftover in root.glob("removing-*"):
+        shutil.rmtree(leftover, ignore_errors=True)
+    return removed
+
+
+def _complete(folder: Path) -> bool:
+    return all((folder / f"{name}.fmu").is_file() for name in FMUS)
+
+
+def _build_into(root: Path, folder: Path) -> None:
+    """Build every FMU into ``building-<pid>-*`` under ``root``, used (:func:`use_folder`) before it is renamed
+    ``folder``, so that no prune finds it unused; or use the ``folder`` another process finished first."""
+    import os
+
+    root.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f"building-{os.getpid()}-", dir=root))  # same file system: atomic
+    try:
+        for name in FMUS:
+            build(name, tmp)
+        use_folder(tmp)
+        tmp.rename(folder)
+        _HELD[folder] = _HELD.pop(tmp)  # the lock moved with the stamp's folder
+    except OSError:  # another process finished the same build first
+        _release(tmp)
+        shutil.rmtree(tmp, ignore_errors=True)
+        if not (_complete(folder) and use_folder(folder)):
+            raise
+    except BaseException:  # interrupted or failed: leave nothing behind
+        _release(tmp)
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def _release(folder: Path) -> None:
+    """Stop using ``folder`` (close its stamp, dropping the lock), if this process used it."""
+    import os
+
+    fd = _HELD.pop(folder, None)
+    if fd is not None:
+        os.close(fd)
+
+
+def ensure_built(cache: Path | None = None, keep: int | None = None) -> Path:
+    """Directory holding up-to-date FMUs, building them if the sources changed.
+
+    Cache: :func:`cache_root` (``cache``, ``$PIG_TRANSIT_CACHE`` or ``~/.cache/pig-transit``), one folder
+    ``fmus-<digest>`` per source digest. A build goes to ``building-<pid>-*`` and is renamed into place when
+    complete; interrupted ones are removed by the next call (:func:`clean_stale_builds`). The folder returned
+    is marked used by this process until it ends (:func:`use_folder`). After a build the cache is pruned to
+    the ``keep`` folders used last (default :func:`cache_keep`), those in use by a running process besides
+    (:func:`prune_cache`).
+
+    Raises
+    ------
+    ValueError
+        If ``keep`` or ``$PIG_TRANSIT_CACHE_KEEP`` is not an integer >= 1 (checked before any build).
+    """
+    keep = cache_keep(keep)
+    root = cache_root(cache)
     folder = root / f"fmus-{source_digest()}"
     if root.is_dir():
         clean_stale_builds(root)
-    if not all((folder / f"{name}.fmu").is_file() for name in FMUS):
-        root.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f"building-{os.getpid()}-", dir=root))  # same file system: atomic
-        try:
-            for name in FMUS:
-                build(name, tmp)
-            tmp.rename(folder)
-        except OSError:  # another process finished the same build first
-            shutil.rmtree(tmp, ignore_errors=True)
-            if not all((folder / f"{name}.fmu").is_file() for name in FMUS):
-                raise
-        except BaseException:  # interrupted or failed: leave nothing behind
-            shutil.rmtree(tmp, ignore_errors=True)
-            raise
+    if not (_complete(folder) and use_folder(folder)):
+        _build_into(root, folder)
+        prune_cache(root, folder, keep)
     return folder
 
 
