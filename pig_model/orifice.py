@@ -23,6 +23,8 @@ a gas surge.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from types import MappingProxyType
 
 import numpy as np
 
@@ -50,19 +52,34 @@ def orifice_pressure_drop(w, d, loss_coefficient: float, density: float, pipe_di
     return loss_coefficient * 0.5 * density * (ratio * w) ** 2 * np.sign(w)
 
 
-def _orifice_axes(holes: int, d_h: float, bore: float, top: float) -> tuple[np.ndarray, np.ndarray]:
-    """The map's bypass diameters [m] around the holes' equivalent diameter and its slip nodes [m/s] to ``top``."""
+def _orifice_axes(holes: int, d_h: float, bore: float, top: float, names) -> tuple[np.ndarray, np.ndarray]:
+    """The map's bypass diameters [m] around the holes' equivalent diameter and its slip nodes [m/s] to ``top``;
+    a refusal names the parameters by ``names``."""
     d_eq = d_h * math.sqrt(holes)
     if d_eq >= bore:
-        raise ValueError(f"holes = {holes}, hole_diameter = {d_h!r} m: the holes' area (one hole of {d_eq:.4g} m) "
-                         f"must be below the bore's ({bore!r} m)")
+        raise ValueError(f"{names('holes')} = {holes}, {names('hole_diameter')} = {d_h!r} m: the holes' area (one "
+                         f"hole of {d_eq:.4g} m) must be below the bore's ({names('pipe_diameter')} = {bore!r} m)")
     d_axis = np.unique(np.round([f * d_eq for f in D_FACTORS if f * d_eq < bore], 4))  # as the file writes it
     positive = [w for w in SLIP_NODES if w < top] + [top]
     return d_axis, np.array([-w for w in reversed(positive)] + [0.0] + positive)
 
 
+INPUT_RANGES = {"holes": ("", 1), "hole_diameter": ("m", 0.0), "loss_coefficient": ("1", 0.0),
+                "pipe_diameter": ("m", 0.0), "density": ("kg/m3", 0.0), "max_slip": ("m/s", 1.0)}
+"""Each input of :func:`orifice_map`: its unit and its lower bound (``holes`` a whole number ``>= 1``, the
+others ``>`` it)."""
+
+
+def _checked(names: Mapping[str, str], **given) -> tuple:
+    """The inputs ``given`` of :func:`orifice_map` checked (:data:`INPUT_RANGES`), in its order; a refusal
+    names each by ``names`` (or itself)."""
+    return tuple(check_number(names.get(key, key), given[key], unit, low=low, low_open=key != "holes",
+                              integer=key == "holes") for key, (unit, low) in INPUT_RANGES.items())
+
+
 def orifice_map(holes: int, hole_diameter: float, loss_coefficient: float, pipe_diameter: float,
-                density: float, medium: str = "gas", max_slip: float = MAX_SLIP) -> ForceMap:
+                density: float, medium: str = "gas", max_slip: float = MAX_SLIP, *,
+                names: Mapping[str, str] = MappingProxyType({})) -> ForceMap:
     """The force map of a PIG whose bypass is ``holes`` holes of ``hole_diameter`` [m] with loss ``K`` [1].
 
     Parameters
@@ -81,19 +98,19 @@ def orifice_map(holes: int, hole_diameter: float, loss_coefficient: float, pipe_
         Name written into the map.
     max_slip : float
         Largest slip velocity of the map [m/s], > 1.
+    names : mapping, optional
+        How a refusal names each parameter (a command passes its options: ``{"holes": "--holes", ...}``);
+        a parameter missing from it is named as itself.
 
     Raises
     ------
     ValueError
-        Naming the value, if one is out of range.
+        Naming the value (by ``names``), if one is out of range.
     """
-    holes = check_number("holes", holes, integer=True, low=1)
-    d_h = check_number("hole_diameter", hole_diameter, "m", low=0.0, low_open=True)
-    k = check_number("loss_coefficient", loss_coefficient, "1", low=0.0, low_open=True)
-    bore = check_number("pipe_diameter", pipe_diameter, "m", low=0.0, low_open=True)
-    rho = check_number("density", density, "kg/m3", low=0.0, low_open=True)
-    top = check_number("max_slip", max_slip, "m/s", low=1.0, low_open=True)
-    d_axis, w_axis = _orifice_axes(holes, d_h, bore, top)
+    holes, d_h, k, bore, rho, top = _checked(names, holes=holes, hole_diameter=hole_diameter,
+                                             loss_coefficient=loss_coefficient, pipe_diameter=pipe_diameter,
+                                             density=density, max_slip=max_slip)
+    d_axis, w_axis = _orifice_axes(holes, d_h, bore, top, lambda key: names.get(key, key))
     dd, ww = np.meshgrid(d_axis, w_axis, indexing="ij")
     dp = orifice_pressure_drop(ww, dd, k, rho, bore)
     drive = dp * (circle_area(bore) - circle_area(dd))

@@ -22,7 +22,7 @@ from fluids.numerics import brenth  # pure Python Brent: importing scipy.optimiz
 from .forcemap import ForceMap, MapRangeError
 from .forces import GRAVITY
 
-__all__ = ["SteadyResult", "steady_speed", "stall_diameter", "bypass_for_speed", "GRAVITY"]
+__all__ = ["SteadyResult", "steady_speed", "stall_diameter", "bypass_for_speed", "check_flow_velocity", "GRAVITY"]
 
 @dataclass(frozen=True)
 class SteadyResult:
@@ -47,12 +47,20 @@ class SteadyResult:
     slip_velocity: float
 
 
-def _check_velocity(fmap: ForceMap, flow_velocity: float) -> float:
+def check_flow_velocity(fmap: ForceMap, flow_velocity: float, name: str = "flow_velocity") -> float:
+    """``flow_velocity`` [m/s] as a float, if it is ``> 0`` and within the slip range of ``fmap``.
+
+    Raises
+    ------
+    MapRangeError
+        Beyond the map's largest slip; :class:`ValueError` if not finite or ``<= 0``. Both name it by
+        ``name`` (a command passes its option, ``--flow-velocity``), with the value and the range.
+    """
     u = float(flow_velocity)
     hi = fmap.w_range[1]
     if not (math.isfinite(u) and 0 < u <= hi):
         error = MapRangeError if u > hi else ValueError  # beyond the map: its range error, as the README says
-        raise error(f"flow_velocity = {flow_velocity!r} m/s: must be > 0 and within the map's "
+        raise error(f"{name} = {flow_velocity!r} m/s: must be > 0 and within the map's "
                     f"slip-velocity range (max {hi} m/s)")
     return u
 
@@ -94,7 +102,7 @@ def steady_speed(fmap: ForceMap, bypass_diameter: float, flow_velocity: float, *
     MapRangeError
         For a bypass diameter outside the map.
     """
-    u = _check_velocity(fmap, flow_velocity)
+    u = check_flow_velocity(fmap, flow_velocity)
     d = float(bypass_diameter)
     fmap.forces(d, u)  # raises MapRangeError for d outside the map
     weight = mass * GRAVITY * math.sin(inclination)
@@ -118,7 +126,7 @@ def stall_diameter(fmap: ForceMap, flow_velocity: float, *, inclination: float =
     ``None`` if the PIG still moves at the map's largest ``d``, and the
     map's smallest ``d`` if it stalls even there.
     """
-    u = _check_velocity(fmap, flow_velocity)
+    u = check_flow_velocity(fmap, flow_velocity)
     weight = mass * GRAVITY * math.sin(inclination)
     lo, hi = fmap.d_range
 
@@ -133,7 +141,7 @@ def stall_diameter(fmap: ForceMap, flow_velocity: float, *, inclination: float =
 
 
 def bypass_for_speed(fmap: ForceMap, target_speed: float, flow_velocity: float, *,
-                     inclination: float = 0.0, mass: float = 0.0) -> float:
+                     inclination: float = 0.0, mass: float = 0.0, name: str = "target_speed") -> float:
     """Bypass diameter [m] that gives the steady speed ``target_speed`` [m/s] in flow ``U``.
 
     The steady speed falls monotonically with ``d``, so this is a bracketed
@@ -142,10 +150,11 @@ def bypass_for_speed(fmap: ForceMap, target_speed: float, flow_velocity: float, 
     Raises
     ------
     ValueError
-        If the target cannot be reached inside the map, with the reachable
+        If the target cannot be reached inside the map, naming it by ``name``
+        (a command passes its option, ``--target-speed``), with the reachable
         speed range.
     """
-    u = _check_velocity(fmap, flow_velocity)
+    u = check_flow_velocity(fmap, flow_velocity)
     target = float(target_speed)
     lo, hi = fmap.d_range
     d_stall = stall_diameter(fmap, u, inclination=inclination, mass=mass)
@@ -159,7 +168,7 @@ def bypass_for_speed(fmap: ForceMap, target_speed: float, flow_velocity: float, 
     v_min = 0.0 if d_stall is not None else speed(hi)
     if not (math.isfinite(target) and v_min < target < v_max):
         raise ValueError(
-            f"target_speed = {target_speed!r} m/s: reachable steady speeds at U = {u} m/s with "
+            f"{name} = {target_speed!r} m/s: reachable steady speeds at U = {u} m/s with "
             f"d in [{lo}, {fmap.d_range[1]}] m are ({v_min:.4g}, {v_max:.4g}) m/s"
         )
     return brenth(lambda d: speed(d) - target, lo, hi, xtol=1e-9)
