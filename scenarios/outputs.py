@@ -12,7 +12,11 @@
   created, and the earlier record back in place.
 * :func:`atomic_file` writes to a temporary name beside the target and
   renames it into place, so an interrupted write never leaves a truncated
-  file under the real name.
+  file under the real name. Given the ``option`` that named the file (a
+  command's ``--out``), it creates the file's missing folders, and a file
+  that cannot be written there is refused naming the option, the path as
+  given and the OS's reason (:class:`OutputFileError`), not its temporary
+  name.
 * :func:`remove_stale_charts` removes the charts a command may draw that it
   did not draw this time, so a folder never shows an earlier command's
   charts beside this one's outputs.
@@ -25,7 +29,8 @@ import fcntl
 import os
 from pathlib import Path
 
-__all__ = ["OutputFolderError", "output_folder", "atomic_file", "remove_stale_charts", "MARKER", "LOCK"]
+__all__ = ["OutputFolderError", "OutputFileError", "output_folder", "atomic_file", "remove_stale_charts", "MARKER",
+           "LOCK"]
 
 MARKER = "INCOMPLETE"
 LOCK = ".pig-transit.lock"
@@ -35,20 +40,56 @@ class OutputFolderError(ValueError):
     """The output folder cannot be used (a file, not writable, or locked by another run)."""
 
 
+class OutputFileError(OSError):
+    """A command's output file cannot be written where its option names it (:func:`atomic_file` with ``option``);
+    an :class:`OSError`, as the error it stands for."""
+
+
+def _file_parent(path: Path, option: str) -> None:
+    """Create the missing folders of the output file ``path``; refused naming ``option``, the path and why."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputFileError(f"{option} {path}: cannot create its folder {path.parent} "
+                              f"({exc.strerror or exc})") from exc
+
+
 @contextlib.contextmanager
-def atomic_file(path: str | Path, mode: str = "w"):
+def _refused(path: Path, option: str | None):
+    """Around :func:`atomic_file`'s own steps: with an ``option``, an :class:`OSError` is refused as an
+    :class:`OutputFileError` naming it, ``path`` (not the temporary file) and the OS's reason."""
+    try:
+        yield
+    except OSError as exc:
+        if option is None:
+            raise
+        raise OutputFileError(f"{option} {path}: cannot write the file there ({exc.strerror or exc})") from exc
+
+
+@contextlib.contextmanager
+def atomic_file(path: str | Path, mode: str = "w", option: str | None = None):
     """Open a temporary file beside ``path`` (text ``"w"`` or binary ``"wb"``); rename it onto ``path`` on success.
 
     On an exception (Ctrl-C included) the temporary file is removed and ``path`` is untouched.
+    ``option``: the command-line option that named ``path`` (``"--out"``), for a command's own output file:
+    its missing folders are created, and a file that cannot be created or renamed into place raises
+    :class:`OutputFileError` naming the option, ``path`` as given and the OS's reason (never the temporary
+    name). Without it (a file inside an output folder) the OS's own error is raised.
     """
     path = Path(path)
     tmp = path.with_name(f".{path.name}.part-{os.getpid()}")
+    if option is not None:
+        _file_parent(path, option)
     try:
-        with open(tmp, mode, **({} if "b" in mode else {"encoding": "utf-8", "newline": ""})) as fh:
+        with _refused(path, option):
+            fh = open(tmp, mode, **({} if "b" in mode else {"encoding": "utf-8", "newline": ""}))
+        with fh:
             yield fh
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
+            with _refused(path, option):
+                fh.flush()
+                os.fsync(fh.fileno())
+        with _refused(path, option):
+            os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):  # (a path through a file: the first error is the one to show)
             tmp.unlink(missing_ok=True)
@@ -99,6 +140,8 @@ def _make_folder(path: Path, option: str) -> list[Path]:
         raise OutputFolderError(f"{option} {path}: a part of the path is a file, not a folder") from exc
     except PermissionError as exc:
         raise OutputFolderError(f"{option} {path}: cannot create the folder (permission denied)") from exc
+    except OSError as exc:  # under /proc, a read-only file system, a full disk...: the OS's reason
+        raise OutputFolderError(f"{option} {path}: cannot create the folder ({exc.strerror or exc})") from exc
     return created
 
 
