@@ -1,14 +1,21 @@
-"""Argparse ``type`` callables for the command-line options of :mod:`.cli` and :mod:`.sweep_cli`."""
+"""Argparse ``type`` callables for the command-line options of :mod:`.cli` and :mod:`.sweep_cli`, and
+:func:`refuse_ignored`, the refusal of options given together where one would be ignored."""
 
 from __future__ import annotations
 
 import argparse
 import os
+import unicodedata
 from pathlib import Path
 
 from pig_model.checks import check_number, read_number
+from pig_model.tables import not_a_file
 
-__all__ = ["count", "number", "file_out"]
+__all__ = ["count", "number", "file_out", "file_in", "metadata_text", "refuse_ignored"]
+
+ESCAPED_BYTES = range(0xDC80, 0xDD00)
+"""The surrogates Python gives the bytes of a command line that are not UTF-8 (``surrogateescape``): U+DC80 to
+U+DCFF for the bytes 0x80 to 0xFF."""
 
 
 def number(option: str, unit: str = "", low: float | None = 0.0, low_open: bool = True, high: float | None = None,
@@ -33,10 +40,11 @@ def count(option: str, high: int | None = None):
     return number(option, low=1, low_open=False, high=high, integer=True)
 
 
-def file_out(option: str):
+def file_out(option: str, suffix: str | None = None, what: str = ""):
     """An argparse ``type`` for a file to write, checked before any work: the path must not name a folder,
     and its nearest existing folder must be a folder this process may write in (the command creates the
-    missing ones)."""
+    missing ones); with ``suffix``, its name must end in it, in any case (``what``: the kind of file, for
+    the refusal: ``"an SSP archive"``)."""
     def parse(text: str) -> Path:
         path = Path(text)
         if path.is_dir():
@@ -46,6 +54,76 @@ def file_out(option: str):
             raise argparse.ArgumentTypeError(f"{option} {text}: a part of the path is a file, not a folder")
         if not os.access(base, os.W_OK | os.X_OK):
             raise argparse.ArgumentTypeError(f"{option} {text}: cannot write in {base} (permission denied)")
+        if suffix is not None and not text.lower().endswith(suffix.lower()):
+            named = path.with_suffix(suffix) if path.suffix else path.with_name(path.name + suffix)
+            raise argparse.ArgumentTypeError(f"{option} {text}: the name of {what} must end in {suffix} (in any "
+                                             f"case); give {option} {named}")
         return path
 
     return parse
+
+
+def file_in(option: str, what: str):
+    """An argparse ``type`` for a file to read: a regular file (:func:`~pig_model.tables.not_a_file`), else
+    refused naming ``option``, the path, why not and what to give (``what``)."""
+    def parse(text: str) -> Path:
+        why = not_a_file(text)
+        if why:
+            raise argparse.ArgumentTypeError(f"{option} {text}: {why}; give {what}")
+        return Path(text)
+
+    return parse
+
+
+def _unwritable(c: str) -> str | None:
+    """What ``c`` is, if a line of a UTF-8 data file cannot hold it in a name: a control character (a line break
+    ends the line; a tab or any other is no part of a name), or a surrogate (no UTF-8 text: a byte of the command
+    line that was not, :data:`ESCAPED_BYTES`); else ``None``."""
+    category = unicodedata.category(c)
+    if category == "Cc":
+        return f"holds the control character {c!r}"
+    if category == "Cs":
+        return f"holds the byte 0x{ord(c) - 0xDC00:02x}, not UTF-8" if ord(c) in ESCAPED_BYTES else f"holds {c!r}"
+    return None
+
+
+def metadata_text(option: str, line: str):
+    """An argparse ``type`` for a name a command writes into a data file's ``line`` (``# medium: NAME``): not
+    empty, no character :func:`_unwritable` refuses, no space at either end (the reader strips them), so the
+    file reads back with the name as given. A refusal names ``option``, the value and what is allowed."""
+    allowed = f"must be a name of printable characters without a space at either end, as {line!r} holds it"
+
+    def parse(text: str) -> str:
+        found = next(filter(None, map(_unwritable, text)), None)
+        if found is None and (text != text.strip() or not text):
+            found = "has a space at an end" if text else "is empty"
+        if found is None:
+            return text
+        raise argparse.ArgumentTypeError(f"{option} = {text!r}: {found}; {allowed}")
+
+    return parse
+
+
+def _given(option: str, value) -> str:
+    """How a refusal shows an option given: a flag by its name, else ``--opt = 'value'``."""
+    return option if value is True else f"{option} = {str(value)!r}"
+
+
+def refuse_ignored(args: argparse.Namespace, dest: str, option: str, others: dict[str, str], does: str) -> None:
+    """Refuse any of ``others`` (argparse ``dest``: option) given with the option ``option`` (``dest``), which
+    would ignore it: ``--out = 'x' with --no-plots: <does>, so --out would be ignored; give one or the other``.
+    An option counts as given if it is neither ``None`` nor ``False`` (so those options default to ``None``).
+
+    Raises
+    ------
+    ValueError
+        Naming both options, their values and why one would be ignored.
+    """
+    value = getattr(args, dest)
+    if value is None or value is False:
+        return
+    for other_dest, other in others.items():
+        given = getattr(args, other_dest)
+        if given is not None and given is not False:
+            raise ValueError(f"{_given(other, given)} with {_given(option, value)}: {does}, so {other} would be "
+                             "ignored; give one or the other")

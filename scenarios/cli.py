@@ -10,7 +10,10 @@ bypass sizing (``--target-speed``), design chart and force-balance chart.
 Python install has moved.
 
 Every numeric argument is range-checked (the message names the argument,
-the value and what is allowed); nothing is replaced by a default. Exit
+the value and what is allowed); nothing is replaced by a default. Options one
+of which would be ignored (``steady --map`` with ``--medium``, ``run --list``
+with a scenario) are refused naming both; an option a subcommand does not
+have is refused by that subcommand, under its usage (:class:`_Parser`). Exit
 status: 0 done, 2 bad input or a refusal, 130 interrupted (Ctrl-C), 143 terminated (SIGTERM, which stops
 a command as Ctrl-C does: the output folder stays marked ``INCOMPLETE``).
 Each subcommand is one ``_add_*`` function registered in :func:`build_parser`.
@@ -37,10 +40,17 @@ TABLE_ROWS = 13
 """Rows of the printed steady table, spread evenly over the map's bypass-diameter range."""
 CHART_POINTS = 61
 """Points of the design chart's curve over the map's bypass-diameter range."""
+STEADY_MEDIUM = "water"
+"""The bundled map of ``steady`` without ``--medium`` or ``--map``."""
+STEADY_OUT = "results/steady"
+"""The folder of ``steady``'s charts without ``--out``."""
 WARNINGS_SHOWN = 5
 """Most distinct FMU warnings ``pig-transit run`` prints for a run (each FMU warns once per episode)."""
 TIME_OPTIONS = ("--step", "--stop-time")
 """The options of ``run`` and ``export-ssp`` for the step and the stop time: how a refusal of either names it."""
+LIST_IGNORES = {"scenario": "scenario", "out": "--out", "step": "--step", "stop_time": "--stop-time",
+                "no_step_check": "--no-step-check", "no_plots": "--no-plots", "json": "--json", "quiet": "--quiet"}
+"""The arguments of ``run`` (argparse ``dest``: how a refusal names it) that ``--list`` would ignore: refused."""
 RUN_PLOTS = {"speed_profile": "speed_profile.png", "speed_time": "speed_time.png", "position": "position.png",
              "hydraulics": "hydraulics.png", "pressure_space_time": "pressure_space_time.png",
              "bypass": "bypass.png"}
@@ -85,50 +95,83 @@ def _steady_table(fmap, label: str, u: float) -> list[str]:
               for d, r in rows)]
 
 
-def _steady_charts(fmap, label: str, u: float, d_stall, sized, out: Path) -> list[Path]:
+def _steady_charts(fmap, label: str, u: float, d_stall, sized, folder: Path, written: list[Path]) -> None:
+    """Draw the design and force-balance charts into ``folder``, each added to ``written`` once it is there."""
     import numpy as np
 
     from pig_model.steady import steady_speed
 
     from . import plotting
-    from .outputs import output_folder
 
     lo, hi = fmap.d_range
     grid = np.linspace(lo, hi, CHART_POINTS)
     v = np.array([steady_speed(fmap, d, u).speed for d in grid])
-    with output_folder(out) as (folder, written):
-        written.append(plotting.design_chart(label, grid, v, d_stall, u, folder / "design_chart.png", sized))
-        speeds = np.linspace(0.0, u, 141)
-        forces, steady = {}, {}
-        for d in np.round(np.linspace(lo, hi, 6)[1:-1], 3):
-            F, f, _, _ = fmap.forces(d, np.clip(u - speeds, *fmap.w_range))
-            forces[d] = (F, f)
-            r = steady_speed(fmap, d, u)
-            steady[d] = (r.speed, r.friction_force)
-        written.append(plotting.force_balance_chart(speeds, forces, steady, label, folder / "force_balance.png"))
-        return list(written)
+    written.append(plotting.design_chart(label, grid, v, d_stall, u, folder / "design_chart.png", sized))
+    speeds = np.linspace(0.0, u, 141)
+    forces, steady = {}, {}
+    for d in np.round(np.linspace(lo, hi, 6)[1:-1], 3):
+        F, f, _, _ = fmap.forces(d, np.clip(u - speeds, *fmap.w_range))
+        forces[d] = (F, f)
+        r = steady_speed(fmap, d, u)
+        steady[d] = (r.speed, r.friction_force)
+    written.append(plotting.force_balance_chart(speeds, forces, steady, label, folder / "force_balance.png"))
 
 
-def _steady(args) -> int:
+def _steady_map(args):
+    """``(label, map)`` of ``steady``: the ``--map`` file (a path, never a bundled name), else the ``--medium``
+    (default :data:`STEADY_MEDIUM`), each at ``--density``; ``--map`` with ``--medium`` is refused."""
+    from .argtypes import refuse_ignored
+
+    refuse_ignored(args, "map", "--map", {"medium": "--medium"},
+                   "--map is the force map to use instead of a bundled one")
+    if args.map is not None:
+        from pig_model.mapio import read_map
+
+        return str(args.map), read_map(args.map, density=args.density)
     from pig_model.mapio import load_map
-    from pig_model.steady import bypass_for_speed, stall_diameter, steady_speed
 
-    label = args.map or args.medium
-    fmap = load_map(label, density=args.density)
-    u = args.flow_velocity
-    lines = _steady_table(fmap, label, u)  # every figure is computed (and any input refused) before a line prints
+    medium = args.medium or STEADY_MEDIUM
+    return medium, load_map(medium, density=args.density)
+
+
+def _steady_lines(fmap, label: str, args) -> tuple[list[str], float | None, tuple | None]:
+    """``(lines, stall diameter [m] or None, (target speed, its bypass diameter) or None)`` of ``steady``;
+    every figure computed (and any input refused, named by its option) before a line prints."""
+    from pig_model.steady import bypass_for_speed, check_flow_velocity, stall_diameter, steady_speed
+
+    u = check_flow_velocity(fmap, args.flow_velocity, "--flow-velocity")
+    lines = _steady_table(fmap, label, u)
     d_stall = stall_diameter(fmap, u)
     lines.append("stall diameter: none inside the map" if d_stall is None
                  else f"stall diameter: {d_stall:.4f} m (the PIG does not move for larger d)")
     sized = None
     if args.target_speed is not None:
-        d = bypass_for_speed(fmap, args.target_speed, u)
+        d = bypass_for_speed(fmap, args.target_speed, u, name="--target-speed")
         sized = (args.target_speed, d)
         lines.append(f"bypass sizing: d = {d:.4f} m gives a steady {args.target_speed} m/s in U = {u} m/s "
                      f"(check: {steady_speed(fmap, d, u).speed:.4f} m/s)")
-    print("\n".join(lines))
-    if not args.no_plots:
-        print("wrote " + ", ".join(str(p) for p in _steady_charts(fmap, label, u, d_stall, sized, Path(args.out))))
+    return lines, d_stall, sized
+
+
+def _steady(args) -> int:
+    """``pig-transit steady``: the output folder is taken first (unless ``--no-plots``), so one that cannot be
+    used is refused before the table is computed or printed; a refused input leaves no folder behind."""
+    from .argtypes import refuse_ignored
+    from .outputs import output_folder
+
+    refuse_ignored(args, "no_plots", "--no-plots", {"out": "--out"}, "--no-plots prints the table and draws no chart")
+    label, fmap = _steady_map(args)
+    with ExitStack() as stack:
+        folder = None
+        if not args.no_plots:
+            with deferred():  # as run's: a signal as the folder is marked waits until main's message can name it
+                folder, written = stack.enter_context(output_folder(args.out or STEADY_OUT))
+                args.marked = folder
+        lines, d_stall, sized = _steady_lines(fmap, label, args)
+        print("\n".join(lines))
+        if folder is not None:
+            _steady_charts(fmap, label, args.flow_velocity, d_stall, sized, folder, written)
+            print("wrote " + ", ".join(str(p) for p in written))
     return 0
 
 
@@ -136,17 +179,20 @@ def _add_steady(sub) -> None:
     from pig_model import parameters
     from pig_model.mapio import BUNDLED_MAPS
 
-    from .argtypes import number
+    from .argtypes import file_in, number
 
     st = sub.add_parser("steady", help="steady speed against bypass diameter, bypass sizing, charts")
-    st.add_argument("--medium", choices=BUNDLED_MAPS, default="water", help="bundled force map (default water)")
-    st.add_argument("--map", help="path of a force-map CSV file instead of --medium")
+    st.add_argument("--medium", choices=BUNDLED_MAPS,
+                    help=f"bundled force map (default {STEADY_MEDIUM}); not with --map")
+    st.add_argument("--map", type=file_in("--map", f"a force-map CSV file (a bundled map: --medium "
+                                                   f"{' or '.join(BUNDLED_MAPS)})"),
+                    help="path of a force-map CSV file instead of a bundled --medium")
     st.add_argument("--density", type=number("--density", "kg/m3"), help="fluid density [kg/m3] (default: the map's)")
     st.add_argument("--flow-velocity", type=number("--flow-velocity", "m/s"), default=parameters.FLOW_VELOCITY,
                     help=f"bulk fluid velocity U [m/s], > 0 and inside the map (default {parameters.FLOW_VELOCITY})")
     st.add_argument("--target-speed", type=number("--target-speed", "m/s"),
                     help="size the bypass for this steady PIG speed [m/s]")
-    st.add_argument("--out", default="results/steady", help="directory for the PNG charts (default results/steady)")
+    st.add_argument("--out", help=f"folder for the PNG charts (default {STEADY_OUT}); not with --no-plots")
     st.add_argument("--no-plots", action="store_true", help="print the table only")
     st.set_defaults(func=_steady)
 
@@ -176,7 +222,8 @@ def _fmus() -> Path:
 
 
 def _is_archive(args) -> bool:
-    return str(args.scenario).endswith(".ssp")
+    """Whether ``run`` runs an SSP archive (:func:`~pig_transit.ssp.is_archive`, judged once by :func:`_run`)."""
+    return args.archive
 
 
 def _load(args, scratch: ExitStack):
@@ -304,8 +351,15 @@ def _plots(scenario, result, summary, folder: Path) -> list[Path]:
 
 
 def _run(args) -> int:
+    from .argtypes import refuse_ignored
+    from .config import DEFAULT_SCENARIO
+    from .ssp import is_archive
+
+    refuse_ignored(args, "list", "--list", LIST_IGNORES, "--list names the bundled scenarios and runs none")
     if args.list:
         return _list_scenarios()
+    args.scenario = DEFAULT_SCENARIO if args.scenario is None else args.scenario
+    args.archive = is_archive(args.scenario)  # by its name (.ssp) or its zip signature, not read as TOML
     with ExitStack() as scratch:
         return _run_scenario(args, _load(args, scratch))
 
@@ -350,8 +404,9 @@ def _add_run(sub) -> None:
     from .argtypes import number
 
     rn = sub.add_parser("run", help="co-simulate a transit scenario (default crude_trunkline; --list names them)")
-    rn.add_argument("scenario", nargs="?", default="crude_trunkline",
-                    help="bundled scenario name, path to a scenario TOML file, or an SSP archive (.ssp)")
+    rn.add_argument("scenario", nargs="?",
+                    help="bundled scenario name (default crude_trunkline), path to a scenario TOML file, or an SSP "
+                         "archive (a .ssp file, or any zip file: told by its signature)")
     rn.add_argument("--list", action="store_true", help="name the bundled scenarios and what each shows")
     rn.add_argument("--out", help="output directory (default results/SCENARIO)")
     rn.add_argument("--step", type=number("--step", "s"),
@@ -372,7 +427,8 @@ def _export_ssp(args) -> int:
     from .ssp import export_ssp
 
     scenario = load_scenario(args.scenario)
-    path = export_ssp(scenario, Path(args.out), step=args.step, stop_time=args.stop_time, time_names=TIME_OPTIONS)
+    path = export_ssp(scenario, Path(args.out), step=args.step, stop_time=args.stop_time, time_names=TIME_OPTIONS,
+                      out_option="--out")
     print(f"wrote {path}")
     held, step = scenario.run.held_step, args.step or scenario.run.step
     if held is not None and held < step:
@@ -382,12 +438,21 @@ def _export_ssp(args) -> int:
     return 0
 
 
+def _ssp_out(text: str) -> Path:
+    """The argparse ``type`` of ``export-ssp --out``: a file to write (:func:`~pig_transit.argtypes.file_out`)
+    whose name ends in ``.ssp`` in any case; refused, never renamed: the file written is the file named."""
+    from .argtypes import file_out
+    from .ssp import SUFFIX  # here, not as the parser is built: the SSP module imports the master
+
+    return file_out("--out", SUFFIX, "an SSP archive")(text)
+
+
 def _add_export_ssp(sub) -> None:
-    from .argtypes import file_out, number
+    from .argtypes import number
 
     ex = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (FMUs, connections, values)")
     ex.add_argument("scenario", help="bundled scenario name or path to a scenario TOML file")
-    ex.add_argument("--out", type=file_out("--out"), required=True, help="the .ssp file to write")
+    ex.add_argument("--out", type=_ssp_out, required=True, help="the SSP archive to write: a name ending in .ssp")
     ex.add_argument("--step", type=number("--step", "s"), help="communication step [s] (default: the scenario's)")
     ex.add_argument("--stop-time", type=number("--stop-time", "s"), help="stop time [s] (default: the scenario's)")
     ex.set_defaults(func=_export_ssp)
@@ -406,6 +471,11 @@ def _add_fmu_env(sub) -> None:
     fe.set_defaults(func=_fmu_env)
 
 
+ORIFICE_OPTIONS = {key: "--" + key.replace("_", "-") for key in
+                   ("holes", "hole_diameter", "loss_coefficient", "pipe_diameter", "density", "max_slip")}
+"""How a refusal of ``map orifice`` names each input of :func:`~pig_model.orifice.orifice_map`: its option."""
+
+
 def _map_orifice(args) -> int:
     """``pig-transit map orifice``: write the orifice-law map (atomically)."""
     from pig_model.mapio import format_map
@@ -414,9 +484,8 @@ def _map_orifice(args) -> int:
     from .outputs import atomic_file
 
     fmap = orifice_map(args.holes, args.hole_diameter, args.loss_coefficient, args.pipe_diameter, args.density,
-                       args.medium, args.max_slip)
-    args.out.parent.mkdir(parents=True, exist_ok=True)  # as export-ssp does (file_out checked the path)
-    with atomic_file(args.out) as fh:
+                       args.medium, args.max_slip, names=ORIFICE_OPTIONS)
+    with atomic_file(args.out, option="--out") as fh:  # its folders created, as export-ssp's
         fh.write(format_map(fmap))
     print(f"wrote {args.out}: d = {fmap.d[0]:.4f} to {fmap.d[-1]:.4f} m, slip {fmap.w_range[0]:g} to "
           f"{fmap.w_range[1]:g} m/s")
@@ -426,7 +495,7 @@ def _map_orifice(args) -> int:
 def _add_map(sub) -> None:
     from pig_model.orifice import MAX_SLIP
 
-    from .argtypes import count, file_out, number
+    from .argtypes import count, file_out, metadata_text, number
 
     mp = sub.add_parser("map", help="write a force map from a law")
     laws = mp.add_subparsers(dest="law", required=True)
@@ -440,18 +509,32 @@ def _add_map(sub) -> None:
     orf.add_argument("--pipe-diameter", type=number("--pipe-diameter", "m"), required=True, help="pipe bore [m]")
     orf.add_argument("--density", type=number("--density", "kg/m3"), required=True,
                      help="reference density of the map [kg/m3]")
-    orf.add_argument("--medium", default="gas", help="medium name written into the map (default gas)")
+    orf.add_argument("--medium", type=metadata_text("--medium", "# medium: NAME"), default="gas",
+                     help="medium name written into the map (default gas): printable, no space at either end")
     orf.add_argument("--max-slip", type=number("--max-slip", "m/s", low=1.0), default=MAX_SLIP,
                      help=f"largest slip velocity [m/s] (default {MAX_SLIP:g})")
     orf.add_argument("--out", type=file_out("--out"), required=True, help="the map CSV to write")
     orf.set_defaults(func=_map_orifice)
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser that refuses the arguments it does not know itself, so that a subcommand's refusal
+    names the subcommand and shows its usage (``pig-transit steady: error: unrecognized arguments: --quiet``);
+    argparse leaves them to the top parser, which names neither. Its subcommands' parsers are of this class too
+    (argparse makes them of their parent's)."""
+
+    def parse_known_args(self, args=None, namespace=None):
+        namespace, extras = super().parse_known_args(args, namespace)
+        if extras:
+            self.error(f"unrecognized arguments: {' '.join(extras)}")
+        return namespace, extras
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``pig-transit``: one ``_add_*`` call per subcommand."""
     from .sweep_cli import add_sweep_parser
 
-    ap = argparse.ArgumentParser(prog="pig-transit", description="Bypass PIG transit simulator")
+    ap = _Parser(prog="pig-transit", description="Bypass PIG transit simulator")
     sub = ap.add_subparsers(dest="command", required=True)
     for add in (_add_run, _add_steady, _add_export_ssp, _add_map, _add_fmu_env, add_sweep_parser):
         add(sub)
@@ -462,9 +545,10 @@ def _refusals() -> tuple:
     """The exceptions a command reports as one error line, exit status 2 (imported once one is raised)."""
     from pig_model.forcemap import MapFormatError, MapRangeError
 
-    from .outputs import OutputFolderError
+    from .outputs import OutputFileError, OutputFolderError
 
-    return ValueError, MapFormatError, MapRangeError, FileNotFoundError, RuntimeError, OutputFolderError
+    return (ValueError, MapFormatError, MapRangeError, FileNotFoundError, RuntimeError, OutputFolderError,
+            OutputFileError)
 
 
 def _marked(args) -> Path | None:
@@ -474,6 +558,12 @@ def _marked(args) -> Path | None:
 
     marked = getattr(args, "marked", None)
     return marked if marked is not None and (Path(marked) / MARKER).exists() else None
+
+
+def _command(args) -> str:
+    """How a message names the command, as typed: ``pig-transit steady``, ``pig-transit map orifice``
+    (``pig-transit`` alone before the arguments are parsed)."""
+    return " ".join(["pig-transit", *(word for word in (args.command, getattr(args, "law", None)) if word)])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -497,11 +587,10 @@ def main(argv: list[str] | None = None) -> int:
         marked = _marked(args)
         where = f"; {marked} is marked INCOMPLETE" if marked is not None else ""
         echo = "\n" if signal_of(exc) == signal.SIGINT else ""  # off the line of the terminal's ^C
-        command = f"pig-transit {args.command}" if args.command else "pig-transit"  # None: before parsing
-        print(f"{echo}{command}: {stopped(exc)}{where}", file=sys.stderr)
+        print(f"{echo}{_command(args)}: {stopped(exc)}{where}", file=sys.stderr)
         return exit_status(exc)
     except _refusals() as exc:
-        print(f"pig-transit {args.command}: error: {exc}", file=sys.stderr)
+        print(f"{_command(args)}: error: {exc}", file=sys.stderr)
         return 2
 
 

@@ -29,7 +29,9 @@ and ecos do (for comparing hosts). The run's scenario is named after the
 archive file (``speed_control.ssp``: ``speed_control``).
 
 A file that is not a zip, or lacks the SSD or the scenario file, is refused
-with a :class:`~pig_transit.config.ScenarioError` naming it.
+with a :class:`~pig_transit.config.ScenarioError` naming it. :func:`is_archive`
+tells an archive from a scenario file: by its name (``.ssp``, any case) or,
+whatever its name (``x.zip``), by the zip signature it starts with.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import shutil
+import stat
 import tempfile
 import time as _time
 import zipfile
@@ -46,9 +49,16 @@ from xml.etree import ElementTree as ET
 from pig_model.checks import check_number, read_number
 
 from . import master
-from .config import Scenario, ScenarioError, check_run_times, read_scenario_data, scenario_from_data
+from .config import BUNDLED_SCENARIOS, Scenario, ScenarioError, check_run_times, read_scenario_data, scenario_from_data
+from .outputs import atomic_file
 
-__all__ = ["export_ssp", "run_ssp", "read_ssd", "experiment", "archive_scenario", "SSD_NAME", "SCENARIO_NAME", "NS"]
+__all__ = ["export_ssp", "run_ssp", "read_ssd", "experiment", "archive_scenario", "is_archive", "SSD_NAME",
+           "SCENARIO_NAME", "NS", "SUFFIX", "ZIP_SIGNATURES"]
+
+SUFFIX = ".ssp"
+"""The name ending of an SSP archive (SSP 1.0's file extension), matched in any case (``SC.SSP``)."""
+ZIP_SIGNATURES = (b"PK\x03\x04", b"PK\x05\x06")
+"""The first bytes of a zip file: a local file header, or the end record of an empty zip (APPNOTE 4.3.7, 4.3.16)."""
 
 SSD_NAME = "SystemStructure.ssd"
 SCENARIO_NAME = "resources/scenario.toml"
@@ -177,11 +187,15 @@ def _write_fmu(src: Path, dst: zipfile.ZipFile, name: str, files: dict[str, Path
 
 
 def export_ssp(scenario: Scenario, out: Path, *, fmu_dir: Path | None = None, step: float | None = None,
-               stop_time: float | None = None, time_names: tuple = master.RUN_TIME_NAMES) -> Path:
+               stop_time: float | None = None, time_names: tuple = master.RUN_TIME_NAMES,
+               out_option: str = "out") -> Path:
     """Write ``scenario`` as the SSP archive ``out`` (written atomically) and return its path.
 
     ``step`` and ``stop_time`` [s] default (``None``) to the scenario's; they are checked as
     :func:`pig_transit.master.run_scenario` checks them, a refusal naming them by ``time_names``.
+    The folders of ``out`` are created; a file that cannot be written there is refused before any work, as
+    :func:`~pig_transit.outputs.atomic_file` refuses it: an :class:`~pig_transit.outputs.OutputFileError`
+    naming ``out_option`` (how the caller named it: ``--out`` for the command), ``out`` and the OS's reason.
     """
     h, t_stop = master.checked_times(scenario, step, stop_time, time_names)
     if fmu_dir is None:
@@ -189,12 +203,12 @@ def export_ssp(scenario: Scenario, out: Path, *, fmu_dir: Path | None = None, st
 
         fmu_dir = ensure_built()
     out = Path(out)
-    with tempfile.TemporaryDirectory(prefix="pig-transit-ssp-") as tmp:
+    with (tempfile.TemporaryDirectory(prefix="pig-transit-ssp-") as tmp,
+          atomic_file(out, "wb", option=out_option) as fh):
         tmp = Path(tmp)
         values = system_values(scenario, Path(fmu_dir), tmp)
         files = _bundle_files(values)
-        partial = tmp / out.name
-        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
+        with zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr(SSD_NAME, system_structure(scenario, values, h, t_stop))
             for inst, model in models(scenario, values).items():
                 mine = {a: p for a, p in files.items() if a in values[inst].values()}
@@ -202,14 +216,6 @@ def export_ssp(scenario: Scenario, out: Path, *, fmu_dir: Path | None = None, st
             for arc, path in files.items():
                 z.write(path, f"resources/{arc}")
             z.write(scenario.path, SCENARIO_NAME)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        beside = out.with_name(f".{out.name}.partial-{os.getpid()}")
-        try:
-            shutil.move(partial, beside)
-            beside.replace(out)
-        except BaseException:
-            beside.unlink(missing_ok=True)  # never left beside the target
-            raise
     return out
 
 
@@ -280,6 +286,25 @@ def _real(where: str, owner, element) -> float:
     parameter) and showing it as written (``1e999``, not ``inf``)."""
     value, written = read_number(element.get("value"))
     return check_number(_field(where, owner, "value"), value, error=ScenarioError, written=written)
+
+
+def is_archive(name_or_path: str | Path) -> bool:
+    """Whether ``pig-transit run`` reads ``name_or_path`` as an SSP archive rather than a scenario: a name ending
+    in :data:`SUFFIX` in any case (a missing one then refused as an archive), or a regular file, not a bundled
+    scenario's name, that starts with a zip signature (:data:`ZIP_SIGNATURES`) whatever its name: an archive
+    renamed ``x.zip`` is run, and a zip that is no SSP archive is refused saying so (:func:`archive_scenario`),
+    not read as TOML. A FIFO or device is not opened (not an archive: the scenario loader refuses it)."""
+    key = str(name_or_path)
+    if key.lower().endswith(SUFFIX):
+        return True
+    if key in BUNDLED_SCENARIOS:
+        return False
+    try:
+        fd = os.open(key, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except OSError:
+        return False  # no such file, or unreadable: the scenario loader says which
+    with os.fdopen(fd, "rb") as fh:
+        return stat.S_ISREG(os.fstat(fh.fileno()).st_mode) and fh.read(4) in ZIP_SIGNATURES
 
 
 def _archive(path: Path) -> zipfile.ZipFile:

@@ -31,8 +31,12 @@ def test_steady_bad_input(capsys):
         main(["steady", "--flow-velocity", "-2", "--no-plots"])
     assert exc.value.code == 2
     assert "argument --flow-velocity: --flow-velocity = -2 m/s: must be finite and > 0.0\n" in capsys.readouterr().err
-    assert main(["steady", "--map", "/no/such/map.csv", "--no-plots"]) == 2
-    assert "not a bundled map" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:  # before: "force_map '/no/such/map.csv': not a bundled map ..."
+        main(["steady", "--map", "/no/such/map.csv", "--no-plots"])
+    assert exc.value.code == 2
+    assert capsys.readouterr().err.endswith("pig-transit steady: error: argument --map: --map /no/such/map.csv: no "
+                                            "such file; give a force-map CSV file (a bundled map: --medium water or "
+                                            "crude_oil)\n")
 
 
 
@@ -153,7 +157,7 @@ def test_steady_above_five_metres_per_second_with_a_map_that_covers_it(tmp_path,
     assert main(["steady", "--map", str(path), "--flow-velocity", "6", "--no-plots"]) == 0
     assert "U = 6.0 m/s" in capsys.readouterr().out
     assert main(["steady", "--medium", "water", "--flow-velocity", "6", "--no-plots"]) == 2
-    assert "flow_velocity = 6.0 m/s: must be > 0 and within the map's slip-velocity range (max 5" in \
+    assert "--flow-velocity = 6.0 m/s: must be > 0 and within the map's slip-velocity range (max 5" in \
         capsys.readouterr().err
 
 

@@ -179,7 +179,7 @@ def test_steady_out_of_the_map_prints_nothing_but_the_error(capsys):
     assert main(["steady", "--flow-velocity", "6.0", "--no-plots"]) == 2
     got = capsys.readouterr()
     assert got.out == ""
-    assert got.err == ("pig-transit steady: error: flow_velocity = 6.0 m/s: must be > 0 and within the map's "
+    assert got.err == ("pig-transit steady: error: --flow-velocity = 6.0 m/s: must be > 0 and within the map's "
                        "slip-velocity range (max 5.0 m/s)\n")
 
 
