@@ -13,7 +13,7 @@ out-of-bounds input, a communication step above the limit
 or a step in which the line would empty is discarded and keeps the state.
 """
 
-import math
+from collections.abc import Mapping
 from typing import ClassVar
 
 from pythonfmu import Fmi2Slave
@@ -36,11 +36,11 @@ fmu_support.forget_stale("pig_model")  # before importing it: see forget_stale
 
 import numpy as np
 
-from pig_model import __version__, parameters
+from pig_model import __version__, limits, parameters
 from pig_model.barotropic import GASES, IdealGas, Liquid, get_gas
 from pig_model.compressible import PRESSURE_PROBES, Inlet, Outlet
 from pig_model.compressible import CompressibleLine as Line
-from pig_model.pipeline import MAX_FLOW_RATE, Pump
+from pig_model.pipeline import Pump
 from pig_model.profile import load_profile
 from pig_model.schedule import Schedule, load_value_schedule
 
@@ -50,8 +50,6 @@ INLET_SET = {"pressure": ("inlet_set_pressure", "inlet_pressure", "Pa"),
              "flow": ("inlet_set_flow", "inlet_flow", "m3/s"),
              "mass_flow": ("inlet_set_mass_flow", "inlet_mass_flow", "kg/s")}
 """Per inlet mode: the constant's parameter, the schedule column and its unit."""
-MAX_CELLS = 100000
-"""Most cells [1]: our assumption, 10 m cells on 1000 km, beyond any co-simulation budget."""
 
 
 @fmi_slave
@@ -64,29 +62,7 @@ class CompressibleLine(Fmi2Slave):
     version = __version__
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=3600.0, step_size=1.0)
 
-    BOUNDS: ClassVar[dict] = {
-        "pig_position": (0.0, fmu_support.LENGTH_LIMIT),
-        "pig_pressure_drop": (-fmu_support.PRESSURE_LIMIT, fmu_support.PRESSURE_LIMIT),
-        "pig_speed": (-fmu_support.SPEED_LIMIT, fmu_support.SPEED_LIMIT),
-        "cells": (4.0, MAX_CELLS),
-        "wall_roughness": (0.0, 0.01),  # as PipelineFlow
-        # upper limits, our assumptions (tests/test_fmu_hostile.py found 1e300 accepted): 1000 K above any
-        # line gas; R of hydrogen 4124 J/(kg.K); wave speeds below steel's 5000 m/s; K, E and e far above
-        # water (2.2e9 Pa), steel (2.1e11 Pa) and line-pipe walls (< 0.05 m); flows ~60 times the largest
-        # crude lines (1.6 m3/s); a valve of 10 m2
-        # (gas_temperature from 1 K: > 0 needed, FMI's min is inclusive)
-        "gas_temperature": (1.0, 1000.0), "gas_constant": (0.0, 5000.0), "fluid_viscosity": (0.0, 100.0),
-        "liquid_density": (0.0, fmu_support.DENSITY_LIMIT), "wave_speed": (0.0, 5000.0),
-        "bulk_modulus": (0.0, 1.0e11), "youngs_modulus": (0.0, 1.0e12), "wall_thickness": (0.0, 0.5),
-        "inlet_set_flow": (-MAX_FLOW_RATE, MAX_FLOW_RATE), "inlet_set_mass_flow": (-1.0e5, 1.0e5),
-        "inlet_set_pressure": (0.0, fmu_support.PRESSURE_LIMIT),
-        "outlet_set_pressure": (0.0, fmu_support.PRESSURE_LIMIT),
-        "initial_pressure": (0.0, fmu_support.PRESSURE_LIMIT), "valve_area": (0.0, 10.0),
-        "pump_head": (0.0, 1.0e4), "pump_coefficient": (0.0, 1.0e12),
-        "suction_pressure": (0.0, fmu_support.PRESSURE_LIMIT),
-        "inclination_at_pig": (-math.pi / 2, math.pi / 2), "line_length": (0.0, fmu_support.LENGTH_LIMIT),
-        "inner_diameter_at_pig": (0.0, None), "fluid_density_at_pig": (0.0, None), "line_mass": (0.0, None),
-    }
+    BOUNDS: ClassVar[Mapping] = limits.COMPRESSIBLE_LINE  # (min, max), refused outside; our assumptions there
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -187,7 +163,7 @@ class CompressibleLine(Fmi2Slave):
         opening = None
         if self.valve_schedule:
             opening = load_value_schedule(fmu_support.data_file(self, self.valve_schedule), "valve_opening", "1",
-                                          0.0, 1.0)
+                                          *limits.VALVE_OPENING)
         return Outlet(self.outlet_mode, self.outlet_set_pressure, self.valve_area, opening)
 
     def _build(self):

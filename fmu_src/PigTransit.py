@@ -23,7 +23,7 @@ the string ``friction_table`` (a CSV, ``pig_model.contact``; empty: none)
 gives the seal's kinetic and static contact friction by bore.
 """
 
-import math
+from collections.abc import Mapping
 from typing import ClassVar
 
 from pythonfmu import Fmi2Slave
@@ -48,7 +48,7 @@ from pig_transit_fmu.fmu_support import (
 
 fmu_support.forget_stale("pig_model")  # before importing it: see forget_stale
 
-from pig_model import __version__, parameters
+from pig_model import __version__, limits, parameters
 from pig_model.contact import load_contact_friction
 from pig_model.dynamics import PigDynamics, PigParameters, check_inputs
 from pig_model.mapio import load_map
@@ -63,24 +63,7 @@ class PigTransit(Fmi2Slave):
     version = __version__
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=60000.0, step_size=1.0)
 
-    BOUNDS: ClassVar[dict] = {  # variable: (min, max), refused outside; written into modelDescription.xml
-        # inputs: |U| and launch speed up to SPEED_LIMIT (several times a gas surge's speeds), the bypass
-        # inside the bore, the inclination of a vertical riser at most
-        "fluid_velocity": (-fmu_support.SPEED_LIMIT, fmu_support.SPEED_LIMIT),
-        "bypass_diameter": (fmu_support.SMALLEST_DIAMETER, None),
-        "inclination": (-math.pi / 2, math.pi / 2),
-        "fluid_density": (0.0, fmu_support.DENSITY_LIMIT), "pipe_inner_diameter": (0.0, fmu_support.BORE_LIMIT),
-        # pig_mass: our assumption, from 1 kg (the dynamics need > 0 and FMI's min is inclusive: 1 kg is far
-        # below any bypass PIG, a steel body with disks) to ten times the ~10 t of the heaviest inspection tools
-        "pig_mass": (1.0, 1.0e5),
-        # friction: our assumption, from 1e-3 (below any seal disk on steel, lubricated) to 2
-        "friction_coefficient": (1.0e-3, 2.0), "static_friction_coefficient": (1.0e-3, 2.0),
-        "seal_contact_force": (0.0, 1.0e7),  # our assumption: 200 times the reference N2 = 4.8e4 N
-        "pipe_length": (1.0, fmu_support.LENGTH_LIMIT),  # from 1 m: a shorter line holds no PIG
-        "initial_position": (0.0, fmu_support.LENGTH_LIMIT),
-        "initial_speed": (-fmu_support.SPEED_LIMIT, fmu_support.SPEED_LIMIT),
-        "friction_force": (0.0, None), "arrival_time": (0.0, None),
-    }
+    BOUNDS: ClassVar[Mapping] = limits.PIG_TRANSIT  # (min, max), refused outside; in the model description
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

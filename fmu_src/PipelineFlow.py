@@ -9,7 +9,7 @@ discarded; an input that is NaN or outside ``BOUNDS`` discards the step and
 keeps the state.
 """
 
-import math
+from collections.abc import Mapping
 from typing import ClassVar
 
 from pythonfmu import Fmi2Slave
@@ -32,7 +32,7 @@ from pig_transit_fmu.fmu_support import (
 
 fmu_support.forget_stale("pig_model")  # before importing it: see forget_stale
 
-from pig_model import __version__, parameters
+from pig_model import __version__, limits, parameters
 from pig_model.geometry import circle_area
 from pig_model.pipeline import PipelineFlow as LineFlow
 from pig_model.pipeline import Pump, load_schedule
@@ -50,20 +50,7 @@ class PipelineFlow(Fmi2Slave):
     version = __version__
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=60000.0, step_size=1.0)
 
-    BOUNDS: ClassVar[dict] = {  # (min, max), refused outside; limits and our assumptions in fmu_support
-        "pig_position": (0.0, fmu_support.LENGTH_LIMIT),
-        "pig_pressure_drop": (-fmu_support.PRESSURE_LIMIT, fmu_support.PRESSURE_LIMIT),
-        "fluid_density": (1.0, fmu_support.DENSITY_LIMIT),  # from 1 kg/m3, below any liquid (> 0 needed)
-        # our assumption: from 1e-6 Pa.s, below any gas (about 1e-5), to above heavy crudes (about 10 at pipeline T)
-        "fluid_viscosity": (1.0e-6, 100.0),
-        "wall_roughness": (0.0, 0.01),  # our assumption: ten times badly corroded steel (about 1 mm)
-        "receiver_pressure": (0.0, fmu_support.PRESSURE_LIMIT),
-        "pump_head": (1.0e-3, 1.0e4),  # our assumption: 1 mm (> 0 needed) to 10 km, above multistage pumps
-        "pump_coefficient": (0.0, 1.0e12),  # our assumption: a pump that delivers nearly nothing
-        "suction_pressure": (0.0, fmu_support.PRESSURE_LIMIT),
-        "inclination_at_pig": (-math.pi / 2, math.pi / 2),
-        "line_length": (0.0, fmu_support.LENGTH_LIMIT),
-    }
+    BOUNDS: ClassVar[Mapping] = limits.PIPELINE_FLOW  # (min, max), refused outside; our assumptions there
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

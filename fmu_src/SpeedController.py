@@ -10,6 +10,7 @@ discarded; an input that is NaN or outside ``BOUNDS`` discards the step and
 keeps the state.
 """
 
+from collections.abc import Mapping
 from typing import ClassVar
 
 from pythonfmu import Fmi2Slave
@@ -20,13 +21,8 @@ from pig_transit_fmu.fmu_support import CONT, FIX, IN, OUT, PAR, fmi_slave, real
 
 fmu_support.forget_stale("pig_model")  # before importing it: see forget_stale
 
-from pig_model import __version__, parameters
+from pig_model import __version__, limits, parameters
 from pig_model.control import PIController
-
-GAIN_LIMIT = 10.0
-"""Largest gain kp [s] or ki [1] accepted: our assumption, 500 times the tuned gains of pig_model.parameters."""
-DIAMETER_LIMIT = 2.0
-"""Largest valve opening [m]: our assumption, above the bore of any liquid trunk line (about 1.4 m)."""
 
 
 @fmi_slave
@@ -38,12 +34,7 @@ class SpeedController(Fmi2Slave):
     version = __version__
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=600.0, step_size=1.0)
 
-    BOUNDS: ClassVar[dict] = {  # (min, max), refused outside; limits and our assumptions in fmu_support
-        "speed": (-fmu_support.SPEED_LIMIT, fmu_support.SPEED_LIMIT),
-        "target_speed": (-fmu_support.SPEED_LIMIT, fmu_support.SPEED_LIMIT),
-        "kp": (0.0, GAIN_LIMIT), "ki": (0.0, GAIN_LIMIT), "d_min": (fmu_support.SMALLEST_DIAMETER, DIAMETER_LIMIT),
-        "d_max": (0.0, DIAMETER_LIMIT), "d_initial": (0.0, DIAMETER_LIMIT), "bypass_diameter": (0.0, DIAMETER_LIMIT),
-    }
+    BOUNDS: ClassVar[Mapping] = limits.SPEED_CONTROLLER  # (min, max), refused outside; our assumptions there
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

@@ -32,10 +32,11 @@ taken after ``fmi2Terminate`` is recorded as stepping, our choice, so it restore
 into a running instance too, and likewise makes a terminated one step again.
 Every other call after ``fmi2Terminate`` is refused.
 
-A slave provides ``BOUNDS`` (physical limits, also written into the model
-description), ``_build()`` (the model object from the parameters; raises
-``ValueError``), ``_start(model)``, ``_advance(time, step)``,
-``_model_state()`` and ``_restore(model_state)``.
+A slave provides ``BOUNDS`` (physical limits: its table of ``pig_model.limits``,
+which the scenario loader reads too; also written into the model description),
+``_build()`` (the model object from the parameters; raises ``ValueError``),
+``_start(model)``, ``_advance(time, step)``, ``_model_state()`` and
+``_restore(model_state)``.
 """
 
 import ctypes
@@ -63,25 +64,6 @@ STEP_JOIN_TOLERANCE = 1e-6
 Bounds the rounding of a host's accumulated time (``t + h`` against ``t0 + n h``: a few
 ulps); a backward, skipped or repeated step misses by a whole step.
 """
-
-# Physical limits the FMUs refuse values beyond (each slave's BOUNDS; also the model
-# description's min/max). Our assumptions, each far outside any real line:
-SPEED_LIMIT = 200.0
-"""Largest fluid or PIG speed [m/s], for every FMU: several times the tens of m/s a PIG and the gas behind it
-reach in a gas line's surge (a liquid line runs at 1 to 3 m/s). It was 30 m/s, a liquid line's bound, which
-refused a gas surge whose gas at the PIG passed 30 m/s (``tests/test_gas_surge_speeds.py``)."""
-DENSITY_LIMIT = 3000.0
-"""Largest liquid density [kg/m3]: above heavy brines and drilling muds (about 2500)."""
-LENGTH_LIMIT = 1.0e7
-"""Longest line [m]: 10 000 km, above the longest pipeline systems (about 9 000 km)."""
-BORE_LIMIT = 10.0
-"""Largest pipe bore [m]: several times the largest line pipe (about 1.6 m)."""
-PRESSURE_LIMIT = 1.0e8
-"""Largest pressure or pressure difference [Pa]: 1000 bar, several times the highest liquid-line design pressures."""
-# FMI's min is inclusive: where the physics needs a value > 0, the min is the smallest value
-# meant to be used (each our assumption), never 0, so the model description admits only values that run.
-SMALLEST_DIAMETER = 1.0e-3
-"""Smallest bypass or valve diameter [m]: 1 mm, a bypass that small leaves the PIG sealed."""
 
 NAN_IN_STATE = frozenset({"arrival_time"})
 """Model-state entries that are NaN by design (``arrival_time`` until arrival)."""

@@ -6,7 +6,9 @@ the scenario defaults all read these names; nothing else holds a default
 literal. :data:`SOURCES` gives, per name, the unit and the source: a DOI with
 the section of ``docs/references.md`` that holds the fact, or "our
 assumption" with the reason. ``STUDY`` is doi 10.1177/0020294020947123
-(docs/references.md, "The study").
+(docs/references.md, "The study"). The bounds the FMUs and the scenario
+loader refuse values beyond, each our assumption with its reason, are in
+:mod:`pig_model.limits`.
 """
 
 from __future__ import annotations

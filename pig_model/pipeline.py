@@ -31,6 +31,7 @@ from fluids.numerics import brenth
 from .checks import check_number
 from .forces import GRAVITY
 from .geometry import circle_area
+from .limits import MAX_FLOW_RATE
 from .profile import PipelineProfile
 from .schedule import check_schedule_points, point_name, read_schedule_columns
 from .solver import exponential_euler_step, integrate
@@ -42,10 +43,6 @@ __all__ = ["Pump", "FlowSchedule", "PipelineFlow", "load_schedule", "ScheduleErr
 
 _LN10 = math.log(10.0)
 
-MAX_FLOW_RATE = 100.0
-"""Largest ``|flow_rate|`` [m3/s] of a flow schedule: our assumption, about 60 times the largest crude lines'
-1.6 m3/s (the compressible line's ``inlet_set_flow`` bound): a schedule beyond it is refused, not stepped into an
-infinite inlet pressure."""
 SAME_INPUT = 1e-12
 """Relative change of ``dp_pig`` [1] below which a step counts as having the same input."""
 PRESSURE_SCALE_FLOOR = 1.0
