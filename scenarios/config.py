@@ -70,8 +70,12 @@ A scenario is a TOML file with three tables (units SI, as in the comments)::
 
 Unknown keys, wrong types and out-of-range values raise
 :class:`ScenarioError` naming the file, the key, the value and what is
-allowed (for an unknown key: every key the table allows). A scenario file
-is at most :data:`MAX_SCENARIO_BYTES` and its dotted keys have at most
+allowed (for an unknown key: every key the table allows). A value is in range
+within the loader's own rule and the bounds of every FMU variable it sets
+(:mod:`pig_model.limits`, the FMUs' ``BOUNDS``), so no FMU refuses a loaded
+scenario's value by its bounds; ``pig.initial_position`` lies below the
+profile's length, which is a PIG's ``pipe_length``. A scenario file is at
+most :data:`MAX_SCENARIO_BYTES` and its dotted keys have at most
 :data:`MAX_KEY_DEPTH` parts, checked before parsing (Python's TOML parser
 takes time quadratic in a dotted key's depth); arrays and inline tables
 nested beyond the parser's recursion limit are refused with the file named.
@@ -86,7 +90,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pig_model import parameters
+from pig_model import limits, parameters
 from pig_model.checks import check_number
 from pig_model.tables import not_a_file
 
@@ -141,8 +145,6 @@ PIPELINE_MODELS = ("rigid", "compressible")
 """``pipeline.model``: the PipelineFlow FMU (incompressible rigid column) or the CompressibleLine FMU."""
 COMPRESSIBLE_QUANTITIES = ("mass_flow", "pressure")
 """Schedule quantities only the compressible line takes (its inlet modes ``mass_flow`` and ``pressure``)."""
-MAX_CELLS = 100000
-"""Most cells [1] of a compressible line (the CompressibleLine FMU's own limit)."""
 RUN_TIME_BOUNDS = {"low": 0.0, "low_open": True}
 """The bounds (:func:`~pig_model.checks.check_number`'s) of ``run.stop_time``, ``run.step`` and ``run.held_step``
 [s]: > 0, the step also at most the stop time and the held step at most the step; the master checks a step or
@@ -279,6 +281,31 @@ def _unit(unit: str) -> str:
     return f" [{unit}]" if unit else ""
 
 
+LINE_BOUNDS = {"rigid": limits.PIPELINE_FLOW, "compressible": limits.COMPRESSIBLE_LINE}
+"""Per ``pipeline.model``: the bounds of its line FMU (:mod:`pig_model.limits`)."""
+RECEIVER_VARIABLE = {"rigid": "receiver_pressure", "compressible": "outlet_set_pressure"}
+"""Per ``pipeline.model``: the line FMU's variable ``pipeline.receiver_pressure`` sets."""
+SCHEDULE_BOUNDS = {"flow_rate": (-limits.MAX_FLOW_RATE, limits.MAX_FLOW_RATE),
+                   "mass_flow": limits.COMPRESSIBLE_LINE["inlet_set_mass_flow"],
+                   "pressure": limits.COMPRESSIBLE_LINE["inlet_set_pressure"]}
+"""Per quantity of ``[pipeline.flow_schedule]``: the range of its values, the line FMUs' (a velocity's is the flow
+rate's over the inlet bore's area)."""
+
+
+def _within(*variables, low=None, high=None, low_open=False, high_open=False, high_text="") -> dict:
+    """The bounds (:func:`~pig_model.checks.check_number`'s) of a key whose value each of ``variables`` takes:
+    the tightest of theirs and the loader's own ``low`` and ``high``; of two at the same value, the open one.
+
+    ``variables``: ``(bounds, name)``, a table of :mod:`pig_model.limits` (an FMU's ``BOUNDS``) and the variable.
+    """
+    lows = [(b[name][0], False) for b, name in variables] + [(low, low_open)]
+    highs = [(b[name][1], False, "") for b, name in variables] + [(high, high_open, high_text)]
+    lo, lo_open = max((x for x in lows if x[0] is not None), default=(None, False))
+    hi, hi_open, text = min((x for x in highs if x[0] is not None), key=lambda x: (x[0], not x[1]),
+                            default=(None, False, ""))
+    return {"low": lo, "low_open": lo_open, "high": hi, "high_open": hi_open, "high_text": text}
+
+
 class _Table:
     """Typed access to one TOML table; an unknown key is refused on construction, naming every allowed key."""
 
@@ -403,14 +430,17 @@ def read_toml(path: Path) -> dict:
         raise ScenarioError(f"{path}: arrays or inline tables nested too deeply for the TOML parser") from exc
 
 
-def _pump(pt: _Table) -> dict:
-    return {"head": pt.number("head", low=0.0, low_open=True, unit="m"),
-            "coefficient": pt.number("coefficient", low=0.0, unit="s2/m5"),
-            "suction_pressure": pt.number("suction_pressure", 0.0, unit="Pa")}
+def _pump(pt: _Table, line) -> dict:
+    """``[pipeline.pump]`` within the bounds of the ``line`` FMU's (:data:`LINE_BOUNDS`) pump."""
+    return {"head": pt.number("head", **_within((line, "pump_head"), low=0.0, low_open=True), unit="m"),
+            "coefficient": pt.number("coefficient", **_within((line, "pump_coefficient"), low=0.0), unit="s2/m5"),
+            "suction_pressure": pt.number("suction_pressure", 0.0, **_within((line, "suction_pressure")),
+                                          unit="Pa")}
 
 
-def _schedule_points(st: _Table, key: str = "points", low=None, high=None) -> tuple:
-    """``((t [s], value), ...)`` of the list ``key``: finite pairs, ascending times, values in [low, high]."""
+def _schedule_points(st: _Table, key: str = "points", low=None, high=None, why: str = "") -> tuple:
+    """``((t [s], value), ...)`` of the list ``key``: finite pairs, ascending times, values in [low, high]
+    (``why``: what the range is, for the message)."""
     path, where = st.path, f"{st.prefix}.{key}"
     pts = st.raw(key)
     ok = isinstance(pts, list) and pts and all(
@@ -428,42 +458,58 @@ def _schedule_points(st: _Table, key: str = "points", low=None, high=None) -> tu
     out = next((v for _, v in pts if (low is not None and v < low) or (high is not None and v > high)), None)
     if out is not None:
         low, high = -math.inf if low is None else low, math.inf if high is None else high  # one bound: open
-        raise ScenarioError(f"{path}: {where}: value {out!r} outside [{low:g}, {high:g}]")
+        raise ScenarioError(f"{path}: {where}: value {out!r} outside [{low:g}, {high:g}]{why}")
     return tuple((float(t), float(v)) for t, v in pts)
 
 
-def _flow_schedule(path: Path, st: _Table, model: str) -> tuple[str, tuple | None, str | None]:
-    """``(quantity, points or None, file or None)`` of ``[pipeline.flow_schedule]``."""
+def _flow_schedule(path: Path, st: _Table, model: str, inlet_bore: float) -> tuple[str, tuple | None, str | None]:
+    """``(quantity, points or None, file or None)`` of ``[pipeline.flow_schedule]``; points within
+    :data:`SCHEDULE_BOUNDS` (a velocity [m/s] in the inlet bore ``inlet_bore`` [m])."""
     quantities = ("flow_rate", "velocity") + (COMPRESSIBLE_QUANTITIES if model == "compressible" else ())
     quantity = st.string("quantity", "flow_rate", choices=quantities)
     if st.has("points") == st.has("file"):
         raise ScenarioError(f"{path}: [pipeline.flow_schedule] needs exactly one of 'points' and 'file'")
+    if quantity == "velocity":
+        from pig_model.geometry import circle_area
+
+        top = limits.MAX_FLOW_RATE / circle_area(inlet_bore)
+        why = (f" m/s: a flow rate within +-{limits.MAX_FLOW_RATE:g} m3/s in the inlet bore {inlet_bore!r} m "
+               "(pipeline.profile)")
+        bounds = (-top, top, why)
+    else:
+        bounds = (*SCHEDULE_BOUNDS[quantity], "")
     if st.has("points"):
-        return quantity, _schedule_points(st), None
+        return quantity, _schedule_points(st, "points", *bounds), None
     if quantity != "flow_rate":
         raise ScenarioError(f"{path}: pipeline.flow_schedule.quantity = {quantity!r}: a schedule file "
                             "holds flow_rate [m3/s]")
     return quantity, None, _resolve(path, "pipeline.flow_schedule.file", st.string("file"), ())
 
 
-def _optional(ct: _Table, key: str, **limits) -> float | None:
-    return ct.number(key, **limits) if ct.has(key) else None
+def _optional(ct: _Table, key: str, **bounds) -> float | None:
+    return ct.number(key, **bounds) if ct.has(key) else None
 
 
 def _compressible(ct: _Table, gas: bool, receiver: float) -> CompressibleConfig:
-    """``[pipeline.compressible]``: a liquid needs a wave speed or Korteweg's moduli and wall."""
-    positive = {"low": 0.0, "low_open": True}
+    """``[pipeline.compressible]``, within the CompressibleLine FMU's bounds (> 0 where the loader says so): a
+    liquid needs a wave speed or Korteweg's moduli and wall."""
+    def positive(name):  # a value > 0 (0 means "not given" to the FMU), within the FMU's bounds of ``name``
+        return _within((limits.COMPRESSIBLE_LINE, name), low=0.0, low_open=True)
+
+    low_cells, high_cells = limits.COMPRESSIBLE_LINE["cells"]
     c = CompressibleConfig(
-        cells=ct.number("cells", 200, integer=True, low=4, high=MAX_CELLS),
-        wave_speed=_optional(ct, "wave_speed", **positive, high=5000.0, unit="m/s"),
-        bulk_modulus=_optional(ct, "bulk_modulus", **positive, high=1e11, unit="Pa"),
-        youngs_modulus=_optional(ct, "youngs_modulus", **positive, high=1e12, unit="Pa"),
-        wall_thickness=_optional(ct, "wall_thickness", **positive, high=0.5, unit="m"),
-        gas_temperature=ct.number("gas_temperature", parameters.GAS_TEMPERATURE, **positive, high=1000.0, unit="K"),
+        cells=ct.number("cells", 200, integer=True, low=int(low_cells), high=int(high_cells)),
+        wave_speed=_optional(ct, "wave_speed", **positive("wave_speed"), unit="m/s"),
+        bulk_modulus=_optional(ct, "bulk_modulus", **positive("bulk_modulus"), unit="Pa"),
+        youngs_modulus=_optional(ct, "youngs_modulus", **positive("youngs_modulus"), unit="Pa"),
+        wall_thickness=_optional(ct, "wall_thickness", **positive("wall_thickness"), unit="m"),
+        gas_temperature=ct.number("gas_temperature", parameters.GAS_TEMPERATURE, **positive("gas_temperature"),
+                                  unit="K"),
         initial_state=ct.string("initial_state", "steady", choices=("steady", "rest")),
-        initial_pressure=ct.number("initial_pressure", receiver, **positive, unit="Pa"),
-        valve_area=ct.number("valve_area", 0.0, low=0.0, high=10.0, unit="m2"),
-        valve_opening=_schedule_points(ct, "valve_opening", 0.0, 1.0) if ct.has("valve_opening") else None)
+        initial_pressure=ct.number("initial_pressure", receiver, **positive("initial_pressure"), unit="Pa"),
+        valve_area=ct.number("valve_area", 0.0, **_within((limits.COMPRESSIBLE_LINE, "valve_area")), unit="m2"),
+        valve_opening=_schedule_points(ct, "valve_opening", *limits.VALVE_OPENING) if ct.has("valve_opening")
+        else None)
     korteweg = None not in (c.bulk_modulus, c.youngs_modulus, c.wall_thickness)
     if not gas and c.wave_speed is None and not korteweg:
         raise ScenarioError(f"{ct.path}: [pipeline.compressible] of a liquid needs wave_speed [m/s], or "
@@ -473,35 +519,59 @@ def _compressible(ct: _Table, gas: bool, receiver: float) -> CompressibleConfig:
     return c
 
 
-def _fluid(pl: _Table, model: str) -> tuple[str, float, float]:
-    """``(fluid, density [kg/m3], viscosity [Pa s])``; a gas's density at the receiver pressure."""
+def _fluid(pl: _Table, model: str) -> tuple[str, float, float, float]:
+    """``(fluid, density [kg/m3], viscosity [Pa s], receiver pressure [Pa])``, within the bounds of the FMU
+    variables each sets; a gas's density at the receiver pressure (> 0)."""
     from pig_model.barotropic import GASES
     from pig_model.media import MEDIA
 
     choices = tuple(MEDIA) + (tuple(GASES) if model == "compressible" else ())
     fluid = pl.string("fluid", choices=choices)
+    line = LINE_BOUNDS[model]
+    receiver = pl.number("receiver_pressure", parameters.RECEIVER_PRESSURE, unit="Pa",
+                         **_within((line, RECEIVER_VARIABLE[model]), low=0.0, low_open=fluid in GASES))
+    pig_density = (limits.PIG_TRANSIT, "fluid_density")
     if fluid in MEDIA:
         medium = MEDIA[fluid]
         rho, mu = medium.density, medium.viscosity
+        line_density = (line, "fluid_density" if model == "rigid" else "liquid_density")
+        density_bounds = _within(line_density, pig_density, low=0.0, low_open=True)
     else:
         gas = GASES[fluid]
-        receiver = pl.number("receiver_pressure", parameters.RECEIVER_PRESSURE, unit="Pa")
         rho = receiver / (gas.gas_constant * gas.temperature)  # ideal gas at the receiver: the PIG map's density
         mu = gas.viscosity
-    density = pl.number("density", rho, low=0.0, low_open=True, unit="kg/m3")
-    return fluid, density, pl.number("viscosity", mu, low=0.0, low_open=True, unit="Pa s")
+        density_bounds = _within(pig_density, low=0.0, low_open=True)
+    density = pl.number("density", rho, **density_bounds, unit="kg/m3")
+    viscosity = pl.number("viscosity", mu, **_within((line, "fluid_viscosity"), low=0.0, low_open=True), unit="Pa s")
+    return fluid, density, viscosity, receiver
 
 
-def _pipeline(path: Path, data) -> PipelineConfig:
+def _line_profile(path: Path, name: str):
+    """The :class:`~pig_model.profile.PipelineProfile` of ``pipeline.profile`` (``name``, resolved), its length
+    within the PIG's ``pipe_length`` bounds; a profile the FMUs cannot read is refused naming the key."""
+    from pig_model.profile import ProfileError, load_profile
+
+    try:
+        profile = load_profile(name)
+    except ProfileError as exc:
+        raise ScenarioError(f"{path}: pipeline.profile: {exc}") from None
+    check_number(f"{path}: pipeline.profile {name!r}: length", profile.length, "m",
+                 **_within((limits.PIG_TRANSIT, "pipe_length")), error=ScenarioError)
+    return profile
+
+
+def _pipeline(path: Path, data) -> tuple[PipelineConfig, float]:
+    """``[pipeline]`` and the length [m] of its profile."""
     from pig_model.media import MEDIA
     from pig_model.profile import BUNDLED_PROFILES
 
     pl = _Table(path, "pipeline", data)
     model = pl.string("model", "rigid", choices=PIPELINE_MODELS)
     profile = _resolve(path, "pipeline.profile", pl.string("profile"), BUNDLED_PROFILES)
-    fluid, density, viscosity = _fluid(pl, model)
-    roughness = pl.number("roughness", parameters.WALL_ROUGHNESS, low=0.0, high=0.1, unit="m")
-    receiver = pl.number("receiver_pressure", parameters.RECEIVER_PRESSURE, unit="Pa")
+    line = _line_profile(path, profile)
+    fluid, density, viscosity, receiver = _fluid(pl, model)
+    roughness = pl.number("roughness", parameters.WALL_ROUGHNESS, **_within((LINE_BOUNDS[model], "wall_roughness")),
+                          unit="m")
     if pl.has("compressible") != (model == "compressible"):
         raise ScenarioError(f"{path}: [pipeline.compressible] goes with pipeline.model = 'compressible' "
                             f"(model = {model!r})")
@@ -513,38 +583,55 @@ def _pipeline(path: Path, data) -> PipelineConfig:
     common = {"profile": profile, "fluid": fluid, "density": density, "viscosity": viscosity,
               "roughness": roughness, "receiver_pressure": receiver, "model": model, "compressible": comp}
     if pl.has("pump"):
-        return PipelineConfig(**common, pump=_pump(pl.table("pump")), schedule=None)
-    quantity, schedule, sfile = _flow_schedule(path, pl.table("flow_schedule"), model)
-    return PipelineConfig(**common, pump=None, schedule=schedule, schedule_quantity=quantity, schedule_file=sfile)
+        return PipelineConfig(**common, pump=_pump(pl.table("pump"), LINE_BOUNDS[model]), schedule=None), line.length
+    quantity, schedule, sfile = _flow_schedule(path, pl.table("flow_schedule"), model, line.bore(0.0))
+    return PipelineConfig(**common, pump=None, schedule=schedule, schedule_quantity=quantity,
+                          schedule_file=sfile), line.length
 
 
 def _controller(ct: _Table) -> ControllerConfig:
-    d_min = ct.number("d_min", parameters.VALVE_D_MIN, low=0.0, low_open=True, unit="m")
-    d_max = ct.number("d_max", parameters.VALVE_D_MAX, low=d_min, low_open=True, unit="m")
+    """``[pig.controller]``, within the SpeedController FMU's bounds (and the PIG's of its valve opening)."""
+    sc = limits.SPEED_CONTROLLER
+    d_min = ct.number("d_min", parameters.VALVE_D_MIN, unit="m",
+                      **_within((sc, "d_min"), (limits.PIG_TRANSIT, "bypass_diameter"), low=0.0, low_open=True))
+    d_max = ct.number("d_max", parameters.VALVE_D_MAX, **_within((sc, "d_max"), low=d_min, low_open=True), unit="m")
     return ControllerConfig(
-        set_point=ct.number("set_point", low=0.0, low_open=True, unit="m/s"),
-        kp=ct.number("kp", parameters.CONTROLLER_KP, low=0.0, unit="m per m/s"),
-        ki=ct.number("ki", parameters.CONTROLLER_KI, low=0.0, unit="m per m"),
+        set_point=ct.number("set_point", **_within((sc, "target_speed"), low=0.0, low_open=True), unit="m/s"),
+        kp=ct.number("kp", parameters.CONTROLLER_KP, **_within((sc, "kp"), low=0.0), unit="m per m/s"),
+        ki=ct.number("ki", parameters.CONTROLLER_KI, **_within((sc, "ki"), low=0.0), unit="m per m"),
         d_min=d_min, d_max=d_max,
-        d_initial=ct.number("d_initial", low=d_min, high=d_max, unit="m") if ct.has("d_initial") else None)
+        d_initial=ct.number("d_initial", **_within((sc, "d_initial"), low=d_min, high=d_max), unit="m")
+        if ct.has("d_initial") else None)
 
 
 def _initial_speed(pg: _Table) -> float | str:
     if isinstance(pg.data.get("initial_speed"), str):
         return pg.string("initial_speed", choices=("steady",))
-    return pg.number("initial_speed", 0.0, low=0.0, unit="m/s")
+    return pg.number("initial_speed", 0.0, **_within((limits.PIG_TRANSIT, "initial_speed"), low=0.0), unit="m/s")
 
 
-def _pig(path: Path, data, fluid: str) -> PigConfig:
+def _initial_position(pg: _Table, model: str, length: float) -> float:
+    """``pig.initial_position`` [m]: on the line, below its ``length`` [m]."""
+    return pg.number("initial_position", 0.0, unit="m", **_within(
+        (limits.PIG_TRANSIT, "initial_position"), (LINE_BOUNDS[model], "pig_position"), low=0.0,
+        high=length, high_open=True, high_text=f"the line's length {length!r} m (pipeline.profile)"))
+
+
+def _pig(path: Path, data, pipeline: PipelineConfig, length: float) -> PigConfig:
+    """``[pig]`` on ``pipeline`` (of ``length`` [m]), within the PigTransit FMU's bounds."""
     from pig_model.mapio import BUNDLED_MAPS
 
+    pig = limits.PIG_TRANSIT
     pg = _Table(path, "pig", data)
-    fmap = _resolve(path, "pig.map", pg.string("map", fluid), BUNDLED_MAPS)
-    mass = pg.number("mass", parameters.PIG_MASS, low=0.0, low_open=True, unit="kg")
-    mu = pg.number("friction_coefficient", parameters.FRICTION_COEFFICIENT, low=0.0, low_open=True)
-    mu_s = pg.number("static_friction_coefficient", max(parameters.STATIC_FRICTION_COEFFICIENT, mu), low=mu)
-    n2 = pg.number("seal_contact_force", parameters.SEAL_CONTACT_FORCE, low=0.0, unit="N")
-    x0 = pg.number("initial_position", 0.0, low=0.0, unit="m")
+    fmap = _resolve(path, "pig.map", pg.string("map", pipeline.fluid), BUNDLED_MAPS)
+    mass = pg.number("mass", parameters.PIG_MASS, **_within((pig, "pig_mass"), low=0.0, low_open=True), unit="kg")
+    mu = pg.number("friction_coefficient", parameters.FRICTION_COEFFICIENT,
+                   **_within((pig, "friction_coefficient"), low=0.0, low_open=True))
+    mu_s = pg.number("static_friction_coefficient", max(parameters.STATIC_FRICTION_COEFFICIENT, mu),
+                     **_within((pig, "static_friction_coefficient"), low=mu))
+    n2 = pg.number("seal_contact_force", parameters.SEAL_CONTACT_FORCE, **_within((pig, "seal_contact_force"),
+                                                                                   low=0.0), unit="N")
+    x0 = _initial_position(pg, pipeline.model, length)
     v0 = _initial_speed(pg)
     choices = [k for k in EXCLUSIVE_KEYS["pig"] if pg.has(k)]
     if len(choices) != 1:
@@ -552,8 +639,8 @@ def _pig(path: Path, data, fluid: str) -> PigConfig:
                             f"[pig.controller], got {choices or 'none'}")
     d = target = ctrl = None
     if choices[0] == "bypass_diameter":
-        d = pg.number("bypass_diameter", low=0.0, low_open=True, high=parameters.PIPE_DIAMETER, high_open=True,
-                      unit="m")
+        d = pg.number("bypass_diameter", **_within((pig, "bypass_diameter"), low=0.0, low_open=True,
+                                                   high=parameters.PIPE_DIAMETER, high_open=True), unit="m")
     elif choices[0] == "target_speed":
         target = pg.number("target_speed", low=0.0, low_open=True, unit="m/s")
     else:
@@ -632,8 +719,8 @@ def scenario_from_data(path: Path, data: dict) -> Scenario:
         if key not in data:
             raise ScenarioError(f"{path}: table [{key}] is missing")
     description = _Table(path, "scenario", data["scenario"]).string("description", "") if "scenario" in data else ""
-    pipeline = _pipeline(path, data["pipeline"])
-    pig = _pig(path, data["pig"], pipeline.fluid)
+    pipeline, length = _pipeline(path, data["pipeline"])
+    pig = _pig(path, data["pig"], pipeline, length)
     if pig.contact_friction is not None and pipeline.model != "compressible":
         raise ScenarioError(f"{path}: pig.contact_friction needs pipeline.model = 'compressible' (the line that "
                             "gives the PIG its local bore)")

@@ -104,9 +104,9 @@ stop_time = 100.0
     (("[pig]", "[pig]\ncolour = 'red'"), r"bad.toml: unknown key pig.colour; allowed in \[pig\]"),
     (("bypass_diameter = 0.3", "bypass_diameter = 'wide'"), r"pig.bypass_diameter = 'wide': must be a number \[m\]$"),
     (("bypass_diameter = 0.3", "bypass_diameter = -0.3"),
-     r"pig.bypass_diameter = -0.3 m: must be finite and > 0.0 and < 0.9868$"),
+     r"pig.bypass_diameter = -0.3 m: must be finite and >= 0.001 and < 0.9868$"),
     (("bypass_diameter = 0.3", "bypass_diameter = 0.9868"),  # the bore itself: no PIG body left
-     r"pig.bypass_diameter = 0.9868 m: must be finite and > 0.0 and < 0.9868$"),
+     r"pig.bypass_diameter = 0.9868 m: must be finite and >= 0.001 and < 0.9868$"),
     (("stop_time = 100.0", "stop_time = 100.0\nstep = 0"),  # as written: 0, not 0.0
      r"run.step = 0 s: must be finite and > 0.0 and <= the stop time 100.0 s \(run.stop_time\)$"),
     (("fluid = \"water\"", "fluid = \"honey\""), r"pipeline.fluid = 'honey': must be one of water, crude_oil"),
@@ -117,7 +117,7 @@ stop_time = 100.0
     (("points = [[0.0, 2.0]]", "points = [[0.0, 2.0], [0.0, 3.0]]"), r"times \[s\] must be strictly ascending"),
     (("[run]", "[run]\nspeed_window = [4, 1]"), r"run.speed_window = \[4, 1\]: must be \[low, high\]"),
     (("[pig]", "[pig]\nmass = true"), r"pig.mass = True: must be a number \[kg\]$"),
-    (("[pig]", "[pig]\nmass = nan"), r"pig.mass = nan kg: must be finite and > 0.0$"),
+    (("[pig]", "[pig]\nmass = nan"), r"pig.mass = nan kg: must be finite and >= 1.0 and <= 100000.0$"),
     (("[pig]", "[pig]\nmass = [1500]"), r"pig.mass = \[1500\]: must be a number \[kg\]$"),
     (("stop_time = 100.0", "stop_time = inf"), r"run.stop_time = inf s: must be finite and > 0.0$"),
     (("stop_time = 100.0", "stop_time = -inf"), r"run.stop_time = -inf s: must be finite and > 0.0$"),

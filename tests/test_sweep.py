@@ -157,7 +157,8 @@ def test_failed_runs_are_recorded_and_the_others_complete(tmp_path, fmu_dir, sch
     rec = RunStore(tmp_path / "out").records()
     assert [rec[i]["status"] for i in range(3)] == ["not_arrived", "refused", "stalled"]
     assert rec[1]["reason"].endswith("paper_water.toml: pig.seal_contact_force = -1.0 N: must be finite and >= 0.0 "
-                                     "(the value of pig.seal_contact_force this sweep run drew)"), rec[1]["reason"]
+                                     "and <= 10000000.0 (the value of pig.seal_contact_force this sweep run "
+                                     "drew)"), rec[1]["reason"]
     assert rec[2]["reason"].startswith("stuck at x = 0 m from t = 0 s to the stop time 120 s")
     timeout = _write(tmp_path, text.replace(f"stop_time = {STOP}", "timeout = 1e-6\nstop_time = 600.0"), "t.toml")
     run_sweep(load_sweep(timeout), tmp_path / "t", scheduler=scheduler, fmu_dir=fmu_dir, progress=False)

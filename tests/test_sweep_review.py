@@ -280,11 +280,13 @@ def test_a_resume_redoes_timed_out_runs_with_its_timeout(tmp_path, fmu_dir):
 
 
 def test_an_fmu_refusal_is_recorded_as_refused(tmp_path, fmu_dir):
-    text = ONE.replace("pig.bypass_diameter = {values = [0.3]}",
-                       "pig.seal_contact_force = {values = [2e7]}\npig.mass = {values = [1e-15]}")
+    """A refusal only an FMU makes: crude_trunkline's pump cannot overcome a receiver at 900 bar (PipelineFlow;
+    a mass of 1e-15 kg, the refusal here before, is now refused by the scenario loader as ``pig.mass``)."""
+    text = (f'[sweep]\nbase = "crude_trunkline"\nstop_time = {STOP}\n\n[grid]\n'
+            "pipeline.receiver_pressure = {values = [9.0e7]}\n")
     rec = _in_process(tmp_path, text, fmu_dir).records()
-    assert rec[0]["status"] == "refused"
-    assert rec[0]["reason"].startswith("SimulationError: PigTransit refused the scenario: ")
+    assert rec[0]["status"] == "refused", rec[0]["reason"]
+    assert rec[0]["reason"].startswith("SimulationError: PipelineFlow refused the scenario: "), rec[0]["reason"]
 
 
 @pytest.mark.parametrize(("raised", "status", "reason"), [
