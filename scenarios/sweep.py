@@ -59,12 +59,15 @@ from .config import (
 )
 
 __all__ = ["SweepError", "Sweep", "load_sweep", "design", "set_key", "scenario_for", "flatten_summary",
-           "value_label", "same_value", "MAX_RUNS"]
+           "value_label", "value_shown", "input_column", "input_units", "same_value", "MAX_RUNS"]
 
 SWEEP_KEYS = ("base", "samples", "seed", "sampling", "stop_time", "step", "timeout")
 SAMPLINGS = ("latin_hypercube", "monte_carlo")
 DISTRIBUTIONS = {"normal": ("mean", "sd"), "uniform": ("low", "high"), "lognormal": ("median", "sigma")}
 GRID_FORMS = (("values",), ("start", "stop", "num"))
+GRID_DIGITS = 15
+"""Significant digits a ``{start, stop, num}`` grid value is rounded to: the last-bit error of ``np.linspace``
+(``0.30000000000000004``) is neither run nor shown as if it were the value meant (15 digits read back exactly)."""
 DEFAULT_TIMEOUT = 600.0
 """Wall-time limit of one run unless the sweep file sets one [s]."""
 MAX_RUNS = 1_000_000
@@ -137,12 +140,30 @@ def _number(path: Path, where: str, value, **rule):
 
 
 def value_label(value) -> str:
-    """A grid or input value as written in TOML: ``0.3``, ``"water"``, ``true``; for answers and chart axes."""
+    """A grid or input value as written in TOML: ``0.3``, ``2.0`` (a float), ``2`` (an integer), ``"water"``,
+    ``true``; for answers and chart axes.
+
+    A float is its shortest text that reads back as the same float (``repr``), so ``2.0`` stays ``2.0`` and
+    ``0.25`` is not rounded; an exponent is Python's (``1e-05`` for a written ``1e-5``: the same value).
+    """
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, (int, float)):
-        return f"{value:g}"
+        return repr(value)
     return json.dumps(value) if isinstance(value, str) else repr(value)
+
+
+def value_shown(value, unit: str) -> str:
+    """:func:`value_label` with ``unit`` after a number (``0.3 m``; ``"big"``, ``true`` and a ``unit`` of ``""``
+    without), as a refusal shows a value."""
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    return value_label(value) + (f" {unit}" if unit and number else "")
+
+
+def input_column(key: str, unit: str) -> str:
+    """The results table's column of the varied input ``key`` of unit ``unit``: ``pig.bypass_diameter [m]``,
+    the bare key where the schema gives it no unit (``""``: ``pig.map``, ``pig.friction_coefficient``)."""
+    return f"{key} [{unit}]" if unit else key
 
 
 def same_value(a, b) -> bool:
@@ -166,13 +187,13 @@ def _grid_values(path: Path, key: str, spec: dict) -> tuple:
         for i, v in enumerate(values):
             if isinstance(v, float):
                 _number(path, f"{where}.values[{i}]", v)
-        return tuple(float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in values)
+        return tuple(values)  # as written: an integer stays an integer (2), a float a float (2.0)
     start = _number(path, f"{where}.start", spec["start"])
     stop = _number(path, f"{where}.stop", spec["stop"])
     num = _number(path, f"{where}.num", spec["num"], integer=True, low=1)
     if num > MAX_RUNS:
         raise SweepError(f"{path}: {where}.num = {num!r}: a sweep plans at most MAX_RUNS = {MAX_RUNS} runs")
-    return tuple(float(v) for v in np.linspace(start, stop, num))
+    return tuple(float(f"{v:.{GRID_DIGITS}g}") for v in np.linspace(start, stop, num))
 
 
 def _distribution(path: Path, key: str, spec: dict) -> tuple:
@@ -360,6 +381,47 @@ def scenario_for(base_path: Path, base_data: dict, inputs: dict):
         raise ScenarioError(f"{exc} (the value of {', '.join(drawn)} this sweep run drew)") from None
 
 
+def input_units(base_path: Path, base_data: dict, inputs: dict) -> dict[str, str]:
+    """The unit the scenario schema gives each key of the run ``inputs`` (``"m"``; ``""``: none, or not a number).
+
+    Read from the schema itself (:func:`_units_read`): the base tables with the ``inputs`` set, then with each
+    key alone, are validated, and the unit with which the schema reads a key as a number is the key's (a value it
+    refuses still names it, as the refusal does: ``pig.bypass_diameter = 1.5 m``). A key read as text
+    (``pig.map``) or as a list, one the schema gives no unit (``pig.friction_coefficient``) and one the validation
+    never reaches (another key refused first) have ``""``.
+    """
+    units: dict[str, str] = {}
+    for trial in (inputs, *({key: value} for key, value in inputs.items())):
+        for key, unit in _units_read(base_path, base_data, trial).items():
+            units.setdefault(key, unit)
+    return {key: units.get(key, "") for key in inputs}
+
+
+def _units_read(base_path: Path, base_data: dict, inputs: dict) -> dict[str, str]:
+    """``{dotted key: unit}`` of every key the scenario schema reads as a number validating the base tables with
+    ``inputs`` set, up to a refusal: its reader's own ``unit`` (``config._Table.number``), not a copy of it."""
+    from . import config
+
+    read = config._Table.number
+    asked: dict[str, str] = {}
+
+    def number(table, key, *args, unit="", **kwargs):
+        asked.setdefault(f"{table.prefix}.{key}", unit)
+        return read(table, key, *args, unit=unit, **kwargs)
+
+    data = copy.deepcopy(base_data)
+    for key, value in inputs.items():
+        set_key(data, key, value)
+    config._Table.number = number
+    try:
+        scenario_from_data(Path(base_path), data)
+    except ScenarioError:
+        pass  # the keys read before the refusal keep their units (the refused one too)
+    finally:
+        config._Table.number = read
+    return asked
+
+
 def _ppf(dist: str, p: dict, u: np.ndarray) -> np.ndarray:
     """Values of a distribution at the probabilities ``u`` in (0, 1)."""
     from scipy.stats import norm
@@ -403,7 +465,7 @@ def design(sweep: Sweep) -> list[dict]:
 def flatten_summary(summary: dict, prefix: str = "") -> dict:
     """The numbers of a run summary as one flat ``{name: value}``, whatever its keys are called.
 
-    Numbers and booleans are kept, ``None`` becomes NaN, nested tables join
+    Numbers (an integer, a count, as an integer) and booleans are kept, ``None`` becomes NaN, nested tables join
     their keys with ``.``, lists of numbers become ``name[i]``, other lists
     (empty ones too) ``name.count [1]``; strings are dropped. A key's unit
     stays last: ``speed_window [m/s]`` gives ``speed_window[0] [m/s]``, and
@@ -413,9 +475,9 @@ def flatten_summary(summary: dict, prefix: str = "") -> dict:
     for key, value in summary.items():
         name = f"{prefix}{key}"
         base, unit = name.split(" [", 1) if name.endswith("]") and " [" in name else (name, None)
-        if isinstance(value, bool):
+        if isinstance(value, (bool, int)):  # a count stays an integer (steps [1], schema_version)
             out[name] = value
-        elif isinstance(value, (int, float)):
+        elif isinstance(value, float):
             out[name] = float(value)
         elif value is None:
             out[name] = math.nan
@@ -423,7 +485,8 @@ def flatten_summary(summary: dict, prefix: str = "") -> dict:
             out.update(flatten_summary(value, name + "."))
         elif isinstance(value, (list, tuple)):
             if value and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
-                out.update({f"{base}[{i}]" + (f" [{unit}" if unit else ""): float(v) for i, v in enumerate(value)})
+                out.update({f"{base}[{i}]" + (f" [{unit}" if unit else ""): v if isinstance(v, int) else float(v)
+                            for i, v in enumerate(value)})
             else:
-                out[f"{base}.count [1]"] = float(len(value))
+                out[f"{base}.count [1]"] = len(value)
     return out

@@ -11,6 +11,10 @@ __all__ = ["add_sweep_parser"]
 RUN_OPTIONS = {"out": "--out", "workers": "--workers", "scheduler": "--scheduler", "traces": "--traces",
                "limit": "--limit", "chunk": "--chunk"}
 """The options of a sweep's runs (argparse ``dest``: option), refused with ``--report``, which runs none."""
+NO_TRANSIT_STATUS = 2
+"""Exit status of a sweep (or ``--report``) none of whose runs had a transit: every one refused, failed or timed
+out. The CLI's status of a refusal, as ``pig-transit run`` of one of those runs would end; its table and answer
+are written all the same, and the output folder is complete."""
 
 
 def _workers(text: str) -> int:
@@ -90,9 +94,18 @@ def _redraw(store, plots: bool, reason: str = "") -> list[Path]:
 
 
 def _report(store, written: list, args) -> int:
+    """Redraw the report of the sweep in ``store``, print its answer and files; the exit status: 0, or
+    :data:`NO_TRANSIT_STATUS` with a line on stderr if no run had a transit
+    (:func:`~pig_transit.sweep_report.no_transit`)."""
+    from .sweep_report import no_transit
+
     written += _redraw(store, plots=not args.no_plots, reason="--no-plots" if args.no_plots else "")
     print((store.folder / "answer.txt").read_text(encoding="utf-8"), end="")
     print("wrote " + ", ".join(str(p) for p in written if p.name != "sweep.json"))
+    why = no_transit(store)
+    if why:
+        print(f"pig-transit sweep: error: {why}", file=sys.stderr)
+        return NO_TRANSIT_STATUS
     return 0
 
 

@@ -17,12 +17,13 @@ from pathlib import Path
 import numpy as np
 
 from .outputs import atomic_file
-from .sweep import same_value, value_label
+from .sweep import input_column, same_value, value_label, value_shown
 from .sweep_run import FAILED_STATUSES, TRANSIT_STATUSES, RunStore
 
 _NO_TRANSIT = ", ".join(s for s in FAILED_STATUSES if s not in TRANSIT_STATUSES)
 
-__all__ = ["results_table", "write_results", "redraw", "answer", "find_column", "IN_WINDOW", "SWEEP_PLOTS"]
+__all__ = ["results_table", "write_results", "redraw", "answer", "find_column", "no_transit", "IN_WINDOW",
+           "SWEEP_PLOTS", "RANKED_RUNS"]
 
 IN_WINDOW = 0.99
 """Share of its time in the speed window [1] from which a run counts as kept in the window."""
@@ -32,6 +33,8 @@ SWEEP_PLOTS = {"speed_envelope": "speed_envelope.png", "arrival_times": "arrival
 report did not draw, as ``pig-transit run`` does its own)."""
 TARGETS = (("max_speed", "peak speed"), ("arrival_time", "arrival time"))
 """Summary figures of the sensitivity chart: (start of the summary key, label)."""
+RANKED_RUNS = 3
+"""Fewest runs with a factor's value and a figure (among which both vary) for their rank correlation."""
 
 
 def find_column(columns, *starts: str) -> str | None:
@@ -71,16 +74,23 @@ def numeric_factor(meta: dict, key: str) -> bool:
     return key not in grid or all(_is_number(v) for v in grid[key])
 
 
+def _columns(meta: dict) -> dict[str, str]:
+    """``{varied input: its column in the results table}``, with the unit the schema gives it
+    (:func:`~pig_transit.sweep.input_column`: ``pig.bypass_diameter [m]``, ``pig.map``)."""
+    units = meta["input_units"]
+    return {k: input_column(k, units.get(k, "")) for k in (meta["plan"][0] if meta["plan"] else ())}
+
+
 def results_table(meta: dict, records: list[dict]) -> dict[str, list]:
-    """One row per run: run, status, reason, every varied input, every summary figure (units last, ``name [unit]``:
-    :func:`~pig_transit.sweep.flatten_summary`), ``run_wall_time [s]``, worker."""
-    inputs = list(meta["plan"][0]) if meta["plan"] else []
+    """One row per run: run, status, reason, every varied input (its unit last where the schema gives it one,
+    ``pig.bypass_diameter [m]``), every summary figure (units last, ``name [unit]``:
+    :func:`~pig_transit.sweep.flatten_summary`; counts as integers), ``run_wall_time [s]``, worker."""
     summary = []
     for r in records:
         summary += [k for k in r["summary"] if k not in summary]
     cols = {"run": [r["run"] for r in records], "status": [r["status"] for r in records],
             "reason": [r["reason"] for r in records]}
-    cols |= {k: [r["inputs"].get(k) for r in records] for k in inputs}
+    cols |= {column: [r["inputs"].get(k) for r in records] for k, column in _columns(meta).items()}
     cols |= {k: [r["summary"].get(k) for r in records] for k in summary}
     cols |= {k: [r.get(k) for r in records] for k in ("run_wall_time [s]", "worker")}
     return {k: _one_kind(v) for k, v in cols.items()}
@@ -129,7 +139,8 @@ def _run_facts(table: dict) -> dict[str, np.ndarray]:
 
 
 def _grid_maps(meta: dict, records: list[dict], facts: dict):
-    """Share kept in the window and stall probability over the first two grid factors (None if fewer)."""
+    """Share kept in the window and stall probability over the first two grid factors, named by their columns
+    (None if fewer)."""
     if len(meta["grid"]) < 2:
         return None
     (xk, xv), (yk, yv) = meta["grid"][:2]
@@ -141,21 +152,25 @@ def _grid_maps(meta: dict, records: list[dict], facts: dict):
             if cell.any():
                 kept[j, i] = np.mean(facts["fraction"][cell] >= IN_WINDOW)
                 stall[j, i] = np.mean(facts["stalled"][cell])
-    return xk, xv, yk, yv, kept, stall
+    columns = _columns(meta)
+    return columns[xk], xv, columns[yk], yv, kept, stall
 
 
 def _sensitivity(meta: dict, table: dict, facts: dict):
-    """Spearman rank correlation of each varied factor of numbers with the peak speed and the arrival time."""
+    """Spearman rank correlation of each varied factor of numbers (by its column, with its unit) with the peak
+    speed and the arrival time: NaN with fewer than :data:`RANKED_RUNS` runs having both, or either constant."""
     from scipy.stats import spearmanr
 
-    factors = [k for k, v in meta["grid"] if len(v) > 1 and numeric_factor(meta, k)] + [r[0] for r in meta["random"]]
+    columns = _columns(meta)
+    factors = [columns[k] for k, v in meta["grid"] if len(v) > 1 and numeric_factor(meta, k)]
+    factors += [columns[r[0]] for r in meta["random"]]
     rho = np.full((len(factors), len(TARGETS)), math.nan)
-    for i, key in enumerate(factors):
-        x = _numbers(table, key)
+    for i, column in enumerate(factors):
+        x = _numbers(table, column)
         for j, (name, _) in enumerate(TARGETS):
             y = facts[name]
             ok = np.isfinite(x) & np.isfinite(y)
-            if ok.sum() > 2 and np.ptp(x[ok]) > 0 and np.ptp(y[ok]) > 0:
+            if ok.sum() >= RANKED_RUNS and np.ptp(x[ok]) > 0 and np.ptp(y[ok]) > 0:
                 rho[i, j] = spearmanr(x[ok], y[ok]).statistic
     return factors, rho
 
@@ -172,8 +187,23 @@ def _envelope(meta: dict, records: list[dict]):
     return np.array(stations), p5, p50, p95, len(rows)
 
 
+def _worst(shares: np.ndarray) -> str:
+    """The least of the shares of their time in the window [1] of some transits, in words (``-`` if none)."""
+    known = shares[np.isfinite(shares)]
+    if len(shares) and not len(known):  # transits without the figure (a summary of NaN): not "nan %"
+        return "- (no transit's share known) of the time in the window"
+    return (f"{100 * np.min(known):.1f} %" if len(known) else "-") + " of the time in the window"
+
+
+def _peak(speeds: np.ndarray) -> str:
+    """The highest of the peak speeds [m/s] of some transits, in words (``-`` if none is known)."""
+    speeds = speeds[np.isfinite(speeds)]
+    return f"peak speed {np.max(speeds):.2f} m/s" if len(speeds) else "peak speed -"
+
+
 def answer(meta: dict, table: dict, records: list[dict]) -> str:
-    """The sweep's answer in words: per value of the first grid factor, the runs kept in the window and stalls.
+    """The sweep's answer in words: per value of the first grid factor (with its unit), the runs kept in the
+    window, the stalls, the least share of the time in the window and the highest peak speed of its transits.
 
     ``records`` are the run records of ``table``'s rows (their inputs as recorded, whatever their kind).
     """
@@ -184,6 +214,7 @@ def answer(meta: dict, table: dict, records: list[dict]) -> str:
     if not meta["grid"]:
         return "\n".join(lines)
     key, values = meta["grid"][0]
+    unit = meta["input_units"].get(key, "")
     column = [r["inputs"].get(key) for r in records]
     lines.append(f"kept in the window = at least {100 * IN_WINDOW:g} % of the transit time inside "
                  f"{meta['speed_window [m/s]'][0]}-{meta['speed_window [m/s]'][1]} m/s; over every other factor:")
@@ -196,18 +227,14 @@ def answer(meta: dict, table: dict, records: list[dict]) -> str:
         failed = int(np.sum(rows & np.isin(status, FAILED_STATUSES) & ~done))
         planned = int(np.sum(_rows([p.get(key) for p in meta["plan"]], v)))
         missing = planned - int(np.sum(rows))
-        shares = facts["fraction"][done]
-        shares = shares[np.isfinite(shares)]
-        worst = (f"{100 * np.min(shares):.1f} %" if len(shares) else "-") + " of the time in the window"
-        if done.any() and not len(shares):  # transits without the figure (a summary of NaN): not "nan %"
-            worst = "- (no transit's share known) of the time in the window"
-        lines.append(f"  {key} = {value_label(v)}: {kept}/{planned} runs kept in the window, {stalls} stalled, "
-                     f"{failed} failed without a transit ({_NO_TRANSIT})"
-                     + (f", {missing} not run yet" if missing else "") + f"; worst {worst}")
+        lines.append(f"  {key} = {value_shown(v, unit)}: {kept}/{planned} runs kept in the window, {stalls} "
+                     f"stalled, {failed} failed without a transit ({_NO_TRANSIT})"
+                     + (f", {missing} not run yet" if missing else "")
+                     + f"; worst {_worst(facts['fraction'][done])}; {_peak(facts['max_speed'][done])}")
         if kept == planned:
-            good.append(value_label(v))
+            good.append(value_shown(v, unit))
         elif missing and kept + missing == planned:
-            open_values.append(value_label(v))
+            open_values.append(value_shown(v, unit))
     lines.append(f"{key} keeping every run in the window: " + (", ".join(good) if good else "none")
                  + (f" so far; undecided (runs missing, every one done so far kept): {', '.join(open_values)}"
                     if open_values else ""))
@@ -257,29 +284,74 @@ def redraw(folder: str | Path | RunStore, *, plots: bool = True, notes: list | N
 
 
 def _charts(folder: Path, meta: dict, records: list[dict], table: dict, notes: list) -> list[Path]:
+    """The charts of :data:`SWEEP_PLOTS` that have something to show, a note in ``notes`` for each left out."""
     from . import sweep_plotting as sp
 
     facts = _run_facts(table)
     title = f"sweep {Path(meta['sweep']).stem} of {Path(meta['base_path']).stem}"
     out = []
     env = _envelope(meta, records)
-    if env is not None:
+    if env is None:
+        notes.append(f"{SWEEP_PLOTS['speed_envelope']}: no run has a speed along the line (none had a transit), "
+                     "chart not drawn")
+    else:
         prof = meta["profile"]
         out.append(sp.envelope_chart(*env[:4], meta["speed_window [m/s]"], prof["distance [m]"], prof["elevation [m]"],
                                      env[4], title, folder / SWEEP_PLOTS["speed_envelope"]))
     t = facts["arrival_time"]
-    out.append(sp.arrival_chart(t[np.isfinite(t)], int(np.sum(~np.isfinite(t))), title,
-                                folder / SWEEP_PLOTS["arrival_times"]))
+    if np.isfinite(t).any():
+        out.append(sp.arrival_chart(t[np.isfinite(t)], int(np.sum(~np.isfinite(t))), title,
+                                    folder / SWEEP_PLOTS["arrival_times"]))
+    else:
+        notes.append(f"{SWEEP_PLOTS['arrival_times']}: no run arrived, chart not drawn")
+    out += _grid_map(folder, meta, records, facts, title, notes)
+    out += _sensitivity_chart(folder, meta, table, facts, title, notes)
+    return out
+
+
+def _grid_map(folder: Path, meta: dict, records: list[dict], facts: dict, title: str, notes: list) -> list[Path]:
+    """``[grid_map.png]`` for two grid factors or more, ``[]`` with a note if no run had a transit."""
+    from . import sweep_plotting as sp
+
     maps = _grid_maps(meta, records, facts)
-    if maps is not None:
-        out.append(sp.grid_map_chart(*maps, f"{title} (kept = >= {100 * IN_WINDOW:g} % of the time in the window)",
-                                     folder / SWEEP_PLOTS["grid_map"]))
+    if maps is None:
+        return []
+    if not facts["done"].any():
+        notes.append(f"{SWEEP_PLOTS['grid_map']}: no run had a transit, chart not drawn")
+        return []
+    return [sp.grid_map_chart(*maps, f"{title} (kept = >= {100 * IN_WINDOW:g} % of the time in the window)",
+                              folder / SWEEP_PLOTS["grid_map"])]
+
+
+def _sensitivity_chart(folder: Path, meta: dict, table: dict, facts: dict, title: str, notes: list) -> list[Path]:
+    """``[sensitivity.png]`` if some factor has a rank correlation, else ``[]``; a note for what is left out."""
+    from . import sweep_plotting as sp
+
+    name = SWEEP_PLOTS["sensitivity"]
     factors, rho = _sensitivity(meta, table, facts)
     text = [k for k, v in meta["grid"] if len(v) > 1 and not numeric_factor(meta, k)]
     if text:
-        notes.append(f"sensitivity.png: {', '.join(text)} left out (values not all numbers: no rank correlation)"
+        notes.append(f"{name}: {', '.join(text)} left out (values not all numbers: no rank correlation)"
                      + ("" if factors else "; no factor left, chart not drawn"))
-    if factors:
-        out.append(sp.sensitivity_chart(factors, rho, [label for _, label in TARGETS], title,
-                                        folder / SWEEP_PLOTS["sensitivity"]))
-    return out
+    if factors and np.isnan(rho).all():
+        notes.append(f"{name}: no factor has a rank correlation with {' or '.join(label for _, label in TARGETS)} "
+                     f"(it takes {RANKED_RUNS} runs with the figure, the factor and the figure varying among "
+                     "them), chart not drawn")
+    if not factors or np.isnan(rho).all():
+        return []
+    return [sp.sensitivity_chart(factors, rho, [label for _, label in TARGETS], title, folder / name)]
+
+
+def no_transit(folder: str | Path | RunStore) -> str | None:
+    """Why the sweep in ``folder`` has nothing to show, if no run recorded there had a transit (every one
+    refused, failed or timed out: :data:`~pig_transit.sweep_run.TRANSIT_STATUSES`); ``None`` if some run had one.
+
+    The one line ``pig-transit sweep`` ends with, exit status 2, as ``pig-transit run`` of one of those runs would.
+    """
+    store = RunStore.of(folder)
+    status = [r["status"] for r in _records(store)[1]]
+    if any(s in TRANSIT_STATUSES for s in status):
+        return None
+    counts = ", ".join(f"{status.count(s)} {s}" for s in sorted(set(status)))
+    return (f"no run of the {len(status)} recorded in {store.folder} had a transit ({counts}): nothing to chart; "
+            "each run's reason is in runs.jsonl and the results table")

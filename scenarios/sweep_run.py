@@ -53,7 +53,7 @@ from .master import FmuInstances, FmuRefusalError, checked_times, extract_fmus, 
 from .outputs import atomic_file
 from .report import SCHEMA_VERSION as SUMMARY_SCHEMA_VERSION
 from .report import plain_json, summarise, trace_table, write_table
-from .sweep import Sweep, SweepError, design, flatten_summary, scenario_for, sweep_time_names
+from .sweep import Sweep, SweepError, design, flatten_summary, input_units, scenario_for, sweep_time_names
 
 __all__ = ["run_sweep", "run_chunk", "RunStore", "SweepInterruptedError", "RunTimeoutError", "FAILED_STATUSES",
            "local_cluster", "client_for", "connect", "WORKER_CONFIG", "redone", "check_pool", "most_local_workers",
@@ -233,12 +233,16 @@ def run_chunk(job: dict, runs: list) -> list[dict]:
 
 # ---------------------------------------------------------------- results on disk
 
-SCHEMA_VERSION = 4
+SCHEMA_VERSION = 5
 """Version of a sweep folder's schema: the keys of ``sweep.json`` and of the ``runs.jsonl`` records. With the
 summaries' (:data:`~pig_transit.report.SCHEMA_VERSION`, as ``summary_schema_version``) it is written first in
 ``sweep.json``, and a folder of other versions is refused (:meth:`RunStore.meta`); it is written first in each
 record too, and a record of another is skipped (:func:`_schema_problem`).
 
+5: ``sweep.json`` holds ``input_units``, the unit of each varied input (:func:`~pig_transit.sweep.input_units`;
+the results table names their columns with it, ``pig.bypass_diameter [m]``); the records' summaries keep their
+counts as integers (``steps [1]: 77948``, ``schema_version: 3``; were floats, ``77948.0``, ``3.0``) and the
+plan its grid values as written (``2`` an integer, ``2.0`` a float; integers were floats).
 4: units in ``sweep.json``'s keys, ``stop_time [s]``, ``step [s]``, ``timeout [s]``, ``samples [1]``,
 ``speed_window [m/s]``, ``stations [m]`` and the ``profile``'s ``distance [m]`` and ``elevation [m]`` (were
 ``stop_time``, ``step``, ``timeout``, ``samples``, ``speed_window``, ``stations``, ``distance``, ``elevation``);
@@ -248,7 +252,7 @@ each record names its ``schema_version``.
 2: ``sweep.json`` names both versions. 1 (a ``sweep.json`` without ``schema_version``): neither, its summaries
 of schema 2 or 3."""
 META_KEYS = {"sweep": str, "digest": str, "base_path": str, "plan": list, "grid": list, "random": list,
-             "speed_window [m/s]": list, "stations [m]": list, "profile": dict}
+             "speed_window [m/s]": list, "stations [m]": list, "profile": dict, "input_units": dict}
 """Keys ``sweep.json`` must hold for a resume and a report, with their JSON types."""
 PROFILE_KEYS = ("distance [m]", "elevation [m]")
 """Keys the ``profile`` of ``sweep.json`` must hold (JSON arrays): the line's profile, for the envelope chart."""
@@ -280,7 +284,8 @@ def _schema_problem(rec: dict) -> str | None:
 
 
 def _same_version(value, want: int) -> bool:
-    """Whether the schema version ``value`` read from JSON is ``want`` (a summary's is a float: ``3.0``)."""
+    """Whether the schema version ``value`` read from JSON is ``want`` (an integer; a float of schema 4 and
+    before: ``3.0``)."""
     return isinstance(value, (int, float)) and not isinstance(value, bool) and value == want
 
 
@@ -513,7 +518,8 @@ def sweep_meta(sweep: Sweep, plan: list[dict]) -> dict:
             "sweep": str(sweep.path), "digest": digest, **defining,
             "grid": [[k, list(v)] for k, v in sweep.grid], "random": [list(r) for r in sweep.random],
             "samples [1]": sweep.samples, "seed": sweep.seed, "sampling": sweep.sampling,
-            "timeout [s]": sweep.timeout, "speed_window [m/s]": list(base.run.speed_window),
+            "timeout [s]": sweep.timeout, "input_units": input_units(sweep.base_path, sweep.base_data, plan[0]),
+            "speed_window [m/s]": list(base.run.speed_window),
             "stations [m]": list(0.5 * (edges[1:] + edges[:-1])),
             "profile": dict(zip(PROFILE_KEYS, (list(prof.distance), list(prof.elevation)), strict=True))}
 

@@ -195,9 +195,10 @@ def test_local_pool_gives_the_results_of_a_scheduler(tmp_path, fmu_dir, schedule
     run_sweep(sweep, tmp_path / "pool", workers=2, fmu_dir=fmu_dir, progress=False)
     run_sweep(sweep, tmp_path / "cluster", scheduler=scheduler, fmu_dir=fmu_dir, progress=False)
     assert _results(tmp_path / "pool") == _results(tmp_path / "cluster")
-    written = {p.name for p in redraw(tmp_path / "pool")}
-    assert written == {"results.parquet", "answer.txt", "speed_envelope.png", "arrival_times.png", "grid_map.png",
-                       "sensitivity.png"}
+    notes = []
+    written = {p.name for p in redraw(tmp_path / "pool", notes=notes)}
+    assert written == {"results.parquet", "answer.txt", "speed_envelope.png", "grid_map.png", "sensitivity.png"}
+    assert notes == ["arrival_times.png: no run arrived, chart not drawn"]  # 120 s of a 1 km line at 2.8 m/s
 
 
 def test_results_table_falls_back_to_csv_without_pyarrow(tmp_path, fmu_dir, scheduler, monkeypatch):
@@ -207,7 +208,7 @@ def test_results_table_falls_back_to_csv_without_pyarrow(tmp_path, fmu_dir, sche
     paths = redraw(tmp_path / "out", plots=False)
     header = paths[0].read_text().splitlines()[0].split(",")
     assert paths[0].name == "results.csv"
-    assert header[:5] == ["run", "status", "reason", "pig.bypass_diameter", "pig.friction_coefficient"]
+    assert header[:5] == ["run", "status", "reason", "pig.bypass_diameter [m]", "pig.friction_coefficient"]
     assert any(h.startswith("fraction_in_speed_window") for h in header)
 
 

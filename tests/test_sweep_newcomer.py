@@ -25,6 +25,8 @@ COMPRESSIBLE = '[sweep]\nbase = "gas_surge"\nstop_time = 30.0\n\n[grid]\npig.mas
 """One gas_surge run (a compressible line) of 1644 samples."""
 TWO = RIGID.replace("stop_time = 300.0\nstep = 0.5", "stop_time = 20.0").replace("[0.3]", "[0.2, 0.3]")
 """Two short paper_water runs."""
+ARRIVING = ('[sweep]\nbase = "paper_water"\n\n[grid]\npig.bypass_diameter = {values = [0.2, 0.25, 0.3]}\n')
+"""Three whole paper_water transits: every chart but the grid map has something to show."""
 RIGID_HEADER = ("time [s],position [m],speed [m/s],acceleration [m/s2],driving_force [N],friction_force [N],"
                 "pressure_drop [Pa],flow_rate [m3/s],inlet_pressure [Pa],pressure_upstream [Pa],"
                 "pressure_downstream [Pa],receiver_pressure [Pa],elevation [m],bypass_diameter [m],"
@@ -99,7 +101,7 @@ def test_a_scheduler_that_does_not_answer_is_refused_naming_it(tmp_path, capsys)
                          ids=["resumed", "report"])
 def test_a_sweep_without_plots_removes_an_earlier_reports_charts(tmp_path, fmu_dir, capsys, command):
     """Before: the PNGs of an earlier report (of fewer runs) stayed beside the new table and answer."""
-    store = _in_process(tmp_path, TWO, fmu_dir)  # every run done: the resume starts no pool
+    store = _in_process(tmp_path, ARRIVING, fmu_dir)  # every run done: the resume starts no pool
     redraw(store.folder)
     assert sorted(p.name for p in store.folder.glob("*.png")) == ["arrival_times.png", "sensitivity.png",
                                                                    "speed_envelope.png"]
@@ -116,7 +118,7 @@ def test_every_number_of_the_results_table_carries_its_unit(tmp_path, fmu_dir):
     ``speed_window [m/s][0]``."""
     store = _in_process(tmp_path, TWO, fmu_dir)
     table = results_table(store.meta(), list(store.records().values()))
-    numbers = [c for c, v in table.items() if all(isinstance(x, float) for x in v)]
+    numbers = [c for c, v in table.items() if all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)]
     assert "run_wall_time [s]" in numbers and "steps [1]" in numbers and "stalls.count [1]" in numbers
     unitless = [c for c in numbers if not re.fullmatch(r".+ \[[^\[\]]+\]", c)]
-    assert unitless == ["pig.bypass_diameter", "schema_version"]  # the sweep file's key, the summary's version
+    assert unitless == ["run", "schema_version"]  # the run's index, the summary's version

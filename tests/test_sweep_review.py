@@ -53,7 +53,8 @@ def _cpus(monkeypatch, usable, machine=64):
 
 
 def test_values_are_labelled_as_written_and_kinds_kept_apart():
-    assert [value_label(v) for v in (0.3, 2.0, "water", True, False)] == ["0.3", "2", '"water"', "true", "false"]
+    assert [value_label(v) for v in (0.3, 2.0, 2, "water", True, False)] == ["0.3", "2.0", "2", '"water"', "true",
+                                                                             "false"]
     assert same_value(0.3, 0.3) and same_value("big", "big") and same_value(True, True)
     assert not same_value(1.0, True) and not same_value(1.0, "1") and not same_value(0.0, False)
 
@@ -77,7 +78,7 @@ def test_text_and_mixed_grid_values_run_and_report(tmp_path, fmu_dir, capsys):
 
     table = pq.read_table(out / "results.parquet").to_pydict()
     assert table["pig.map"] == ["water"] * 3 + ["crude_oil"] * 3  # text stays text
-    assert table["pig.bypass_diameter"] == ["0.3", '"big"', "true"] * 2  # a mixed column: each value as written
+    assert table["pig.bypass_diameter [m]"] == ["0.3", '"big"', "true"] * 2  # a mixed column: each as written
     assert table["status"] == ["not_arrived", "refused", "refused"] * 2
 
 
@@ -86,7 +87,8 @@ def test_a_numeric_second_factor_keeps_its_sensitivity(tmp_path, fmu_dir):
     notes = []
     written = {p.name for p in redraw(_in_process(tmp_path, text, fmu_dir).folder, notes=notes)}
     assert {"grid_map.png", "sensitivity.png"} <= written
-    assert notes == ["sensitivity.png: pig.map left out (values not all numbers: no rank correlation)"]
+    assert notes == ["arrival_times.png: no run arrived, chart not drawn",  # 20 s runs of a 1 km line
+                     "sensitivity.png: pig.map left out (values not all numbers: no rank correlation)"]
 
 
 @pytest.mark.parametrize("out", ["afile", "afile/sub"])
@@ -192,7 +194,8 @@ DAMAGED = "a damaged sweep.json; give another output folder, or remove this one 
     (json.dumps(THIS_SCHEMA | {"sweep": "s", "digest": "d", "base_path": "b", "plan": 5}),
      "plan = 5: must be a JSON array"),
     (json.dumps(THIS_SCHEMA | {"sweep": "s", "digest": "d", "base_path": "b", "plan": [], "grid": [], "random": [],
-                               "speed_window [m/s]": [0.5, 4.0], "stations [m]": [], "profile": {"distance": []}}),
+                               "speed_window [m/s]": [0.5, 4.0], "stations [m]": [], "profile": {"distance": []},
+                               "input_units": {}}),
      r"profile: must hold distance \[m\] and elevation \[m\] \(JSON arrays\)"),
 ])
 def test_a_damaged_sweep_json_is_refused_naming_it(tmp_path, capsys, content, problem):
@@ -261,7 +264,8 @@ def test_an_unknown_share_in_the_window_is_not_shown_as_nan(tmp_path):
                    "reason": "", "summary": {"fraction_in_speed_window [1]": None}, "envelope [m/s]": None}])
     redraw(store.folder, plots=False)
     text = (store.folder / "answer.txt").read_text()
-    assert "; worst - (no transit's share known) of the time in the window\n" in text and "nan" not in text
+    assert "; worst - (no transit's share known) of the time in the window; peak speed -\n" in text
+    assert "nan" not in text
 
 
 def test_a_resume_redoes_timed_out_runs_with_its_timeout(tmp_path, fmu_dir):

@@ -115,7 +115,7 @@ def test_every_quantity_of_sweep_json_carries_its_unit(tmp_path):
     meta = json.loads(_planned(tmp_path, text).meta_path.read_text())
     assert list(meta) == ["schema_version", "summary_schema_version", "sweep", "digest", "base_path", "base_data",
                           "plan", "stop_time [s]", "step [s]", "grid", "random", "samples [1]", "seed", "sampling",
-                          "timeout [s]", "speed_window [m/s]", "stations [m]", "profile"]
+                          "timeout [s]", "input_units", "speed_window [m/s]", "stations [m]", "profile"]
     assert list(meta["profile"]) == ["distance [m]", "elevation [m]"]
     unitless = [k for k, v in (meta | meta["profile"]).items() if _quantity(v) and not re.fullmatch(UNIT, k)]
     assert unitless == ["schema_version", "summary_schema_version", "seed"]  # two versions and an identifier
@@ -179,7 +179,7 @@ def test_options_of_runs_are_refused_with_a_report_naming_both(tmp_path, capsys,
     without a word: a report runs nothing."""
     store = _planned(tmp_path)
     store.append([{"schema_version": SCHEMA_VERSION, "run": 0, "inputs": {"pig.bypass_diameter": 0.3},
-                   "status": "refused", "reason": "x", "summary": {}}])  # a report of it is drawn without the option
+                   "status": "not_arrived", "reason": "x", "summary": {}}])  # a report of it: drawn without the option
     option = given.split(" = ")[0]
     assert main(["sweep", "--report", str(store.folder), *options]) == 2
     assert capsys.readouterr().err == (f"pig-transit sweep: error: {given} with --report = '{store.folder}': "
@@ -248,8 +248,10 @@ def test_records_of_another_schema_are_skipped_with_a_warning_by_a_report(tmp_pa
     store, warnings = _mixed(tmp_path)
     assert list(store.records(3)) == [0]
     assert capsys.readouterr().err.splitlines() == warnings
-    assert main(["sweep", "--report", str(store.folder), "--no-plots"]) == 0
-    assert capsys.readouterr().err.splitlines() == warnings
+    assert main(["sweep", "--report", str(store.folder), "--no-plots"]) == 2  # its one run recorded was refused
+    assert capsys.readouterr().err.splitlines() == [*warnings, (
+        f"pig-transit sweep: error: no run of the 1 recorded in {store.folder} had a transit (1 refused): nothing to "
+        "chart; each run's reason is in runs.jsonl and the results table")]
     answer = (store.folder / "answer.txt").read_text()
     assert answer.startswith("1 runs of 3: 1 refused\n")
     assert "partial sweep: 2 of 3 runs not run yet; run the sweep again with the same --out" in answer
