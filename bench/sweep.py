@@ -27,7 +27,8 @@ resident memory of one warmed-up worker (the serial rounds' worker) and of a fre
 ``local_cluster(1)``) over M runs each (from each run's record), from run 10 to run M and over the last
 half; and, for
 comparison, in this process, runs on fresh instances of FMUs extracted once and runs extracting the FMUs
-(as ``pig-transit run``), measured last (fresh instances run the slave scripts again in this process).
+(as ``pig-transit run``), measured last (fresh instances run the slave scripts again in this process), with
+the resident memory each run on fresh instances leaves behind beside a run on reset ones.
 
 On a machine shared with other work the efficiency is a lower bound: the W workers compete for the
 cores with everything else (the load average is printed).
@@ -81,18 +82,21 @@ def _cpu() -> float:
     return total
 
 
-def _in_process(n: int, **kw) -> tuple[float, float]:
-    """Median wall seconds and mean CPU seconds per paper_water run of ``run_scenario(..., **kw)`` in this
-    process (after one run)."""
+def _in_process(n: int, **kw) -> tuple[float, float, float]:
+    """Median wall seconds, mean CPU seconds and mean growth of this process's resident memory [B] per paper_water
+    run of ``run_scenario(..., **kw)`` in this process (after one run)."""
+    import psutil
+
     sc = load_scenario("paper_water")
     summarise(run_scenario(sc, **kw))
     times = []
-    c0 = time.process_time()
+    me = psutil.Process()
+    c0, rss0 = time.process_time(), me.memory_info().rss
     for _ in range(n):
         t0 = time.perf_counter()
         summarise(run_scenario(sc, **kw))
         times.append(time.perf_counter() - t0)
-    return statistics.median(times), (time.process_time() - c0) / n
+    return statistics.median(times), (time.process_time() - c0) / n, (me.memory_info().rss - rss0) / n
 
 
 def _timed_sweep(sweep, out: Path, **kw) -> dict:
@@ -124,8 +128,8 @@ def _rounds(args, tmp: Path, fmu_dir: Path, extracted: Path) -> dict:
             _timed_sweep(_sweep(tmp, 2 * w), tmp / f"warm-{len(c.workers)}", scheduler=c.scheduler_address,
                          fmu_dir=fmu_dir)
         for r in range(args.rounds):
-            row = dict(zip(("reset", "reset_cpu"), _in_process(max(3, args.runs // 10), instances=pool),
-                           strict=True))
+            row = dict(zip(("reset", "reset_cpu", "reset_rss"), _in_process(max(3, args.runs // 10),
+                                                                             instances=pool), strict=True))
             for name, c in (("serial", one), ("parallel", many)):
                 got = _timed_sweep(sweep, tmp / f"{name}-{r}", scheduler=c.scheduler_address, fmu_dir=fmu_dir)
                 row |= {f"{name}_{k}": v for k, v in got.items()}
@@ -166,6 +170,8 @@ def _report(m: dict, pool: dict, w: int, memory: tuple, fresh: tuple) -> None:
     print(f"baseline: {1000 * m['reset']:.1f} ms per run in this process on instances reset between runs "
           f"(as a sweep worker); {1000 * m['fresh']:.1f} ms on fresh instances of FMUs extracted once, "
           f"{1000 * m['plain']:.1f} ms extracting the FMUs per run (as pig-transit run)")
+    print(f"memory in this process: {m['fresh_rss'] / 1e3:+.1f} kB per run on fresh instances (the slave scripts "
+          f"run again), {m['reset_rss'] / 1e3:+.1f} kB on instances reset between runs")
     print(f"serial (1 worker): steady state {1000 * m['serial_run']:.1f} ms per run, {60 / m['serial_run']:.0f} "
           f"runs/min; overhead {100 * overhead:+.1f} % of an in-process run (target <= 10 %); fixed part "
           f"{m['serial_fixed']:.2f} s per sweep; whole sweep {60 / m['serial_whole']:.0f} runs/min")
@@ -213,7 +219,8 @@ def main(argv=None) -> int:
         memory, fresh = _memory(tmp / "memory"), _memory(tmp / "memory-fresh")
         pool = _pool(args, tmp, fmu_dir)
         n = max(3, args.runs // 10)
-        m |= {"fresh": _in_process(n, fmu_dir=extracted)[0], "plain": _in_process(n, fmu_dir=fmu_dir)[0]}
+        fresh_runs = _in_process(n, fmu_dir=extracted)
+        m |= {"fresh": fresh_runs[0], "fresh_rss": fresh_runs[2], "plain": _in_process(n, fmu_dir=fmu_dir)[0]}
     print(f"load average {_load()} at the end")
     _report(m, pool, args.workers, memory, fresh)
     return 0
