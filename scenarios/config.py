@@ -83,6 +83,7 @@ nested beyond the parser's recursion limit are refused with the file named.
 
 from __future__ import annotations
 
+import contextvars
 import itertools
 import math
 import re
@@ -306,6 +307,25 @@ def _within(*variables, low=None, high=None, low_open=False, high_open=False, hi
     return {"low": lo, "low_open": lo_open, "high": hi, "high_open": hi_open, "high_text": text}
 
 
+_UNITS_READ: contextvars.ContextVar[dict | None] = contextvars.ContextVar("units_read", default=None)
+"""While :func:`units_read` validates: the ``{dotted key: unit}`` of every number read (``_Table.number``)."""
+
+
+def units_read(path: Path, data: dict) -> dict[str, str]:
+    """``{dotted key: unit}`` of every key the schema reads as a number (``""``: none) validating the scenario
+    tables ``data`` of the file ``path`` (:func:`scenario_from_data`), up to a refusal if it refuses them: the
+    keys read before it keep their units, the refused one's too (its refusal names it with that unit)."""
+    units: dict[str, str] = {}
+    token = _UNITS_READ.set(units)
+    try:
+        scenario_from_data(Path(path), data)
+    except ScenarioError:
+        pass
+    finally:
+        _UNITS_READ.reset(token)
+    return units
+
+
 class _Table:
     """Typed access to one TOML table; an unknown key is refused on construction, naming every allowed key."""
 
@@ -331,6 +351,9 @@ class _Table:
         ``bounds``: ``low``, ``high``, ``low_open``, ``high_open``, ``high_text``; ``integer``: a whole number, as
         an int.
         """
+        units = _UNITS_READ.get()
+        if units is not None:
+            units.setdefault(f"{self.prefix}.{key}", unit)
         if key not in self.data:
             if default is None:
                 raise ScenarioError(f"{self._where(key)} is missing: a number{_unit(unit)} is required")

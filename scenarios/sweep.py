@@ -399,27 +399,13 @@ def input_units(base_path: Path, base_data: dict, inputs: dict) -> dict[str, str
 
 def _units_read(base_path: Path, base_data: dict, inputs: dict) -> dict[str, str]:
     """``{dotted key: unit}`` of every key the scenario schema reads as a number validating the base tables with
-    ``inputs`` set, up to a refusal: its reader's own ``unit`` (``config._Table.number``), not a copy of it."""
-    from . import config
-
-    read = config._Table.number
-    asked: dict[str, str] = {}
-
-    def number(table, key, *args, unit="", **kwargs):
-        asked.setdefault(f"{table.prefix}.{key}", unit)
-        return read(table, key, *args, unit=unit, **kwargs)
+    ``inputs`` set (:func:`~pig_transit.config.units_read`: its reader's own ``unit``, not a copy of it)."""
+    from .config import units_read
 
     data = copy.deepcopy(base_data)
     for key, value in inputs.items():
         set_key(data, key, value)
-    config._Table.number = number
-    try:
-        scenario_from_data(Path(base_path), data)
-    except ScenarioError:
-        pass  # the keys read before the refusal keep their units (the refused one too)
-    finally:
-        config._Table.number = read
-    return asked
+    return units_read(Path(base_path), data)
 
 
 def _ppf(dist: str, p: dict, u: np.ndarray) -> np.ndarray:

@@ -97,11 +97,11 @@ def test_an_inputs_unit_is_the_one_the_scenario_schema_names_in_its_refusals(key
 
 def test_input_units_of_text_and_refused_values():
     path, data = read_scenario_data("paper_water")
-    reader = config._Table.number
     inputs = {"pig.bypass_diameter": 1.5, "pig.map": "water", "pig.mass": "heavy", "pig.friction_coefficient": 0.4}
     assert input_units(path, data, inputs) == {"pig.bypass_diameter": "m", "pig.map": "", "pig.mass": "kg",
                                                "pig.friction_coefficient": ""}
-    assert config._Table.number is reader  # the schema's reader is its own again, after refusals too
+    assert config._UNITS_READ.get() is None  # recording ends with the validation, after refusals too
+    assert config.units_read(path, data)["pig.mass"] == "kg"  # the reader itself, without the sweep
 
 
 def test_the_results_table_names_the_inputs_units_and_keeps_counts_integers(tmp_path, fmu_dir):
