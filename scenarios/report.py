@@ -339,17 +339,25 @@ def _launch_line(s: dict) -> str:
 
 
 def _steps_line(s: dict) -> str:
-    """The steps line: ``N steps of h s, of them H of held_step s (held_step: ...) and L launch sub-steps of
-    h/1000 s, in W s wall time`` (the kinds only where there are some)."""
-    held, launch = s["held_steps [1]"], s["launch_substeps [1]"]
-    parts = []
+    """The steps line: ``N steps: G on the h s grid, H of held_step s (held_step: ...) and L launch sub-steps of
+    h/1000 s, in W s wall time`` (each kind only where there are some; ``N steps on the h s grid`` if all are).
+
+    A grid step ends on a multiple of ``h`` (or the stop time): ``h`` long but for those ending on the grid
+    after launch sub-steps or held steps and one cut short by the stop time. Without the master's counts
+    (``None``) the kinds are not named."""
+    n, h, held, launch = s["steps [1]"], s["communication_step [s]"], s["held_steps [1]"], s["launch_substeps [1]"]
+    wall = f", in {s['wall_time [s]']:.2f} s wall time"
+    if held is None or launch is None:
+        return f"  {_count(n, 'step')} of at most {h} s{wall}"
+    if held == launch == 0:
+        return f"  {_count(n, 'step')} on the {h} s grid{wall}"
+    parts = [f"{n - held - launch} on the {h} s grid"] if n > held + launch else []
     if held:
         parts.append(f"{held} of {s['held_step [s]']:g} s (held_step: the PIG held or in a transient)")
     if launch:
-        parts.append(f"{launch} launch sub-steps of {s['communication_step [s]'] / LAUNCH_SUBSTEPS:g} s")
-    detail = f", of them {' and '.join(parts)}," if parts else ""
-    return (f"  {_count(s['steps [1]'], 'step')} of {s['communication_step [s]']} s{detail} in "
-            f"{s['wall_time [s]']:.2f} s wall time")
+        parts.append(f"{_count(launch, 'launch sub-step')} of {h / LAUNCH_SUBSTEPS:g} s")
+    listed = f"{', '.join(parts[:-1])} and {parts[-1]}" if len(parts) > 1 else parts[0]
+    return f"  {_count(n, 'step')}: {listed}{wall}"
 
 
 def format_summary(s: dict) -> str:
@@ -360,8 +368,8 @@ def format_summary(s: dict) -> str:
              + f", {s['distance [m]'] / 1000:.3f} of {s['line_length [m]'] / 1000:.3f} km",
              f"  bypass diameter {s['initial_bypass_diameter [m]']:.4f} m (at launch)",
              _launch_line(s),
-             f"  after launch: speed mean {s['mean_speed [m/s]']:.3f}, min {s['min_speed [m/s]']:.3f}, "
-             f"max {s['max_speed [m/s]']:.3f} m/s; "
+             f"  speed mean {s['mean_speed [m/s]']:.3f} m/s (whole run: distance over elapsed time); after "
+             f"launch: min {s['min_speed [m/s]']:.3f}, max {s['max_speed [m/s]']:.3f} m/s; "
              + (f"{100 * s['fraction_in_speed_window [1]']:.1f} % of the time"
                 if s["fraction_in_speed_window [1]"] is not None else "no time")
              + f" in the window {s['speed_window [m/s]'][0]}-{s['speed_window [m/s]'][1]} m/s; max pressure "

@@ -160,7 +160,8 @@ def test_no_plots_removes_an_earlier_runs_charts(cache, tmp_path, capsys):
 
 def test_the_steps_line_names_the_held_step_and_the_launch_sub_steps(cache, tmp_path, capsys):
     """gas_surge steps at its 0.02 s held_step while the PIG is held or in a transient; before, the line said
-    'N steps of 0.5 s'. The step lengths add up to the elapsed time."""
+    'N steps of 0.5 s' (and then 'N steps of 0.5 s, of them ...', as if all N were 0.5 s). The step lengths add
+    up to the elapsed time."""
     out = tmp_path / "o"
     assert main(["run", "gas_surge", "--stop-time", "10", "--out", str(out), "--quiet", "--no-plots",
                  "--no-step-check"]) == 0
@@ -168,8 +169,8 @@ def test_the_steps_line_names_the_held_step_and_the_launch_sub_steps(cache, tmp_
     s = json.loads((out / "summary.json").read_text())
     n, held, launch = s["steps [1]"], s["held_steps [1]"], s["launch_substeps [1]"]
     assert held > 0 and launch > 0 and s["held_step [s]"] == 0.02
-    assert (f"  {n} steps of 0.5 s, of them {held} of 0.02 s (held_step: the PIG held or in a transient) and "
-            f"{launch} launch sub-steps of 0.0005 s, in ") in text
+    assert (f"  {n} steps: {n - held - launch} on the 0.5 s grid, {held} of 0.02 s (held_step: the PIG held or in "
+            f"a transient) and {launch} launch sub-steps of 0.0005 s, in ") in text
     rest = s["elapsed_time [s]"] - held * 0.02 - launch * 0.0005  # the other steps: at most 0.5 s each
     assert 0.0 < rest <= (n - held - launch) * 0.5 + 1e-9
 
