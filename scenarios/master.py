@@ -60,8 +60,8 @@ from .interrupts import deferred
 
 __all__ = ["TransitResult", "run_scenario", "TRACE_COLUMNS", "TRACE_BINDINGS", "COUPLINGS", "CONTROLLER_COUPLINGS",
            "COMPRESSIBLE_COUPLINGS", "COMPRESSIBLE_TRACE_BINDINGS", "trace_bindings", "SimulationError",
-           "FmuRefusalError", "LAUNCH_FRACTION", "LAUNCH_SUBSTEPS", "extract_fmus", "FmuInstances",
-           "step_refinement", "held_step", "StepCounts", "line_start", "LINE_FMUS", "checked_times",
+           "FmuRefusalError", "LAUNCH_FRACTION", "LAUNCH_SUBSTEPS", "LAUNCH_SPAN", "launch_substep", "extract_fmus",
+           "FmuInstances", "step_refinement", "held_step", "StepCounts", "line_start", "LINE_FMUS", "checked_times",
            "RUN_TIME_NAMES", "scenario_time_names"]
 
 COUPLINGS = (
@@ -153,8 +153,17 @@ def trace_bindings(compressible: bool) -> tuple:
     return base + tuple(b for b in COMPRESSIBLE_TRACE_BINDINGS if b[0] not in {n for n, _, _ in base})
 
 LAUNCH_SUBSTEPS = 1000
-"""The first communication step is split into this many sub-steps while the PIG is launching, so the launch
-(time to 95 % of the steady speed) is resolved to ``h / 1000`` [s]."""
+"""Launch sub-steps [1] per span: while the PIG is launching inside the first communication step, a step from
+``t`` [s] is a launch sub-step of :func:`launch_substep`, ``min(h, max(t, LAUNCH_SPAN)) / LAUNCH_SUBSTEPS``."""
+LAUNCH_SPAN = 1.0
+"""The start of a launch [s] stepped alike whatever the communication step ``h`` [s]: a step up to it is split
+into :data:`LAUNCH_SUBSTEPS` launch sub-steps of ``h / 1000``; a longer one into sub-steps of
+``LAUNCH_SPAN / 1000`` (1 ms) up to ``t = LAUNCH_SPAN``, then of a thousandth of the time since launch (each
+0.1 % longer than the one before, at most ``h / 1000``): about ``1000 (1 + ln(h / LAUNCH_SPAN))`` sub-steps at
+most (6,301 at 200 s), not ``1000 h / LAUNCH_SPAN``. So a launch that ends inside the first second
+(``paper_water``: 95 % of the steady speed after 0.0455 s) is stepped the same at every ``h`` from 1 s up, and
+its figures do not depend on ``h``; before, sub-steps of ``h / 1000`` put it at 0.19 s at ``--step 200`` (one
+0.2 s sub-step). Our choice: the bundled scenarios' longest step, 1 s."""
 LAUNCH_FRACTION = 0.95
 """The launch ends when the PIG first reaches this fraction [1] of its steady speed at the launch conditions."""
 FINE_ACCELERATION = 1.0
@@ -171,7 +180,8 @@ STEP_SNAP = 1e-9
 """Shortest remainder [1, relative to the communication step ``h``] a step may leave before the next grid point
 ``k h`` or the stop time: a step that would end closer than ``STEP_SNAP h`` below either ends on it instead, and
 a time that close below a grid point counts as on it. It bounds the rounding that launch sub-steps and held
-steps add up (4.2e-14 s, 1.7e-14 ``h``, after the 1,000 launch sub-steps and held steps of a 2.5 s step) and
+steps add up (4.2e-14 s, 1.7e-14 ``h``, after 1,000 held steps of 0.0025 s in a 2.5 s step; 1.5e-14 s after the
+1,000 launch sub-steps and held steps of 0.00064 s in a 0.64 s step) and
 that of ``k h`` against a stop time (``3 * 0.3`` is 1.1e-16 s below 0.9 s): without it the master would step
 the FMUs by that much."""
 UNIFORM_BORE = 1e-12
@@ -206,7 +216,7 @@ class StepCounts:
         The steps [1] taken at ``held_step``: one that would pass a grid point or the stop time, or end less
         than ``STEP_SNAP h`` short of it, ends there.
     launch : int
-        The launch sub-steps [1] (``h / LAUNCH_SUBSTEPS`` inside the first step while the PIG launches; one
+        The launch sub-steps [1] (:func:`launch_substep` inside the first step while the PIG launches; one
         that would pass ``h`` or the stop time, or end less than ``STEP_SNAP h`` short of it, ends there).
 
     The other ``steps - held - launch`` steps are on the grid of the communication step (a step cut short
@@ -607,11 +617,18 @@ def _next_time(t: float, h: float, t_stop: float, launching: bool, held: float |
     if end > t_stop - snap:
         end = t_stop
     if launching:  # t < h: end is h (or a stop time within snap of it)
-        held = h / LAUNCH_SUBSTEPS
+        held = launch_substep(t, h)
     if held is None:
         return end
     t_next = t + held
     return end if t_next > end - snap else t_next
+
+
+def launch_substep(t: float, h: float) -> float:
+    """The launch sub-step [s] from ``t`` [s] in the first step of a run at the step ``h`` [s]:
+    ``min(h, max(t, LAUNCH_SPAN)) / LAUNCH_SUBSTEPS`` (:data:`LAUNCH_SPAN`): ``h / 1000`` for ``h`` up to 1 s; for
+    a longer step 1 ms up to ``t`` = 1 s, then ``t / 1000``, at most ``h / 1000``."""
+    return min(h, max(t, LAUNCH_SPAN)) / LAUNCH_SUBSTEPS
 
 
 def _in_transient(wiring: _Wiring, dv: float, dt: float) -> bool:
@@ -643,8 +660,9 @@ def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress, v_laun
 
     While the PIG is held by static friction or accelerates faster than :data:`FINE_ACCELERATION`, steps are
     ``held_step`` [s] long if given (``run.held_step``; ``None``: none). Inside the first step, while the PIG
-    is below ``v_launch`` [m/s] (``-inf``: never), the steps are ``h / LAUNCH_SUBSTEPS`` long, so the launch
-    transient is resolved whatever ``h``. The steps of both kinds are counted as they are chosen
+    is below ``v_launch`` [m/s] (``-inf``: never), the steps are launch sub-steps (:func:`launch_substep`: 1 ms
+    or shorter over the first second), so a launch that ends inside it is stepped the same whatever ``h`` from
+    1 s up. The steps of both kinds are counted as they are chosen
     (:class:`StepCounts`), in their branches only.
 
     ``interrupted``: the flag of the caller's :func:`~pig_transit.interrupts.deferred` over the FMUs' lifetime

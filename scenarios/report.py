@@ -25,7 +25,7 @@ the run:
   line pressure after the launch, where and when (:func:`peak_line_pressure`);
 * **steps**: the number of steps (``steps [1]``), and of them those at ``run.held_step``
   (``held_steps [1]``: the PIG held or in a transient) and the launch
-  sub-steps of the first step (``launch_substeps [1]``, ``h / LAUNCH_SUBSTEPS``),
+  sub-steps of the first step (``launch_substeps [1]``, :func:`~pig_transit.master.launch_substep`),
   as the master counted them while choosing each step (:func:`step_counts`).
 
 Schema version 3: ``steps`` became ``steps [1]``, as every other key carries its unit; the rest as in 2.
@@ -39,7 +39,7 @@ import math
 
 import numpy as np
 
-from .master import LAUNCH_FRACTION, LAUNCH_SUBSTEPS, TransitResult, held_step, trace_bindings
+from .master import LAUNCH_FRACTION, LAUNCH_SPAN, LAUNCH_SUBSTEPS, TransitResult, held_step, trace_bindings
 
 __all__ = ["summarise", "write_trace", "trace_table", "write_table", "write_summary", "summary_json", "plain_json",
            "format_summary", "SCHEMA", "SCHEMA_VERSION", "LAUNCH_FRACTION", "launch_end", "stall_events",
@@ -338,6 +338,15 @@ def _launch_line(s: dict) -> str:
             f"{la['peak_pressure_drop [Pa]'] / 1e3:.1f} kPa")
 
 
+def _launch_substeps_text(n: int, h: float) -> str:
+    """``n launch sub-steps of ... s`` at the step ``h`` [s] (:func:`~pig_transit.master.launch_substep`): of
+    ``h / 1000`` up to ``LAUNCH_SPAN``; above it of 1 ms over the first second, then growing."""
+    text = f"{_count(n, 'launch sub-step')} of {min(h, LAUNCH_SPAN) / LAUNCH_SUBSTEPS:g} s"
+    if h > LAUNCH_SPAN and n > LAUNCH_SUBSTEPS:
+        text += f" over the first {LAUNCH_SPAN:g} s, then 0.1 % of the time since launch"
+    return text
+
+
 def _steps_line(s: dict) -> str:
     """The steps line: ``N steps: G on the h s grid, H of held_step s (held_step: ...) and L launch sub-steps of
     h/1000 s, in W s wall time`` (each kind only where there are some; ``N steps on the h s grid`` if all are).
@@ -355,7 +364,7 @@ def _steps_line(s: dict) -> str:
     if held:
         parts.append(f"{held} of {s['held_step [s]']:g} s (held_step: the PIG held or in a transient)")
     if launch:
-        parts.append(f"{_count(launch, 'launch sub-step')} of {h / LAUNCH_SUBSTEPS:g} s")
+        parts.append(_launch_substeps_text(launch, h))
     listed = f"{', '.join(parts[:-1])} and {parts[-1]}" if len(parts) > 1 else parts[0]
     return f"  {_count(n, 'step')}: {listed}{wall}"
 

@@ -69,19 +69,25 @@ def test_the_counts_add_up_to_the_steps_and_match_the_steps_the_master_asked_for
     assert summarise(result)["steps [1]"] == s["steps [1]"]
 
 
+FINE_STEP = 0.64
+"""Step [s] of :func:`fine_run`: at most ``LAUNCH_SPAN``, so its launch sub-steps are ``h / LAUNCH_SUBSTEPS`` as
+its held step, and 1,000 of that length add up to 1.5e-14 s short of it (those of 0.5 s and 1 s overshoot)."""
+
+
 @pytest.fixture(scope="module")
 def fine_run(fmu_dir):
-    """gas_surge at 2.5 s steps with a 0.0025 s held step (``h / LAUNCH_SUBSTEPS``), stopped at 2.5 s, with
-    the kinds of its steps counted by a spy."""
-    gas = load_scenario("gas_surge")
-    scenario = dataclasses.replace(gas, run=dataclasses.replace(gas.run, held_step=2.5 / LAUNCH_SUBSTEPS))
-    return _spied_run(scenario, step=2.5, stop_time=2.5, fmu_dir=fmu_dir)
+    """paper_water at 0.64 s steps with a 0.00064 s held step (``h / LAUNCH_SUBSTEPS``), stopped at 0.64 s, with
+    the kinds of its steps counted by a spy. (Before the launch sub-steps were bounded by ``LAUNCH_SPAN``:
+    gas_surge at 2.5 s steps with a 0.0025 s held step; its launch sub-steps are now 1 ms to 2.2 ms long.)"""
+    water = load_scenario("paper_water")
+    scenario = dataclasses.replace(water, run=dataclasses.replace(water.run, held_step=FINE_STEP / LAUNCH_SUBSTEPS))
+    return _spied_run(scenario, step=FINE_STEP, stop_time=FINE_STEP, fmu_dir=fmu_dir)
 
 
 def test_held_steps_of_the_launch_sub_step_length_are_not_launch_sub_steps(fine_run):
-    """gas_surge at 2.5 s steps with a 0.0025 s held step (``h / LAUNCH_SUBSTEPS``): the launch ends at
-    about 2.06 s, inside the first step, and the PIG's transient keeps the master at the held step up to
-    2.5 s. Before: all 1,000 steps of that length counted as launch sub-steps and none as held."""
+    """paper_water at 0.64 s steps with a 0.00064 s held step (``h / LAUNCH_SUBSTEPS``): the launch ends at
+    about 0.046 s, inside the first step, and the PIG's transient keeps the master at the held step up to
+    0.64 s. Before: all 1,000 steps of that length counted as launch sub-steps and none as held."""
     result, kinds = fine_run
     s = step_counts(result)
     assert (s["held_steps [1]"], s["launch_substeps [1]"]) == (kinds["held"], kinds["launch"])
@@ -99,13 +105,13 @@ def test_a_result_without_the_masters_counts_counts_only_its_steps():
 
 
 def test_the_last_sub_step_before_the_stop_time_ends_on_it_not_a_rounding_short(fine_run):
-    """The launch sub-steps and held steps of :func:`fine_run` add up to 2.499999999999958 s. Before: the master
-    then stepped the FMUs by the 4.2e-14 s left to the stop time (1,001 steps, the last counted as held). Now
-    the held step that would end there ends on the stop time: 1,000 steps of 0.0025 s, none shorter than
+    """The launch sub-steps and held steps of :func:`fine_run` add up to 0.6399999999999847 s. Before: the master
+    then stepped the FMUs by the 1.5e-14 s left to the stop time (1,001 steps, the last counted as held). Now
+    the held step that would end there ends on the stop time: 1,000 steps of 0.00064 s, none shorter than
     ``STEP_SNAP h``, the counts adding up, and the run ending on the stop time exactly."""
     result, kinds = fine_run
     t, h = result.trace["time"], result.step
-    assert t[-1] == 2.5 and np.diff(t).min() >= STEP_SNAP * h
+    assert t[-1] == FINE_STEP and np.diff(t).min() >= STEP_SNAP * h
     assert np.allclose(np.diff(t), h / LAUNCH_SUBSTEPS, rtol=1e-9, atol=0.0)
     counts = result.step_counts
     assert counts.steps == len(t) - 1 == 1000 == counts.held + counts.launch + kinds["grid"]
@@ -123,7 +129,10 @@ def _walk(h: float, t_stop: float, held: float | None, launch_until: float) -> n
 @pytest.mark.parametrize(("h", "t_stop", "held", "launch_until"), [
     (0.3, 0.9, None, 0.0),  # 3 * 0.3 = 0.8999999999999999: before, a last step of 1.1e-16 s
     (0.3, 1.8, None, 0.0),  # 6 * 0.3: 2.2e-16 s
-    (2.5, 2.5, 2.5 / LAUNCH_SUBSTEPS, 2.06),  # fine_run's steps: 4.2e-14 s
+    (FINE_STEP, FINE_STEP, FINE_STEP / LAUNCH_SUBSTEPS, 0.0455),  # fine_run's steps: 1.5e-14 s
+    (2.5, 2.5, 2.5 / LAUNCH_SUBSTEPS, 0.0),  # held steps of 2.5 s / 1000 from 0 s: 4.2e-14 s
+    (2.5, 2.5, 2.5 / LAUNCH_SUBSTEPS, 2.06),  # launch sub-steps of 1 ms, growing past 1 s, then held steps
+    (200.0, 400.0, None, 150.0),  # launch sub-steps growing up to 150 s, then the grid
     (0.5, 22.52, 0.02, 0.0),  # held steps from 0 s: 3.9e-13 s
     (1.0, 3.0, 0.1, 0.0),
 ])
