@@ -124,7 +124,14 @@ TRACE_BINDINGS = (
     ("stuck", "1", "pig.stuck"),
     ("out_of_map", "1", "pig.out_of_map"),
 )
-"""Trace columns: an input source (``pig.fluid_velocity``) is the value the FMU held over the step ending there."""
+"""Trace columns. Row ``k`` is the communication point ``t_k``, after the step ending there (row 0: the start):
+an output of an FMU (``pig.pressure_drop``, ``line.inlet_pressure``) is its value at ``t_k``, and an input
+(``pig.fluid_velocity``) the value it held over that step (row 0: over the first step). Jacobi coupling: over
+the step each FMU held the others' outputs of row ``k - 1``, so the line's outputs of row ``k`` answer the PIG's
+position and ``pressure_drop`` of row ``k - 1`` (at row 0 its start values: no drop), not those of the same row.
+On a rigid line of one bore ``pressure_upstream - pressure_downstream`` of row ``k`` is thus ``pressure_drop``
+of row ``k - 1`` and 0 at row 0 (:func:`_rigid_column_pressures`); on a compressible line they are the line's
+pressures either side of the PIG, which take the drop up through its cells (not equal to any row's drop)."""
 
 TRACE_COLUMNS = tuple((name, unit) for name, unit, _ in TRACE_BINDINGS)
 """``(name, unit)`` of every trace column, in order."""
@@ -732,7 +739,10 @@ def _rigid_column_pressures(trace: dict, pl, prof) -> None:
         p_down = p_out + rho g (z_L - z(x)) + R (L - x) / L,   p_up = p_down + dp
 
     ``dp`` is the PIG pressure drop the line held over the step ending at
-    the sample (the PIG's output one sample earlier; 0 at launch). For a
+    the sample (the PIG's output one sample earlier; 0 at launch: the line's
+    start value), so ``p_up - p_down`` of a row is the ``pressure_drop`` of
+    the row before it, as the line's other outputs of the row answer it
+    (:data:`TRACE_BINDINGS`). For a
     line of varying bore that share depends on the friction factor of each
     bore, which the line FMU does not output: both columns are NaN then.
     """

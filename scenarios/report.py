@@ -254,7 +254,10 @@ def trace_table(result: TransitResult) -> dict[str, np.ndarray]:
     """The trace as ``{"name [unit]": values}``, its columns in order.
 
     The columns of :data:`~pig_transit.master.TRACE_COLUMNS`, and for a compressible line those of
-    :data:`~pig_transit.master.COMPRESSIBLE_TRACE_BINDINGS` after them.
+    :data:`~pig_transit.master.COMPRESSIBLE_TRACE_BINDINGS` after them. A row holds each FMU's outputs at its
+    time and the inputs it held over the step ending there: the line's outputs (and on a rigid line the
+    pressures either side of the PIG derived from them) answer the PIG's ``pressure_drop`` of the row before
+    (:data:`~pig_transit.master.TRACE_BINDINGS`).
     """
     bindings = trace_bindings(result.scenario.pipeline.model == "compressible")
     return {f"{n} [{u}]": result.trace[n] for n, u, _ in bindings}
