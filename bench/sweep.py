@@ -210,8 +210,8 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2, help="parallel workers (default 2, this machine's cores)")
     args = ap.parse_args(argv)
     fmu_dir = ensure_built()
-    print(f"machine: {machine()}; load average {_load()} at the start; paper_water runs (1 km, 453 steps of "
-          f"1 s), sweeps of {args.runs} runs; medians of {args.rounds} rounds")
+    print(f"machine: {machine()}; load average {_load()} at the start; paper_water runs (1 km to arrival, "
+          f"steps of 1 s), sweeps of {args.runs} runs; medians of {args.rounds} rounds")
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
         tmp = Path(tmp)
         extracted = extract_fmus(fmu_dir, tmp / "extracted")

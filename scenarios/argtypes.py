@@ -105,19 +105,25 @@ def metadata_text(option: str, line: str):
 
 
 def _given(option: str, value) -> str:
-    """How a refusal shows an option given: a flag by its name, else ``--opt = 'value'``."""
-    return option if value is True else f"{option} = {str(value)!r}"
+    """How a refusal shows an option given: a flag by its name, a number as parsed (``--workers = 2``), anything
+    else quoted as text (``--out = 'x'``, a path too)."""
+    if value is True:
+        return option
+    shown = value if isinstance(value, (int, float)) else str(value)
+    return f"{option} = {shown!r}"
 
 
-def refuse_ignored(args: argparse.Namespace, dest: str, option: str, others: dict[str, str], does: str) -> None:
+def refuse_ignored(args: argparse.Namespace, dest: str, option: str, others: dict[str, str], does: str, *,
+                   advice: str = "give one or the other", error: type[Exception] = ValueError) -> None:
     """Refuse any of ``others`` (argparse ``dest``: option) given with the option ``option`` (``dest``), which
-    would ignore it: ``--out = 'x' with --no-plots: <does>, so --out would be ignored; give one or the other``.
-    An option counts as given if it is neither ``None`` nor ``False`` (so those options default to ``None``).
+    would ignore it: ``--out = 'x' with --no-plots: <does>, so --out would be ignored; <advice>``, ``advice``
+    formatted with ``other``, the option refused. An option counts as given if it is neither ``None`` nor
+    ``False`` (so those options default to ``None``).
 
     Raises
     ------
     ValueError
-        Naming both options, their values and why one would be ignored.
+        (Or ``error``.) Naming both options, their values and why one would be ignored.
     """
     value = getattr(args, dest)
     if value is None or value is False:
@@ -125,5 +131,5 @@ def refuse_ignored(args: argparse.Namespace, dest: str, option: str, others: dic
     for other_dest, other in others.items():
         given = getattr(args, other_dest)
         if given is not None and given is not False:
-            raise ValueError(f"{_given(other, given)} with {_given(option, value)}: {does}, so {other} would be "
-                             "ignored; give one or the other")
+            raise error(f"{_given(other, given)} with {_given(option, value)}: {does}, so {other} would be "
+                        f"ignored; {advice.format(other=other)}")

@@ -14,15 +14,15 @@ the value and what is allowed); nothing is replaced by a default. Options one
 of which would be ignored (``steady --map`` with ``--medium``, ``run --list``
 with a scenario) are refused naming both; an option a subcommand does not
 have is refused by that subcommand, under its usage (:class:`_Parser`). Exit
-status: 0 done, 2 bad input or a refusal, 130 interrupted (Ctrl-C), 143 terminated (SIGTERM, which stops
-a command as Ctrl-C does: the output folder stays marked ``INCOMPLETE``).
+status: 0 done, 2 bad input or a refusal (a sweep: also none of its runs had a transit), 130 interrupted
+(Ctrl-C), 143 terminated (SIGTERM, which stops a command as Ctrl-C does: the output folder stays marked
+``INCOMPLETE``).
 Each subcommand is one ``_add_*`` function registered in :func:`build_parser`.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import signal
 import sys
 import tempfile
@@ -213,8 +213,7 @@ def _fmus() -> Path:
     """The built FMUs; on first use (nothing in the cache for these sources) say that they are being built, where."""
     from pig_transit_fmu import build
 
-    root = Path(os.environ.get("PIG_TRANSIT_CACHE") or Path.home() / ".cache" / "pig-transit")
-    target = root / f"fmus-{build.source_digest()}"
+    target = build.cache_root() / f"fmus-{build.source_digest()}"
     if not all((target / f"{name}.fmu").is_file() for name in build.FMUS):
         print(f"pig-transit: building the FMUs ({', '.join(build.FMUS)}) into {target} (first use of these "
               "sources; set PIG_TRANSIT_CACHE to build elsewhere)", file=sys.stderr, flush=True)

@@ -29,15 +29,12 @@ def _workers(text: str) -> int:
 def _check_report(args) -> None:
     """Refuse :data:`RUN_OPTIONS` given with ``--report``, naming both: a report runs nothing, and they would be
     ignored."""
+    from .argtypes import refuse_ignored
     from .sweep import SweepError
 
-    for dest, option in RUN_OPTIONS.items():
-        value = getattr(args, dest)
-        if value is not None and value is not False:
-            given = option if value is True else f"{option} = {value!r}"
-            raise SweepError(f"{given} with --report = {args.report!r}: --report redraws the report of the runs in "
-                             f"{args.report} and runs none, so {option} would be ignored; give {option} with a "
-                             "sweep file to run, not with --report")
+    refuse_ignored(args, "report", "--report", RUN_OPTIONS,
+                   f"--report redraws the report of the runs in {args.report} and runs none",
+                   advice="give {other} with a sweep file to run, not with --report", error=SweepError)
 
 
 def _sweep(args) -> int:
