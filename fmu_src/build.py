@@ -32,6 +32,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import zipfile
 from pathlib import Path
 from xml.dom import minidom
@@ -327,6 +328,8 @@ process using the folder holds a shared ``fcntl.flock`` on it while it lives, wh
 _HELD: dict[Path, int] = {}
 """The folders this process uses: the open file descriptor of each one's :data:`USE_STAMP`, its shared lock held
 until the process ends (released by the kernel then, however the process ends)."""
+_HELD_LOCK = threading.RLock()
+"""Guards :data:`_HELD` (a check and a change of it are one step): threads of one process may use folders at once."""
 
 
 def cache_root(cache: Path | None = None) -> Path:
@@ -368,13 +371,25 @@ def _same_file(fd: int, path: Path) -> bool:
     return (here.st_dev, here.st_ino) == (there.st_dev, there.st_ino)
 
 
-def _open_stamp(folder: Path) -> int | None:
-    """An open file descriptor of ``folder``'s :data:`USE_STAMP` (created if missing); ``None`` if the folder
-    is gone. A cache this process may not write is opened for reading (a lock needs no more)."""
+def _open_stamp(folder: Path, dated: float | None = None) -> int | None:
+    """An open file descriptor of ``folder``'s :data:`USE_STAMP` (created if missing, dated ``dated`` [s since the
+    epoch] if given: a prune's stamp must not make a folder look used now); ``None`` if the folder is gone. A
+    cache this process may not write is opened for reading (a lock needs no more)."""
     import os
 
     stamp = folder / USE_STAMP
     try:
+        if dated is not None:
+            try:  # made here: dated as the folder's last use, not now
+                fd = os.open(stamp, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o644)
+            except FileExistsError:
+                pass
+            else:
+                try:
+                    os.utime(fd, (dated, dated))
+                except OSError:  # undated: it may then look used now, and survive one more prune
+                    pass
+                return fd
         return os.open(stamp, os.O_RDWR | os.O_CREAT, 0o644)
     except PermissionError:
         try:
@@ -394,22 +409,30 @@ def use_folder(folder: Path) -> bool:
     import fcntl
     import os
 
-    fd = _HELD.get(folder)
-    if fd is None or not _same_file(fd, folder / USE_STAMP):
-        _release(folder)  # (removed by hand since)
-        fd = _open_stamp(folder)
-        if fd is None:
-            return folder.is_dir() and not os.access(folder, os.W_OK)
-        fcntl.flock(fd, fcntl.LOCK_SH)  # blocks while a prune holds it exclusively
-        if not _same_file(fd, folder / USE_STAMP):  # that prune removed the folder
-            os.close(fd)
-            return False
-        _HELD[folder] = fd
-    try:
-        os.utime(fd)
-    except OSError:  # another user's stamp in a shared cache: used, not dated
-        pass
-    return True
+    with _HELD_LOCK:
+        fd = _HELD.get(folder)
+        if fd is None or not _same_file(fd, folder / USE_STAMP):
+            _release(folder)  # (removed by hand since)
+            fd = _open_stamp(folder)
+            if fd is None:
+                return folder.is_dir() and not os.access(folder, os.W_OK)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_SH)  # blocks while a prune holds it exclusively
+            except OSError:  # a file system without working locks (ENOLCK, EOPNOTSUPP): used unlocked
+                os.close(fd)
+                return folder.is_dir()
+            except BaseException:  # interrupted while waiting: no descriptor left open
+                os.close(fd)
+                raise
+            if not _same_file(fd, folder / USE_STAMP):  # that prune removed the folder
+                os.close(fd)
+                return False
+            _HELD[folder] = fd
+        try:
+            os.utime(fd)
+        except OSError:  # another user's stamp in a shared cache: used, not dated
+            pass
+        return True
 
 
 def _remove_unused(folder: Path) -> bool:
@@ -421,7 +444,7 @@ def _remove_unused(folder: Path) -> bool:
     import fcntl
     import os
 
-    fd = _open_stamp(folder)
+    fd = _open_stamp(folder, dated=_last_use(folder))
     if fd is None:
         return False
     gone = folder.with_name(f"removing-{os.getpid()}-{folder.name}")
@@ -469,6 +492,17 @@ def _complete(folder: Path) -> bool:
     return all((folder / f"{name}.fmu").is_file() for name in FMUS)
 
 
+def cached_folder(root: Path | None = None) -> Path:
+    """The cache's folder of FMUs built from these sources: ``<root>/fmus-<digest>``, ``root`` by default
+    :func:`cache_root`'s."""
+    return (root or cache_root()) / f"fmus-{source_digest()}"
+
+
+def is_built(folder: Path) -> bool:
+    """Whether ``folder`` holds every FMU (:data:`FMUS`): :func:`ensure_built` then builds nothing."""
+    return _complete(folder)
+
+
 def _build_into(root: Path, folder: Path) -> None:
     """Build every FMU into ``building-<pid>-*`` under ``root``, used (:func:`use_folder`) before it is renamed
     ``folder``, so that no prune finds it unused; or use the ``folder`` another process finished first."""
@@ -479,9 +513,12 @@ def _build_into(root: Path, folder: Path) -> None:
     try:
         for name in FMUS:
             build(name, tmp)
-        use_folder(tmp)
+        used = use_folder(tmp)
         tmp.rename(folder)
-        _HELD[folder] = _HELD.pop(tmp)  # the lock moved with the stamp's folder
+        with _HELD_LOCK:
+            _release(folder)  # a stamp of the folder this replaces (removed by hand), if this process held one
+            if used and tmp in _HELD:
+                _HELD[folder] = _HELD.pop(tmp)  # the lock moved with the stamp's folder
     except OSError:  # another process finished the same build first
         _release(tmp)
         shutil.rmtree(tmp, ignore_errors=True)
@@ -497,7 +534,8 @@ def _release(folder: Path) -> None:
     """Stop using ``folder`` (close its stamp, dropping the lock), if this process used it."""
     import os
 
-    fd = _HELD.pop(folder, None)
+    with _HELD_LOCK:
+        fd = _HELD.pop(folder, None)
     if fd is not None:
         os.close(fd)
 
@@ -519,7 +557,7 @@ def ensure_built(cache: Path | None = None, keep: int | None = None) -> Path:
     """
     keep = cache_keep(keep)
     root = cache_root(cache)
-    folder = root / f"fmus-{source_digest()}"
+    folder = cached_folder(root)
     if root.is_dir():
         clean_stale_builds(root)
     if not (_complete(folder) and use_folder(folder)):

@@ -213,8 +213,8 @@ def _fmus() -> Path:
     """The built FMUs; on first use (nothing in the cache for these sources) say that they are being built, where."""
     from pig_transit_fmu import build
 
-    target = build.cache_root() / f"fmus-{build.source_digest()}"
-    if not all((target / f"{name}.fmu").is_file() for name in build.FMUS):
+    target = build.cached_folder()
+    if not build.is_built(target):
         print(f"pig-transit: building the FMUs ({', '.join(build.FMUS)}) into {target} (first use of these "
               "sources; set PIG_TRANSIT_CACHE to build elsewhere)", file=sys.stderr, flush=True)
     return build.ensure_built()

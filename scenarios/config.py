@@ -73,7 +73,8 @@ Unknown keys, wrong types and out-of-range values raise
 allowed (for an unknown key: every key the table allows). A value is in range
 within the loader's own rule and the bounds of every FMU variable it sets
 (:mod:`pig_model.limits`, the FMUs' ``BOUNDS``), so no FMU refuses a loaded
-scenario's value by its bounds; ``pig.initial_position`` lies below the
+scenario's value by its bounds (but the rows of a ``flow_schedule.file``, which
+the line FMU reads and checks); ``pig.initial_position`` lies below the
 profile's length, which is a PIG's ``pipe_length``. A scenario file is at
 most :data:`MAX_SCENARIO_BYTES` and its dotted keys have at most
 :data:`MAX_KEY_DEPTH` parts, checked before parsing (Python's TOML parser
@@ -157,8 +158,11 @@ def check_run_times(step, stop_time, names: tuple[str, str],
     """``(step [s], stop time [s])`` of a run, checked: each within :data:`RUN_TIME_BOUNDS`, the step at most the
     stop time; the stop time first.
 
-    A refusal (:class:`ScenarioError`) names each by ``names`` (step, stop time), the bound of the step saying
-    where the stop time came from, and shows each as ``written`` (the text it was read from; ``""``: its ``repr``).
+    Raises
+    ------
+    ScenarioError
+        Naming each by ``names`` (step, stop time), the bound of the step saying where the stop time came from,
+        and showing each as ``written`` (the text it was read from; ``""``: its ``repr``).
     """
     step_name, stop_name = names
     stop = check_number(stop_name, stop_time, "s", **RUN_TIME_BOUNDS, error=ScenarioError, written=written[1])

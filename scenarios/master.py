@@ -669,8 +669,7 @@ def _simulate(wiring: _Wiring, slaves, h: float, t_stop: float, progress, v_laun
     ``held_step`` [s] long if given (``run.held_step``; ``None``: none). Inside the first step, while the PIG
     is below ``v_launch`` [m/s] (``-inf``: never), the steps are launch sub-steps (:func:`launch_substep`: 1 ms
     or shorter over the first second), so a launch that ends inside it is stepped the same whatever ``h`` from
-    1 s up. The steps of both kinds are counted as they are chosen
-    (:class:`StepCounts`), in their branches only.
+    1 s up. The steps of both kinds are counted as they are chosen (:class:`StepCounts`).
 
     ``interrupted``: the flag of the caller's :func:`~pig_transit.interrupts.deferred` over the FMUs' lifetime
     (:func:`_run_system`); the loop stops between steps once it is set.

@@ -352,6 +352,8 @@ def no_transit(folder: str | Path | RunStore) -> str | None:
     status = [r["status"] for r in _records(store)[1]]
     if any(s in TRANSIT_STATUSES for s in status):
         return None
+    if not status:
+        return f"no run is recorded in {store.folder}: nothing to chart"
     counts = ", ".join(f"{status.count(s)} {s}" for s in sorted(set(status)))
     return (f"no run of the {len(status)} recorded in {store.folder} had a transit ({counts}): nothing to chart; "
             "each run's reason is in runs.jsonl and the results table")

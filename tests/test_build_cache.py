@@ -154,3 +154,51 @@ def test_a_folder_removed_by_hand_is_built_again(tmp_path):
     folder.rmdir()
     assert build.ensure_built(root) == folder and (folder / "PigTransit.fmu").is_file()
     assert (folder / build.USE_STAMP).is_file() and _names(root) == ["fmus-cur"]
+
+
+def _open_fds() -> int:
+    return len(os.listdir("/proc/self/fd"))
+
+
+def test_a_file_system_without_locks_uses_the_folder_unlocked_and_leaks_nothing(tmp_path, monkeypatch):
+    """Before: the OSError of a failed ``flock`` (ENOLCK on NFS without its lock daemon) left the stamp open and
+    stopped every command with a traceback."""
+    import errno
+
+    folder = _cached(tmp_path / "cache", "old", 1)
+
+    def no_locks(fd, op):
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(fcntl, "flock", no_locks)
+    before = _open_fds()
+    assert build.use_folder(folder) is True
+    assert _open_fds() == before and folder not in build._HELD
+
+
+def test_a_rebuild_after_a_removal_by_hand_keeps_one_stamp_open(tmp_path):
+    """Before: the rebuilt folder's stamp replaced the removed one's in ``_HELD`` without closing it."""
+    root = tmp_path / "cache"
+    folder = build.ensure_built(root)
+    before = _open_fds()
+    for p in folder.iterdir():
+        p.unlink()
+    folder.rmdir()
+    assert build.ensure_built(root) == folder
+    assert _open_fds() == before and build._same_file(build._HELD[folder], folder / build.USE_STAMP)
+
+
+def test_a_prune_that_cannot_remove_a_stampless_folder_leaves_its_date(tmp_path, monkeypatch):
+    """A folder of a pig-transit that wrote no stamp, which a prune fails to remove (here its rename fails): the
+    stamp the prune made carries the folder's own last change. Before: dated now, it looked just used and
+    outlived the prunes after."""
+    folder = _cached(tmp_path / "cache", "old", 30, stamped=False)
+    when = folder.stat().st_mtime
+
+    def no_rename(self, target):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(Path, "rename", no_rename)
+    assert build._remove_unused(folder) is False
+    assert (folder / build.USE_STAMP).is_file()
+    assert build._last_use(folder) == pytest.approx(when, abs=1e-3)

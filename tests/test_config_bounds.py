@@ -182,13 +182,15 @@ def test_a_schedule_point_just_outside_an_fmu_bound_is_refused(fmu, name, side, 
 
 
 def test_a_rigid_line_takes_its_flow_rates_within_the_pipeline_flow_schedule_limit():
-    """PipelineFlow's schedule (``pig_model.pipeline``, ``MAX_FLOW_RATE``) refuses what the loader refuses."""
-    from pig_model.pipeline import MAX_FLOW_RATE
+    """PipelineFlow's schedule (``pig_model.pipeline``, ``limits.MAX_FLOW_RATE``) refuses what the loader refuses:
+    a flow rate just above the limit."""
+    from pig_model.limits import MAX_FLOW_RATE
 
-    edits = {"pipeline.flow_schedule.quantity": "flow_rate", "pipeline.flow_schedule.points": [[0.0, 100.5]]}
+    above = MAX_FLOW_RATE * (1.0 + 5e-3)
+    edits = {"pipeline.flow_schedule.quantity": "flow_rate", "pipeline.flow_schedule.points": [[0.0, above]]}
     path = _edited("paper_water", {})[0]
-    assert MAX_FLOW_RATE == 100.0
-    assert _refusal("paper_water", edits) == f"{path}: pipeline.flow_schedule.points: value 100.5 outside [-100, 100]"
+    assert _refusal("paper_water", edits) == (f"{path}: pipeline.flow_schedule.points: value {above!r} outside "
+                                              f"[{-MAX_FLOW_RATE:g}, {MAX_FLOW_RATE:g}]")
 
 
 def test_a_velocity_schedule_is_held_to_the_flow_rate_limit_in_the_inlet_bore():

@@ -150,3 +150,13 @@ def test_a_flattened_summary_keeps_integers_and_floats_apart():
                                       ("window[0] [m/s]", 0.5), ("window[1] [m/s]", 4)]
     assert [type(v) for v in flat.values()][:6] == [int, float, bool, float, int, int]
     assert flat["stalls.count [1]"] == 1 and flat["none [s]"] != flat["none [s]"]  # NaN
+
+
+def test_a_sweep_folder_without_a_record_says_no_run_is_recorded(tmp_path):
+    """Before: ``no run of the 0 recorded in OUT had a transit (): nothing to chart``."""
+    from test_sweep_review import _planned
+
+    from pig_transit.sweep_report import no_transit
+
+    store = _planned(tmp_path)
+    assert no_transit(store) == f"no run is recorded in {store.folder}: nothing to chart"
