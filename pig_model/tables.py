@@ -209,17 +209,22 @@ def read_header(fields: list[str], columns: dict[str, str], required, error: typ
 def read_number(field: str, name: str, unit: str, error: type[Exception], where: str, **bounds) -> float:
     """``field`` as a float, checked by :func:`pig_model.checks.check_number` (``bounds``: low, high, low_open).
 
+    Every value of a table is read here, so a value that is not finite (``inf``, ``nan``, ``1e999``, which
+    parses to ``inf``) is refused here, and every refusal shows the field as written in the file
+    (``elevation = 1e999 m: must be finite``, not ``= inf m``): no table takes a value that is not finite.
+
     Raises
     ------
     error
-        ``"<where>: <name> [<unit>] = '<field>' is not a number"`` or the range message.
+        ``"<where>: <name> [<unit>] = '<field>' is not a number"`` or the range message, the field as written.
     """
+    text = field.strip()
     try:
-        value = float(field)
+        value = float(text)
     except ValueError:
-        raise error(f"{where}: {name} [{unit}] = {_shown(field.strip())} is not a number") from None
+        raise error(f"{where}: {name} [{unit}] = {_shown(text)} is not a number") from None
     try:
-        return check_number(name, value, unit, **bounds)
+        return check_number(name, value, unit, **bounds, written=text)
     except ValueError as exc:
         raise error(f"{where}: {exc}") from None
 

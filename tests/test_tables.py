@@ -178,7 +178,7 @@ def test_only_rows_that_are_not_clean_are_read_field_by_field(tmp_path, monkeypa
     ("10,abc", "elevation [m] = 'abc' is not a number"),
     ("10, ", "elevation [m] = '' is not a number"),
     ("10,inf", "elevation = inf m: must be finite"),
-    ("10,1e999", "elevation = inf m: must be finite"),
+    ("10,1e999", "elevation = 1e999 m: must be finite"),  # as written (before: inf)
     ("nan,1", "distance = nan m: must be finite"),
     ("10", "1 fields, no elevation [m]"),
     ('10,"x"', "elevation [m] = 'x' is not a number"),
