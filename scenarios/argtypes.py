@@ -1,5 +1,6 @@
-"""Argparse ``type`` callables for the command-line options of :mod:`.cli` and :mod:`.sweep_cli`, and
-:func:`refuse_ignored`, the refusal of options given together where one would be ignored."""
+"""Argparse ``type`` callables for the command-line options of :mod:`.cli` and :mod:`.sweep_cli`,
+:func:`refuse_ignored`, the refusal of options given together where one would be ignored, and
+:func:`options_of`, how a refusal names the options of a parser or argument group (read from argparse)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from pathlib import Path
 from pig_model.checks import check_number, read_number
 from pig_model.tables import not_a_file
 
-__all__ = ["count", "number", "file_out", "file_in", "metadata_text", "refuse_ignored"]
+__all__ = ["count", "number", "file_out", "file_in", "metadata_text", "refuse_ignored", "options_of"]
 
 ESCAPED_BYTES = range(0xDC80, 0xDD00)
 """The surrogates Python gives the bytes of a command line that are not UTF-8 (``surrogateescape``): U+DC80 to
@@ -133,3 +134,18 @@ def refuse_ignored(args: argparse.Namespace, dest: str, option: str, others: dic
         if given is not None and given is not False:
             raise error(f"{_given(other, given)} with {_given(option, value)}: {does}, so {other} would be "
                         f"ignored; {advice.format(other=other)}")
+
+
+def options_of(container: argparse.ArgumentParser | argparse._ArgumentGroup) -> dict[str, str]:
+    """How a refusal names each argument of a parser or an argument group, in the order they were added:
+    argparse ``dest``: its first option string (``{"stop_time": "--stop-time"}``), or its ``dest`` if it is a
+    positional (``{"scenario": "scenario"}``).
+
+    Arguments whose default is ``argparse.SUPPRESS`` (``--help``) are left out: they are not in the parsed
+    namespace, and run the command none. A group's arguments are its own (``_group_actions``), a parser's all of
+    its groups' (``_actions``); argparse offers no public view of either.
+    """
+    actions = getattr(container, "_group_actions", None)
+    actions = container._actions if actions is None else actions
+    return {a.dest: a.option_strings[0] if a.option_strings else a.dest for a in actions
+            if a.default is not argparse.SUPPRESS}

@@ -28,6 +28,7 @@ import sys
 import tempfile
 import time
 from contextlib import ExitStack
+from functools import partial
 from pathlib import Path
 
 # Only the standard library and interrupts.py here: main installs the SIGTERM handler before anything heavy is
@@ -48,9 +49,9 @@ WARNINGS_SHOWN = 5
 """Most distinct FMU warnings ``pig-transit run`` prints for a run (each FMU warns once per episode)."""
 TIME_OPTIONS = ("--step", "--stop-time")
 """The options of ``run`` and ``export-ssp`` for the step and the stop time: how a refusal of either names it."""
-LIST_IGNORES = {"scenario": "scenario", "out": "--out", "step": "--step", "stop_time": "--stop-time",
-                "no_step_check": "--no-step-check", "no_plots": "--no-plots", "json": "--json", "quiet": "--quiet"}
-"""The arguments of ``run`` (argparse ``dest``: how a refusal names it) that ``--list`` would ignore: refused."""
+RUN_GROUP = "what to run and how (not with --list)"
+"""The title of ``run``'s argument group of every argument but ``--list``: ``--list`` runs none, so it refuses
+each (:func:`_run`, by :func:`~pig_transit.argtypes.options_of` that group). A new ``run`` option goes there."""
 RUN_PLOTS = {"speed_profile": "speed_profile.png", "speed_time": "speed_time.png", "position": "position.png",
              "hydraulics": "hydraulics.png", "pressure_space_time": "pressure_space_time.png",
              "bypass": "bypass.png"}
@@ -349,12 +350,14 @@ def _plots(scenario, result, summary, folder: Path) -> list[Path]:
     return paths
 
 
-def _run(args) -> int:
+def _run(args, list_ignores: dict[str, str]) -> int:
+    """``pig-transit run``; ``list_ignores``: the arguments ``--list`` would ignore (argparse ``dest``: how a
+    refusal names it, those of :data:`RUN_GROUP`), refused with it."""
     from .argtypes import refuse_ignored
     from .config import DEFAULT_SCENARIO
     from .ssp import is_archive
 
-    refuse_ignored(args, "list", "--list", LIST_IGNORES, "--list names the bundled scenarios and runs none")
+    refuse_ignored(args, "list", "--list", list_ignores, "--list names the bundled scenarios and runs none")
     if args.list:
         return _list_scenarios()
     args.scenario = DEFAULT_SCENARIO if args.scenario is None else args.scenario
@@ -400,13 +403,14 @@ def _run_scenario(args, scenario) -> int:
 
 
 def _add_run(sub) -> None:
-    from .argtypes import number
+    from .argtypes import number, options_of
 
-    rn = sub.add_parser("run", help="co-simulate a transit scenario (default crude_trunkline; --list names them)")
+    parser = sub.add_parser("run", help="co-simulate a transit scenario (default crude_trunkline; --list names them)")
+    parser.add_argument("--list", action="store_true", help="name the bundled scenarios and what each shows")
+    rn = parser.add_argument_group(RUN_GROUP)
     rn.add_argument("scenario", nargs="?",
                     help="bundled scenario name (default crude_trunkline), path to a scenario TOML file, or an SSP "
                          "archive (a .ssp file, or any zip file: told by its signature)")
-    rn.add_argument("--list", action="store_true", help="name the bundled scenarios and what each shows")
     rn.add_argument("--out", help="output directory (default results/SCENARIO)")
     rn.add_argument("--step", type=number("--step", "s"),
                     help="communication step [s], > 0 (default: the scenario's)")
@@ -417,7 +421,7 @@ def _add_run(sub) -> None:
     rn.add_argument("--no-plots", action="store_true", help="write trace.csv and summary.json only")
     rn.add_argument("--json", action="store_true", help="print summary.json to stdout instead of the summary text")
     rn.add_argument("--quiet", action="store_true", help="no progress bar")
-    rn.set_defaults(func=_run)
+    parser.set_defaults(func=partial(_run, list_ignores=options_of(rn)))
 
 
 # -- export-ssp ------------------------------------------------------------------------------------------------
@@ -470,20 +474,16 @@ def _add_fmu_env(sub) -> None:
     fe.set_defaults(func=_fmu_env)
 
 
-ORIFICE_OPTIONS = {key: "--" + key.replace("_", "-") for key in
-                   ("holes", "hole_diameter", "loss_coefficient", "pipe_diameter", "density", "max_slip")}
-"""How a refusal of ``map orifice`` names each input of :func:`~pig_model.orifice.orifice_map`: its option."""
-
-
-def _map_orifice(args) -> int:
-    """``pig-transit map orifice``: write the orifice-law map (atomically)."""
+def _map_orifice(args, names: dict[str, str]) -> int:
+    """``pig-transit map orifice``: write the orifice-law map (atomically); ``names``: how a refusal names each
+    input of :func:`~pig_model.orifice.orifice_map`, its option (those of the parser, argparse ``dest``: option)."""
     from pig_model.mapio import format_map
     from pig_model.orifice import orifice_map
 
     from .outputs import atomic_file
 
     fmap = orifice_map(args.holes, args.hole_diameter, args.loss_coefficient, args.pipe_diameter, args.density,
-                       args.medium, args.max_slip, names=ORIFICE_OPTIONS)
+                       args.medium, args.max_slip, names=names)
     with atomic_file(args.out, option="--out") as fh:  # its folders created, as export-ssp's
         fh.write(format_map(fmap))
     print(f"wrote {args.out}: d = {fmap.d[0]:.4f} to {fmap.d[-1]:.4f} m, slip {fmap.w_range[0]:g} to "
@@ -494,7 +494,7 @@ def _map_orifice(args) -> int:
 def _add_map(sub) -> None:
     from pig_model.orifice import MAX_SLIP
 
-    from .argtypes import count, file_out, metadata_text, number
+    from .argtypes import count, file_out, metadata_text, number, options_of
 
     mp = sub.add_parser("map", help="write a force map from a law")
     laws = mp.add_subparsers(dest="law", required=True)
@@ -513,7 +513,7 @@ def _add_map(sub) -> None:
     orf.add_argument("--max-slip", type=number("--max-slip", "m/s", low=1.0), default=MAX_SLIP,
                      help=f"largest slip velocity [m/s] (default {MAX_SLIP:g})")
     orf.add_argument("--out", type=file_out("--out"), required=True, help="the map CSV to write")
-    orf.set_defaults(func=_map_orifice)
+    orf.set_defaults(func=partial(_map_orifice, names=options_of(orf)))
 
 
 class _Parser(argparse.ArgumentParser):

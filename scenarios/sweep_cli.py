@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import contextlib
 import sys
+from functools import partial
 from pathlib import Path
 
 __all__ = ["add_sweep_parser"]
 
-RUN_OPTIONS = {"out": "--out", "workers": "--workers", "scheduler": "--scheduler", "traces": "--traces",
-               "limit": "--limit", "chunk": "--chunk"}
-"""The options of a sweep's runs (argparse ``dest``: option), refused with ``--report``, which runs none."""
+RUN_GROUP = "running the sweep (not with --report)"
+"""The title of ``sweep``'s argument group of the options of its runs: ``--report`` runs none, so it refuses each
+(:func:`_check_report`, by :func:`~pig_transit.argtypes.options_of` that group) and its help names them. A new
+option of the runs goes there."""
 NO_TRANSIT_STATUS = 2
 """Exit status of a sweep (or ``--report``) none of whose runs had a transit: every one refused, failed or timed
 out. The CLI's status of a refusal, as ``pig-transit run`` of one of those runs would end; its table and answer
@@ -26,18 +28,19 @@ def _workers(text: str) -> int:
     return count("--workers", high=most_local_workers())(text)
 
 
-def _check_report(args) -> None:
-    """Refuse :data:`RUN_OPTIONS` given with ``--report``, naming both: a report runs nothing, and they would be
-    ignored."""
+def _check_report(args, run_options: dict[str, str]) -> None:
+    """Refuse ``run_options`` (argparse ``dest``: option, those of :data:`RUN_GROUP`) given with ``--report``,
+    naming both: a report runs nothing, and they would be ignored."""
     from .argtypes import refuse_ignored
     from .sweep import SweepError
 
-    refuse_ignored(args, "report", "--report", RUN_OPTIONS,
+    refuse_ignored(args, "report", "--report", run_options,
                    f"--report redraws the report of the runs in {args.report} and runs none",
                    advice="give {other} with a sweep file to run, not with --report", error=SweepError)
 
 
-def _sweep(args) -> int:
+def _sweep(args, run_options: dict[str, str]) -> int:
+    """``pig-transit sweep``: run a sweep file, or redraw a report (``run_options``: refused with ``--report``)."""
     from .interrupts import exit_status, ignored
     from .outputs import output_folder
     from .sweep import SweepError, load_sweep
@@ -46,7 +49,7 @@ def _sweep(args) -> int:
     if (args.spec is None) == (args.report is None):
         raise SweepError("give a sweep file to run, or --report DIR to redraw a sweep's results (not both)")
     if args.report is not None:
-        _check_report(args)
+        _check_report(args, run_options)
         with output_folder(args.report, "--report", completes=False) as (out, written):  # the runs' marker stays
             return _report(RunStore(out), written, args)
     check_pool(args.workers, args.scheduler, ("--workers", "--scheduler"))
@@ -108,24 +111,26 @@ def _report(store, written: list, args) -> int:
 
 def add_sweep_parser(sub) -> None:
     """Add the ``sweep`` subcommand to the ``pig-transit`` subparsers ``sub``."""
-    from .argtypes import count
+    from .argtypes import count, options_of
 
     sw = sub.add_parser("sweep", help="run a design sweep or Monte-Carlo study (Dask), or redraw its report")
     sw.add_argument("spec", nargs="?", help="sweep TOML file (see pig_transit.sweep)")
-    sw.add_argument("--report", metavar="DIR", help="redraw the table, answer and plots of the sweep in DIR (no run: "
-                                                    "not with --out, --workers, --scheduler, --traces, --limit, "
-                                                    "--chunk)")
-    sw.add_argument("--out", help="output folder (default results/sweeps/SPEC); a rerun does only missing runs "
-                                  "and those timed out or lost")
-    sw.add_argument("--workers", type=_workers, metavar="N",
-                    help="local worker processes, 1 to 4 per CPU this process may run on (its CPU affinity, "
-                         "else os.cpu_count()); default: one per such CPU; not with --scheduler")
-    sw.add_argument("--scheduler", metavar="ADDRESS",
-                    help="run on the dask.distributed scheduler at ADDRESS, on its cluster's own workers")
-    sw.add_argument("--traces", action="store_true", help="keep a thinned trace per run in OUT/traces/")
-    sw.add_argument("--limit", type=count("--limit"), metavar="N", help="do at most N >= 1 runs now")
-    sw.add_argument("--chunk", type=count("--chunk"), metavar="N",
-                    help="runs per Dask task, >= 1 (default: about 2 s of runs, fewer towards the end)")
+    report = sw.add_argument("--report", metavar="DIR")
+    runs = sw.add_argument_group(RUN_GROUP)
+    runs.add_argument("--out", help="output folder (default results/sweeps/SPEC); a rerun does only missing runs "
+                                    "and those timed out or lost")
+    runs.add_argument("--workers", type=_workers, metavar="N",
+                      help="local worker processes, 1 to 4 per CPU this process may run on (its CPU affinity, "
+                           "else os.cpu_count()); default: one per such CPU; not with --scheduler")
+    runs.add_argument("--scheduler", metavar="ADDRESS",
+                      help="run on the dask.distributed scheduler at ADDRESS, on its cluster's own workers")
+    runs.add_argument("--traces", action="store_true", help="keep a thinned trace per run in OUT/traces/")
+    runs.add_argument("--limit", type=count("--limit"), metavar="N", help="do at most N >= 1 runs now")
+    runs.add_argument("--chunk", type=count("--chunk"), metavar="N",
+                      help="runs per Dask task, >= 1 (default: about 2 s of runs, fewer towards the end)")
     sw.add_argument("--no-plots", action="store_true", help="results table and answer only")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
-    sw.set_defaults(func=_sweep)
+    run_options = options_of(runs)
+    report.help = (f"redraw the table, answer and plots of the sweep in DIR (no run: not with "
+                   f"{', '.join(run_options.values())})")
+    sw.set_defaults(func=partial(_sweep, run_options=run_options))
