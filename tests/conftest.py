@@ -1,10 +1,18 @@
-"""Shared fixtures."""
+"""Shared fixtures; and Ctrl-C's default handling for the suite, however it was started."""
 
 import shutil
+import signal
 
 import pytest
 
 from pig_model import load_map
+
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    # Started as a background job of a shell without job control (``sh -c '... &'``, some CI launchers), the
+    # suite inherits SIGINT ignored, and so does every command it starts; pig-transit then rightly keeps ignoring
+    # it (``interrupts.terminable`` takes over only Python's default), and the tests of what Ctrl-C does fail.
+    # They test a command started from a terminal: give the suite, and the commands it starts, Python's default.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(scope="session")
