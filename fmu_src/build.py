@@ -498,11 +498,6 @@ def cached_folder(root: Path | None = None) -> Path:
     return (root or cache_root()) / f"fmus-{source_digest()}"
 
 
-def is_built(folder: Path) -> bool:
-    """Whether ``folder`` holds every FMU (:data:`FMUS`): :func:`ensure_built` then builds nothing."""
-    return _complete(folder)
-
-
 def _build_into(root: Path, folder: Path) -> None:
     """Build every FMU into ``building-<pid>-*`` under ``root``, used (:func:`use_folder`) before it is renamed
     ``folder``, so that no prune finds it unused; or use the ``folder`` another process finished first."""
@@ -540,7 +535,7 @@ def _release(folder: Path) -> None:
         os.close(fd)
 
 
-def ensure_built(cache: Path | None = None, keep: int | None = None) -> Path:
+def ensure_built(cache: Path | None = None, keep: int | None = None, announce=None) -> Path:
     """Directory holding up-to-date FMUs, building them if the sources changed.
 
     Cache: :func:`cache_root` (``cache``, ``$PIG_TRANSIT_CACHE`` or ``~/.cache/pig-transit``), one folder
@@ -548,7 +543,8 @@ def ensure_built(cache: Path | None = None, keep: int | None = None) -> Path:
     complete; interrupted ones are removed by the next call (:func:`clean_stale_builds`). The folder returned
     is marked used by this process until it ends (:func:`use_folder`). After a build the cache is pruned to
     the ``keep`` folders used last (default :func:`cache_keep`), those in use by a running process besides
-    (:func:`prune_cache`).
+    (:func:`prune_cache`). ``announce(folder)``, if given, is called before a build (a command says that it
+    builds, and where).
 
     Raises
     ------
@@ -561,6 +557,8 @@ def ensure_built(cache: Path | None = None, keep: int | None = None) -> Path:
     if root.is_dir():
         clean_stale_builds(root)
     if not (_complete(folder) and use_folder(folder)):
+        if announce is not None:
+            announce(folder)
         _build_into(root, folder)
         prune_cache(root, folder, keep)
     return folder

@@ -214,11 +214,11 @@ def _fmus() -> Path:
     """The built FMUs; on first use (nothing in the cache for these sources) say that they are being built, where."""
     from pig_transit_fmu import build
 
-    target = build.cached_folder()
-    if not build.is_built(target):
+    def announce(target: Path) -> None:
         print(f"pig-transit: building the FMUs ({', '.join(build.FMUS)}) into {target} (first use of these "
               "sources; set PIG_TRANSIT_CACHE to build elsewhere)", file=sys.stderr, flush=True)
-    return build.ensure_built()
+
+    return build.ensure_built(announce=announce)
 
 
 def _is_archive(args) -> bool:

@@ -202,3 +202,15 @@ def test_a_prune_that_cannot_remove_a_stampless_folder_leaves_its_date(tmp_path,
     assert build._remove_unused(folder) is False
     assert (folder / build.USE_STAMP).is_file()
     assert build._last_use(folder) == pytest.approx(when, abs=1e-3)
+
+
+def test_a_build_is_announced_once_and_the_sources_hashed_once(tmp_path, monkeypatch):
+    """``announce(folder)`` before a build only. Before, ``pig-transit run`` hashed every source twice: once to
+    tell whether a build was due, once in ``ensure_built``."""
+    hashed = []
+    monkeypatch.setattr(build, "source_digest", lambda: hashed.append(1) or "cur")
+    told = []
+    root = tmp_path / "cache"
+    folder = build.ensure_built(root, announce=told.append)
+    assert (told, len(hashed)) == ([folder], 1)
+    assert build.ensure_built(root, announce=told.append) == folder and (told, len(hashed)) == ([folder], 2)
