@@ -27,10 +27,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))  # the
 import gas_figures as gf
 import numpy as np
 
-SPOOL_STOP = 1012.0
-"""Stop time [s] of the ``spool`` runs: 6 s after ``gas_surge``'s PIG meets its heavy-wall spool (t = 1006 s)."""
-SPOOL_END = 4012.0
-"""End [m] of ``gas_surge``'s heavy-wall spool."""
+SPOOL_STOP, SPOOL_END = gf.MEETS_SPOOL, gf.SPOOL_END
+"""The ``spool`` runs' stop time [s] and the end [m] of ``gas_surge``'s heavy-wall spool (``tests/gas_figures.py``)."""
 SURGE_STOP = 1400.0
 """Stop time [s] of the ``fine_hold`` runs: past ``gas_surge``'s break-out (t = 1315 s) and surge."""
 NO_HOLD = 1e-9

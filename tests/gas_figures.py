@@ -321,3 +321,9 @@ def sampled_mass_residual(trace) -> float:
     """Line mass change less the trapezoid of the sampled in- minus outflow over a run's ``trace`` [kg]."""
     booked = np.trapezoid(trace["inlet_mass_flow"] - trace["outlet_mass_flow"], trace["time"])
     return float(trace["line_mass"][-1] - trace["line_mass"][0] - booked)
+
+
+MEETS_SPOOL = 1012.0
+"""Stop time [s] of the spool runs: 6 s after ``gas_surge``'s PIG meets its heavy-wall spool (at t = 1006 s)."""
+SPOOL_END = 4012.0
+"""End [m] of ``gas_surge``'s heavy-wall spool: a held PIG stays short of it."""

@@ -138,8 +138,7 @@ def test_restart_makes_a_surge_and_mass_is_conserved(surge):
     rise = tr["pressure_upstream"][after].max() - rigid["pressure_upstream"][rigid_after].max()
     assert rise > SURGE_MIN
     assert tr["speed"][after].max() > (1 + OVERSHOOT_MIN) * rigid["speed"][rigid_after].max()
-    booked = np.trapezoid(tr["inlet_mass_flow"] - tr["outlet_mass_flow"], tr["time"])
-    assert abs(tr["line_mass"][-1] - tr["line_mass"][0] - booked) < SAMPLED_MASS_TOL * tr["line_mass"][0]
+    assert abs(sampled_mass_residual(tr)) < SAMPLED_MASS_TOL * tr["line_mass"][0]
 
 
 def test_summary_excursions_and_peak_line_pressure(surge):

@@ -8,6 +8,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from gas_figures import MEETS_SPOOL, SPOOL_END
 
 from pig_transit.config import load_scenario
 from pig_transit.master import run_scenario
@@ -57,12 +58,8 @@ def test_halving_the_held_step_keeps_the_break_out_and_the_peak(severe):
     assert coarse["speed"].max() == pytest.approx(fine["speed"].max(), rel=PEAK_TOL)
 
 
-MEETS_SPOOL = 1012.0
-"""Stop time [s] of the runs below: 6 s after ``gas_surge``'s PIG meets its heavy-wall spool (at t = 1006 s)."""
 RESOLVED_GAS_SPEED = 10.0
 """Bound [m/s] on the gas velocity at the PIG while a resolved run's PIG meets the spool (6.5 m/s of gas)."""
-SPOOL_END = 4012.0
-"""End [m] of ``gas_surge``'s heavy-wall spool: a held PIG stays short of it."""
 
 
 def test_without_the_held_step_the_exchange_at_the_spool_diverges(fmu_dir):
