@@ -349,14 +349,14 @@ def cache_keep(keep: int | None = None) -> int:
     """
     import os
 
-    from pig_model.checks import check_number, read_number
+    from pig_model.checks import check_number, parse_number
 
     if keep is not None:
         return check_number("keep", keep, low=1, integer=True)
     text = os.environ.get(CACHE_KEEP_ENV)
     if not text:  # unset or empty, as $PIG_TRANSIT_CACHE
         return CACHE_KEEP
-    value, written = read_number(text.strip(), integer=True)
+    value, written = parse_number(text.strip(), integer=True)
     return check_number(CACHE_KEEP_ENV, value, low=1, integer=True, written=written)
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import numbers
 
-__all__ = ["check_number", "read_number", "all_finite"]
+__all__ = ["check_number", "parse_number", "all_finite"]
 
 SHOWN = 60
 """Most characters of a refused value's ``repr`` in a message (a list in place of a number may be long)."""
@@ -57,7 +57,7 @@ def _as_number(value, integer: bool):
     return int(v) if v.is_integer() and abs(v) <= EXACT_INTEGERS else None
 
 
-def read_number(text, integer: bool = False) -> tuple:
+def parse_number(text, integer: bool = False) -> tuple:
     """``(value, written)`` for :func:`check_number`: ``text`` parsed as a float (an int if ``integer``) and
     ``text`` itself, its ``written``; text that is no number (or ``None``, a missing value) as ``(text, "")``,
     refused by :func:`check_number` as its ``repr`` (``'fast'``, ``None``)."""

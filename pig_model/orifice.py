@@ -52,13 +52,15 @@ def orifice_pressure_drop(w, d, loss_coefficient: float, density: float, pipe_di
     return loss_coefficient * 0.5 * density * (ratio * w) ** 2 * np.sign(w)
 
 
-def _orifice_axes(holes: int, d_h: float, bore: float, top: float, names) -> tuple[np.ndarray, np.ndarray]:
+def _orifice_axes(holes: int, d_h: float, bore: float, top: float,
+                  names: Mapping[str, str]) -> tuple[np.ndarray, np.ndarray]:
     """The map's bypass diameters [m] around the holes' equivalent diameter and its slip nodes [m/s] to ``top``;
     a refusal names the parameters by ``names``."""
     d_eq = d_h * math.sqrt(holes)
     if d_eq >= bore:
-        raise ValueError(f"{names('holes')} = {holes}, {names('hole_diameter')} = {d_h!r} m: the holes' area (one "
-                         f"hole of {d_eq:.4g} m) must be below the bore's ({names('pipe_diameter')} = {bore!r} m)")
+        holes_n, d_n, bore_n = (names.get(k, k) for k in ("holes", "hole_diameter", "pipe_diameter"))
+        raise ValueError(f"{holes_n} = {holes}, {d_n} = {d_h!r} m: the holes' area (one hole of {d_eq:.4g} m) "
+                         f"must be below the bore's ({bore_n} = {bore!r} m)")
     d_axis = np.unique(np.round([f * d_eq for f in D_FACTORS if f * d_eq < bore], 4))  # as the file writes it
     positive = [w for w in SLIP_NODES if w < top] + [top]
     return d_axis, np.array([-w for w in reversed(positive)] + [0.0] + positive)
@@ -110,7 +112,7 @@ def orifice_map(holes: int, hole_diameter: float, loss_coefficient: float, pipe_
     holes, d_h, k, bore, rho, top = _checked(names, holes=holes, hole_diameter=hole_diameter,
                                              loss_coefficient=loss_coefficient, pipe_diameter=pipe_diameter,
                                              density=density, max_slip=max_slip)
-    d_axis, w_axis = _orifice_axes(holes, d_h, bore, top, lambda key: names.get(key, key))
+    d_axis, w_axis = _orifice_axes(holes, d_h, bore, top, names)
     dd, ww = np.meshgrid(d_axis, w_axis, indexing="ij")
     dp = orifice_pressure_drop(ww, dd, k, rho, bore)
     drive = dp * (circle_area(bore) - circle_area(dd))

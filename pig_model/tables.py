@@ -25,7 +25,7 @@ from collections.abc import Iterator
 from itertools import repeat
 from pathlib import Path
 
-from .checks import all_finite, check_number
+from .checks import all_finite, check_number, parse_number
 
 __all__ = ["MAX_FILE_BYTES", "table_lines", "file_bytes", "split_fields", "parse_label", "read_header", "read_number",
            "read_rows", "read_columns", "value_batches", "row_values", "row_name", "ParsedFiles", "not_a_file"]
@@ -218,11 +218,9 @@ def read_number(field: str, name: str, unit: str, error: type[Exception], where:
     error
         ``"<where>: <name> [<unit>] = '<field>' is not a number"`` or the range message, the field as written.
     """
-    text = field.strip()
-    try:
-        value = float(text)
-    except ValueError:
-        raise error(f"{where}: {name} [{unit}] = {_shown(text)} is not a number") from None
+    value, text = parse_number(field.strip())
+    if not text:
+        raise error(f"{where}: {name} [{unit}] = {_shown(value)} is not a number")
     try:
         return check_number(name, value, unit, **bounds, written=text)
     except ValueError as exc:

@@ -9,7 +9,7 @@ import os
 import unicodedata
 from pathlib import Path
 
-from pig_model.checks import check_number, read_number
+from pig_model.checks import check_number, parse_number
 from pig_model.tables import not_a_file
 
 __all__ = ["count", "number", "file_out", "file_in", "metadata_text", "refuse_ignored", "options_of"]
@@ -28,7 +28,7 @@ def number(option: str, unit: str = "", low: float | None = 0.0, low_open: bool 
     (``8``; ``8.0`` is refused as written) and is returned as an int (:func:`~pig_model.checks.check_number`).
     """
     def parse(text: str) -> float | int:
-        value, written = read_number(text, integer)
+        value, written = parse_number(text, integer)
         return check_number(option, value, unit, low=low, high=high, low_open=low_open, integer=integer,
                             error=argparse.ArgumentTypeError, written=written)
 

@@ -135,8 +135,9 @@ def _steady_map(args):
     return medium, load_map(medium, density=args.density)
 
 
-def _steady_lines(fmap, label: str, args) -> tuple[list[str], float | None, tuple | None]:
-    """``(lines, stall diameter [m] or None, (target speed, its bypass diameter) or None)`` of ``steady``;
+def _steady_lines(fmap, label: str, args) -> tuple[list[str], float, float | None, tuple | None]:
+    """``(lines, flow velocity [m/s] checked, stall diameter [m] or None, (target speed, its bypass diameter) or
+    None)`` of ``steady``;
     every figure computed (and any input refused, named by its option) before a line prints."""
     from pig_model.steady import bypass_for_speed, check_flow_velocity, stall_diameter, steady_speed
 
@@ -151,7 +152,7 @@ def _steady_lines(fmap, label: str, args) -> tuple[list[str], float | None, tupl
         sized = (args.target_speed, d)
         lines.append(f"bypass sizing: d = {d:.4f} m gives a steady {args.target_speed} m/s in U = {u} m/s "
                      f"(check: {steady_speed(fmap, d, u).speed:.4f} m/s)")
-    return lines, d_stall, sized
+    return lines, u, d_stall, sized
 
 
 def _steady(args) -> int:
@@ -168,10 +169,10 @@ def _steady(args) -> int:
             with deferred():  # as run's: a signal as the folder is marked waits until main's message can name it
                 folder, written = stack.enter_context(output_folder(args.out or STEADY_OUT))
                 args.marked = folder
-        lines, d_stall, sized = _steady_lines(fmap, label, args)
+        lines, u, d_stall, sized = _steady_lines(fmap, label, args)
         print("\n".join(lines))
         if folder is not None:
-            _steady_charts(fmap, label, args.flow_velocity, d_stall, sized, folder, written)
+            _steady_charts(fmap, label, u, d_stall, sized, folder, written)
             print("wrote " + ", ".join(str(p) for p in written))
     return 0
 
@@ -221,11 +222,6 @@ def _fmus() -> Path:
     return build.ensure_built(announce=announce)
 
 
-def _is_archive(args) -> bool:
-    """Whether ``run`` runs an SSP archive (:func:`~pig_transit.ssp.is_archive`, judged once by :func:`_run`)."""
-    return args.archive
-
-
 def _load(args, scratch: ExitStack):
     """The scenario to report on: the named one, or the one an SSP archive carries (named after the archive,
     extracted into a temporary folder that ``scratch`` removes: its files are what the plots read).
@@ -233,7 +229,7 @@ def _load(args, scratch: ExitStack):
     An archive is checked here, before any output folder exists: a file that is not a valid SSP archive is
     refused naming it (a :class:`~pig_transit.config.ScenarioError`, exit status 2).
     """
-    if _is_archive(args):
+    if args.archive:
         from .ssp import archive_scenario
 
         folder = scratch.enter_context(tempfile.TemporaryDirectory(prefix="pig-transit-ssp-"))
@@ -251,13 +247,13 @@ def _simulate(scenario, args, fmu_dir):
     bar = None
     if not args.quiet and sys.stderr.isatty():
         t_stop = scenario.run.stop_time if args.stop_time is None else args.stop_time
-        if _is_archive(args) and args.stop_time is None:
+        if args.archive and args.stop_time is None:
             from .ssp import experiment
 
             t_stop = experiment(Path(args.scenario))[1]  # the archive's stop time, not its scenario file's
         bar = _Progress(t_stop, load_profile(scenario.pipeline.profile).length)
     try:
-        if _is_archive(args):
+        if args.archive:
             from .ssp import run_ssp
 
             return run_ssp(Path(args.scenario), step=args.step, stop_time=args.stop_time, progress=bar,
@@ -284,7 +280,7 @@ def _step_name(scenario, args) -> str:
     file's ``run.step``."""
     if args.step is not None:
         return TIME_OPTIONS[0]
-    if _is_archive(args):
+    if args.archive:
         from .ssp import archive_time_names
 
         return archive_time_names(args.scenario)[0]
@@ -297,7 +293,7 @@ def _step_check(scenario, result, args, fmu_dir) -> dict:
     from .config import BUNDLED_SCENARIOS, scenario_path
     from .stepcheck import check_step
 
-    archive = _is_archive(args)
+    archive = args.archive
     own_step = args.step is None or args.step == scenario.run.step
     if (not archive and scenario.name in BUNDLED_SCENARIOS and scenario.path == scenario_path(scenario.name)
             and own_step):
@@ -371,7 +367,7 @@ def _run_scenario(args, scenario) -> int:
     from .report import format_summary, summarise, summary_json, write_trace
 
     out = Path(args.out) if args.out else Path("results") / scenario.name
-    if not _is_archive(args):  # before any folder or FMU build (an archive's own times: checked as it is run)
+    if not args.archive:  # before any folder or FMU build (an archive's own times: checked as it is run)
         from .master import checked_times
 
         checked_times(scenario, args.step, args.stop_time, TIME_OPTIONS)
@@ -379,7 +375,7 @@ def _run_scenario(args, scenario) -> int:
         with deferred():  # a signal as the folder is marked waits until main's message can name it
             folder, written = stack.enter_context(output_folder(out, record="summary.json"))
             args.marked = folder  # for main's message: from here an interruption leaves this folder INCOMPLETE
-        fmu_dir = None if _is_archive(args) else _fmus()  # an archive carries its FMUs
+        fmu_dir = None if args.archive else _fmus()  # an archive carries its FMUs
         result = _simulate(scenario, args, fmu_dir)
         _print_warnings(result)
         step_check = _step_check(scenario, result, args, fmu_dir)

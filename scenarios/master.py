@@ -45,6 +45,7 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
     fmi2Real,
     fmi2ValueReference,
+    fmi2Warning,
 )
 
 from pig_model.compressible import PRESSURE_PROBES
@@ -264,7 +265,7 @@ class TransitResult:
         return list(dict.fromkeys(f"{name}: {m}" for name, status, m in self.messages if status == FMI_WARNING))
 
 
-FMI_WARNING = 1
+FMI_WARNING = fmi2Warning
 """``fmi2Warning``, the status of an FMU's log message that warns (the run goes on)."""
 PYTHONFMU_REFUSAL = "Fatal py exception encountered"
 """The start of the line pythonfmu logs for an exception leaving a slave method (our FMUs' refusals)."""

@@ -39,7 +39,15 @@ import math
 
 import numpy as np
 
-from .master import LAUNCH_FRACTION, LAUNCH_SPAN, LAUNCH_SUBSTEPS, TransitResult, held_step, trace_bindings
+from .master import (
+    LAUNCH_FRACTION,
+    LAUNCH_SPAN,
+    LAUNCH_SUBSTEPS,
+    TransitResult,
+    held_step,
+    launch_substep,
+    trace_bindings,
+)
 
 __all__ = ["summarise", "write_trace", "trace_table", "write_table", "write_summary", "summary_json", "plain_json",
            "format_summary", "SCHEMA", "SCHEMA_VERSION", "LAUNCH_FRACTION", "launch_end", "stall_events",
@@ -344,7 +352,7 @@ def _launch_line(s: dict) -> str:
 def _launch_substeps_text(n: int, h: float) -> str:
     """``n launch sub-steps of ... s`` at the step ``h`` [s] (:func:`~pig_transit.master.launch_substep`): of
     ``h / 1000`` up to ``LAUNCH_SPAN``; above it of 1 ms over the first second, then growing."""
-    text = f"{_count(n, 'launch sub-step')} of {min(h, LAUNCH_SPAN) / LAUNCH_SUBSTEPS:g} s"
+    text = f"{_count(n, 'launch sub-step')} of {launch_substep(0.0, h):g} s"
     if h > LAUNCH_SPAN and n > LAUNCH_SUBSTEPS:
         text += f" over the first {LAUNCH_SPAN:g} s, then 0.1 % of the time since launch"
     return text

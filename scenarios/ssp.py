@@ -46,7 +46,7 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from pig_model.checks import check_number, read_number
+from pig_model.checks import check_number, parse_number
 
 from . import master
 from .config import BUNDLED_SCENARIOS, Scenario, ScenarioError, check_run_times, read_scenario_data, scenario_from_data
@@ -269,7 +269,7 @@ def _times(where: str, algo, exp) -> tuple[float, float]:
     An archive whose own times are not is refused even if the run gives its own (``--step``, ``--stop-time``),
     as a scenario file's are: the archive is damaged, and every other host runs it at these.
     """
-    (step, step_text), (stop, stop_text) = read_number(algo.get("baseStepSize")), read_number(exp.get("stopTime"))
+    (step, step_text), (stop, stop_text) = parse_number(algo.get("baseStepSize")), parse_number(exp.get("stopTime"))
     return check_run_times(step, stop, (_field(where, algo, "baseStepSize"), _field(where, exp, "stopTime")),
                            (step_text, stop_text))
 
@@ -284,7 +284,7 @@ def _real(where: str, owner, element) -> float:
     """The number in ``element``'s ``value``; one that is missing, not a number or not finite is refused by
     :func:`~pig_model.checks.check_number`, naming it by :func:`_field` (``where`` the file, ``owner`` the
     parameter) and showing it as written (``1e999``, not ``inf``)."""
-    value, written = read_number(element.get("value"))
+    value, written = parse_number(element.get("value"))
     return check_number(_field(where, owner, "value"), value, error=ScenarioError, written=written)
 
 

@@ -100,11 +100,6 @@ class Sweep:
     timeout: float = DEFAULT_TIMEOUT
 
     @property
-    def time_names(self) -> tuple[str, str]:
-        """How a refusal names the sweep's own step and stop time: ``("<file>: sweep.step", ...)``."""
-        return sweep_time_names(self.path)
-
-    @property
     def keys(self) -> list[str]:
         """Every varied scenario key, grid keys first."""
         return [k for k, _ in self.grid] + [k for k, _, _ in self.random]
@@ -329,7 +324,7 @@ def _check_times(sweep: Sweep, base) -> None:
     if all(v is None for v in own.values()) or any(v is None and k in sweep.keys for k, v in own.items()):
         return  # the base scenario's own (checked when it was read), or one drawn per run
     try:
-        checked_times(base, sweep.step, sweep.stop_time, sweep.time_names)
+        checked_times(base, sweep.step, sweep.stop_time, sweep_time_names(sweep.path))
     except ScenarioError as exc:
         raise SweepError(str(exc)) from None
 
@@ -394,6 +389,8 @@ def input_units(base_path: Path, base_data: dict, inputs: dict) -> dict[str, str
     for trial in (inputs, *({key: value} for key, value in inputs.items())):
         for key, unit in _units_read(base_path, base_data, trial).items():
             units.setdefault(key, unit)
+        if all(key in units for key in inputs):  # read by the first validation, as a rule
+            break
     return {key: units.get(key, "") for key in inputs}
 
 

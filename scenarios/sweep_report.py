@@ -333,11 +333,12 @@ def _sensitivity_chart(folder: Path, meta: dict, table: dict, facts: dict, title
     if text:
         notes.append(f"{name}: {', '.join(text)} left out (values not all numbers: no rank correlation)"
                      + ("" if factors else "; no factor left, chart not drawn"))
-    if factors and np.isnan(rho).all():
+    flat = not factors or np.isnan(rho).all()
+    if factors and flat:
         notes.append(f"{name}: no factor has a rank correlation with {' or '.join(label for _, label in TARGETS)} "
                      f"(it takes {RANKED_RUNS} runs with the figure, the factor and the figure varying among "
                      "them), chart not drawn")
-    if not factors or np.isnan(rho).all():
+    if flat:
         return []
     return [sp.sensitivity_chart(factors, rho, [label for _, label in TARGETS], title, folder / name)]
 

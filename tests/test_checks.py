@@ -6,7 +6,7 @@ import re
 import numpy as np
 import pytest
 
-from pig_model.checks import SHOWN, check_number, read_number
+from pig_model.checks import SHOWN, check_number, parse_number
 
 
 class FieldError(ValueError):
@@ -100,18 +100,18 @@ def test_whole_floats_up_to_the_exact_integers_are_counts_and_numpy_floats_numbe
     (None, False, (None, "")),  # a missing attribute
 ])
 def test_read_number_keeps_the_text_a_number_was_read_from(text, integer, parsed):
-    """``read_number``: the parsed value and its text (``check_number``'s ``written``), or text that is no number
+    """``parse_number``: the parsed value and its text (``check_number``'s ``written``), or text that is no number
     with no ``written``, so ``check_number`` shows it as its repr."""
-    value, written = read_number(text, integer)
+    value, written = parse_number(text, integer)
     assert (type(value), written) == (type(parsed[0]), parsed[1])
     assert value == parsed[0]
 
 
 def test_read_number_then_check_number_name_the_value_as_the_user_wrote_it():
-    """The pair read_number -> check_number, as the command line and the SSD reader use it."""
+    """The pair parse_number -> check_number, as the command line and the SSD reader use it."""
     for text, message in (("1e400", "step = 1e400 s: must be finite and > 0.0"),
                           ("fast", "step = 'fast': must be a number [s]"),
                           ("-0.5", "step = -0.5 s: must be finite and > 0.0")):
-        value, written = read_number(text)
+        value, written = parse_number(text)
         with pytest.raises(ValueError, match=f"^{re.escape(message)}$"):
             check_number("step", value, "s", low=0.0, low_open=True, written=written)
