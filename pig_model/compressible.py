@@ -178,6 +178,38 @@ class Outlet:
         return self.valve_area * (1.0 if self.opening is None else self.opening.at(t))
 
 
+class _Work:
+    """The sub-step's work arrays, allocated once per line and overwritten by every sub-step (not state).
+
+    Parameters
+    ----------
+    cells : int
+        The line's cells ``N``.
+
+    Attributes
+    ----------
+    rho, p : numpy.ndarray
+        Cell densities [kg/m3] and pressures [Pa], ``N`` each.
+    rho_f, drive, resist : numpy.ndarray
+        Face densities [kg/m3], the pressure difference driving each face [Pa] and its implicit loss
+        factor [1/s], ``N + 1`` each.
+    scratch : numpy.ndarray
+        An intermediate product, ``N + 1``.
+    """
+
+    __slots__ = ("drive", "p", "resist", "rho", "rho_f", "scratch")
+
+    def __init__(self, cells: int):
+        self.rho, self.p = np.empty(cells), np.empty(cells)
+        self.rho_f, self.drive, self.resist, self.scratch = (np.empty(cells + 1) for _ in range(4))
+
+
+def _ramp_shares(r: float) -> tuple[float, float, float]:
+    """The quadratic B-spline's shares [1] on faces ``c - 1``, ``c``, ``c + 1`` of a PIG ``r`` cells past face
+    ``c`` (:meth:`CompressibleLine.pig_shares`), as three floats."""
+    return 0.5 * (0.5 - r) ** 2, 0.75 - r * r, 0.5 * (0.5 + r) ** 2
+
+
 class CompressibleLine:
     """State and time stepping of the compressible line (see the module docstring for the method).
 
@@ -235,6 +267,7 @@ class CompressibleLine:
         self.time = self.mass_in = self.mass_out = 0.0
         self._pig = (0.0, 0.0, 0.0)
         self.substeps = 0  # sub-steps taken [1], for benchmarks (not part of the state)
+        self._work = _Work(n)
 
     def _wall_thickness(self, wall_thickness, xc):
         if wall_thickness is None:
@@ -391,12 +424,16 @@ class CompressibleLine:
         """:meth:`pig_shares` of the PIG ``r`` cells past face ``c`` (:meth:`pig_faces`), an end face's share
         (the PIG within 1.5 cells of an end) moved to the face inside it: all of the jump acts on interior
         faces (an inlet may impose its face's flow)."""
-        shares, fractions = self.pig_shares(r)
+        return np.array(self._jump_share_values(c, r)), self.pig_shares(r)[1]
+
+    def _jump_share_values(self, c: int, r: float) -> tuple[float, float, float]:
+        """:meth:`jump_shares`'s shares [1] on faces ``c - 1``, ``c``, ``c + 1``, as three floats (each sub-step's)."""
+        s0, s1, s2 = _ramp_shares(r)
         if c == 1:
-            shares = np.array((0.0, shares[0] + shares[1], shares[2]))
-        elif c == self.N - 1:
-            shares = np.array((shares[0], shares[1] + shares[2], 0.0))
-        return shares, fractions
+            return 0.0, s0 + s1, s2
+        if c == self.N - 1:
+            return s0, s1 + s2, 0.0
+        return s0, s1, s2
 
     @staticmethod
     def pig_shares(r: float) -> tuple[np.ndarray, np.ndarray]:
@@ -408,8 +445,7 @@ class CompressibleLine:
         the cells' steady masses with a kink at each face, so the face flows that move them step as the PIG
         crosses one; with the ramp both are continuous in ``x``.
         """
-        return (np.array((0.5 * (0.5 - r) ** 2, 0.75 - r * r, 0.5 * (0.5 + r) ** 2)),
-                np.array((0.0, 0.5 - r, 1.0)))
+        return np.array(_ramp_shares(r)), np.array((0.0, 0.5 - r, 1.0))
 
     def at_pig(self, x: float) -> dict:
         """Flow state at the PIG at ``x`` [m]: velocity [m/s], density [kg/m3], pressures either side [Pa].
@@ -510,42 +546,69 @@ class CompressibleLine:
         return np.concatenate(([rho[0]], 0.5 * (rho[1:] + rho[:-1]), [rho[-1]]))
 
     def _substep(self, dt: float, t_end: float) -> None:
+        """One forward-backward step of ``dt`` [s] ending at ``t_end`` [s], updating ``m`` and ``G`` in place
+        through the line's work arrays: no array data is allocated (the friction refresh, every
+        :data:`FRICTION_REFRESH` sub-steps, still allocates its own)."""
         if self._since_refresh >= FRICTION_REFRESH:
             self._refresh_friction()
         self._since_refresh += 1
-        m, G = self.m, self.G
-        rho = m * self.inv_volume
-        p = self.a2 * rho + self.offset
+        w, m, G = self._work, self.m, self.G
+        rho, p, rho_f, resist = w.rho, w.p, w.rho_f, w.resist
+        np.multiply(m, self.inv_volume, out=rho)
+        np.multiply(self.a2, rho, out=p)
+        p += self.offset
         self._check_pressures(p)
-        rho_f = np.empty(self.N + 1)
-        rho_f[1:-1] = 0.5 * (rho[1:] + rho[:-1])
+        np.add(rho[1:], rho[:-1], out=rho_f[1:-1])
+        rho_f[1:-1] *= 0.5
         rho_f[0], rho_f[-1] = rho[0], rho[-1]
-        drive = np.empty(self.N + 1)
+        self._fill_drive(t_end)
+        push = np.multiply(self.coef, dt, out=w.scratch)  # G_new = (G + dt coef drive) / (1 + dt resist)
+        push *= w.drive
+        G += push
+        resist *= dt
+        resist += 1.0
+        G /= resist
+        self._impose_face_flows(t_end)
+        change = np.subtract(G[1:], G[:-1], out=w.scratch[:-1])  # the cells' net outflow [kg/s]
+        change *= dt
+        m -= change
+        self.mass_in += dt * G[0]
+        self.mass_out += dt * G[-1]
+
+    def _fill_drive(self, t_end: float) -> None:
+        """Fill the work arrays ``drive`` [Pa] (pressure, boundaries, gravity, the PIG's jump) and ``resist``
+        [1/s] (friction, pump, valve) of the faces from ``rho``, ``p`` and ``rho_f`` and the old ``G``."""
+        w, G = self._work, self.G
+        rho, p, rho_f, drive, resist = w.rho, w.p, w.rho_f, w.drive, w.resist
         np.subtract(p[:-1], p[1:], out=drive[1:-1])
-        resist = self.fr * np.abs(G) / rho_f
+        np.abs(G, out=resist)
+        resist *= self.fr
+        resist /= rho_f
         drive[0] = self._inlet_drive(t_end, p[0], rho[0], G[0], resist)
         drive[-1] = self._outlet_drive(t_end, p[-1], rho[-1], G[-1], resist)
-        drive -= rho_f * self.gdz
-        x, dp, v = self._pig
-        sealed = self.pig_mode == "sealed"
-        if not sealed and dp != 0.0:
+        drive -= np.multiply(rho_f, self.gdz, out=w.scratch)
+        x, dp, _ = self._pig
+        if self.pig_mode != "sealed" and dp != 0.0:
             c, r = self.pig_faces(x)
-            drive[c - 1:c + 2] -= self.jump_shares(c, r)[0] * dp
-        G_new = (G + dt * self.coef * drive) / (1.0 + dt * resist)
+            s0, s1, s2 = self._jump_share_values(c, r)
+            drive[c - 1] -= s0 * dp
+            drive[c] -= s1 * dp
+            drive[c + 1] -= s2 * dp
+
+    def _impose_face_flows(self, t_end: float) -> None:
+        """Set the new ``G`` [kg/s] of the faces whose flow is imposed: a flow inlet, a closed valve, a sealed PIG."""
+        G, rho = self.G, self._work.rho
         kind = self.inlet.kind
         if kind == "mass_flow":
-            G_new[0] = self.inlet.schedule.at(t_end)
+            G[0] = self.inlet.schedule.at(t_end)
         elif kind == "flow":
-            G_new[0] = rho[0] * self.inlet.schedule.at(t_end)
+            G[0] = rho[0] * self.inlet.schedule.at(t_end)
         if self.outlet.kind == "valve" and self.outlet.open_area(t_end) == 0.0:
-            G_new[-1] = 0.0
-        if sealed:
+            G[-1] = 0.0
+        if self.pig_mode == "sealed":
+            x, _, v = self._pig
             j = self._sealed_face(x)
-            G_new[j] = rho_f[j] * self.area_f[j] * v
-        m -= dt * (G_new[1:] - G_new[:-1])
-        self.G = G_new
-        self.mass_in += dt * G_new[0]
-        self.mass_out += dt * G_new[-1]
+            G[j] = self._work.rho_f[j] * self.area_f[j] * v
 
     def _inlet_drive(self, t, p0, rho0, g0, resist) -> float:
         """Pressure difference driving the inlet face [Pa]; adds the pump curve's loss to ``resist``."""

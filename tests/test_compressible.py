@@ -113,6 +113,26 @@ def test_failed_step_keeps_the_state():
     assert np.array_equal(before["m"], after["m"]) and np.array_equal(before["G"], after["G"])
 
 
+def test_a_run_repeats_bit_for_bit_after_a_refused_step_and_beside_another_line():
+    """The sub-steps update the state in place through work arrays: a refused step (stopped part-way, its
+    sub-steps' updates undone) and another line of as many cells stepped in between leave nothing behind."""
+    alone, twin = gas_line(40), gas_line(40)
+    other = CompressibleLine(flat(1000.0, 0.3), WATER, pressure_inlet(2e5), Outlet("pressure", 1e5), cells=40)
+    other.initialise_steady()
+    with pytest.raises(ValueError, match="the line would empty"):
+        twin.advance(5.0, 2000.0, 5e7, 0.0)
+    x = 0.0
+    for _ in range(30):
+        v = alone.at_pig(x)["velocity"]
+        alone.advance(2.0, x, 5e4, v)
+        other.advance(0.5, 500.0, 1e4, 0.0)
+        twin.advance(2.0, x, 5e4, v)
+        x += 2.0 * v
+    ours, theirs = alone.get_state(), twin.get_state()
+    assert all(np.array_equal(ours[k], theirs[k]) for k in ("m", "G", "fr")) and x > alone.dx
+    assert (ours["mass_in"], ours["mass_out"], ours["time"]) == (theirs["mass_in"], theirs["mass_out"], 60.0)
+
+
 def test_a_steady_start_that_would_empty_the_line_is_refused():
     """Issue 9: a PIG drop within bounds but beyond the line's pressure gave a start with NaN and -inf outputs."""
     line = CompressibleLine(flat(1000.0, 0.3), WATER, pressure_inlet(2e5), Outlet("pressure", 1e5), cells=20)
