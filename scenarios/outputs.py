@@ -13,10 +13,11 @@
 * :func:`atomic_file` writes to a temporary name beside the target and
   renames it into place, so an interrupted write never leaves a truncated
   file under the real name. Given the ``option`` that named the file (a
-  command's ``--out``), it creates the file's missing folders, and a file
-  that cannot be written there is refused naming the option, the path as
-  given and the OS's reason (:class:`OutputFileError`), not its temporary
-  name.
+  command's ``--out``), it creates the file's missing folders (removed
+  again if the block fails: a refused command leaves no folder it made), and
+  a file that cannot be created, written (a full disk) or renamed there is
+  refused naming the option, the path as given and the OS's reason
+  (:class:`OutputFileError`), not its temporary name.
 * :func:`remove_stale_charts` removes the charts a command may draw that it
   did not draw this time, so a folder never shows an earlier command's
   charts beside this one's outputs.
@@ -45,19 +46,23 @@ class OutputFileError(OSError):
     an :class:`OSError`, as the error it stands for."""
 
 
-def _file_parent(path: Path, option: str) -> None:
-    """Create the missing folders of the output file ``path``; refused naming ``option``, the path and why."""
+def _file_parent(path: Path, option: str) -> list[Path]:
+    """Create the missing folders of the output file ``path``; returns those created, deepest first (for
+    :func:`_remove_created` on a refusal). Refused naming ``option``, the path and why."""
+    created = [p for p in path.parents if not p.exists() and not p.is_symlink()]
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
+        _remove_created(created, None)
         raise OutputFileError(f"{option} {path}: cannot create its folder {path.parent} "
                               f"({exc.strerror or exc})") from exc
+    return created
 
 
 @contextlib.contextmanager
 def _refused(path: Path, option: str | None):
-    """Around :func:`atomic_file`'s own steps: with an ``option``, an :class:`OSError` is refused as an
-    :class:`OutputFileError` naming it, ``path`` (not the temporary file) and the OS's reason."""
+    """Around :func:`atomic_file`'s own steps and its file's calls: with an ``option``, an :class:`OSError` is
+    refused as an :class:`OutputFileError` naming it, ``path`` (not the temporary file) and the OS's reason."""
     try:
         yield
     except OSError as exc:
@@ -66,33 +71,60 @@ def _refused(path: Path, option: str | None):
         raise OutputFileError(f"{option} {path}: cannot write the file there ({exc.strerror or exc})") from exc
 
 
+class _Refusing:
+    """The open temporary file of :func:`atomic_file` with an ``option``, as its block sees it: every call of
+    the file (``write``, ``seek``, ``flush``...) is made through :func:`_refused`, so a write the OS refuses in
+    the block (a full disk as an archive is zipped into it) names the option and the path, while an
+    :class:`OSError` of anything else in the block (reading an input) stays the OS's own."""
+
+    def __init__(self, fh, path: Path, option: str):
+        self._fh, self._path, self._option = fh, path, option
+
+    def __getattr__(self, name: str):
+        attr = getattr(self._fh, name)
+        if not callable(attr):
+            return attr
+
+        def call(*args, **kwargs):
+            with _refused(self._path, self._option):
+                return attr(*args, **kwargs)
+
+        return call
+
+
 @contextlib.contextmanager
 def atomic_file(path: str | Path, mode: str = "w", option: str | None = None):
     """Open a temporary file beside ``path`` (text ``"w"`` or binary ``"wb"``); rename it onto ``path`` on success.
 
     On an exception (Ctrl-C included) the temporary file is removed and ``path`` is untouched.
     ``option``: the command-line option that named ``path`` (``"--out"``), for a command's own output file:
-    its missing folders are created, and a file that cannot be created or renamed into place raises
+    its missing folders are created (and removed again, if empty, when the block fails), and a file that
+    cannot be created, written (a call of the file the block is given) or renamed into place raises
     :class:`OutputFileError` naming the option, ``path`` as given and the OS's reason (never the temporary
     name). Without it (a file inside an output folder) the OS's own error is raised.
     """
     path = Path(path)
     tmp = path.with_name(f".{path.name}.part-{os.getpid()}")
-    if option is not None:
-        _file_parent(path, option)
+    created = [] if option is None else _file_parent(path, option)
     try:
         with _refused(path, option):
             fh = open(tmp, mode, **({} if "b" in mode else {"encoding": "utf-8", "newline": ""}))
-        with fh:
-            yield fh
+        try:
+            yield fh if option is None else _Refusing(fh, path, option)
             with _refused(path, option):
                 fh.flush()
                 os.fsync(fh.fileno())
+                fh.close()
+        except BaseException:
+            with contextlib.suppress(OSError):  # its buffer unwritten (a full disk): the first error is the one
+                fh.close()
+            raise
         with _refused(path, option):
             os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):  # (a path through a file: the first error is the one to show)
             tmp.unlink(missing_ok=True)
+        _remove_created(created, None)
         raise
 
 

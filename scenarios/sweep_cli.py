@@ -128,8 +128,8 @@ def add_sweep_parser(sub) -> None:
     runs.add_argument("--limit", type=count("--limit"), metavar="N", help="do at most N >= 1 runs now")
     runs.add_argument("--chunk", type=count("--chunk"), metavar="N",
                       help="runs per Dask task, >= 1 (default: about 2 s of runs, fewer towards the end)")
+    runs.add_argument("--quiet", action="store_true", help="no progress bar of the runs (a report draws none)")
     sw.add_argument("--no-plots", action="store_true", help="results table and answer only")
-    sw.add_argument("--quiet", action="store_true", help="no progress bar")
     run_options = options_of(runs)
     report.help = (f"redraw the table, answer and plots of the sweep in DIR (no run: not with "
                    f"{', '.join(run_options.values())})")

@@ -224,7 +224,7 @@ def test_an_output_file_that_cannot_be_renamed_into_place_is_named_and_leaves_no
     with pytest.raises(OutputFileError) as refused, atomic_file(out, option="--out") as fh:
         fh.write("x\n")
     assert str(refused.value) == f"--out {out}: cannot write the file there (Read-only file system)"
-    assert list((tmp_path / "new").iterdir()) == []  # its folder made, the temporary file removed
+    assert list(tmp_path.iterdir()) == []  # the temporary file removed, and the folder made for it
     with pytest.raises(OSError) as raw, atomic_file(tmp_path / "inside.csv") as fh:  # no option: the OS's error
         fh.write("x\n")
     assert type(raw.value) is OSError and raw.value.errno == errno.EROFS

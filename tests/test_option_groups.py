@@ -15,7 +15,7 @@ LIST_REFUSAL = "with --list: --list names the bundled scenarios and runs none, s
                "one or the other\n"
 REPORT_REFUSAL = "with --report = '{folder}': --report redraws the report of the runs in {folder} and runs none, so " \
                  "{name} would be ignored; give {name} with a sweep file to run, not with --report\n"
-SWEEP_NOT_RUN = {"spec", "report", "no_plots", "quiet"}
+SWEEP_NOT_RUN = {"spec", "report", "no_plots"}
 """The arguments of ``sweep`` outside its run group: a report's own, or (``spec``) refused with ``--report``
 by its own message. A new option must be put in the group or added here: a decision, not an oversight."""
 NEW_OPTION = "--new-option"
@@ -99,7 +99,8 @@ def test_every_option_of_the_sweep_run_group_is_refused_with_report(action, tmp_
 
 def test_the_help_of_report_names_the_options_of_the_sweep_run_group_in_order():
     report = next(a for a in _subcommand("sweep")._actions if a.dest == "report")
-    assert report.help.endswith("(no run: not with --out, --workers, --scheduler, --traces, --limit, --chunk)")
+    assert report.help.endswith("(no run: not with --out, --workers, --scheduler, --traces, --limit, --chunk, "
+                                "--quiet)")
 
 
 def test_an_option_added_to_the_run_group_is_refused_with_list(new_option, tmp_path, monkeypatch, capsys):
@@ -116,4 +117,4 @@ def test_an_option_added_to_the_sweep_run_group_is_refused_with_report_and_named
         f"pig-transit sweep: error: {NEW_OPTION} = 'x' {REPORT_REFUSAL.format(folder=folder, name=NEW_OPTION)}")
     report = next(a for a in _subcommand("sweep")._actions if a.dest == "report")
     assert report.help.endswith(f"(no run: not with {NEW_OPTION}, --out, --workers, --scheduler, --traces, "
-                                "--limit, --chunk)")  # the group's first: added as the group is
+                                "--limit, --chunk, --quiet)")  # the group's first: added as the group is

@@ -41,13 +41,13 @@ def _no_transit(folder, counts: str) -> str:
             f"({counts}): nothing to chart; each run's reason is in runs.jsonl and the results table")
 
 
-@pytest.mark.parametrize("command", [["SPEC", "--out", "OUT", "--workers", "1"], ["--report", "OUT"]],
+@pytest.mark.parametrize("command", [["SPEC", "--out", "OUT", "--workers", "1", "--quiet"], ["--report", "OUT"]],
                          ids=["sweep", "report"])
 def test_a_sweep_without_a_transit_exits_2_saying_so_and_draws_no_chart(tmp_path, fmu_dir, capsys, command):
     """Before: ``2 runs of 2: 2 refused``, exit status 0, and an empty arrival histogram and sensitivity chart."""
     store = _in_process(tmp_path, REFUSED, fmu_dir)  # every run done: the sweep command starts no pool
     args = [str(tmp_path / "sweep.toml") if a == "SPEC" else str(store.folder) if a == "OUT" else a for a in command]
-    assert main(["sweep", *args, "--quiet"]) == NO_TRANSIT_STATUS == 2
+    assert main(["sweep", *args]) == NO_TRANSIT_STATUS == 2
     out, err = capsys.readouterr()
     assert err.splitlines() == [NO_ENVELOPE, f"pig-transit sweep: note: {NO_ARRIVAL}",
                                 f"pig-transit sweep: note: {NO_RANK}", _no_transit(store.folder, "2 refused")]
@@ -59,7 +59,7 @@ def test_a_sweep_without_a_transit_exits_2_saying_so_and_draws_no_chart(tmp_path
 
 def test_a_sweep_with_a_transit_exits_0_leaving_out_the_charts_without_data(tmp_path, fmu_dir, capsys):
     store = _in_process(tmp_path, REFUSED.replace("[1.5, 2.0]", "[0.3, 1.5]"), fmu_dir)  # one transit, one refused
-    assert main(["sweep", "--report", str(store.folder), "--quiet"]) == 0
+    assert main(["sweep", "--report", str(store.folder)]) == 0
     assert capsys.readouterr().err.splitlines() == [f"pig-transit sweep: note: {NO_RANK}"]  # two runs: no ranks
     assert sorted(p.name for p in store.folder.glob("*.png")) == ["arrival_times.png", "speed_envelope.png"]
 

@@ -97,7 +97,7 @@ def test_a_scheduler_that_does_not_answer_is_refused_naming_it(tmp_path, capsys)
     assert not (tmp_path / "out").exists()  # refused before any file was written: the folder made is removed
 
 
-@pytest.mark.parametrize("command", [["SPEC", "--out", "OUT", "--workers", "1"], ["--report", "OUT"]],
+@pytest.mark.parametrize("command", [["SPEC", "--out", "OUT", "--workers", "1", "--quiet"], ["--report", "OUT"]],
                          ids=["resumed", "report"])
 def test_a_sweep_without_plots_removes_an_earlier_reports_charts(tmp_path, fmu_dir, capsys, command):
     """Before: the PNGs of an earlier report (of fewer runs) stayed beside the new table and answer."""
@@ -106,7 +106,7 @@ def test_a_sweep_without_plots_removes_an_earlier_reports_charts(tmp_path, fmu_d
     assert sorted(p.name for p in store.folder.glob("*.png")) == ["arrival_times.png", "sensitivity.png",
                                                                    "speed_envelope.png"]
     args = [str(tmp_path / "sweep.toml") if a == "SPEC" else str(store.folder) if a == "OUT" else a for a in command]
-    assert main(["sweep", *args, "--no-plots", "--quiet"]) == 0
+    assert main(["sweep", *args, "--no-plots"]) == 0
     assert capsys.readouterr().err == ("pig-transit sweep: removed speed_envelope.png, arrival_times.png, "
                                        f"sensitivity.png from {store.folder}: an earlier report's charts, not drawn "
                                        "by this report (--no-plots)\n")

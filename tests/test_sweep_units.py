@@ -187,7 +187,7 @@ def test_options_of_runs_are_refused_with_a_report_naming_both(tmp_path, capsys,
                                        f"so {option} would be ignored; give {option} with a sweep file to run, not "
                                        "with --report\n")
     assert sorted(p.name for p in store.folder.iterdir()) == ["runs.jsonl", "sweep.json"]
-    assert main(["sweep", "--report", str(store.folder), "--no-plots", "--quiet"]) == 0  # the report itself
+    assert main(["sweep", "--report", str(store.folder), "--no-plots"]) == 0  # the report itself
 
 
 @pytest.mark.parametrize(("affinity", "machine", "cpus"), [({0, 3}, 64, 2), ({5}, 8, 1), (set(range(6)), 6, 6)])
