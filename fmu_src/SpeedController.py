@@ -3,11 +3,13 @@
 Thin wiring only. Co-simulated with PigTransit: it takes the PIG's ``speed``
 and a ``target_speed``, and gives the PIG its ``bypass_diameter``. Each
 ``fmi2DoStep`` applies one controller update over the step with the inputs
-held from its start. Units are in the descriptions' trailing brackets (see
-``build_fmu.py``). Refusals as in PigTransit: a bad parameter is logged at
-initialisation (``fmi2ExitInitializationMode`` fails) and every step is
-discarded; an input that is NaN or outside ``BOUNDS`` discards the step and
-keeps the state.
+held from its start; at initialisation the output is already the law's for
+the start value of ``speed`` (``PIController.start``: the proportional part,
+no integral), so the PIG's first step holds it. Units are in the
+descriptions' trailing brackets (see ``build_fmu.py``). Refusals as in
+PigTransit: a bad parameter is logged at initialisation
+(``fmi2ExitInitializationMode`` fails) and every step is discarded; an input
+that is NaN or outside ``BOUNDS`` discards the step and keeps the state.
 """
 
 from collections.abc import Mapping
@@ -54,7 +56,7 @@ class SpeedController(Fmi2Slave):
         real(self, "ki", PAR, FIX, "integral gain: bypass diameter per distance of speed error, m per m [1]")
         real(self, "d_min", PAR, FIX, "smallest valve opening, the closed limit [m]")
         real(self, "d_max", PAR, FIX, "largest valve opening, the open limit [m]")
-        real(self, "d_initial", PAR, FIX, "valve opening before the first step [m]")
+        real(self, "d_initial", PAR, FIX, "the law's bias: valve opening at no speed error and no integral [m]")
         real(self, "bypass_diameter", OUT, CONT, "commanded bypass-hole diameter [m]")
         fmu_support.ready(self, **kwargs)
 
@@ -63,7 +65,7 @@ class SpeedController(Fmi2Slave):
 
     def _start(self, pi):
         self._pi = pi
-        self.bypass_diameter = pi.output
+        self.bypass_diameter = pi.start(self.speed)
 
     do_step = fmu_support.do_step  # fmi2DoStep itself, without a frame of its own
 

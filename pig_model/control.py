@@ -4,8 +4,12 @@ It is reverse-acting: a PIG slower than the set-point needs a smaller hole.
 Anti-windup by clamped integration: the integral stops where the valve
 reaches the limit the error pushes it into (a plain freeze of the whole
 step's integration would hold the valve short of the limit, with a lasting
-speed error, whenever one step's integral would cross it). Defaults (gains,
-valve limits, initial opening) come from :mod:`pig_model.parameters`.
+speed error, whenever one step's integral would cross it). The law has direct
+feed-through: its opening at the start is already ``d_initial - kp e`` for the
+speed measured then (:meth:`PIController.start`), not ``d_initial`` until the
+first update, which a co-simulation would hand the PIG one communication step
+late, while it launches. Defaults (gains, valve limits, the law's bias
+``d_initial``) come from :mod:`pig_model.parameters`.
 """
 
 from __future__ import annotations
@@ -33,7 +37,8 @@ class PIController:
     d_min, d_max : float
         Valve limits on the bypass diameter [m].
     d_initial : float
-        Valve opening before the first update [m].
+        The law's bias [m]: the opening at no speed error and no integral (and the output until
+        :meth:`start` or the first :meth:`update`).
     """
 
     set_point: float
@@ -62,6 +67,11 @@ class PIController:
             raise ValueError(f"d_initial = {self.d_initial!r} m: must lie in [d_min, d_max] = "
                              f"[{self.d_min!r}, {self.d_max!r}] m")
         self.output = self.d_initial
+
+    def start(self, speed: float) -> float:
+        """The opening [m] at the start for a measured ``speed`` [m/s]: the law with no integral yet,
+        ``clamp(d_initial - kp e, d_min, d_max)`` (an :meth:`update` over no time)."""
+        return self.update(speed, 0.0)
 
     def update(self, speed: float, dt: float) -> float:
         """New bypass diameter [m] after a step ``dt`` [s] for a measured ``speed`` [m/s].

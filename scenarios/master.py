@@ -49,6 +49,7 @@ from fmpy.fmi2 import (
 )
 
 from pig_model.compressible import PRESSURE_PROBES
+from pig_model.control import PIController
 from pig_model.forcemap import MapRangeError
 from pig_model.forces import GRAVITY
 from pig_model.geometry import circle_area
@@ -553,8 +554,15 @@ def line_start(scenario: Scenario, folder: Path) -> tuple[str, dict]:
 
 def launch_steady_speed(scenario: Scenario, u0: float, a0: float, d0: float) -> float:
     """The PIG's local equilibrium speed [m/s] at launch: flow ``u0`` [m/s], inclination ``a0`` [rad], bypass
-    ``d0`` [m]; NaN if the map does not reach it."""
+    ``d0`` [m]; NaN if the map does not reach it.
+
+    With a controller, at its law's bias ``d_initial`` whatever ``d0`` (the law's opening at the launch speed,
+    :func:`controller_opening`): the valve opens again as the PIG speeds up, and a PIG launched from rest
+    would never reach the equilibrium of the opening the law's proportional part sets at rest.
+    """
     pl, pg = scenario.pipeline, scenario.pig
+    if pg.controller is not None:
+        d0 = pg.controller.d_initial
     fmap = load_map(pg.map, density=pl.density, friction_coefficient=pg.friction_coefficient,
                     seal_contact_force=pg.seal_contact_force)
     try:
@@ -564,7 +572,11 @@ def launch_steady_speed(scenario: Scenario, u0: float, a0: float, d0: float) -> 
 
 
 def _launch(scenario: Scenario, u0: float, a0: float) -> tuple[float, float]:
-    """``(bypass diameter [m], launch speed [m/s])`` at launch in flow ``u0`` [m/s], inclination ``a0`` [rad]."""
+    """``(bypass diameter [m], launch speed [m/s])`` at launch in flow ``u0`` [m/s], inclination ``a0`` [rad].
+
+    With a controller the bypass is its law's at the launch speed (:func:`controller_opening`), the
+    SpeedController FMU's output at initialisation; a steady launch speed is the one at its ``d_initial``.
+    """
     pl, pg = scenario.pipeline, scenario.pig
     fmap = None
     if pg.target_speed is not None:
@@ -577,12 +589,22 @@ def _launch(scenario: Scenario, u0: float, a0: float) -> tuple[float, float]:
     else:
         d0 = pg.bypass_diameter
     if pg.initial_speed != "steady":
-        return d0, float(pg.initial_speed)
-    v0 = launch_steady_speed(scenario, u0, a0, d0)
-    if not math.isfinite(v0):
-        raise ScenarioError(f"{scenario.path}: pig.initial_speed = 'steady': the force map has no steady speed "
-                            f"for d = {d0!r} m in U = {u0!r} m/s")
-    return d0, v0
+        v0 = float(pg.initial_speed)
+    else:
+        v0 = launch_steady_speed(scenario, u0, a0, d0)
+        if not math.isfinite(v0):
+            raise ScenarioError(f"{scenario.path}: pig.initial_speed = 'steady': the force map has no steady "
+                                f"speed for d = {d0!r} m in U = {u0!r} m/s")
+    return (d0 if pg.controller is None else controller_opening(pg.controller, v0)), v0
+
+
+def controller_opening(controller, speed: float) -> float:
+    """The opening [m] of ``controller`` (a scenario's ``[pig.controller]``) at the start for the PIG's ``speed``
+    [m/s]: ``PIController.start``, as the SpeedController FMU outputs it at initialisation. Not ``d_initial``:
+    the PIG's first steps would then hold an opening the law has already left (its proportional part), one
+    launch sub-step of a launch in which the drop across the PIG falls fastest."""
+    c = controller
+    return PIController(c.set_point, c.kp, c.ki, c.d_min, c.d_max, c.d_initial).start(speed)
 
 
 def controller_values(scenario: Scenario, v0: float) -> dict:

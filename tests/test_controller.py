@@ -55,3 +55,20 @@ def test_integral_does_not_wind_up_while_saturated():
 def test_initial_diameter_outside_the_limits_is_refused():
     with pytest.raises(ValueError, match=r"d_initial = 0.6 m: must lie in \[d_min, d_max\] = \[0.05, 0.5\] m"):
         _pi(d_initial=0.6)
+
+
+def test_the_start_opening_is_the_law_with_no_integral():
+    """At rest (e = 2 m/s) the law opens d0 - kp e = 0.26 m from the start, not d_initial = 0.3 m until the first
+    update; the integral starts at 0, so the first update over 1 s is the closed form of a step from t = 0."""
+    c = _pi()
+    assert c.output == 0.3  # before start: the bias
+    assert c.start(0.0) == pytest.approx(0.3 - 0.02 * 2.0, abs=EXACT) and c.output == c.start(0.0)
+    assert c.integral == 0.0
+    assert c.update(0.0, 1.0) == pytest.approx(0.3 - 0.02 * 2.0 - 0.1 * 2.0 * 1.0, abs=EXACT)
+
+
+def test_the_start_opening_is_clamped_to_the_valve_limits_without_winding_up():
+    shut = _pi(kp=1.0)
+    assert shut.start(0.0) == 0.05 and shut.integral == 0.0  # 0.3 - 1.0 x 2 m: shut
+    wide = _pi()
+    assert wide.start(20.0) == 0.5 and wide.integral == 0.0  # 0.3 + 0.02 x 18 m = 0.66 m: fully open

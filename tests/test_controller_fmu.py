@@ -31,12 +31,15 @@ def test_description_is_valid_with_units_and_limits(controller_fmu):
 
 
 def test_steps_follow_the_closed_form_of_the_law(controller_fmu):
-    """e = 2 - 1.9 m/s held: d_k = d0 - kp e - ki e k dt, the same as pig_model.control step by step."""
+    """e = 2 - 1.9 m/s held: d_k = d0 - kp e - ki e k dt, the same as pig_model.control step by step, from
+    k = 0: at initialisation the output is already the law's for the start speed (before: d0 until the first
+    step, which a co-simulated PIG then held one step late)."""
     trace = _run(controller_fmu, speed=1.9, target_speed=2.0)
     law = PIController(2.0)
-    expected = [law.output] + [law.update(1.9, 1.0) for _ in range(5)]
+    expected = [law.start(1.9)] + [law.update(1.9, 1.0) for _ in range(5)]
     kp, ki, d0 = parameters.CONTROLLER_KP, parameters.CONTROLLER_KI, parameters.VALVE_D_INITIAL
     assert trace == pytest.approx(expected, abs=EXACT)
+    assert trace[0] == pytest.approx(d0 - kp * 0.1, abs=EXACT)
     assert trace[3] == pytest.approx(d0 - kp * 0.1 - ki * 0.1 * 3, abs=EXACT)
 
 

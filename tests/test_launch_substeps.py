@@ -71,9 +71,12 @@ def test_a_longer_step_takes_1_ms_over_the_first_second_then_a_thousandth_of_the
 
 def test_below_the_span_the_launch_figures_move_with_the_step(fmu_dir):
     """What README says the fix leaves: speed_control's 0.17 s launch outlasts a 0.1 s first step and goes on in
-    0.1 s steps; its peak launch drop is 1272.5 kPa at its 1 s step and 1466.9 kPa at 0.1 s."""
+    0.1 s steps; its time to 95 % of the steady speed is 0.167 s at its 1 s step and 0.176 s at 0.1 s. Its peak
+    launch drop, the launch instant's (``tests/test_launch_convergence.py``), is 1491.2 kPa at both."""
     sc = load_scenario("speed_control")
     runs = {h: summarise(run_scenario(sc, step=h, stop_time=5.0, fmu_dir=fmu_dir))["launch"] for h in (1.0, 0.1)}
     assert runs[0.1]["time_to_95_percent_of_steady_speed [s]"] > 0.1
+    t95 = {h: f"{la['time_to_95_percent_of_steady_speed [s]']:.3f}" for h, la in runs.items()}
+    assert t95 == {1.0: "0.167", 0.1: "0.176"}
     drops = {h: f"{la['peak_pressure_drop [Pa]'] / 1e3:.1f}" for h, la in runs.items()}
-    assert drops == {1.0: "1272.5", 0.1: "1466.9"}
+    assert drops == {1.0: "1491.2", 0.1: "1491.2"}
