@@ -102,8 +102,8 @@ SOURCES: dict[str, tuple[str, str]] = {
     "CONTROLLER_KI": ("m per m", "our assumption: tuned on the speed_control scenario"),
     "VALVE_D_MIN": ("m", f'{STUDY}, "Geometry": the smallest bypass diameter studied'),
     "VALVE_D_MAX": ("m", f'{STUDY}, "Geometry": the largest bypass diameter studied'),
-    "VALVE_D_INITIAL": ("m", "BYPASS_DIAMETER: the valve opens at the study's reference hole, inside "
-                             "[VALVE_D_MIN, VALVE_D_MAX]"),
+    "VALVE_D_INITIAL": ("m", "BYPASS_DIAMETER: the controller law's bias (its opening at no speed error and no "
+                             "integral) is the study's reference hole, inside [VALVE_D_MIN, VALVE_D_MAX]"),
     "SPEED_WINDOW": ("m/s", f'{STUDY}, "Physics context": intelligent tools about 0.3 to 5 m/s'),
     "PUMP_HEAD": ("m", "our assumption: a pump that drives the bundled crude line at about 2.8 m/s"),
     "PUMP_COEFFICIENT": ("s2/m5", "our assumption: with PUMP_HEAD, about 2.8 m/s in the crude line"),
