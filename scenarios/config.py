@@ -36,7 +36,8 @@ A scenario is a TOML file with three tables (units SI, as in the comments)::
     quantity = "velocity"           # "velocity" [m/s] in the inlet bore, or "flow_rate" [m3/s];
                                     # compressible also "mass_flow" [kg/s] or "pressure" [Pa]
     points = [[0.0, 2.8]]           # [[time [s], value], ...], linear between, held after
-    # file = "data/schedule.csv"    # instead of points: CSV 'time [s],flow_rate [m3/s]'
+    # file = "data/schedule.csv"    # instead of points: CSV 'time [s],flow_rate [m3/s]' (compressible:
+                                    # 'time [s],inlet_flow [m3/s]', the CompressibleLine's column)
 
     [pig]
     map = "crude_oil"               # force map name or CSV path; default: the pipeline fluid
@@ -73,9 +74,19 @@ Unknown keys, wrong types and out-of-range values raise
 allowed (for an unknown key: every key the table allows). A value is in range
 within the loader's own rule and the bounds of every FMU variable it sets
 (:mod:`pig_model.limits`, the FMUs' ``BOUNDS``), so no FMU refuses a loaded
-scenario's value by its bounds (but the rows of a ``flow_schedule.file``, which
-the line FMU reads and checks); ``pig.initial_position`` lies below the
-profile's length, which is a PIG's ``pipe_length``. A scenario file is at
+scenario's value by its bounds; the rows of a ``flow_schedule.file`` are read
+by the line FMU's own reader within its bounds, each refusal naming the file,
+line, column and value. ``pig.initial_position`` lies below the profile's
+length, which is a PIG's ``pipe_length``. A bypass (``pig.bypass_diameter``,
+the valve's ``d_min`` and ``d_initial``) lies below the force map's bore
+(0.9868 m), which PigTransit compares it with while the line gives it no bore
+(a rigid line, throughout). A compressible line gives the PIG the profile's
+bore where it is (``inner_diameter_at_pig``): there the profile's bores ahead
+of the PIG (at the launch and at every station beyond) lie within
+``limits.BORE_LIMIT``, and a fixed bypass and ``d_min`` below the narrowest of
+them, ``d_initial`` below the bore at the launch, as PigTransit compares them
+(``check_inputs``), each refusal naming the row; the bypass a ``target_speed``
+sizes is known only at the run's start and is not checked. A scenario file is at
 most :data:`MAX_SCENARIO_BYTES` and its dotted keys have at most
 :data:`MAX_KEY_DEPTH` parts, checked before parsing (Python's TOML parser
 takes time quadratic in a dotted key's depth); arrays and inline tables
@@ -510,7 +521,37 @@ def _flow_schedule(path: Path, st: _Table, model: str, inlet_bore: float) -> tup
     if quantity != "flow_rate":
         raise ScenarioError(f"{path}: pipeline.flow_schedule.quantity = {quantity!r}: a schedule file "
                             "holds flow_rate [m3/s]")
-    return quantity, None, _resolve(path, "pipeline.flow_schedule.file", st.string("file"), ())
+    return quantity, None, _schedule_file(path, st, model)
+
+
+COMPRESSIBLE_FLOW_COLUMN = "inlet_flow"
+"""The column [m3/s] of a flow schedule file the CompressibleLine FMU reads (its ``INLET_SET["flow"]``; the master
+hands it ``pipeline.flow_schedule.file`` as its ``inlet_schedule``); PipelineFlow reads ``flow_rate``."""
+
+
+def _schedule_file(path: Path, st: _Table, model: str) -> str:
+    """``pipeline.flow_schedule.file``, resolved, its rows read and checked by the line FMU's own reader within its
+    bounds (PipelineFlow: :func:`~pig_model.pipeline.load_schedule`; CompressibleLine:
+    :func:`~pig_model.schedule.load_value_schedule` within ``inlet_set_flow``'s), so the FMU refuses none of them.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the key and the reader's message: the schedule file, its line, the column and the value as
+        written, and what is allowed.
+    """
+    from pig_model.pipeline import load_schedule
+    from pig_model.schedule import load_value_schedule
+
+    file = _resolve(path, "pipeline.flow_schedule.file", st.string("file"), ())
+    try:
+        if model == "compressible":
+            load_value_schedule(file, COMPRESSIBLE_FLOW_COLUMN, "m3/s", *limits.COMPRESSIBLE_LINE["inlet_set_flow"])
+        else:
+            load_schedule(file)
+    except ValueError as exc:  # ScheduleError, and load_value_schedule's ValueError
+        raise ScenarioError(f"{path}: pipeline.flow_schedule.file: {exc}") from None
+    return file
 
 
 def _optional(ct: _Table, key: str, **bounds) -> float | None:
@@ -587,8 +628,8 @@ def _line_profile(path: Path, name: str):
     return profile
 
 
-def _pipeline(path: Path, data) -> tuple[PipelineConfig, float]:
-    """``[pipeline]`` and the length [m] of its profile."""
+def _pipeline(path: Path, data) -> tuple[PipelineConfig, object]:
+    """``[pipeline]`` and its :class:`~pig_model.profile.PipelineProfile`."""
     from pig_model.media import MEDIA
     from pig_model.profile import BUNDLED_PROFILES
 
@@ -610,25 +651,31 @@ def _pipeline(path: Path, data) -> tuple[PipelineConfig, float]:
     common = {"profile": profile, "fluid": fluid, "density": density, "viscosity": viscosity,
               "roughness": roughness, "receiver_pressure": receiver, "model": model, "compressible": comp}
     if pl.has("pump"):
-        return PipelineConfig(**common, pump=_pump(pl.table("pump"), LINE_BOUNDS[model]), schedule=None), line.length
+        return PipelineConfig(**common, pump=_pump(pl.table("pump"), LINE_BOUNDS[model]), schedule=None), line
     quantity, schedule, sfile = _flow_schedule(path, pl.table("flow_schedule"), model, line.bore(0.0))
     return PipelineConfig(**common, pump=None, schedule=schedule, schedule_quantity=quantity,
-                          schedule_file=sfile), line.length
+                          schedule_file=sfile), line
 
 
-def _controller(ct: _Table) -> ControllerConfig:
-    """``[pig.controller]``, within the SpeedController FMU's bounds (and the PIG's of its valve opening)."""
+def _controller(ct: _Table, ahead: list, profile: str) -> ControllerConfig:
+    """``[pig.controller]``, within the SpeedController FMU's bounds (and the PIG's of its valve opening): the
+    valve's closed limit below every bore ``ahead`` of the PIG (:func:`_bores_ahead`) and the map's, as is every
+    opening, and its initial opening below the bore at the launch and the map's, which PigTransit checks first."""
     sc = limits.SPEED_CONTROLLER
-    d_min = ct.number("d_min", parameters.VALVE_D_MIN, unit="m",
-                      **_within((sc, "d_min"), (limits.PIG_TRANSIT, "bypass_diameter"), low=0.0, low_open=True))
+    d_min = ct.number("d_min", parameters.VALVE_D_MIN, unit="m", **_bypass_bounds(
+        _within((sc, "d_min"), (limits.PIG_TRANSIT, "bypass_diameter"), low=0.0, low_open=True), ahead, profile))
     d_max = ct.number("d_max", parameters.VALVE_D_MAX, **_within((sc, "d_max"), low=d_min, low_open=True), unit="m")
-    return ControllerConfig(
+    start = _bypass_bounds(_within((sc, "d_initial"), low=d_min, high=d_max), ahead[:1], profile,
+                           "the bore at the launch")
+    c = ControllerConfig(
         set_point=ct.number("set_point", **_within((sc, "target_speed"), low=0.0, low_open=True), unit="m/s"),
         kp=ct.number("kp", parameters.CONTROLLER_KP, **_within((sc, "kp"), low=0.0), unit="m per m/s"),
         ki=ct.number("ki", parameters.CONTROLLER_KI, **_within((sc, "ki"), low=0.0), unit="m per m"),
-        d_min=d_min, d_max=d_max,
-        d_initial=ct.number("d_initial", **_within((sc, "d_initial"), low=d_min, high=d_max), unit="m")
-        if ct.has("d_initial") else None)
+        d_min=d_min, d_max=d_max, d_initial=ct.number("d_initial", **start, unit="m") if ct.has("d_initial") else None)
+    if not ct.has("d_initial"):  # its default, pig_model.parameters' clamped into the limits
+        default = f"{ct.path}: {ct.prefix}.d_initial (default: {parameters.VALVE_D_INITIAL!r} m within [d_min, d_max])"
+        check_number(default, c.d_initial, "m", **start, error=ScenarioError)
+    return c
 
 
 def _initial_speed(pg: _Table) -> float | str:
@@ -644,8 +691,57 @@ def _initial_position(pg: _Table, model: str, length: float) -> float:
         high=length, high_open=True, high_text=f"the line's length {length!r} m (pipeline.profile)"))
 
 
-def _pig(path: Path, data, pipeline: PipelineConfig, length: float) -> PigConfig:
-    """``[pig]`` on ``pipeline`` (of ``length`` [m]), within the PigTransit FMU's bounds."""
+@dataclass(frozen=True)
+class _Bore:
+    """A bore [m] of the profile the PIG meets at ``distance`` [m], and ``where`` in the profile (``"line 7"``)."""
+
+    distance: float
+    bore: float
+    where: str
+
+
+def _bores_ahead(profile, x0: float) -> list[_Bore]:
+    """The bores a PIG launched at ``x0`` [m] meets on its way to the receiver as the compressible line gives them
+    (``inner_diameter_at_pig``, the profile's bore at the PIG, linear between stations): the bore at ``x0`` (its
+    row's at a station) and every station's beyond, among which are the least and the greatest on the way."""
+    from bisect import bisect_right
+
+    from pig_model.tables import row_name
+
+    X, D, lines = profile.distance, profile.inner_diameter, profile.lines
+    k = bisect_right(X, x0) - 1  # the last station at or before x0 (0 <= x0 < the length)
+    here = _Bore(x0, D[k], row_name(k, lines)) if X[k] == x0 else _Bore(
+        x0, profile.bore(x0), f"the launch position, between {row_name(k, lines)} and {row_name(k + 1, lines)}")
+    return [here] + [_Bore(X[j], D[j], row_name(j, lines)) for j in range(k + 1, len(X))]
+
+
+def _check_bores(path: Path, profile: str, ahead: list) -> None:
+    """Refuse a bore ``ahead`` of the PIG (:func:`_bores_ahead`) outside its ``pipe_inner_diameter`` bounds (above
+    ``limits.BORE_LIMIT``), which PigTransit would refuse when the PIG got there; naming its row and column."""
+    bounds = _within((limits.PIG_TRANSIT, "pipe_inner_diameter"))
+    for b in ahead:
+        check_number(f"{path}: pipeline.profile {profile!r}, {b.where}: inner_diameter", b.bore, "m", **bounds,
+                     error=ScenarioError)
+
+
+def _bypass_bounds(bounds: dict, ahead: list, profile: str, what: str = "the narrowest bore ahead of the PIG") -> dict:
+    """``bounds`` (:func:`_within`'s) of a bypass diameter [m], below the force map's bore too (PigTransit's while
+    the line gives it none, ``pipe_inner_diameter`` 0) and below the narrowest of the bores ``ahead``
+    (:func:`_bores_ahead`; ``what``: how the message names it), as PigTransit's ``check_inputs`` compares them; of
+    two bounds at the same value, the one before."""
+    highs = [(parameters.PIPE_DIAMETER, "")]
+    if ahead:
+        b = min(ahead, key=lambda b: b.bore)  # the first of the narrowest
+        highs.append((b.bore, f"{what} {b.bore!r} m, at {b.distance!r} m (pipeline.profile {profile!r}, {b.where})"))
+    for high, text in highs:
+        if bounds["high"] is None or high < bounds["high"] or (high == bounds["high"] and not bounds["high_open"]):
+            bounds = bounds | {"high": high, "high_open": True, "high_text": text}
+    return bounds
+
+
+def _pig(path: Path, data, pipeline: PipelineConfig, profile) -> PigConfig:
+    """``[pig]`` on ``pipeline`` (its :class:`~pig_model.profile.PipelineProfile` ``profile``), within the
+    PigTransit FMU's bounds; on a compressible line, which gives the PIG its bore, within the bores ahead of it."""
     from pig_model.mapio import BUNDLED_MAPS
 
     pig = limits.PIG_TRANSIT
@@ -658,7 +754,9 @@ def _pig(path: Path, data, pipeline: PipelineConfig, length: float) -> PigConfig
                      **_within((pig, "static_friction_coefficient"), low=mu))
     n2 = pg.number("seal_contact_force", parameters.SEAL_CONTACT_FORCE, **_within((pig, "seal_contact_force"),
                                                                                    low=0.0), unit="N")
-    x0 = _initial_position(pg, pipeline.model, length)
+    x0 = _initial_position(pg, pipeline.model, profile.length)
+    ahead = _bores_ahead(profile, x0) if pipeline.model == "compressible" else []
+    _check_bores(path, pipeline.profile, ahead)
     v0 = _initial_speed(pg)
     choices = [k for k in EXCLUSIVE_KEYS["pig"] if pg.has(k)]
     if len(choices) != 1:
@@ -666,12 +764,12 @@ def _pig(path: Path, data, pipeline: PipelineConfig, length: float) -> PigConfig
                             f"[pig.controller], got {choices or 'none'}")
     d = target = ctrl = None
     if choices[0] == "bypass_diameter":
-        d = pg.number("bypass_diameter", **_within((pig, "bypass_diameter"), low=0.0, low_open=True,
-                                                   high=parameters.PIPE_DIAMETER, high_open=True), unit="m")
+        d = pg.number("bypass_diameter", **_bypass_bounds(_within((pig, "bypass_diameter"), low=0.0, low_open=True),
+                                                          ahead, pipeline.profile), unit="m")
     elif choices[0] == "target_speed":
         target = pg.number("target_speed", low=0.0, low_open=True, unit="m/s")
     else:
-        ctrl = _controller(pg.table("controller"))
+        ctrl = _controller(pg.table("controller"), ahead, pipeline.profile)
     contact = _contact_friction(pg) if pg.has("contact_friction") else None
     return PigConfig(fmap, mass, mu, mu_s, n2, x0, d, target, ctrl, v0, contact)
 
@@ -746,8 +844,8 @@ def scenario_from_data(path: Path, data: dict) -> Scenario:
         if key not in data:
             raise ScenarioError(f"{path}: table [{key}] is missing")
     description = _Table(path, "scenario", data["scenario"]).string("description", "") if "scenario" in data else ""
-    pipeline, length = _pipeline(path, data["pipeline"])
-    pig = _pig(path, data["pig"], pipeline, length)
+    pipeline, profile = _pipeline(path, data["pipeline"])
+    pig = _pig(path, data["pig"], pipeline, profile)
     if pig.contact_friction is not None and pipeline.model != "compressible":
         raise ScenarioError(f"{path}: pig.contact_friction needs pipeline.model = 'compressible' (the line that "
                             "gives the PIG its local bore)")

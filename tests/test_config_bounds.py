@@ -76,7 +76,7 @@ FED = {
     ("SpeedController", "target_speed"): ("speed_control", "pig.controller.set_point", "m/s", {}, POSITIVE),
     ("SpeedController", "kp"): ("speed_control", "pig.controller.kp", "m per m/s", {}, {}),
     ("SpeedController", "ki"): ("speed_control", "pig.controller.ki", "m per m", {}, {}),
-    ("SpeedController", "d_min"): ("speed_control", "pig.controller.d_min", "m", {}, {}),
+    ("SpeedController", "d_min"): ("speed_control", "pig.controller.d_min", "m", {}, {"high": "< 0.9868"}),
     ("SpeedController", "d_max"): ("speed_control", "pig.controller.d_max", "m", {}, {"low": "> 0.05"}),
     ("SpeedController", "d_initial"): ("speed_control", "pig.controller.d_initial", "m", {},
                                        {"low": ">= 0.05", "high": "<= 0.5"}),
@@ -91,7 +91,8 @@ NOT_FED = {
     # (FMU, variable): why no scenario key sets it
     ("PigTransit", "fluid_velocity"): "the line's output at the PIG",
     ("PigTransit", "inclination"): "the line's output at the PIG",
-    ("PigTransit", "pipe_inner_diameter"): "the line's output at the PIG",
+    ("PigTransit", "pipe_inner_diameter"): "the line's output at the PIG (on a compressible line the profile's "
+                                           "bores ahead of it: tests/test_config_profile_bounds.py)",
     ("PigTransit", "pipe_length"): "the profile's length (test_a_profile_shorter_than_a_pig_is_refused)",
     ("PigTransit", "friction_force"): "an output", ("PigTransit", "arrival_time"): "an output",
     ("PipelineFlow", "pig_pressure_drop"): "the PIG's output",

@@ -1,0 +1,224 @@
+"""The loader refuses, naming file, key, row and value, what an FMU refused only mid-run before.
+
+* A bypass (a fixed one, the valve's closed limit, its initial opening) not below a bore of the profile ahead of
+  the PIG: on a compressible line PigTransit takes the line's ``inner_diameter_at_pig`` as its bore and refused
+  the step the PIG reached it (``check_inputs``: ``bypass_diameter = 0.72 m: must be below the pipe diameter
+  0.7 m``). A rigid line gives the PIG no bore (``pipe_inner_diameter`` 0, the map's), so there the profile's
+  bores bound nothing.
+* A row of ``pipeline.flow_schedule.file`` outside the line FMU's bounds, read by the FMU's own reader.
+* A profile bore ahead of the PIG above ``limits.BORE_LIMIT`` (PigTransit's ``pipe_inner_diameter`` bound).
+"""
+
+import copy
+import dataclasses
+import math
+from pathlib import Path
+
+import pytest
+
+from pig_model import limits
+from pig_transit.config import (
+    BUNDLED_SCENARIOS,
+    COMPRESSIBLE_FLOW_COLUMN,
+    Scenario,
+    ScenarioError,
+    load_scenario,
+    read_scenario_data,
+    scenario_from_data,
+)
+from pig_transit.master import SimulationError, run_scenario
+
+SPOOL = "distance [m],elevation [m],inner_diameter [m]\n0,0,0.9868\n0.5,0,0.9868\n1.0,0,0.7\n30,0,0.7\n" \
+        "31,0,0.9868\n300,0,0.9868\n"
+"""A 300 m line with a 0.7 m spool from 1 to 30 m (line 4 of the file is its first row)."""
+
+
+def _scenario(tmp_path: Path, name: str, edits: dict, files: dict | None = None) -> tuple[Path, dict]:
+    """``(path, data)`` of the bundled scenario ``name`` as a file in ``tmp_path`` with ``edits`` (dotted key:
+    value; ``None``: removed) and the data ``files`` (name: text) beside it."""
+    for file, text in (files or {}).items():
+        (tmp_path / file).write_text(text, encoding="utf-8")
+    data = read_scenario_data(name)[1]
+    for key, value in edits.items():
+        *tables, last = key.split(".")
+        table = data
+        for part in tables:
+            table = table.setdefault(part, {})
+        if value is None:
+            table.pop(last, None)
+        else:
+            table[last] = copy.deepcopy(value)  # a later edit must not change the caller's table
+    return tmp_path / f"{name}.toml", data
+
+
+def _refusal(tmp_path: Path, name: str, edits: dict, files: dict | None = None) -> str:
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_data(*_scenario(tmp_path, name, edits, files))
+    return str(info.value)
+
+
+def _spool(tmp_path: Path, edits: dict) -> dict:
+    return {"pipeline.profile": "spool.csv", "pipeline.compressible.cells": 30, **edits}
+
+
+@pytest.mark.parametrize("name", BUNDLED_SCENARIOS)
+def test_every_bundled_scenario_loads(name):
+    assert isinstance(load_scenario(name), Scenario)
+
+
+def _gas_surge(edits: dict):
+    """gas_surge with ``edits`` (dotted ``pig`` keys), validated at its own file (its profile is beside it)."""
+    path, data = read_scenario_data("gas_surge")
+    data["pig"].update({key.split(".", 1)[1]: value for key, value in edits.items()})
+    return scenario_from_data(path, data)
+
+
+def test_a_bypass_not_below_the_narrowest_bore_ahead_is_refused():
+    """gas_surge's spool narrows its 0.9868 m bore to 0.9552 m at 4000.01 m (line 6 of its profile)."""
+    path = read_scenario_data("gas_surge")[0]
+    profile = str(path.parent / "gas_surge_profile.csv")
+    with pytest.raises(ScenarioError) as info:
+        _gas_surge({"pig.bypass_diameter": 0.9552})
+    assert str(info.value) == (
+        f"{path}: pig.bypass_diameter = 0.9552 m: must be finite and >= 0.001 and < the narrowest bore ahead of the "
+        f"PIG 0.9552 m, at 4000.01 m (pipeline.profile {profile!r}, line 6)")
+    below = math.nextafter(0.9552, 0.0)
+    assert _gas_surge({"pig.bypass_diameter": below}).pig.bypass_diameter == below
+    # launched beyond the spool, the PIG meets only the 0.9868 m bore: the map's bound holds
+    assert _gas_surge({"pig.bypass_diameter": 0.96, "pig.initial_position": 5000.0}).pig.bypass_diameter == 0.96
+
+
+def test_a_rigid_line_bounds_the_bypass_by_the_maps_bore_alone(tmp_path):
+    """PipelineFlow gives the PIG no bore: PigTransit compares the bypass with the map's 0.9868 m throughout."""
+    files = {"spool.csv": SPOOL}
+    sc = scenario_from_data(*_scenario(tmp_path, "paper_water", {"pipeline.profile": "spool.csv",
+                                                                  "pig.bypass_diameter": 0.72}, files))
+    assert sc.pig.bypass_diameter == 0.72
+    path = tmp_path / "paper_water.toml"
+    assert _refusal(tmp_path, "paper_water", {"pipeline.profile": "spool.csv", "pig.bypass_diameter": 0.9868},
+                    files) == f"{path}: pig.bypass_diameter = 0.9868 m: must be finite and >= 0.001 and < 0.9868"
+
+
+def test_the_valve_limits_are_refused_where_every_opening_would_be(tmp_path):
+    """Every opening is at least d_min, so d_min not below a bore ahead is refused wherever the PIG gets there;
+    the initial opening meets the bore at the launch (and the map's at initialisation); d_max bounds nothing."""
+    files = {"spool.csv": SPOOL}
+    spool = str(tmp_path / "spool.csv")
+    ctrl = {"pig.bypass_diameter": None, "pig.controller": {"set_point": 2.0, "d_min": 0.05, "d_max": 0.9}}
+    path = tmp_path / "liquid_surge.toml"
+    d_min = {**ctrl, "pig.controller.d_min": 0.7}
+    assert _refusal(tmp_path, "liquid_surge", _spool(tmp_path, d_min), files) == (
+        f"{path}: pig.controller.d_min = 0.7 m: must be finite and >= 0.001 and < the narrowest bore ahead of the "
+        f"PIG 0.7 m, at 1.0 m (pipeline.profile {spool!r}, line 4)")
+    start = {**ctrl, "pig.initial_position": 10.0, "pig.controller.d_initial": 0.7}
+    assert _refusal(tmp_path, "liquid_surge", _spool(tmp_path, start), files) == (
+        f"{path}: pig.controller.d_initial = 0.7 m: must be finite and >= 0.05 and < the bore at the launch 0.7 m, "
+        f"at 10.0 m (pipeline.profile {spool!r}, the launch position, between line 4 and line 5)")
+    sc = scenario_from_data(*_scenario(tmp_path, "liquid_surge", _spool(tmp_path, ctrl), files))
+    assert (sc.pig.controller.d_max, sc.pig.controller.d_initial) == (0.9, 0.3)
+    rigid = {"pig.controller.d_min": 0.9868, "pig.controller.d_max": 1.5}
+    path = tmp_path / "speed_control.toml"
+    assert _refusal(tmp_path, "speed_control", rigid) == (
+        f"{path}: pig.controller.d_min = 0.9868 m: must be finite and >= 0.001 and < 0.9868")
+    assert _refusal(tmp_path, "speed_control", {"pig.controller.d_initial": 1.0, "pig.controller.d_max": 1.5}) == (
+        f"{path}: pig.controller.d_initial = 1.0 m: must be finite and >= 0.05 and < 0.9868")
+
+
+def test_a_default_initial_opening_not_below_the_bore_at_the_launch_is_refused(tmp_path):
+    """The default opening, 0.3 m within [d_min, d_max], in a 0.28 m bore at the launch."""
+    narrow = "distance [m],elevation [m],inner_diameter [m]\n0,0,0.28\n100,0,0.28\n200,0,0.9868\n"
+    spool = str(tmp_path / "narrow.csv")
+    edits = {"pipeline.profile": "narrow.csv", "pig.bypass_diameter": None,
+             "pig.controller": {"set_point": 2.0, "d_min": 0.05, "d_max": 0.5}}
+    assert _refusal(tmp_path, "liquid_surge", edits, {"narrow.csv": narrow}) == (
+        f"{tmp_path / 'liquid_surge.toml'}: pig.controller.d_initial (default: 0.3 m within [d_min, d_max]) = 0.3 m: "
+        f"must be finite and >= 0.05 and < the bore at the launch 0.28 m, at 0.0 m (pipeline.profile {spool!r}, "
+        "line 2)")
+
+
+def test_the_loader_refuses_the_bypass_the_pig_fmu_refuses_mid_run(tmp_path, fmu_dir):
+    """Without the loader's check, PigTransit refused a 0.72 m bypass at the 0.7 m spool 1 m down the line; a
+    bypass just below the spool's bore passes it."""
+    files = {"spool.csv": SPOOL}
+    launch = {"pig.bypass_diameter": 0.2, "pig.initial_speed": 3.0}
+    sc = scenario_from_data(*_scenario(tmp_path, "liquid_surge", _spool(tmp_path, launch), files))
+    wide = dataclasses.replace(sc, pig=dataclasses.replace(sc.pig, bypass_diameter=0.72))
+    with pytest.raises(SimulationError, match=r"PigTransit: step at t = [0-9.]+ s discarded: bypass_diameter = "
+                                              r"0\.72 m: must be below the pipe diameter 0\.7 m$"):
+        run_scenario(wide, stop_time=20.0, fmu_dir=fmu_dir, progress=False)
+    assert "< the narrowest bore ahead of the PIG 0.7 m, at 1.0 m" in _refusal(
+        tmp_path, "liquid_surge", _spool(tmp_path, {**launch, "pig.bypass_diameter": 0.72}), files)
+    below = dataclasses.replace(sc, pig=dataclasses.replace(sc.pig, bypass_diameter=math.nextafter(0.7, 0.0)))
+    assert max(run_scenario(below, stop_time=20.0, fmu_dir=fmu_dir, progress=False).trace["position"]) > 1.0
+
+
+def test_a_profile_bore_above_the_bore_limit_ahead_of_the_pig_is_refused(tmp_path):
+    """PigTransit's ``pipe_inner_diameter`` is at most ``limits.BORE_LIMIT`` (10 m); on a rigid line the PIG gets
+    no bore, and a bore behind the launch it never meets."""
+    wide = "distance [m],elevation [m],inner_diameter [m]\n0,0,0.9868\n100,0,12.5\n2000,0,0.9868\n"
+    profile = str(tmp_path / "wide.csv")
+    edits = {"pipeline.profile": "wide.csv"}
+    path = tmp_path / "liquid_surge.toml"
+    assert limits.BORE_LIMIT == 10.0
+    assert _refusal(tmp_path, "liquid_surge", edits, {"wide.csv": wide}) == (
+        f"{path}: pipeline.profile {profile!r}, line 3: inner_diameter = 12.5 m: must be finite and >= 0.0 and "
+        "<= 10.0")
+    at = 12.5 + (200.0 - 100.0) / 1900.0 * (0.9868 - 12.5)  # the bore at a launch at 200 m, linear between rows
+    assert _refusal(tmp_path, "liquid_surge", {**edits, "pig.initial_position": 200.0}) == (
+        f"{path}: pipeline.profile {profile!r}, the launch position, between line 3 and line 4: inner_diameter = "
+        f"{at!r} m: must be finite and >= 0.0 and <= 10.0")
+    assert load_scenario(_write_rigid(tmp_path, "wide.csv")).pipeline.profile == profile
+    behind = "distance [m],elevation [m],inner_diameter [m]\n0,0,0.9868\n100,0,12.5\n150,0,0.9868\n2000,0,0.9868\n"
+    sc = scenario_from_data(*_scenario(tmp_path, "liquid_surge", {"pipeline.profile": "behind.csv",
+                                                                   "pig.initial_position": 200.0},
+                                       {"behind.csv": behind}))
+    assert sc.pig.initial_position == 200.0
+
+
+def _write_rigid(tmp_path: Path, profile: str) -> Path:
+    """hilly_stall (a rigid line) on ``profile``, written to ``tmp_path``."""
+    src = read_scenario_data("hilly_stall")[0]
+    path = tmp_path / "rigid.toml"
+    path.write_text(src.read_text(encoding="utf-8").replace('"hilly_stall"', f'"{profile}"', 1), encoding="utf-8")
+    return path
+
+
+SCHEDULE = "pipeline.flow_schedule"
+
+
+def _schedule_file(name: str) -> dict:
+    return {f"{SCHEDULE}.points": None, f"{SCHEDULE}.quantity": "flow_rate", f"{SCHEDULE}.file": name}
+
+
+@pytest.mark.parametrize(("rows", "shown"), [
+    ("0,1.0\n10,150\n", "line 3: flow_rate = 150.0 m3/s: must be finite and >= -100.0 and <= 100.0"),
+    ("0,1.0\n10,-1e2\n20,-100.5e0\n", "line 4: flow_rate = -100.5 m3/s: must be finite and >= -100.0 and <= 100.0"),
+    ("0,1.0\n10,1e400\n", "line 3: flow_rate = 1e400 m3/s: must be finite"),
+    ("0,1.0\n10,fast\n", "line 3: flow_rate [m3/s] = 'fast' is not a number"),
+])
+def test_a_rigid_lines_schedule_file_row_outside_the_bounds_is_refused(tmp_path, rows, shown):
+    """PipelineFlow's reader (``pig_model.pipeline.load_schedule``): a value out of bounds shown as read, one that
+    is no finite number as written."""
+    q = tmp_path / "q.csv"
+    files = {"q.csv": "time [s],flow_rate [m3/s]\n" + rows}
+    message = _refusal(tmp_path, "paper_water", _schedule_file("q.csv"), files)
+    assert message == f"{tmp_path / 'paper_water.toml'}: {SCHEDULE}.file: flow_schedule file {q}, {shown}"
+
+
+def test_a_compressible_lines_schedule_file_is_read_as_the_compressible_line_reads_it(tmp_path):
+    """CompressibleLine reads its ``inlet_flow [m3/s]`` column within ``inlet_set_flow``'s bounds."""
+    from pig_transit_fmu.CompressibleLine import INLET_SET
+
+    assert COMPRESSIBLE_FLOW_COLUMN == INLET_SET["flow"][1]
+    path, q = tmp_path / "liquid_surge.toml", tmp_path / "q.csv"
+    files = {"q.csv": "time [s],inlet_flow [m3/s]\n0,1.0\n10,-150\n"}
+    assert _refusal(tmp_path, "liquid_surge", _schedule_file("q.csv"), files) == (
+        f"{path}: {SCHEDULE}.file: inlet_flow schedule file {q}, line 3: inlet_flow = -150.0 m3/s: must be finite "
+        "and >= -100.0 and <= 100.0")
+    files = {"q.csv": "time [s],flow_rate [m3/s]\n0,1.0\n"}
+    assert _refusal(tmp_path, "liquid_surge", _schedule_file("q.csv"), files) == (
+        f"{path}: {SCHEDULE}.file: inlet_flow schedule file {q}, line 1: unknown column 'flow_rate [m3/s]' "
+        "(field 2); known: time [s], inlet_flow [m3/s]")
+    (tmp_path / "q.csv").write_text("time [s],inlet_flow [m3/s]\n0,1.0\n10,100\n", encoding="utf-8")
+    sc = scenario_from_data(*_scenario(tmp_path, "liquid_surge", _schedule_file("q.csv")))
+    assert sc.pipeline.schedule_file == str(q)
