@@ -83,7 +83,9 @@ the valve's ``d_min`` and ``d_initial``) lies below the force map's bore
 (a rigid line, throughout). A compressible line gives the PIG the profile's
 bore where it is (``inner_diameter_at_pig``): there the profile's bores ahead
 of the PIG (at the launch and at every station beyond) lie within
-``limits.BORE_LIMIT``, and a fixed bypass and ``d_min`` below the narrowest of
+``limits.BORE_LIMIT`` and the bores the force map scales to (within
+``forcemap.BORE_RANGE`` of its bore, above its largest bypass diameter: the map
+is read), and a fixed bypass and ``d_min`` below the narrowest of
 them, ``d_initial`` below the bore at the launch, as PigTransit compares them
 (``check_inputs``), each refusal naming the row; the bypass a ``target_speed``
 sizes is known only at the run's start and is not checked. A scenario file is at
@@ -715,13 +717,40 @@ def _bores_ahead(profile, x0: float) -> list[_Bore]:
     return [here] + [_Bore(X[j], D[j], row_name(j, lines)) for j in range(k + 1, len(X))]
 
 
-def _check_bores(path: Path, profile: str, ahead: list) -> None:
-    """Refuse a bore ``ahead`` of the PIG (:func:`_bores_ahead`) outside its ``pipe_inner_diameter`` bounds (above
-    ``limits.BORE_LIMIT``), which PigTransit would refuse when the PIG got there; naming its row and column."""
+def _check_bores(path: Path, profile: str, ahead: list, fmap: str) -> None:
+    """Refuse a bore ``ahead`` of the PIG (:func:`_bores_ahead`) that PigTransit would refuse when the PIG got
+    there: outside its ``pipe_inner_diameter`` bounds (above ``limits.BORE_LIMIT``), or outside the bores the map
+    ``fmap`` scales to (:func:`_map_bores`); naming its row and column."""
+    if not ahead:
+        return
     bounds = _within((limits.PIG_TRANSIT, "pipe_inner_diameter"))
+    scaled, why = _map_bores(path, fmap)
     for b in ahead:
-        check_number(f"{path}: pipeline.profile {profile!r}, {b.where}: inner_diameter", b.bore, "m", **bounds,
-                     error=ScenarioError)
+        name = f"{path}: pipeline.profile {profile!r}, {b.where}: inner_diameter"
+        check_number(name, b.bore, "m", **bounds, error=ScenarioError)
+        try:
+            check_number(name, b.bore, "m", **scaled, error=ScenarioError)
+        except ScenarioError as exc:
+            raise ScenarioError(f"{exc}: {why}") from None
+
+
+def _map_bores(path: Path, fmap: str) -> tuple[dict, str]:
+    """The bounds (:func:`~pig_model.checks.check_number`'s) of the bores [m] the force map ``fmap`` (``pig.map``,
+    resolved) scales to, as :meth:`~pig_model.forcemap.ForceMap.configure` checks them (within
+    ``forcemap.BORE_RANGE`` of its bore, above its largest bypass diameter), and what they are, for a message."""
+    from pig_model.forcemap import BORE_RANGE
+    from pig_model.mapio import load_map
+
+    try:
+        m = load_map(fmap)
+    except ValueError as exc:  # MapFormatError
+        raise ScenarioError(f"{path}: pig.map: {exc}") from None
+    ref, largest = m.metadata.pipe_diameter, m.d_range[1]
+    low, high = BORE_RANGE[0] * ref, BORE_RANGE[1] * ref
+    bounds = {"low": largest, "low_open": True} if largest >= low else {"low": low}
+    return bounds | {"high": high}, (f"the bores pig.map {fmap!r} scales to, {BORE_RANGE[0]:g} to {BORE_RANGE[1]:g} "
+                                     f"times its bore {ref!r} m (pig_model.forcemap.BORE_RANGE) and above its largest "
+                                     f"bypass diameter {largest!r} m")
 
 
 def _bypass_bounds(bounds: dict, ahead: list, profile: str, what: str = "the narrowest bore ahead of the PIG") -> dict:
@@ -756,7 +785,7 @@ def _pig(path: Path, data, pipeline: PipelineConfig, profile) -> PigConfig:
                                                                                    low=0.0), unit="N")
     x0 = _initial_position(pg, pipeline.model, profile.length)
     ahead = _bores_ahead(profile, x0) if pipeline.model == "compressible" else []
-    _check_bores(path, pipeline.profile, ahead)
+    _check_bores(path, pipeline.profile, ahead, fmap)
     v0 = _initial_speed(pg)
     choices = [k for k in EXCLUSIVE_KEYS["pig"] if pg.has(k)]
     if len(choices) != 1:

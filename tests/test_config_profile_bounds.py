@@ -12,6 +12,7 @@
 import copy
 import dataclasses
 import math
+from importlib import resources
 from pathlib import Path
 
 import pytest
@@ -124,16 +125,57 @@ def test_the_valve_limits_are_refused_where_every_opening_would_be(tmp_path):
         f"{path}: pig.controller.d_initial = 1.0 m: must be finite and >= 0.05 and < 0.9868")
 
 
+def _small_map(tmp_path: Path) -> str:
+    """The bundled water map's nodes up to d = 0.25 m, for a 0.45 m bore: it scales to bores in (0.25, 0.9] m."""
+    rows = (Path(str(resources.files("pig_model") / "data")) / "water.csv").read_text(encoding="utf-8").splitlines()
+    kept = ["# pipe_diameter [m]: 0.45" if r.startswith("# pipe_diameter") else r for r in rows
+            if not (r[:1].isdigit() and float(r.split(",")[0]) > 0.25)]
+    (tmp_path / "small.csv").write_text("\n".join(kept) + "\n", encoding="utf-8")
+    return "small.csv"
+
+
 def test_a_default_initial_opening_not_below_the_bore_at_the_launch_is_refused(tmp_path):
-    """The default opening, 0.3 m within [d_min, d_max], in a 0.28 m bore at the launch."""
-    narrow = "distance [m],elevation [m],inner_diameter [m]\n0,0,0.28\n100,0,0.28\n200,0,0.9868\n"
+    """The default opening, 0.3 m within [d_min, d_max], in a 0.28 m bore at the launch (a map for it)."""
+    narrow = "distance [m],elevation [m],inner_diameter [m]\n0,0,0.28\n100,0,0.28\n200,0,0.45\n"
     spool = str(tmp_path / "narrow.csv")
-    edits = {"pipeline.profile": "narrow.csv", "pig.bypass_diameter": None,
+    edits = {"pipeline.profile": "narrow.csv", "pig.map": _small_map(tmp_path), "pig.bypass_diameter": None,
              "pig.controller": {"set_point": 2.0, "d_min": 0.05, "d_max": 0.5}}
     assert _refusal(tmp_path, "liquid_surge", edits, {"narrow.csv": narrow}) == (
         f"{tmp_path / 'liquid_surge.toml'}: pig.controller.d_initial (default: 0.3 m within [d_min, d_max]) = 0.3 m: "
         f"must be finite and >= 0.05 and < the bore at the launch 0.28 m, at 0.0 m (pipeline.profile {spool!r}, "
         "line 2)")
+    edits["pig.controller"]["d_initial"] = 0.2
+    assert scenario_from_data(*_scenario(tmp_path, "liquid_surge", edits)).pig.controller.d_initial == 0.2
+
+
+@pytest.mark.parametrize(("bore", "line"), [(0.65, 4), (1.9736000000000002, 4)])
+def test_a_bore_ahead_the_map_does_not_scale_to_is_refused(tmp_path, bore, line):
+    """PigTransit scales the map to the local bore (``ForceMap.configure``): within 0.5 to 2 times its 0.9868 m
+    and above its largest bypass diameter, 0.65 m."""
+    files = {"spool.csv": SPOOL.replace("0.7", repr(bore))}
+    spool = str(tmp_path / "spool.csv")
+    rule = "> 0.65 and <= 1.9736"
+    assert _refusal(tmp_path, "liquid_surge", _spool(tmp_path, {}), files) == (
+        f"{tmp_path / 'liquid_surge.toml'}: pipeline.profile {spool!r}, line {line}: inner_diameter = {bore!r} m: "
+        f"must be finite and {rule}: the bores pig.map 'crude_oil' scales to, 0.5 to 2 times its bore 0.9868 m "
+        "(pig_model.forcemap.BORE_RANGE) and above its largest bypass diameter 0.65 m")
+    for ok in (math.nextafter(0.65, 1.0), 1.9736):
+        files = {"spool.csv": SPOOL.replace("0.7", repr(ok))}
+        assert scenario_from_data(*_scenario(tmp_path, "liquid_surge", _spool(tmp_path, {}), files))
+
+
+def test_the_pig_fmu_refuses_mid_run_a_bore_its_map_does_not_scale_to(tmp_path, fmu_dir):
+    """Without the loader's check, PigTransit refused the 0.6 m spool 1 m down the line: the bundled map's
+    largest bypass diameter is 0.65 m."""
+    files = {"spool.csv": SPOOL}
+    sc = scenario_from_data(*_scenario(tmp_path, "liquid_surge", _spool(tmp_path, {"pig.initial_speed": 3.0}),
+                                       files))
+    narrow = tmp_path / "narrow.csv"
+    narrow.write_text(SPOOL.replace("0.7", "0.6"), encoding="utf-8")
+    sc = dataclasses.replace(sc, pipeline=dataclasses.replace(sc.pipeline, profile=str(narrow)))
+    with pytest.raises(SimulationError, match=r"PigTransit: step at t = [0-9.]+ s discarded: pipe_inner_diameter = "
+                                              r"0\.6 m: must exceed the map's largest bypass diameter 0\.65 m$"):
+        run_scenario(sc, stop_time=20.0, fmu_dir=fmu_dir, progress=False)
 
 
 def test_the_loader_refuses_the_bypass_the_pig_fmu_refuses_mid_run(tmp_path, fmu_dir):
