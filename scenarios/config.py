@@ -98,6 +98,7 @@ nested beyond the parser's recursion limit are refused with the file named.
 from __future__ import annotations
 
 import contextvars
+import dataclasses
 import itertools
 import math
 import re
@@ -539,8 +540,8 @@ def _schedule_file(path: Path, st: _Table, model: str) -> str:
     Raises
     ------
     ScenarioError
-        Naming the key and the reader's message: the schedule file, its line, the column and the value as
-        written, and what is allowed.
+        Naming the key and the reader's message: the schedule file, its line, the column, the value (as
+        written where it is no finite number) and what is allowed.
     """
     from pig_model.pipeline import load_schedule
     from pig_model.schedule import load_value_schedule
@@ -659,16 +660,16 @@ def _pipeline(path: Path, data) -> tuple[PipelineConfig, object]:
                           schedule_file=sfile), line
 
 
-def _controller(ct: _Table, ahead: list, profile: str) -> ControllerConfig:
+def _controller(ct: _Table, ahead: _Ahead | None, profile: str) -> ControllerConfig:
     """``[pig.controller]``, within the SpeedController FMU's bounds (and the PIG's of its valve opening): the
-    valve's closed limit below every bore ``ahead`` of the PIG (:func:`_bores_ahead`) and the map's, as is every
+    valve's closed limit below every bore ``ahead`` of the PIG (``None``: none) and the map's, as is every
     opening, and its initial opening below the bore at the launch and the map's, which PigTransit checks first."""
     sc = limits.SPEED_CONTROLLER
     d_min = ct.number("d_min", parameters.VALVE_D_MIN, unit="m", **_bypass_bounds(
         _within((sc, "d_min"), (limits.PIG_TRANSIT, "bypass_diameter"), low=0.0, low_open=True), ahead, profile))
     d_max = ct.number("d_max", parameters.VALVE_D_MAX, **_within((sc, "d_max"), low=d_min, low_open=True), unit="m")
-    start = _bypass_bounds(_within((sc, "d_initial"), low=d_min, high=d_max), ahead[:1], profile,
-                           "the bore at the launch")
+    launch = dataclasses.replace(ahead, bores=ahead.bores[:1]) if ahead else None
+    start = _bypass_bounds(_within((sc, "d_initial"), low=d_min, high=d_max), launch, profile, "the bore at the launch")
     c = ControllerConfig(
         set_point=ct.number("set_point", **_within((sc, "target_speed"), low=0.0, low_open=True), unit="m/s"),
         kp=ct.number("kp", parameters.CONTROLLER_KP, **_within((sc, "kp"), low=0.0), unit="m per m/s"),
@@ -694,44 +695,64 @@ def _initial_position(pg: _Table, model: str, length: float) -> float:
 
 
 @dataclass(frozen=True)
-class _Bore:
-    """A bore [m] of the profile the PIG meets at ``distance`` [m], and ``where`` in the profile (``"line 7"``)."""
+class _Ahead:
+    """The bores [m] a PIG launched at ``x0`` [m] meets on its way to the receiver, as the compressible line gives
+    them (``inner_diameter_at_pig``: the profile's bore at the PIG, linear between stations): ``bores[0]`` at ``x0``
+    (its row's at a station), then each station's beyond, the first the profile's row ``row + 1``; among them are
+    the least and the greatest bore on the way."""
 
-    distance: float
-    bore: float
-    where: str
+    profile: object
+    x0: float
+    row: int  # the last station at or before x0
+    bores: tuple
+
+    @classmethod
+    def of(cls, profile, x0: float) -> _Ahead:
+        from bisect import bisect_right
+
+        k = bisect_right(profile.distance, x0) - 1  # 0 <= x0 < the length
+        here = profile.inner_diameter[k] if profile.distance[k] == x0 else profile.bore(x0)
+        return cls(profile, x0, k, (here, *profile.inner_diameter[k + 1:]))
+
+    def where(self, i: int) -> tuple[float, str]:
+        """``(distance [m], where in the profile)`` of ``bores[i]``: ``"line 7"``, or between two rows."""
+        from pig_model.tables import row_name
+
+        k, lines = self.row + i, self.profile.lines
+        if i or self.profile.distance[k] == self.x0:
+            return self.profile.distance[k], row_name(k, lines)
+        return self.x0, f"the launch position, between {row_name(k, lines)} and {row_name(k + 1, lines)}"
 
 
-def _bores_ahead(profile, x0: float) -> list[_Bore]:
-    """The bores a PIG launched at ``x0`` [m] meets on its way to the receiver as the compressible line gives them
-    (``inner_diameter_at_pig``, the profile's bore at the PIG, linear between stations): the bore at ``x0`` (its
-    row's at a station) and every station's beyond, among which are the least and the greatest on the way."""
-    from bisect import bisect_right
-
-    from pig_model.tables import row_name
-
-    X, D, lines = profile.distance, profile.inner_diameter, profile.lines
-    k = bisect_right(X, x0) - 1  # the last station at or before x0 (0 <= x0 < the length)
-    here = _Bore(x0, D[k], row_name(k, lines)) if X[k] == x0 else _Bore(
-        x0, profile.bore(x0), f"the launch position, between {row_name(k, lines)} and {row_name(k + 1, lines)}")
-    return [here] + [_Bore(X[j], D[j], row_name(j, lines)) for j in range(k + 1, len(X))]
-
-
-def _check_bores(path: Path, profile: str, ahead: list, fmap: str) -> None:
-    """Refuse a bore ``ahead`` of the PIG (:func:`_bores_ahead`) that PigTransit would refuse when the PIG got
-    there: outside its ``pipe_inner_diameter`` bounds (above ``limits.BORE_LIMIT``), or outside the bores the map
-    ``fmap`` scales to (:func:`_map_bores`); naming its row and column."""
-    if not ahead:
+def _check_bores(path: Path, profile: str, ahead: _Ahead | None, fmap: str) -> None:
+    """Refuse a bore ``ahead`` of the PIG that PigTransit would refuse when the PIG got there: outside its
+    ``pipe_inner_diameter`` bounds (above ``limits.BORE_LIMIT``), or outside the bores the map ``fmap`` scales to
+    (:func:`_map_bores`); naming the first such bore's row and column."""
+    if ahead is None:
         return
-    bounds = _within((limits.PIG_TRANSIT, "pipe_inner_diameter"))
     scaled, why = _map_bores(path, fmap)
-    for b in ahead:
-        name = f"{path}: pipeline.profile {profile!r}, {b.where}: inner_diameter"
-        check_number(name, b.bore, "m", **bounds, error=ScenarioError)
+    rules = ((_within((limits.PIG_TRANSIT, "pipe_inner_diameter")), ""), (scaled, f": {why}"))
+    bores = ahead.bores
+    for bounds, because in rules:
+        for v in (min(bores), max(bores)):  # both within the bounds: all are
+            try:
+                check_number("", v, **bounds)
+            except ValueError:
+                _refuse_bore(path, profile, ahead, bounds, because)
+
+
+def _refuse_bore(path: Path, profile: str, ahead: _Ahead, bounds: dict, because: str) -> None:
+    """Raise :class:`ScenarioError` for the first bore ``ahead`` outside ``bounds``, naming its row and column,
+    ``because`` after the message."""
+    for i, v in enumerate(ahead.bores):
         try:
-            check_number(name, b.bore, "m", **scaled, error=ScenarioError)
-        except ScenarioError as exc:
-            raise ScenarioError(f"{exc}: {why}") from None
+            check_number("", v, **bounds)
+        except ValueError:
+            name = f"{path}: pipeline.profile {profile!r}, {ahead.where(i)[1]}: inner_diameter"
+            try:
+                check_number(name, v, "m", **bounds, error=ScenarioError)
+            except ScenarioError as exc:
+                raise ScenarioError(f"{exc}{because}") from None
 
 
 def _map_bores(path: Path, fmap: str) -> tuple[dict, str]:
@@ -753,15 +774,17 @@ def _map_bores(path: Path, fmap: str) -> tuple[dict, str]:
                                      f"bypass diameter {largest!r} m")
 
 
-def _bypass_bounds(bounds: dict, ahead: list, profile: str, what: str = "the narrowest bore ahead of the PIG") -> dict:
+def _bypass_bounds(bounds: dict, ahead: _Ahead | None, profile: str,
+                   what: str = "the narrowest bore ahead of the PIG") -> dict:
     """``bounds`` (:func:`_within`'s) of a bypass diameter [m], below the force map's bore too (PigTransit's while
-    the line gives it none, ``pipe_inner_diameter`` 0) and below the narrowest of the bores ``ahead``
-    (:func:`_bores_ahead`; ``what``: how the message names it), as PigTransit's ``check_inputs`` compares them; of
-    two bounds at the same value, the one before."""
+    the line gives it none, ``pipe_inner_diameter`` 0) and below the narrowest of the bores ``ahead`` (``None``:
+    none; ``what``: how the message names it), as PigTransit's ``check_inputs`` compares them; of two bounds at
+    the same value, the one before."""
     highs = [(parameters.PIPE_DIAMETER, "")]
-    if ahead:
-        b = min(ahead, key=lambda b: b.bore)  # the first of the narrowest
-        highs.append((b.bore, f"{what} {b.bore!r} m, at {b.distance!r} m (pipeline.profile {profile!r}, {b.where})"))
+    if ahead is not None:
+        i = min(range(len(ahead.bores)), key=ahead.bores.__getitem__)  # the first of the narrowest
+        (at, where), bore = ahead.where(i), ahead.bores[i]
+        highs.append((bore, f"{what} {bore!r} m, at {at!r} m (pipeline.profile {profile!r}, {where})"))
     for high, text in highs:
         if bounds["high"] is None or high < bounds["high"] or (high == bounds["high"] and not bounds["high_open"]):
             bounds = bounds | {"high": high, "high_open": True, "high_text": text}
@@ -784,7 +807,7 @@ def _pig(path: Path, data, pipeline: PipelineConfig, profile) -> PigConfig:
     n2 = pg.number("seal_contact_force", parameters.SEAL_CONTACT_FORCE, **_within((pig, "seal_contact_force"),
                                                                                    low=0.0), unit="N")
     x0 = _initial_position(pg, pipeline.model, profile.length)
-    ahead = _bores_ahead(profile, x0) if pipeline.model == "compressible" else []
+    ahead = _Ahead.of(profile, x0) if pipeline.model == "compressible" else None
     _check_bores(path, pipeline.profile, ahead, fmap)
     v0 = _initial_speed(pg)
     choices = [k for k in EXCLUSIVE_KEYS["pig"] if pg.has(k)]

@@ -6,7 +6,9 @@
   0.7 m``). A rigid line gives the PIG no bore (``pipe_inner_diameter`` 0, the map's), so there the profile's
   bores bound nothing.
 * A row of ``pipeline.flow_schedule.file`` outside the line FMU's bounds, read by the FMU's own reader.
-* A profile bore ahead of the PIG above ``limits.BORE_LIMIT`` (PigTransit's ``pipe_inner_diameter`` bound).
+* On a compressible line, a profile bore ahead of the PIG above ``limits.BORE_LIMIT`` (PigTransit's
+  ``pipe_inner_diameter`` bound) or outside the bores its force map scales to (``ForceMap.configure``:
+  ``pipe_inner_diameter = 0.6 m: must exceed the map's largest bypass diameter 0.65 m``).
 """
 
 import copy
@@ -58,7 +60,8 @@ def _refusal(tmp_path: Path, name: str, edits: dict, files: dict | None = None) 
     return str(info.value)
 
 
-def _spool(tmp_path: Path, edits: dict) -> dict:
+def _spool(edits: dict) -> dict:
+    """Edits of liquid_surge (a compressible line) onto :data:`SPOOL` (``spool.csv``) and ``edits``."""
     return {"pipeline.profile": "spool.csv", "pipeline.compressible.cells": 30, **edits}
 
 
@@ -108,14 +111,14 @@ def test_the_valve_limits_are_refused_where_every_opening_would_be(tmp_path):
     ctrl = {"pig.bypass_diameter": None, "pig.controller": {"set_point": 2.0, "d_min": 0.05, "d_max": 0.9}}
     path = tmp_path / "liquid_surge.toml"
     d_min = {**ctrl, "pig.controller.d_min": 0.7}
-    assert _refusal(tmp_path, "liquid_surge", _spool(tmp_path, d_min), files) == (
+    assert _refusal(tmp_path, "liquid_surge", _spool(d_min), files) == (
         f"{path}: pig.controller.d_min = 0.7 m: must be finite and >= 0.001 and < the narrowest bore ahead of the "
         f"PIG 0.7 m, at 1.0 m (pipeline.profile {spool!r}, line 4)")
     start = {**ctrl, "pig.initial_position": 10.0, "pig.controller.d_initial": 0.7}
-    assert _refusal(tmp_path, "liquid_surge", _spool(tmp_path, start), files) == (
+    assert _refusal(tmp_path, "liquid_surge", _spool(start), files) == (
         f"{path}: pig.controller.d_initial = 0.7 m: must be finite and >= 0.05 and < the bore at the launch 0.7 m, "
         f"at 10.0 m (pipeline.profile {spool!r}, the launch position, between line 4 and line 5)")
-    sc = scenario_from_data(*_scenario(tmp_path, "liquid_surge", _spool(tmp_path, ctrl), files))
+    sc = scenario_from_data(*_scenario(tmp_path, "liquid_surge", _spool(ctrl), files))
     assert (sc.pig.controller.d_max, sc.pig.controller.d_initial) == (0.9, 0.3)
     rigid = {"pig.controller.d_min": 0.9868, "pig.controller.d_max": 1.5}
     path = tmp_path / "speed_control.toml"
@@ -155,20 +158,20 @@ def test_a_bore_ahead_the_map_does_not_scale_to_is_refused(tmp_path, bore, line)
     files = {"spool.csv": SPOOL.replace("0.7", repr(bore))}
     spool = str(tmp_path / "spool.csv")
     rule = "> 0.65 and <= 1.9736"
-    assert _refusal(tmp_path, "liquid_surge", _spool(tmp_path, {}), files) == (
+    assert _refusal(tmp_path, "liquid_surge", _spool({}), files) == (
         f"{tmp_path / 'liquid_surge.toml'}: pipeline.profile {spool!r}, line {line}: inner_diameter = {bore!r} m: "
         f"must be finite and {rule}: the bores pig.map 'crude_oil' scales to, 0.5 to 2 times its bore 0.9868 m "
         "(pig_model.forcemap.BORE_RANGE) and above its largest bypass diameter 0.65 m")
     for ok in (math.nextafter(0.65, 1.0), 1.9736):
         files = {"spool.csv": SPOOL.replace("0.7", repr(ok))}
-        assert scenario_from_data(*_scenario(tmp_path, "liquid_surge", _spool(tmp_path, {}), files))
+        assert scenario_from_data(*_scenario(tmp_path, "liquid_surge", _spool({}), files))
 
 
 def test_the_pig_fmu_refuses_mid_run_a_bore_its_map_does_not_scale_to(tmp_path, fmu_dir):
     """Without the loader's check, PigTransit refused the 0.6 m spool 1 m down the line: the bundled map's
     largest bypass diameter is 0.65 m."""
     files = {"spool.csv": SPOOL}
-    sc = scenario_from_data(*_scenario(tmp_path, "liquid_surge", _spool(tmp_path, {"pig.initial_speed": 3.0}),
+    sc = scenario_from_data(*_scenario(tmp_path, "liquid_surge", _spool({"pig.initial_speed": 3.0}),
                                        files))
     narrow = tmp_path / "narrow.csv"
     narrow.write_text(SPOOL.replace("0.7", "0.6"), encoding="utf-8")
@@ -183,13 +186,13 @@ def test_the_loader_refuses_the_bypass_the_pig_fmu_refuses_mid_run(tmp_path, fmu
     bypass just below the spool's bore passes it."""
     files = {"spool.csv": SPOOL}
     launch = {"pig.bypass_diameter": 0.2, "pig.initial_speed": 3.0}
-    sc = scenario_from_data(*_scenario(tmp_path, "liquid_surge", _spool(tmp_path, launch), files))
+    sc = scenario_from_data(*_scenario(tmp_path, "liquid_surge", _spool(launch), files))
     wide = dataclasses.replace(sc, pig=dataclasses.replace(sc.pig, bypass_diameter=0.72))
     with pytest.raises(SimulationError, match=r"PigTransit: step at t = [0-9.]+ s discarded: bypass_diameter = "
                                               r"0\.72 m: must be below the pipe diameter 0\.7 m$"):
         run_scenario(wide, stop_time=20.0, fmu_dir=fmu_dir, progress=False)
     assert "< the narrowest bore ahead of the PIG 0.7 m, at 1.0 m" in _refusal(
-        tmp_path, "liquid_surge", _spool(tmp_path, {**launch, "pig.bypass_diameter": 0.72}), files)
+        tmp_path, "liquid_surge", _spool({**launch, "pig.bypass_diameter": 0.72}), files)
     below = dataclasses.replace(sc, pig=dataclasses.replace(sc.pig, bypass_diameter=math.nextafter(0.7, 0.0)))
     assert max(run_scenario(below, stop_time=20.0, fmu_dir=fmu_dir, progress=False).trace["position"]) > 1.0
 
