@@ -59,7 +59,8 @@ A scenario is a TOML file with three tables (units SI, as in the comments)::
     # ki = 0.1                      # [m per m]  (d changes by ki * error per second)
     # d_min = 0.05                  # valve limits [m]
     # d_max = 0.5
-    # d_initial = 0.3               # [m], default 0.3 (pig_model.parameters), clamped into the limits
+    # d_initial = 0.3               # the law's bias [m] (its opening at no error, no integral), default 0.3
+                                    # (pig_model.parameters), clamped into the limits
 
     [run]
     stop_time = 60000.0             # [s]
@@ -190,7 +191,8 @@ class ScenarioError(ValueError):
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """PI bypass controller: set-point [m/s], gains, valve limits and initial opening [m].
+    """PI bypass controller: set-point [m/s], gains, valve limits and the law's bias ``d_initial`` [m] (its opening
+    at no speed error and no integral; the launch opening is the law's at the launch speed).
 
     ``d_initial`` defaults to ``parameters.VALVE_D_INITIAL`` clamped into ``[d_min, d_max]`` (this is the
     one place that default is applied).
@@ -663,7 +665,8 @@ def _pipeline(path: Path, data) -> tuple[PipelineConfig, object]:
 def _controller(ct: _Table, ahead: _Ahead | None, profile: str) -> ControllerConfig:
     """``[pig.controller]``, within the SpeedController FMU's bounds (and the PIG's of its valve opening): the
     valve's closed limit below every bore ``ahead`` of the PIG (``None``: none) and the map's, as is every
-    opening, and its initial opening below the bore at the launch and the map's, which PigTransit checks first."""
+    opening, and its bias ``d_initial`` below the bore at the launch and the map's (the launch opening, the law's
+    at the launch speed, is at most ``d_initial`` for a PIG launched below its set-point)."""
     sc = limits.SPEED_CONTROLLER
     d_min = ct.number("d_min", parameters.VALVE_D_MIN, unit="m", **_bypass_bounds(
         _within((sc, "d_min"), (limits.PIG_TRANSIT, "bypass_diameter"), low=0.0, low_open=True), ahead, profile))
