@@ -38,7 +38,7 @@ import numpy as np
 
 from pig_model import __version__, limits, parameters
 from pig_model.barotropic import GASES, IdealGas, Liquid, get_gas
-from pig_model.compressible import PRESSURE_PROBES, Inlet, Outlet
+from pig_model.compressible import INLET_COLUMNS, PRESSURE_PROBES, Inlet, Outlet
 from pig_model.compressible import CompressibleLine as Line
 from pig_model.pipeline import Pump
 from pig_model.profile import load_profile
@@ -46,9 +46,7 @@ from pig_model.schedule import Schedule, load_value_schedule
 
 FLUIDS = (*GASES, "ideal_gas", "liquid")
 INITIAL_STATES = ("rest", "steady")
-INLET_SET = {"pressure": ("inlet_set_pressure", "inlet_pressure", "Pa"),
-             "flow": ("inlet_set_flow", "inlet_flow", "m3/s"),
-             "mass_flow": ("inlet_set_mass_flow", "inlet_mass_flow", "kg/s")}
+INLET_SET = {mode: (f"inlet_set_{mode}", *INLET_COLUMNS[mode]) for mode in ("pressure", "flow", "mass_flow")}
 """Per inlet mode: the constant's parameter, the schedule column and its unit."""
 
 

@@ -116,6 +116,12 @@ PRESSURE_PROBES = 21
 line's surges (every 5 % of its length), few enough to pass as FMU outputs every step."""
 
 
+INLET_COLUMNS = {"pressure": ("inlet_pressure", "Pa"), "flow": ("inlet_flow", "m3/s"),
+                 "mass_flow": ("inlet_mass_flow", "kg/s")}
+"""Per scheduled :class:`Inlet` kind: the schedule's column and unit in a schedule file
+(``time [s],inlet_flow [m3/s]``)."""
+
+
 @dataclass(frozen=True)
 class Inlet:
     """Inlet boundary.

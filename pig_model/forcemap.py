@@ -271,11 +271,7 @@ class ForceMap:
         check_number("fluid_density", rho, "kg/m3", low=0.0, low_open=True)
         check_number("friction_coefficient", mu, "", low=0.0, low_open=True)
         check_number("seal_contact_force", n2, "N", low=0.0)
-        ref = m.pipe_diameter
-        check_number("pipe_inner_diameter", bore, "m", low=BORE_RANGE[0] * ref, high=BORE_RANGE[1] * ref)
-        if bore <= self._D[-1]:
-            raise ValueError(f"pipe_inner_diameter = {bore!r} m: must exceed the map's largest bypass diameter "
-                             f"{self._D[-1]!r} m")
+        self.check_bore(bore)
         self.density = rho
         self.friction_coefficient = mu
         self.seal_contact_force = n2
@@ -288,6 +284,21 @@ class ForceMap:
         self._kF = ratio
         self._kN = ratio**m.seal_force_exponent
         return self
+
+    def check_bore(self, bore: float, name: str = "pipe_inner_diameter", error: type[Exception] = ValueError) -> float:
+        """``bore`` [m] if the map scales to it (see "Bore scaling"): within :data:`BORE_RANGE` of the map's bore and
+        above its largest bypass diameter; the one statement of that rule (:meth:`configure`, the scenario loader).
+
+        Raises
+        ------
+        error
+            ``"<name> = <bore> m: ..."``, naming the bound it breaks.
+        """
+        ref = self.metadata.pipe_diameter
+        bore = check_number(name, bore, "m", low=BORE_RANGE[0] * ref, high=BORE_RANGE[1] * ref, error=error)
+        if bore <= self._D[-1]:
+            raise error(f"{name} = {bore!r} m: must exceed the map's largest bypass diameter {self._D[-1]!r} m")
+        return bore
 
     def copy(self, **conditions) -> ForceMap:
         """A new map on the same tables, configured with ``conditions`` (see :meth:`configure`)."""

@@ -50,7 +50,8 @@ A scenario is a TOML file with three tables (units SI, as in the comments)::
                                     # the bore the PIG is in (pig_model.contact); replaces mu_k N2, mu_s N2
     initial_position = 0.0          # [m]
     initial_speed = 0.0             # launch speed [m/s], default 0 (from rest), or "steady": the local
-                                    # equilibrium speed at the launch flow, inclination and bypass
+                                    # equilibrium speed at the launch flow, inclination and bypass (with a
+                                    # controller at its d_initial: the law's opening there starts a transient)
     bypass_diameter = 0.3           # a fixed bypass [m], or
     # target_speed = 2.0            # size the bypass for this steady speed at the initial flow [m/s], or
     # [pig.controller]              # an active bypass valve held at a speed set-point by a PI controller
@@ -79,17 +80,17 @@ scenario's value by its bounds; the rows of a ``flow_schedule.file`` are read
 by the line FMU's own reader within its bounds, each refusal naming the file,
 line, column and value. ``pig.initial_position`` lies below the profile's
 length, which is a PIG's ``pipe_length``. A bypass (``pig.bypass_diameter``,
-the valve's ``d_min`` and ``d_initial``) lies below the force map's bore
-(0.9868 m), which PigTransit compares it with while the line gives it no bore
-(a rigid line, throughout). A compressible line gives the PIG the profile's
-bore where it is (``inner_diameter_at_pig``): there the profile's bores ahead
-of the PIG (at the launch and at every station beyond) lie within
+and the valve's ``d_max``, which bounds every opening) lies below the force
+map's bore (0.9868 m for the bundled maps; the map is read), which PigTransit
+compares it with at its start and, on a rigid line, throughout. A compressible
+line gives the PIG the profile's bore where it is (``inner_diameter_at_pig``,
+linear between rows), and the PIG may reach any of them (reverse flow pushes
+it back to the launcher): there every row's bore lies within
 ``limits.BORE_LIMIT`` and the bores the force map scales to (within
-``forcemap.BORE_RANGE`` of its bore, above its largest bypass diameter: the map
-is read), and a fixed bypass and ``d_min`` below the narrowest of
-them, ``d_initial`` below the bore at the launch, as PigTransit compares them
-(``check_inputs``), each refusal naming the row; the bypass a ``target_speed``
-sizes is known only at the run's start and is not checked. A scenario file is at
+``forcemap.BORE_RANGE`` of its bore, above its largest bypass diameter:
+``ForceMap.check_bore``), and the bypass below the narrowest of them, as
+PigTransit compares them (``check_inputs``), each refusal naming the row; the
+bypass a ``target_speed`` sizes is known only at the run's start and is not checked. A scenario file is at
 most :data:`MAX_SCENARIO_BYTES` and its dotted keys have at most
 :data:`MAX_KEY_DEPTH` parts, checked before parsing (Python's TOML parser
 takes time quadratic in a dotted key's depth); arrays and inline tables
@@ -99,7 +100,6 @@ nested beyond the parser's recursion limit are refused with the file named.
 from __future__ import annotations
 
 import contextvars
-import dataclasses
 import itertools
 import math
 import re
@@ -109,7 +109,7 @@ from pathlib import Path
 
 from pig_model import limits, parameters
 from pig_model.checks import check_number
-from pig_model.tables import not_a_file
+from pig_model.tables import not_a_file, row_name
 
 __all__ = ["ScenarioError", "Scenario", "PipelineConfig", "PigConfig", "ControllerConfig", "RunConfig",
            "load_scenario", "BUNDLED_SCENARIOS", "SCENARIO_DESCRIPTIONS", "scenario_path", "DEFAULT_SCENARIO",
@@ -529,11 +529,6 @@ def _flow_schedule(path: Path, st: _Table, model: str, inlet_bore: float) -> tup
     return quantity, None, _schedule_file(path, st, model)
 
 
-COMPRESSIBLE_FLOW_COLUMN = "inlet_flow"
-"""The column [m3/s] of a flow schedule file the CompressibleLine FMU reads (its ``INLET_SET["flow"]``; the master
-hands it ``pipeline.flow_schedule.file`` as its ``inlet_schedule``); PipelineFlow reads ``flow_rate``."""
-
-
 def _schedule_file(path: Path, st: _Table, model: str) -> str:
     """``pipeline.flow_schedule.file``, resolved, its rows read and checked by the line FMU's own reader within its
     bounds (PipelineFlow: :func:`~pig_model.pipeline.load_schedule`; CompressibleLine:
@@ -545,13 +540,14 @@ def _schedule_file(path: Path, st: _Table, model: str) -> str:
         Naming the key and the reader's message: the schedule file, its line, the column, the value (as
         written where it is no finite number) and what is allowed.
     """
+    from pig_model.compressible import INLET_COLUMNS
     from pig_model.pipeline import load_schedule
     from pig_model.schedule import load_value_schedule
 
     file = _resolve(path, "pipeline.flow_schedule.file", st.string("file"), ())
     try:
         if model == "compressible":
-            load_value_schedule(file, COMPRESSIBLE_FLOW_COLUMN, "m3/s", *limits.COMPRESSIBLE_LINE["inlet_set_flow"])
+            load_value_schedule(file, *INLET_COLUMNS["flow"], *limits.COMPRESSIBLE_LINE["inlet_set_flow"])
         else:
             load_schedule(file)
     except ValueError as exc:  # ScheduleError, and load_value_schedule's ValueError
@@ -662,26 +658,22 @@ def _pipeline(path: Path, data) -> tuple[PipelineConfig, object]:
                           schedule_file=sfile), line
 
 
-def _controller(ct: _Table, ahead: _Ahead | None, profile: str) -> ControllerConfig:
-    """``[pig.controller]``, within the SpeedController FMU's bounds (and the PIG's of its valve opening): the
-    valve's closed limit below every bore ``ahead`` of the PIG (``None``: none) and the map's, as is every
-    opening, and its bias ``d_initial`` below the bore at the launch and the map's (the launch opening, the law's
-    at the launch speed, is at most ``d_initial`` for a PIG launched below its set-point)."""
+def _controller(ct: _Table, opening: dict) -> ControllerConfig:
+    """``[pig.controller]``, within the SpeedController FMU's bounds and the PIG's of its valve opening: every
+    opening lies in ``[d_min, d_max]``, so ``d_max`` below ``opening`` (:func:`_bypass_bounds`: every bore
+    PigTransit compares an opening with) bounds them all, the launch's too."""
     sc = limits.SPEED_CONTROLLER
-    d_min = ct.number("d_min", parameters.VALVE_D_MIN, unit="m", **_bypass_bounds(
-        _within((sc, "d_min"), (limits.PIG_TRANSIT, "bypass_diameter"), low=0.0, low_open=True), ahead, profile))
-    d_max = ct.number("d_max", parameters.VALVE_D_MAX, **_within((sc, "d_max"), low=d_min, low_open=True), unit="m")
-    launch = dataclasses.replace(ahead, bores=ahead.bores[:1]) if ahead else None
-    start = _bypass_bounds(_within((sc, "d_initial"), low=d_min, high=d_max), launch, profile, "the bore at the launch")
-    c = ControllerConfig(
+    d_min = ct.number("d_min", parameters.VALVE_D_MIN, unit="m",
+                      **_within((sc, "d_min"), (limits.PIG_TRANSIT, "bypass_diameter"), low=0.0, low_open=True))
+    d_max = ct.number("d_max", parameters.VALVE_D_MAX, unit="m",
+                      **_within((sc, "d_max"), low=d_min, low_open=True, **opening))
+    return ControllerConfig(
         set_point=ct.number("set_point", **_within((sc, "target_speed"), low=0.0, low_open=True), unit="m/s"),
         kp=ct.number("kp", parameters.CONTROLLER_KP, **_within((sc, "kp"), low=0.0), unit="m per m/s"),
         ki=ct.number("ki", parameters.CONTROLLER_KI, **_within((sc, "ki"), low=0.0), unit="m per m"),
-        d_min=d_min, d_max=d_max, d_initial=ct.number("d_initial", **start, unit="m") if ct.has("d_initial") else None)
-    if not ct.has("d_initial"):  # its default, pig_model.parameters' clamped into the limits
-        default = f"{ct.path}: {ct.prefix}.d_initial (default: {parameters.VALVE_D_INITIAL!r} m within [d_min, d_max])"
-        check_number(default, c.d_initial, "m", **start, error=ScenarioError)
-    return c
+        d_min=d_min, d_max=d_max,
+        d_initial=ct.number("d_initial", **_within((sc, "d_initial"), low=d_min, high=d_max), unit="m")
+        if ct.has("d_initial") else None)
 
 
 def _initial_speed(pg: _Table) -> float | str:
@@ -697,107 +689,57 @@ def _initial_position(pg: _Table, model: str, length: float) -> float:
         high=length, high_open=True, high_text=f"the line's length {length!r} m (pipeline.profile)"))
 
 
-@dataclass(frozen=True)
-class _Ahead:
-    """The bores [m] a PIG launched at ``x0`` [m] meets on its way to the receiver, as the compressible line gives
-    them (``inner_diameter_at_pig``: the profile's bore at the PIG, linear between stations): ``bores[0]`` at ``x0``
-    (its row's at a station), then each station's beyond, the first the profile's row ``row + 1``; among them are
-    the least and the greatest bore on the way."""
-
-    profile: object
-    x0: float
-    row: int  # the last station at or before x0
-    bores: tuple
-
-    @classmethod
-    def of(cls, profile, x0: float) -> _Ahead:
-        from bisect import bisect_right
-
-        k = bisect_right(profile.distance, x0) - 1  # 0 <= x0 < the length
-        here = profile.inner_diameter[k] if profile.distance[k] == x0 else profile.bore(x0)
-        return cls(profile, x0, k, (here, *profile.inner_diameter[k + 1:]))
-
-    def where(self, i: int) -> tuple[float, str]:
-        """``(distance [m], where in the profile)`` of ``bores[i]``: ``"line 7"``, or between two rows."""
-        from pig_model.tables import row_name
-
-        k, lines = self.row + i, self.profile.lines
-        if i or self.profile.distance[k] == self.x0:
-            return self.profile.distance[k], row_name(k, lines)
-        return self.x0, f"the launch position, between {row_name(k, lines)} and {row_name(k + 1, lines)}"
-
-
-def _check_bores(path: Path, profile: str, ahead: _Ahead | None, fmap: str) -> None:
-    """Refuse a bore ``ahead`` of the PIG that PigTransit would refuse when the PIG got there: outside its
-    ``pipe_inner_diameter`` bounds (above ``limits.BORE_LIMIT``), or outside the bores the map ``fmap`` scales to
-    (:func:`_map_bores`); naming the first such bore's row and column."""
-    if ahead is None:
-        return
-    scaled, why = _map_bores(path, fmap)
-    rules = ((_within((limits.PIG_TRANSIT, "pipe_inner_diameter")), ""), (scaled, f": {why}"))
-    bores = ahead.bores
-    for bounds, because in rules:
-        for v in (min(bores), max(bores)):  # both within the bounds: all are
-            try:
-                check_number("", v, **bounds)
-            except ValueError:
-                _refuse_bore(path, profile, ahead, bounds, because)
-
-
-def _refuse_bore(path: Path, profile: str, ahead: _Ahead, bounds: dict, because: str) -> None:
-    """Raise :class:`ScenarioError` for the first bore ``ahead`` outside ``bounds``, naming its row and column,
-    ``because`` after the message."""
-    for i, v in enumerate(ahead.bores):
-        try:
-            check_number("", v, **bounds)
-        except ValueError:
-            name = f"{path}: pipeline.profile {profile!r}, {ahead.where(i)[1]}: inner_diameter"
-            try:
-                check_number(name, v, "m", **bounds, error=ScenarioError)
-            except ScenarioError as exc:
-                raise ScenarioError(f"{exc}{because}") from None
-
-
-def _map_bores(path: Path, fmap: str) -> tuple[dict, str]:
-    """The bounds (:func:`~pig_model.checks.check_number`'s) of the bores [m] the force map ``fmap`` (``pig.map``,
-    resolved) scales to, as :meth:`~pig_model.forcemap.ForceMap.configure` checks them (within
-    ``forcemap.BORE_RANGE`` of its bore, above its largest bypass diameter), and what they are, for a message."""
-    from pig_model.forcemap import BORE_RANGE
-    from pig_model.mapio import load_map
-
+def _check_bores(path: Path, name: str, profile, fmap, map_name: str) -> None:
+    """Refuse a bore of a compressible line's ``profile`` (``pipeline.profile`` ``name``) that PigTransit would
+    refuse where the PIG got to it: above ``limits.BORE_LIMIT`` (its ``pipe_inner_diameter`` bound), or one the
+    force map ``fmap`` (``pig.map`` ``map_name``) does not scale to (:meth:`~pig_model.forcemap.ForceMap.check_bore`).
+    The line gives the PIG the bore where it is, linear between rows, and the PIG may reach any of them (reverse
+    flow pushes it back to the launcher): the least and the greatest row's are checked, then, if one fails, each
+    row up to the first that does."""
+    bores = profile.inner_diameter
+    limit = _within((limits.PIG_TRANSIT, "pipe_inner_diameter"))
     try:
-        m = load_map(fmap)
-    except ValueError as exc:  # MapFormatError
-        raise ScenarioError(f"{path}: pig.map: {exc}") from None
-    ref, largest = m.metadata.pipe_diameter, m.d_range[1]
-    low, high = BORE_RANGE[0] * ref, BORE_RANGE[1] * ref
-    bounds = {"low": largest, "low_open": True} if largest >= low else {"low": low}
-    return bounds | {"high": high}, (f"the bores pig.map {fmap!r} scales to, {BORE_RANGE[0]:g} to {BORE_RANGE[1]:g} "
-                                     f"times its bore {ref!r} m (pig_model.forcemap.BORE_RANGE) and above its largest "
-                                     f"bypass diameter {largest!r} m")
+        for bore in (min(bores), max(bores)):
+            check_number("", bore, **limit)
+            fmap.check_bore(bore)
+    except ValueError:
+        from pig_model.forcemap import BORE_RANGE
+
+        ref = fmap.metadata.pipe_diameter
+        scales = (f" (the bores pig.map {map_name!r} scales to: {BORE_RANGE[0]:g} to {BORE_RANGE[1]:g} times its bore "
+                  f"{ref!r} m, pig_model.forcemap.BORE_RANGE)")
+        for k, bore in enumerate(bores):
+            where = f"{path}: pipeline.profile {name!r}, {row_name(k, profile.lines)}: inner_diameter"
+            check_number(where, bore, "m", **limit, error=ScenarioError)
+            try:
+                fmap.check_bore(bore, where, ScenarioError)
+            except ScenarioError as exc:
+                raise ScenarioError(f"{exc}{scales}") from None
 
 
-def _bypass_bounds(bounds: dict, ahead: _Ahead | None, profile: str,
-                   what: str = "the narrowest bore ahead of the PIG") -> dict:
-    """``bounds`` (:func:`_within`'s) of a bypass diameter [m], below the force map's bore too (PigTransit's while
-    the line gives it none, ``pipe_inner_diameter`` 0) and below the narrowest of the bores ``ahead`` (``None``:
-    none; ``what``: how the message names it), as PigTransit's ``check_inputs`` compares them; of two bounds at
-    the same value, the one before."""
-    highs = [(parameters.PIPE_DIAMETER, "")]
-    if ahead is not None:
-        i = min(range(len(ahead.bores)), key=ahead.bores.__getitem__)  # the first of the narrowest
-        (at, where), bore = ahead.where(i), ahead.bores[i]
-        highs.append((bore, f"{what} {bore!r} m, at {at!r} m (pipeline.profile {profile!r}, {where})"))
-    for high, text in highs:
-        if bounds["high"] is None or high < bounds["high"] or (high == bounds["high"] and not bounds["high_open"]):
-            bounds = bounds | {"high": high, "high_open": True, "high_text": text}
+def _bypass_bounds(fmap, map_name: str, name: str, profile) -> dict:
+    """The upper bound (:func:`_within`'s ``high`` keywords) of every bypass diameter [m] PigTransit takes: below
+    the force map's bore (``fmap``, ``pig.map`` ``map_name``), which it compares with at its start, and on a rigid
+    line throughout, and on a compressible line (``profile`` not ``None``: ``pipeline.profile`` ``name``) below the
+    narrowest of the line's bores, which the line gives it where it is (``check_inputs``)."""
+    ref = fmap.metadata.pipe_diameter
+    bounds = {"high": ref, "high_open": True, "high_text": f"the bore {ref!r} m of pig.map {map_name!r}"}
+    if profile is not None:
+        bores = profile.inner_diameter
+        k = min(range(len(bores)), key=bores.__getitem__)  # the first of the narrowest
+        if bores[k] < ref:
+            where = f"pipeline.profile {name!r}, {row_name(k, profile.lines)}"
+            bounds |= {"high": bores[k], "high_text": f"the narrowest bore {bores[k]!r} m of the line, at "
+                                                      f"{profile.distance[k]!r} m ({where})"}
     return bounds
 
 
 def _pig(path: Path, data, pipeline: PipelineConfig, profile) -> PigConfig:
     """``[pig]`` on ``pipeline`` (its :class:`~pig_model.profile.PipelineProfile` ``profile``), within the
-    PigTransit FMU's bounds; on a compressible line, which gives the PIG its bore, within the bores ahead of it."""
-    from pig_model.mapio import BUNDLED_MAPS
+    PigTransit FMU's bounds: the bypass below the force map's bore, and on a compressible line, which gives the PIG
+    its bore, the line's bores within those PigTransit takes and the bypass below them (:func:`_check_bores`,
+    :func:`_bypass_bounds`)."""
+    from pig_model.mapio import BUNDLED_MAPS, load_map
 
     pig = limits.PIG_TRANSIT
     pg = _Table(path, "pig", data)
@@ -810,8 +752,14 @@ def _pig(path: Path, data, pipeline: PipelineConfig, profile) -> PigConfig:
     n2 = pg.number("seal_contact_force", parameters.SEAL_CONTACT_FORCE, **_within((pig, "seal_contact_force"),
                                                                                    low=0.0), unit="N")
     x0 = _initial_position(pg, pipeline.model, profile.length)
-    ahead = _Ahead.of(profile, x0) if pipeline.model == "compressible" else None
-    _check_bores(path, pipeline.profile, ahead, fmap)
+    try:
+        loaded = load_map(fmap)
+    except ValueError as exc:  # MapFormatError
+        raise ScenarioError(f"{path}: pig.map: {exc}") from None
+    line = profile if pipeline.model == "compressible" else None
+    if line is not None:
+        _check_bores(path, pipeline.profile, line, loaded, fmap)
+    opening = _bypass_bounds(loaded, fmap, pipeline.profile, line)
     v0 = _initial_speed(pg)
     choices = [k for k in EXCLUSIVE_KEYS["pig"] if pg.has(k)]
     if len(choices) != 1:
@@ -819,12 +767,12 @@ def _pig(path: Path, data, pipeline: PipelineConfig, profile) -> PigConfig:
                             f"[pig.controller], got {choices or 'none'}")
     d = target = ctrl = None
     if choices[0] == "bypass_diameter":
-        d = pg.number("bypass_diameter", **_bypass_bounds(_within((pig, "bypass_diameter"), low=0.0, low_open=True),
-                                                          ahead, pipeline.profile), unit="m")
+        d = pg.number("bypass_diameter", **_within((pig, "bypass_diameter"), low=0.0, low_open=True, **opening),
+                      unit="m")
     elif choices[0] == "target_speed":
         target = pg.number("target_speed", low=0.0, low_open=True, unit="m/s")
     else:
-        ctrl = _controller(pg.table("controller"), ahead, pipeline.profile)
+        ctrl = _controller(pg.table("controller"), opening)
     contact = _contact_friction(pg) if pg.has("contact_friction") else None
     return PigConfig(fmap, mass, mu, mu_s, n2, x0, d, target, ctrl, v0, contact)
 

@@ -48,7 +48,7 @@ from fmpy.fmi2 import (
     fmi2Warning,
 )
 
-from pig_model.compressible import PRESSURE_PROBES
+from pig_model.compressible import INLET_COLUMNS, PRESSURE_PROBES
 from pig_model.control import PIController
 from pig_model.forcemap import MapRangeError
 from pig_model.forces import GRAVITY
@@ -62,9 +62,9 @@ from .interrupts import deferred
 
 __all__ = ["TransitResult", "run_scenario", "TRACE_COLUMNS", "TRACE_BINDINGS", "COUPLINGS", "CONTROLLER_COUPLINGS",
            "COMPRESSIBLE_COUPLINGS", "COMPRESSIBLE_TRACE_BINDINGS", "trace_bindings", "SimulationError",
-           "FmuRefusalError", "LAUNCH_FRACTION", "LAUNCH_SUBSTEPS", "LAUNCH_SPAN", "launch_substep", "extract_fmus",
-           "FmuInstances", "step_refinement", "held_step", "StepCounts", "line_start", "LINE_FMUS", "checked_times",
-           "RUN_TIME_NAMES", "scenario_time_names"]
+           "FmuRefusalError", "launch_bias", "LAUNCH_FRACTION", "LAUNCH_SUBSTEPS", "LAUNCH_SPAN", "launch_substep",
+           "extract_fmus", "FmuInstances", "step_refinement", "held_step", "StepCounts", "line_start", "LINE_FMUS",
+           "checked_times", "RUN_TIME_NAMES", "scenario_time_names"]
 
 COUPLINGS = (
     # (FMU input, source): "fmu.variable" names; "master.*" are the master's own values
@@ -515,9 +515,9 @@ def _table_file(folder: Path, name: str, header: tuple, rows) -> str:
     return str(path)
 
 
-COMPRESSIBLE_INLETS = {"flow_rate": ("flow", "inlet_flow [m3/s]"), "velocity": ("flow", "inlet_flow [m3/s]"),
-                       "mass_flow": ("mass_flow", "inlet_mass_flow [kg/s]"),
-                       "pressure": ("pressure", "inlet_pressure [Pa]")}
+COMPRESSIBLE_INLETS = {quantity: (mode, "{} [{}]".format(*INLET_COLUMNS[mode])) for quantity, mode in
+                       (("flow_rate", "flow"), ("velocity", "flow"), ("mass_flow", "mass_flow"),
+                        ("pressure", "pressure"))}
 """Per schedule quantity: the CompressibleLine inlet mode and its schedule column."""
 
 
@@ -554,21 +554,23 @@ def line_start(scenario: Scenario, folder: Path) -> tuple[str, dict]:
 
 def launch_steady_speed(scenario: Scenario, u0: float, a0: float, d0: float) -> float:
     """The PIG's local equilibrium speed [m/s] at launch: flow ``u0`` [m/s], inclination ``a0`` [rad], bypass
-    ``d0`` [m]; NaN if the map does not reach it.
-
-    With a controller, at its law's bias ``d_initial`` whatever ``d0`` (the law's opening at the launch speed,
-    :func:`controller_opening`): the valve opens again as the PIG speeds up, and a PIG launched from rest
-    would never reach the equilibrium of the opening the law's proportional part sets at rest.
-    """
+    ``d0`` [m] (with a controller its law's bias: :func:`launch_bias`); NaN if the map does not reach it."""
     pl, pg = scenario.pipeline, scenario.pig
-    if pg.controller is not None:
-        d0 = pg.controller.d_initial
     fmap = load_map(pg.map, density=pl.density, friction_coefficient=pg.friction_coefficient,
                     seal_contact_force=pg.seal_contact_force)
     try:
         return steady_speed(fmap, d0, u0, inclination=a0, mass=pg.mass).speed
     except (MapRangeError, ValueError):
         return math.nan
+
+
+def launch_bias(scenario: Scenario, d0: float) -> float:
+    """The bypass [m] the launch's steady speed (:func:`launch_steady_speed`) is taken at for a PIG launched with
+    the bypass ``d0`` [m]: ``d0``, or with a controller its law's bias ``d_initial``, not its launch opening
+    (:func:`controller_opening`): the valve opens again as the PIG speeds up, and a PIG launched from rest would
+    never reach the equilibrium of the opening the law's proportional part sets at rest."""
+    c = scenario.pig.controller
+    return d0 if c is None else c.d_initial
 
 
 def _launch(scenario: Scenario, u0: float, a0: float) -> tuple[float, float]:
@@ -983,7 +985,7 @@ def _start_scenario(scenario: Scenario, make: Callable, slaves: dict, tmp: Path)
     names = ("fluid_velocity_at_pig", "inclination_at_pig", "line_length")
     u0, a0, length = line.fmu.getReal([line.vars[k].valueReference for k in names])
     d0, v0 = _launch(scenario, u0, a0)
-    v_steady = launch_steady_speed(scenario, u0, a0, d0)
+    v_steady = launch_steady_speed(scenario, u0, a0, launch_bias(scenario, d0))
     slaves["pig"] = make("PigTransit", "pig")
     slaves["pig"].start(_pig_values(scenario, length, u0, a0, d0, v0, tmp), "PigTransit")
     if scenario.pig.controller is not None:

@@ -434,7 +434,8 @@ def _cosimulate(scenario, comps, links, h, t_stop, tmp: Path, progress, fixed_st
     ``where`` the archive's SSD for its message); the result's launch facts are the PIG's start values."""
     messages: list = []
     pig = comps["pig"][1]
-    v_steady = master.launch_steady_speed(scenario, pig["fluid_velocity"], pig["inclination"], pig["bypass_diameter"])
+    v_steady = master.launch_steady_speed(scenario, pig["fluid_velocity"], pig["inclination"],
+                                          master.launch_bias(scenario, pig["bypass_diameter"]))
 
     def start(slaves: dict) -> master._Started:
         for inst, (source, values) in comps.items():

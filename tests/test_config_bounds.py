@@ -33,7 +33,8 @@ POSITIVE = {"low": "> 0.0"}
 
 FED = {
     # (FMU, variable): (bundled scenario, key, unit, edits of the scenario, the loader's own tighter bounds)
-    ("PigTransit", "bypass_diameter"): ("paper_water", "pig.bypass_diameter", "m", {}, {"high": "< 0.9868"}),
+    ("PigTransit", "bypass_diameter"): ("paper_water", "pig.bypass_diameter", "m", {},
+                                        {"high": "< the bore 0.9868 m of pig.map 'water'"}),
     ("PigTransit", "fluid_density"): ("liquid_surge", "pipeline.density", "kg/m3", {}, POSITIVE),
     ("PigTransit", "pig_mass"): ("paper_water", "pig.mass", "kg", {}, {}),
     ("PigTransit", "friction_coefficient"): ("paper_water", "pig.friction_coefficient", "", {}, {}),
@@ -76,8 +77,9 @@ FED = {
     ("SpeedController", "target_speed"): ("speed_control", "pig.controller.set_point", "m/s", {}, POSITIVE),
     ("SpeedController", "kp"): ("speed_control", "pig.controller.kp", "m per m/s", {}, {}),
     ("SpeedController", "ki"): ("speed_control", "pig.controller.ki", "m per m", {}, {}),
-    ("SpeedController", "d_min"): ("speed_control", "pig.controller.d_min", "m", {}, {"high": "< 0.9868"}),
-    ("SpeedController", "d_max"): ("speed_control", "pig.controller.d_max", "m", {}, {"low": "> 0.05"}),
+    ("SpeedController", "d_min"): ("speed_control", "pig.controller.d_min", "m", {}, {}),
+    ("SpeedController", "d_max"): ("speed_control", "pig.controller.d_max", "m", {},
+                                   {"low": "> 0.05", "high": "< the bore 0.9868 m of pig.map 'crude_oil'"}),
     ("SpeedController", "d_initial"): ("speed_control", "pig.controller.d_initial", "m", {},
                                        {"low": ">= 0.05", "high": "<= 0.5"}),
 }
@@ -92,7 +94,7 @@ NOT_FED = {
     ("PigTransit", "fluid_velocity"): "the line's output at the PIG",
     ("PigTransit", "inclination"): "the line's output at the PIG",
     ("PigTransit", "pipe_inner_diameter"): "the line's output at the PIG (on a compressible line the profile's "
-                                           "bores ahead of it: tests/test_config_profile_bounds.py)",
+                                           "bores: tests/test_config_profile_bounds.py)",
     ("PigTransit", "pipe_length"): "the profile's length (test_a_profile_shorter_than_a_pig_is_refused)",
     ("PigTransit", "friction_force"): "an output", ("PigTransit", "arrival_time"): "an output",
     ("PipelineFlow", "pig_pressure_drop"): "the PIG's output",
@@ -216,7 +218,8 @@ def test_a_velocity_schedule_is_held_to_the_flow_rate_limit_in_the_inlet_bore():
     ({"pig.initial_position": 1000.0}, "pig.initial_position = 1000.0 m: must be finite and >= 0.0 and < the "
                                        "line's length 1000.0 m (pipeline.profile)"),
     ({"pipeline.roughness": 0.05}, "pipeline.roughness = 0.05 m: must be finite and >= 0.0 and <= 0.01"),
-    ({"pig.bypass_diameter": 5e-4}, "pig.bypass_diameter = 0.0005 m: must be finite and >= 0.001 and < 0.9868"),
+    ({"pig.bypass_diameter": 5e-4}, "pig.bypass_diameter = 0.0005 m: must be finite and >= 0.001 and < the bore "
+                                    "0.9868 m of pig.map 'water'"),
 ])
 def test_the_reviewed_examples_are_refused_naming_file_and_key(edits, message):
     """The newcomer review's examples (paper_water: a 1 km line), each refused by an FMU before."""

@@ -1,14 +1,14 @@
 """The loader refuses, naming file, key, row and value, what an FMU refused only mid-run before.
 
-* A bypass (a fixed one, the valve's closed limit, its initial opening) not below a bore of the profile ahead of
-  the PIG: on a compressible line PigTransit takes the line's ``inner_diameter_at_pig`` as its bore and refused
-  the step the PIG reached it (``check_inputs``: ``bypass_diameter = 0.72 m: must be below the pipe diameter
-  0.7 m``). A rigid line gives the PIG no bore (``pipe_inner_diameter`` 0, the map's), so there the profile's
-  bores bound nothing.
+* A bypass (a fixed one, or the valve's open limit ``d_max``, which bounds every opening) not below the force
+  map's own bore (PigTransit compares it with at its start, and on a rigid line throughout) or, on a compressible
+  line, not below a bore of the profile: there PigTransit takes the line's ``inner_diameter_at_pig`` as its bore
+  and refused the step the PIG reached it (``check_inputs``: ``bypass_diameter = 0.72 m: must be below the pipe
+  diameter 0.7 m``). The PIG may reach every row (reverse flow pushes it back to the launcher).
 * A row of ``pipeline.flow_schedule.file`` outside the line FMU's bounds, read by the FMU's own reader.
-* On a compressible line, a profile bore ahead of the PIG above ``limits.BORE_LIMIT`` (PigTransit's
-  ``pipe_inner_diameter`` bound) or outside the bores its force map scales to (``ForceMap.configure``:
-  ``pipe_inner_diameter = 0.6 m: must exceed the map's largest bypass diameter 0.65 m``).
+* On a compressible line, a profile bore above ``limits.BORE_LIMIT`` (PigTransit's ``pipe_inner_diameter`` bound)
+  or outside the bores its force map scales to (``ForceMap.check_bore``: ``pipe_inner_diameter = 0.6 m: must
+  exceed the map's largest bypass diameter 0.65 m``).
 """
 
 import copy
@@ -22,7 +22,6 @@ import pytest
 from pig_model import limits
 from pig_transit.config import (
     BUNDLED_SCENARIOS,
-    COMPRESSIBLE_FLOW_COLUMN,
     Scenario,
     ScenarioError,
     load_scenario,
@@ -77,19 +76,19 @@ def _gas_surge(edits: dict):
     return scenario_from_data(path, data)
 
 
-def test_a_bypass_not_below_the_narrowest_bore_ahead_is_refused():
-    """gas_surge's spool narrows its 0.9868 m bore to 0.9552 m at 4000.01 m (line 6 of its profile)."""
+def test_a_bypass_not_below_the_narrowest_bore_of_the_line_is_refused():
+    """gas_surge's spool narrows its 0.9868 m bore to 0.9552 m at 4000.01 m (line 6 of its profile); a PIG launched
+    beyond it is refused too: reverse flow can push it back to the launcher, through the spool."""
     path = read_scenario_data("gas_surge")[0]
     profile = str(path.parent / "gas_surge_profile.csv")
-    with pytest.raises(ScenarioError) as info:
-        _gas_surge({"pig.bypass_diameter": 0.9552})
-    assert str(info.value) == (
-        f"{path}: pig.bypass_diameter = 0.9552 m: must be finite and >= 0.001 and < the narrowest bore ahead of the "
-        f"PIG 0.9552 m, at 4000.01 m (pipeline.profile {profile!r}, line 6)")
+    message = (f"{path}: pig.bypass_diameter = 0.9552 m: must be finite and >= 0.001 and < the narrowest bore "
+               f"0.9552 m of the line, at 4000.01 m (pipeline.profile {profile!r}, line 6)")
+    for launch in ({}, {"pig.initial_position": 5000.0}):
+        with pytest.raises(ScenarioError) as info:
+            _gas_surge({"pig.bypass_diameter": 0.9552, **launch})
+        assert str(info.value) == message
     below = math.nextafter(0.9552, 0.0)
     assert _gas_surge({"pig.bypass_diameter": below}).pig.bypass_diameter == below
-    # launched beyond the spool, the PIG meets only the 0.9868 m bore: the map's bound holds
-    assert _gas_surge({"pig.bypass_diameter": 0.96, "pig.initial_position": 5000.0}).pig.bypass_diameter == 0.96
 
 
 def test_a_rigid_line_bounds_the_bypass_by_the_maps_bore_alone(tmp_path):
@@ -100,32 +99,27 @@ def test_a_rigid_line_bounds_the_bypass_by_the_maps_bore_alone(tmp_path):
     assert sc.pig.bypass_diameter == 0.72
     path = tmp_path / "paper_water.toml"
     assert _refusal(tmp_path, "paper_water", {"pipeline.profile": "spool.csv", "pig.bypass_diameter": 0.9868},
-                    files) == f"{path}: pig.bypass_diameter = 0.9868 m: must be finite and >= 0.001 and < 0.9868"
+                    files) == (f"{path}: pig.bypass_diameter = 0.9868 m: must be finite and >= 0.001 and < the bore "
+                               "0.9868 m of pig.map 'water'")
 
 
-def test_the_valve_limits_are_refused_where_every_opening_would_be(tmp_path):
-    """Every opening is at least d_min, so d_min not below a bore ahead is refused wherever the PIG gets there;
-    the initial opening meets the bore at the launch (and the map's at initialisation); d_max bounds nothing."""
+def test_the_valves_open_limit_is_refused_where_an_opening_would_be(tmp_path):
+    """Every opening the controller gives (the launch's too: the law's at the launch speed, above ``d_initial``
+    for a PIG launched faster than its set-point) lies in [d_min, d_max]: d_max not below a bore is refused."""
     files = {"spool.csv": SPOOL}
     spool = str(tmp_path / "spool.csv")
-    ctrl = {"pig.bypass_diameter": None, "pig.controller": {"set_point": 2.0, "d_min": 0.05, "d_max": 0.9}}
+    ctrl = {"pig.bypass_diameter": None, "pig.controller": {"set_point": 2.0, "d_min": 0.05, "d_max": 0.7}}
     path = tmp_path / "liquid_surge.toml"
-    d_min = {**ctrl, "pig.controller.d_min": 0.7}
-    assert _refusal(tmp_path, "liquid_surge", _spool(d_min), files) == (
-        f"{path}: pig.controller.d_min = 0.7 m: must be finite and >= 0.001 and < the narrowest bore ahead of the "
-        f"PIG 0.7 m, at 1.0 m (pipeline.profile {spool!r}, line 4)")
-    start = {**ctrl, "pig.initial_position": 10.0, "pig.controller.d_initial": 0.7}
-    assert _refusal(tmp_path, "liquid_surge", _spool(start), files) == (
-        f"{path}: pig.controller.d_initial = 0.7 m: must be finite and >= 0.05 and < the bore at the launch 0.7 m, "
-        f"at 10.0 m (pipeline.profile {spool!r}, the launch position, between line 4 and line 5)")
+    assert _refusal(tmp_path, "liquid_surge", _spool(ctrl), files) == (
+        f"{path}: pig.controller.d_max = 0.7 m: must be finite and > 0.05 and < the narrowest bore 0.7 m of the "
+        f"line, at 1.0 m (pipeline.profile {spool!r}, line 4)")
+    ctrl["pig.controller"]["d_max"] = math.nextafter(0.7, 0.0)
     sc = scenario_from_data(*_scenario(tmp_path, "liquid_surge", _spool(ctrl), files))
-    assert (sc.pig.controller.d_max, sc.pig.controller.d_initial) == (0.9, 0.3)
-    rigid = {"pig.controller.d_min": 0.9868, "pig.controller.d_max": 1.5}
+    assert (sc.pig.controller.d_max, sc.pig.controller.d_initial) == (math.nextafter(0.7, 0.0), 0.3)
     path = tmp_path / "speed_control.toml"
-    assert _refusal(tmp_path, "speed_control", rigid) == (
-        f"{path}: pig.controller.d_min = 0.9868 m: must be finite and >= 0.001 and < 0.9868")
-    assert _refusal(tmp_path, "speed_control", {"pig.controller.d_initial": 1.0, "pig.controller.d_max": 1.5}) == (
-        f"{path}: pig.controller.d_initial = 1.0 m: must be finite and >= 0.05 and < 0.9868")
+    assert _refusal(tmp_path, "speed_control", {"pig.controller.d_max": 1.5}) == (
+        f"{path}: pig.controller.d_max = 1.5 m: must be finite and > 0.05 and < the bore 0.9868 m of pig.map "
+        "'crude_oil'")
 
 
 def _small_map(tmp_path: Path) -> str:
@@ -137,31 +131,27 @@ def _small_map(tmp_path: Path) -> str:
     return "small.csv"
 
 
-def test_a_default_initial_opening_not_below_the_bore_at_the_launch_is_refused(tmp_path):
-    """The default opening, 0.3 m within [d_min, d_max], in a 0.28 m bore at the launch (a map for it)."""
-    narrow = "distance [m],elevation [m],inner_diameter [m]\n0,0,0.28\n100,0,0.28\n200,0,0.45\n"
-    spool = str(tmp_path / "narrow.csv")
-    edits = {"pipeline.profile": "narrow.csv", "pig.map": _small_map(tmp_path), "pig.bypass_diameter": None,
-             "pig.controller": {"set_point": 2.0, "d_min": 0.05, "d_max": 0.5}}
-    assert _refusal(tmp_path, "liquid_surge", edits, {"narrow.csv": narrow}) == (
-        f"{tmp_path / 'liquid_surge.toml'}: pig.controller.d_initial (default: 0.3 m within [d_min, d_max]) = 0.3 m: "
-        f"must be finite and >= 0.05 and < the bore at the launch 0.28 m, at 0.0 m (pipeline.profile {spool!r}, "
-        "line 2)")
-    edits["pig.controller"]["d_initial"] = 0.2
-    assert scenario_from_data(*_scenario(tmp_path, "liquid_surge", edits)).pig.controller.d_initial == 0.2
+def test_a_custom_maps_own_bore_bounds_the_bypass(tmp_path):
+    """PigTransit compares the bypass with its map's bore (0.45 m for this map), not the bundled maps' 0.9868 m."""
+    edits = {"pig.map": _small_map(tmp_path), "pig.bypass_diameter": 0.45}
+    assert _refusal(tmp_path, "paper_water", edits) == (
+        f"{tmp_path / 'paper_water.toml'}: pig.bypass_diameter = 0.45 m: must be finite and >= 0.001 and < the bore "
+        f"0.45 m of pig.map {str(tmp_path / 'small.csv')!r}")
+    edits["pig.bypass_diameter"] = 0.2
+    assert scenario_from_data(*_scenario(tmp_path, "paper_water", edits)).pig.bypass_diameter == 0.2
 
 
 @pytest.mark.parametrize(("bore", "line"), [(0.65, 4), (1.9736000000000002, 4)])
-def test_a_bore_ahead_the_map_does_not_scale_to_is_refused(tmp_path, bore, line):
+def test_a_bore_the_map_does_not_scale_to_is_refused(tmp_path, bore, line):
     """PigTransit scales the map to the local bore (``ForceMap.configure``): within 0.5 to 2 times its 0.9868 m
     and above its largest bypass diameter, 0.65 m."""
     files = {"spool.csv": SPOOL.replace("0.7", repr(bore))}
     spool = str(tmp_path / "spool.csv")
-    rule = "> 0.65 and <= 1.9736"
+    rule = "exceed the map's largest bypass diameter 0.65 m" if bore < 1.0 else "be finite and >= 0.4934 and <= 1.9736"
     assert _refusal(tmp_path, "liquid_surge", _spool({}), files) == (
         f"{tmp_path / 'liquid_surge.toml'}: pipeline.profile {spool!r}, line {line}: inner_diameter = {bore!r} m: "
-        f"must be finite and {rule}: the bores pig.map 'crude_oil' scales to, 0.5 to 2 times its bore 0.9868 m "
-        "(pig_model.forcemap.BORE_RANGE) and above its largest bypass diameter 0.65 m")
+        f"must {rule} (the bores pig.map 'crude_oil' scales to: 0.5 to 2 times its bore 0.9868 m, "
+        "pig_model.forcemap.BORE_RANGE)")
     for ok in (math.nextafter(0.65, 1.0), 1.9736):
         files = {"spool.csv": SPOOL.replace("0.7", repr(ok))}
         assert scenario_from_data(*_scenario(tmp_path, "liquid_surge", _spool({}), files))
@@ -191,33 +181,25 @@ def test_the_loader_refuses_the_bypass_the_pig_fmu_refuses_mid_run(tmp_path, fmu
     with pytest.raises(SimulationError, match=r"PigTransit: step at t = [0-9.]+ s discarded: bypass_diameter = "
                                               r"0\.72 m: must be below the pipe diameter 0\.7 m$"):
         run_scenario(wide, stop_time=20.0, fmu_dir=fmu_dir, progress=False)
-    assert "< the narrowest bore ahead of the PIG 0.7 m, at 1.0 m" in _refusal(
+    assert "< the narrowest bore 0.7 m of the line, at 1.0 m" in _refusal(
         tmp_path, "liquid_surge", _spool({**launch, "pig.bypass_diameter": 0.72}), files)
     below = dataclasses.replace(sc, pig=dataclasses.replace(sc.pig, bypass_diameter=math.nextafter(0.7, 0.0)))
     assert max(run_scenario(below, stop_time=20.0, fmu_dir=fmu_dir, progress=False).trace["position"]) > 1.0
 
 
-def test_a_profile_bore_above_the_bore_limit_ahead_of_the_pig_is_refused(tmp_path):
-    """PigTransit's ``pipe_inner_diameter`` is at most ``limits.BORE_LIMIT`` (10 m); on a rigid line the PIG gets
-    no bore, and a bore behind the launch it never meets."""
+def test_a_profile_bore_above_the_bore_limit_is_refused(tmp_path):
+    """PigTransit's ``pipe_inner_diameter`` is at most ``limits.BORE_LIMIT`` (10 m), wherever the PIG meets it: a row
+    behind the launch too (reverse flow pushes it back); on a rigid line the PIG gets no bore."""
     wide = "distance [m],elevation [m],inner_diameter [m]\n0,0,0.9868\n100,0,12.5\n2000,0,0.9868\n"
     profile = str(tmp_path / "wide.csv")
     edits = {"pipeline.profile": "wide.csv"}
     path = tmp_path / "liquid_surge.toml"
     assert limits.BORE_LIMIT == 10.0
-    assert _refusal(tmp_path, "liquid_surge", edits, {"wide.csv": wide}) == (
-        f"{path}: pipeline.profile {profile!r}, line 3: inner_diameter = 12.5 m: must be finite and >= 0.0 and "
-        "<= 10.0")
-    at = 12.5 + (200.0 - 100.0) / 1900.0 * (0.9868 - 12.5)  # the bore at a launch at 200 m, linear between rows
-    assert _refusal(tmp_path, "liquid_surge", {**edits, "pig.initial_position": 200.0}) == (
-        f"{path}: pipeline.profile {profile!r}, the launch position, between line 3 and line 4: inner_diameter = "
-        f"{at!r} m: must be finite and >= 0.0 and <= 10.0")
+    message = (f"{path}: pipeline.profile {profile!r}, line 3: inner_diameter = 12.5 m: must be finite and >= 0.0 "
+               "and <= 10.0")
+    assert _refusal(tmp_path, "liquid_surge", edits, {"wide.csv": wide}) == message
+    assert _refusal(tmp_path, "liquid_surge", {**edits, "pig.initial_position": 200.0}) == message
     assert load_scenario(_write_rigid(tmp_path, "wide.csv")).pipeline.profile == profile
-    behind = "distance [m],elevation [m],inner_diameter [m]\n0,0,0.9868\n100,0,12.5\n150,0,0.9868\n2000,0,0.9868\n"
-    sc = scenario_from_data(*_scenario(tmp_path, "liquid_surge", {"pipeline.profile": "behind.csv",
-                                                                   "pig.initial_position": 200.0},
-                                       {"behind.csv": behind}))
-    assert sc.pig.initial_position == 200.0
 
 
 def _write_rigid(tmp_path: Path, profile: str) -> Path:
@@ -252,9 +234,6 @@ def test_a_rigid_lines_schedule_file_row_outside_the_bounds_is_refused(tmp_path,
 
 def test_a_compressible_lines_schedule_file_is_read_as_the_compressible_line_reads_it(tmp_path):
     """CompressibleLine reads its ``inlet_flow [m3/s]`` column within ``inlet_set_flow``'s bounds."""
-    from pig_transit_fmu.CompressibleLine import INLET_SET
-
-    assert COMPRESSIBLE_FLOW_COLUMN == INLET_SET["flow"][1]
     path, q = tmp_path / "liquid_surge.toml", tmp_path / "q.csv"
     files = {"q.csv": "time [s],inlet_flow [m3/s]\n0,1.0\n10,-150\n"}
     assert _refusal(tmp_path, "liquid_surge", _schedule_file("q.csv"), files) == (

@@ -27,8 +27,9 @@ def crude_run(fmu_dir):
 
 
 def _drop_at_rest(scenario, trace) -> float:
-    """The map's pressure drop [Pa] across a PIG at rest (slip ``w = U``) at row 0's bypass and flow velocity."""
-    fmap = load_map(scenario.pig.map)
+    """The map's pressure drop [Pa] across a PIG at rest (slip ``w = U``) at row 0's bypass and flow velocity, in
+    the scenario's fluid (the density at the PIG at row 0; the bore the map's)."""
+    fmap = load_map(scenario.pig.map, density=scenario.pipeline.density)
     return fmap.evaluate(float(trace["bypass_diameter"][0]), float(trace["fluid_velocity"][0]))[2]
 
 
