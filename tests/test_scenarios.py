@@ -104,9 +104,9 @@ stop_time = 100.0
     (("[pig]", "[pig]\ncolour = 'red'"), r"bad.toml: unknown key pig.colour; allowed in \[pig\]"),
     (("bypass_diameter = 0.3", "bypass_diameter = 'wide'"), r"pig.bypass_diameter = 'wide': must be a number \[m\]$"),
     (("bypass_diameter = 0.3", "bypass_diameter = -0.3"),
-     r"pig.bypass_diameter = -0.3 m: must be finite and >= 0.001 and < 0.9868$"),
+     r"pig.bypass_diameter = -0.3 m: must be finite and >= 0.001 and < the bore 0.9868 m of pig.map 'water'$"),
     (("bypass_diameter = 0.3", "bypass_diameter = 0.9868"),  # the bore itself: no PIG body left
-     r"pig.bypass_diameter = 0.9868 m: must be finite and >= 0.001 and < 0.9868$"),
+     r"pig.bypass_diameter = 0.9868 m: must be finite and >= 0.001 and < the bore 0.9868 m of pig.map 'water'$"),
     (("stop_time = 100.0", "stop_time = 100.0\nstep = 0"),  # as written: 0, not 0.0
      r"run.step = 0 s: must be finite and > 0.0 and <= the stop time 100.0 s \(run.stop_time\)$"),
     (("fluid = \"water\"", "fluid = \"honey\""), r"pipeline.fluid = 'honey': must be one of water, crude_oil"),
