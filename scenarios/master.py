@@ -587,7 +587,7 @@ def _launch(scenario: Scenario, u0: float, a0: float) -> tuple[float, float]:
     if pg.controller is not None:
         d0 = pg.controller.d_initial
     elif pg.target_speed is not None:
-        d0 = bypass_for_speed(fmap, pg.target_speed, u0)
+        d0 = bypass_for_speed(fmap, pg.target_speed, u0, name=f"{scenario.path}: pig.target_speed")
     else:
         d0 = pg.bypass_diameter
     if pg.initial_speed != "steady":

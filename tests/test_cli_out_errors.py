@@ -96,7 +96,8 @@ def test_a_refused_export_leaves_no_folder_it_made(tmp_path, cache, capsys):
     out = tmp_path / "work" / "new" / "deep" / "fast.ssp"
     assert main(["export-ssp", str(scenario), "--out", str(out)]) == 2
     out_, err = capsys.readouterr()
-    assert out_ == "" and err.startswith("pig-transit export-ssp: error: target_speed = 50.0 m/s: reachable ")
+    assert out_ == "" and err.startswith(f"pig-transit export-ssp: error: {scenario}: pig.target_speed = 50.0 m/s: "
+                                         "reachable steady speeds at U = ")
     assert len(err.splitlines()) == 1
     assert list(scenario.parent.iterdir()) == [scenario]
 
