@@ -12,6 +12,8 @@ from pathlib import Path
 from pig_model.checks import check_number, parse_number
 from pig_model.tables import not_a_file
 
+from .outputs import special_file
+
 __all__ = ["count", "number", "file_out", "file_in", "metadata_text", "refuse_ignored", "options_of"]
 
 ESCAPED_BYTES = range(0xDC80, 0xDD00)
@@ -50,6 +52,9 @@ def file_out(option: str, suffix: str | None = None, what: str = ""):
         path = Path(text)
         if path.is_dir():
             raise argparse.ArgumentTypeError(f"{option} {text}: is a folder, not a file; name the file to write")
+        kind = special_file(path)
+        if kind is not None:
+            raise argparse.ArgumentTypeError(f"{option} {text}: is {kind}, not a file; name a file to write")
         base = next(p for p in path.absolute().parents if p.exists())
         if not base.is_dir():
             raise argparse.ArgumentTypeError(f"{option} {text}: a part of the path is a file, not a folder")

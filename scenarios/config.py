@@ -82,14 +82,16 @@ line, column and value. ``pig.initial_position`` lies below the profile's
 length, which is a PIG's ``pipe_length``. A bypass (``pig.bypass_diameter``,
 and the valve's ``d_max``, which bounds every opening) lies below the force
 map's bore (0.9868 m for the bundled maps; the map is read), which PigTransit
-compares it with at its start and, on a rigid line, throughout. A compressible
-line gives the PIG the profile's bore where it is (``inner_diameter_at_pig``,
-linear between rows), and the PIG may reach any of them (reverse flow pushes
-it back to the launcher): there every row's bore lies within
-``limits.BORE_LIMIT`` and the bores the force map scales to (within
-``forcemap.BORE_RANGE`` of its bore, above its largest bypass diameter:
-``ForceMap.check_bore``), and the bypass below the narrowest of them, as
-PigTransit compares them (``check_inputs``), each refusal naming the row; the
+compares it with at its start and, on a rigid line, throughout, and below the
+narrowest bore of the profile, which the PIG must pass (the refusal names the
+row). A compressible line gives the PIG the profile's bore where it is
+(``inner_diameter_at_pig``, linear between rows), and the PIG may reach any of
+them (reverse flow pushes it back to the launcher): there every row's bore
+lies within ``limits.BORE_LIMIT`` and the bores the force map scales to
+(within ``forcemap.BORE_RANGE`` of its bore, above its largest bypass
+diameter: ``ForceMap.check_bore``). A rigid line gives the PIG the flow over
+the area of the bore where it is, so there a flow schedule stays within
+PigTransit's ``fluid_velocity`` bound in the narrowest bore. The
 bypass a ``target_speed`` sizes is known only at the run's start and is not checked. A scenario file is at
 most :data:`MAX_SCENARIO_BYTES` and its dotted keys have at most
 :data:`MAX_KEY_DEPTH` parts, checked before parsing (Python's TOML parser
@@ -505,20 +507,38 @@ def _schedule_points(st: _Table, key: str = "points", low=None, high=None, why: 
     return tuple((float(t), float(v)) for t, v in pts)
 
 
-def _flow_schedule(path: Path, st: _Table, model: str, inlet_bore: float) -> tuple[str, tuple | None, str | None]:
-    """``(quantity, points or None, file or None)`` of ``[pipeline.flow_schedule]``; points within
-    :data:`SCHEDULE_BOUNDS` (a velocity [m/s] in the inlet bore ``inlet_bore`` [m])."""
+def _flow_limit(model: str, narrowest: float) -> tuple[float, str]:
+    """``(largest |flow rate| [m3/s] a schedule may ask for, why)``: the line FMUs' ``MAX_FLOW_RATE``, and on a rigid
+    line, which gives the PIG the flow over the area of the bore where it is, PigTransit's ``fluid_velocity`` bound
+    in the line's narrowest bore ``narrowest`` [m]."""
+    from pig_model.geometry import circle_area
+
+    top, why = limits.MAX_FLOW_RATE, f"+-{limits.MAX_FLOW_RATE:g} m3/s"
+    if model == "rigid":
+        speed = limits.PIG_TRANSIT["fluid_velocity"][1]
+        if speed * circle_area(narrowest) < top:
+            top = speed * circle_area(narrowest)
+            why = (f"+-{top:.6g} m3/s, {speed:g} m/s (PigTransit's fluid_velocity) in the narrowest bore "
+                   f"{narrowest!r} m (pipeline.profile)")
+    return top, why
+
+
+def _flow_schedule(path: Path, st: _Table, model: str, profile) -> tuple[str, tuple | None, str | None]:
+    """``(quantity, points or None, file or None)`` of ``[pipeline.flow_schedule]`` on the line of ``profile``;
+    points within :data:`SCHEDULE_BOUNDS`, a flow within :func:`_flow_limit` (a velocity [m/s] in the inlet bore)."""
     quantities = ("flow_rate", "velocity") + (COMPRESSIBLE_QUANTITIES if model == "compressible" else ())
     quantity = st.string("quantity", "flow_rate", choices=quantities)
     if st.has("points") == st.has("file"):
         raise ScenarioError(f"{path}: [pipeline.flow_schedule] needs exactly one of 'points' and 'file'")
+    top, within = _flow_limit(model, min(profile.inner_diameter))
     if quantity == "velocity":
         from pig_model.geometry import circle_area
 
-        top = limits.MAX_FLOW_RATE / circle_area(inlet_bore)
-        why = (f" m/s: a flow rate within +-{limits.MAX_FLOW_RATE:g} m3/s in the inlet bore {inlet_bore!r} m "
-               "(pipeline.profile)")
-        bounds = (-top, top, why)
+        inlet = profile.bore(0.0)
+        bounds = (-top / circle_area(inlet), top / circle_area(inlet),
+                  f" m/s: a flow rate within {within} in the inlet bore {inlet!r} m (pipeline.profile)")
+    elif quantity == "flow_rate":
+        bounds = (-top, top, f" m3/s: within {within}" if top < limits.MAX_FLOW_RATE else "")
     else:
         bounds = (*SCHEDULE_BOUNDS[quantity], "")
     if st.has("points"):
@@ -526,13 +546,14 @@ def _flow_schedule(path: Path, st: _Table, model: str, inlet_bore: float) -> tup
     if quantity != "flow_rate":
         raise ScenarioError(f"{path}: pipeline.flow_schedule.quantity = {quantity!r}: a schedule file "
                             "holds flow_rate [m3/s]")
-    return quantity, None, _schedule_file(path, st, model)
+    return quantity, None, _schedule_file(path, st, model, (top, within))
 
 
-def _schedule_file(path: Path, st: _Table, model: str) -> str:
+def _schedule_file(path: Path, st: _Table, model: str, limit: tuple[float, str]) -> str:
     """``pipeline.flow_schedule.file``, resolved, its rows read and checked by the line FMU's own reader within its
     bounds (PipelineFlow: :func:`~pig_model.pipeline.load_schedule`; CompressibleLine:
-    :func:`~pig_model.schedule.load_value_schedule` within ``inlet_set_flow``'s), so the FMU refuses none of them.
+    :func:`~pig_model.schedule.load_value_schedule` within ``inlet_set_flow``'s), so the FMU refuses none of them,
+    and on a rigid line within ``limit``, :func:`_flow_limit`'s.
 
     Raises
     ------
@@ -548,10 +569,16 @@ def _schedule_file(path: Path, st: _Table, model: str) -> str:
     try:
         if model == "compressible":
             load_value_schedule(file, *INLET_COLUMNS["flow"], *limits.COMPRESSIBLE_LINE["inlet_set_flow"])
-        else:
-            load_schedule(file)
+            return file
+        schedule = load_schedule(file)
     except ValueError as exc:  # ScheduleError, and load_value_schedule's ValueError
         raise ScenarioError(f"{path}: pipeline.flow_schedule.file: {exc}") from None
+    top, within = limit
+    bad = next((k for k, q in enumerate(schedule.flow_rate) if abs(q) > top), None)
+    if bad is not None:
+        raise ScenarioError(f"{path}: pipeline.flow_schedule.file: flow_schedule file {file}, "
+                            f"{row_name(bad, schedule.lines)}: flow_rate = {schedule.flow_rate[bad]!r} m3/s: "
+                            f"must be within {within}")
     return file
 
 
@@ -653,7 +680,7 @@ def _pipeline(path: Path, data) -> tuple[PipelineConfig, object]:
               "roughness": roughness, "receiver_pressure": receiver, "model": model, "compressible": comp}
     if pl.has("pump"):
         return PipelineConfig(**common, pump=_pump(pl.table("pump"), LINE_BOUNDS[model]), schedule=None), line
-    quantity, schedule, sfile = _flow_schedule(path, pl.table("flow_schedule"), model, line.bore(0.0))
+    quantity, schedule, sfile = _flow_schedule(path, pl.table("flow_schedule"), model, line)
     return PipelineConfig(**common, pump=None, schedule=schedule, schedule_quantity=quantity,
                           schedule_file=sfile), line
 
@@ -720,17 +747,17 @@ def _check_bores(path: Path, name: str, profile, fmap, map_name: str) -> None:
 def _bypass_bounds(fmap, map_name: str, name: str, profile) -> dict:
     """The upper bound (:func:`_within`'s ``high`` keywords) of every bypass diameter [m] PigTransit takes: below
     the force map's bore (``fmap``, ``pig.map`` ``map_name``), which it compares with at its start, and on a rigid
-    line throughout, and on a compressible line (``profile`` not ``None``: ``pipeline.profile`` ``name``) below the
-    narrowest of the line's bores, which the line gives it where it is (``check_inputs``)."""
+    line throughout, and below the narrowest bore of the line's ``profile`` (``pipeline.profile`` ``name``), which
+    a compressible line gives it where it is (``check_inputs``), and which a hole must be narrower than on any
+    line (the PIG must pass every bore)."""
     ref = fmap.metadata.pipe_diameter
     bounds = {"high": ref, "high_open": True, "high_text": f"the bore {ref!r} m of pig.map {map_name!r}"}
-    if profile is not None:
-        bores = profile.inner_diameter
-        k = min(range(len(bores)), key=bores.__getitem__)  # the first of the narrowest
-        if bores[k] < ref:
-            where = f"pipeline.profile {name!r}, {row_name(k, profile.lines)}"
-            bounds |= {"high": bores[k], "high_text": f"the narrowest bore {bores[k]!r} m of the line, at "
-                                                      f"{profile.distance[k]!r} m ({where})"}
+    bores = profile.inner_diameter
+    k = min(range(len(bores)), key=bores.__getitem__)  # the first of the narrowest
+    if bores[k] < ref:
+        where = f"pipeline.profile {name!r}, {row_name(k, profile.lines)}"
+        bounds |= {"high": bores[k], "high_text": f"the narrowest bore {bores[k]!r} m of the line, at "
+                                                  f"{profile.distance[k]!r} m ({where})"}
     return bounds
 
 
@@ -756,10 +783,9 @@ def _pig(path: Path, data, pipeline: PipelineConfig, profile) -> PigConfig:
         loaded = load_map(fmap)
     except ValueError as exc:  # MapFormatError
         raise ScenarioError(f"{path}: pig.map: {exc}") from None
-    line = profile if pipeline.model == "compressible" else None
-    if line is not None:
-        _check_bores(path, pipeline.profile, line, loaded, fmap)
-    opening = _bypass_bounds(loaded, fmap, pipeline.profile, line)
+    if pipeline.model == "compressible":
+        _check_bores(path, pipeline.profile, profile, loaded, fmap)
+    opening = _bypass_bounds(loaded, fmap, pipeline.profile, profile)
     v0 = _initial_speed(pg)
     choices = [k for k in EXCLUSIVE_KEYS["pig"] if pg.has(k)]
     if len(choices) != 1:

@@ -26,8 +26,10 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import fcntl
 import os
+import stat
 from pathlib import Path
 
 __all__ = ["OutputFolderError", "OutputFileError", "output_folder", "atomic_file", "remove_stale_charts", "MARKER",
@@ -39,6 +41,24 @@ LOCK = ".pig-transit.lock"
 
 class OutputFolderError(ValueError):
     """The output folder cannot be used (a file, not writable, or locked by another run)."""
+
+
+WRITE_ERRNOS = frozenset((errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EIO))
+"""``errno`` values of an :class:`OSError` that say a file could not be written (a full disk or quota, a file too
+large, a read-only or failing file system): inside :func:`output_folder`'s block they are refused naming the
+folder; another :class:`OSError` there (an input file missing) stays the OS's own."""
+
+
+def special_file(path: Path) -> str | None:
+    """What ``path`` is if it exists and is a device, a FIFO or a socket (``"a character device"``), else
+    ``None``: an output file must not be put in its place (a rename would replace ``/dev/full`` itself)."""
+    try:
+        mode = path.stat().st_mode
+    except OSError:
+        return None
+    kinds = ((stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"), (stat.S_ISFIFO, "a FIFO"),
+             (stat.S_ISSOCK, "a socket"))
+    return next((kind for test, kind in kinds if test(mode)), None)
 
 
 class OutputFileError(OSError):
@@ -105,6 +125,9 @@ def atomic_file(path: str | Path, mode: str = "w", option: str | None = None):
     """
     path = Path(path)
     tmp = path.with_name(f".{path.name}.part-{os.getpid()}")
+    kind = None if option is None else special_file(path)
+    if kind is not None:
+        raise OutputFileError(f"{option} {path}: is {kind}, not a file; name a file to write")
     created = [] if option is None else _file_parent(path, option)
     try:
         with _refused(path, option):
@@ -296,7 +319,13 @@ def output_folder(path: str | Path, option: str = "--out", completes: bool = Tru
                      "or from an earlier run\n")
         written: list[Path] = []
         try:
-            yield path, written
+            try:
+                yield path, written
+            except OSError as exc:
+                if exc.errno not in WRITE_ERRNOS:
+                    raise
+                raise OutputFolderError(f"{option} {path}: cannot write the run's files there "
+                                        f"({exc.strerror or exc})") from exc
         except KeyboardInterrupt:
             raise
         except BaseException:

@@ -10,6 +10,7 @@ opens beside the file (``.NAME.part-PID``, this process's pid: the commands run 
 
 import errno
 import os
+import stat
 import zipfile
 from pathlib import Path
 
@@ -109,3 +110,33 @@ def test_sweep_report_refuses_quiet(tmp_path, capsys):
                                        f"redraws the report of the runs in {folder} and runs none, so --quiet would "
                                        "be ignored; give --quiet with a sweep file to run, not with --report\n")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_an_out_naming_a_device_or_fifo_is_refused_and_left_as_it_is(tmp_path, capsys):
+    """A rename onto ``--out`` would replace the device itself (``/dev/full``, as root): refused before any work."""
+    fifo = tmp_path / "fifo.csv"
+    os.mkfifo(fifo)
+    args = ["map", "orifice", "--holes", "4", "--hole-diameter", "0.1", "--loss-coefficient", "1.5", "--out"]
+    for target, kind in ((Path("/dev/null"), "a character device"), (fifo, "a FIFO")):
+        with pytest.raises(SystemExit):
+            main([*args, str(target)])
+        assert f"--out {target}: is {kind}, not a file; name a file to write" in capsys.readouterr().err
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode) and stat.S_ISFIFO(os.stat(fifo).st_mode)
+    with pytest.raises(OutputFileError, match=r"^--out /dev/null: is a character device, not a file; name a file"):
+        with atomic_file(Path("/dev/null"), option="--out"):
+            pass
+
+
+def test_a_run_whose_disk_fills_is_refused_naming_its_folder(tmp_path, monkeypatch, capsys):
+    """A full disk as ``run`` writes ``trace.csv``: one error line naming ``--out`` and the folder, exit 2."""
+    from pig_transit import report
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(report, "write_table", full)
+    out = tmp_path / "run"
+    assert main(["run", "paper_water", "--no-plots", "--no-step-check", "--stop-time", "5", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err == (f"pig-transit run: error: --out {out}: cannot write the run's files there (No space left on "
+                   "device)\n")

@@ -91,16 +91,43 @@ def test_a_bypass_not_below_the_narrowest_bore_of_the_line_is_refused():
     assert _gas_surge({"pig.bypass_diameter": below}).pig.bypass_diameter == below
 
 
-def test_a_rigid_line_bounds_the_bypass_by_the_maps_bore_alone(tmp_path):
-    """PipelineFlow gives the PIG no bore: PigTransit compares the bypass with the map's 0.9868 m throughout."""
+def test_a_rigid_line_bounds_the_bypass_by_its_narrowest_bore_too(tmp_path):
+    """PipelineFlow gives the PIG no bore (PigTransit compares the bypass with the map's 0.9868 m), but the PIG
+    must still pass the 0.7 m spool: a wider hole is refused, naming the row."""
     files = {"spool.csv": SPOOL}
-    sc = scenario_from_data(*_scenario(tmp_path, "paper_water", {"pipeline.profile": "spool.csv",
-                                                                  "pig.bypass_diameter": 0.72}, files))
-    assert sc.pig.bypass_diameter == 0.72
+    spool = str(tmp_path / "spool.csv")
     path = tmp_path / "paper_water.toml"
-    assert _refusal(tmp_path, "paper_water", {"pipeline.profile": "spool.csv", "pig.bypass_diameter": 0.9868},
-                    files) == (f"{path}: pig.bypass_diameter = 0.9868 m: must be finite and >= 0.001 and < the bore "
-                               "0.9868 m of pig.map 'water'")
+    assert _refusal(tmp_path, "paper_water", {"pipeline.profile": "spool.csv", "pig.bypass_diameter": 0.72},
+                    files) == (f"{path}: pig.bypass_diameter = 0.72 m: must be finite and >= 0.001 and < the "
+                               f"narrowest bore 0.7 m of the line, at 1.0 m (pipeline.profile {spool!r}, line 4)")
+    assert _refusal(tmp_path, "paper_water", {"pig.bypass_diameter": 0.9868}) == (
+        f"{path}: pig.bypass_diameter = 0.9868 m: must be finite and >= 0.001 and < the bore 0.9868 m of pig.map "
+        "'water'")
+    below = math.nextafter(0.7, 0.0)
+    edits = {"pipeline.profile": "spool.csv", "pig.bypass_diameter": below}
+    assert scenario_from_data(*_scenario(tmp_path, "paper_water", edits, files)).pig.bypass_diameter == below
+
+
+NARROW = "distance [m],elevation [m],inner_diameter [m]\n0,0,0.9868\n500,0,0.5\n1000,0,0.5\n"
+"""A 1 km rigid line narrowing to 0.5 m (line 3 of the file): 200 m/s there is 39.27 m3/s."""
+
+
+def test_a_rigid_lines_flow_schedule_stays_within_the_pigs_speed_bound_in_the_narrowest_bore(tmp_path):
+    """PipelineFlow gives the PIG the flow over the area of the bore where it is, and PigTransit refuses a
+    ``fluid_velocity`` above 200 m/s: 100 m3/s (within the line's own 100 m3/s) is 509 m/s in the 0.5 m bore."""
+    top = 200.0 * math.pi / 4 * 0.5**2
+    files = {"narrow.csv": NARROW, "q.csv": "time [s],flow_rate [m3/s]\n0,0.5\n5,100\n"}
+    path, q = tmp_path / "paper_water.toml", tmp_path / "q.csv"
+    within = f"+-{top:.6g} m3/s, 200 m/s (PigTransit's fluid_velocity) in the narrowest bore 0.5 m (pipeline.profile)"
+    points = {"pipeline.profile": "narrow.csv", f"{SCHEDULE}.quantity": "flow_rate",
+              f"{SCHEDULE}.points": [[0.0, 0.5], [5.0, 100.0]]}
+    assert _refusal(tmp_path, "paper_water", points, files) == (
+        f"{path}: {SCHEDULE}.points: value 100.0 outside [{-top:g}, {top:g}] m3/s: within {within}")
+    edits = {"pipeline.profile": "narrow.csv", **_schedule_file("q.csv")}
+    assert _refusal(tmp_path, "paper_water", edits) == (
+        f"{path}: {SCHEDULE}.file: flow_schedule file {q}, line 3: flow_rate = 100.0 m3/s: must be within {within}")
+    points[f"{SCHEDULE}.points"] = [[0.0, 0.5], [5.0, 39.0]]
+    assert scenario_from_data(*_scenario(tmp_path, "paper_water", points)).pipeline.schedule[-1] == (5.0, 39.0)
 
 
 def test_the_valves_open_limit_is_refused_where_an_opening_would_be(tmp_path):
