@@ -10,11 +10,11 @@ value just outside each of its bounds is refused through that key, with the exac
 it) or named as fed by no key, with the reason; a new bound fails the walk until it is one or the other.
 """
 
-import copy
 import math
 import shutil
 
 import pytest
+from scenario_edits import edited
 
 from pig_transit.cli import main
 from pig_transit.config import ScenarioError, read_scenario_data, scenario_from_data
@@ -110,23 +110,8 @@ NOT_FED = {
 }
 
 
-def _edited(name: str, edits: dict) -> tuple:
-    """``(path, data)`` of the bundled scenario ``name`` with ``edits`` (dotted key: value; ``None``: removed)."""
-    path, data = read_scenario_data(name)
-    for key, value in edits.items():
-        *tables, last = key.split(".")
-        table = data
-        for part in tables:
-            table = table.setdefault(part, {})
-        if value is None:
-            table.pop(last, None)
-        else:
-            table[last] = copy.deepcopy(value)  # a later edit must not change the caller's table
-    return path, data
-
-
 def _refusal(name: str, edits: dict) -> str:
-    path, data = _edited(name, edits)
+    path, data = edited(name, edits)
     with pytest.raises(ScenarioError) as info:
         scenario_from_data(path, data)
     return str(info.value)
@@ -162,7 +147,7 @@ def test_a_value_just_outside_an_fmu_bound_is_refused_by_its_key(fmu, name, side
     rule = " and ".join(text for text in (own.get("low", f">= {int(low) if integer else low}"),
                                           own.get("high", f"<= {int(high) if integer else high}" if high is not None
                                                   else "")) if text)
-    path = _edited(scenario, {})[0]
+    path = edited(scenario, {})[0]
     shown = f"{value!r} {unit}" if unit else repr(value)
     kind = "an integer" if integer else "finite and"
     assert _refusal(scenario, {**edits, key: value}) == f"{path}: {key} = {shown}: must be {kind} {rule}"
@@ -179,7 +164,7 @@ def test_a_schedule_point_just_outside_an_fmu_bound_is_refused(fmu, name, side, 
     low, high = FMUS[fmu].BOUNDS[name]
     value = _just_outside((low, high)[side == "high"], side, False)
     edits = {"pipeline.flow_schedule.quantity": quantity, "pipeline.flow_schedule.points": [[0.0, value]]}
-    path = _edited(scenario, {})[0]
+    path = edited(scenario, {})[0]
     assert _refusal(scenario, edits) == (f"{path}: pipeline.flow_schedule.points: value {value!r} outside "
                                          f"[{low:g}, {high:g}]")
 
@@ -191,16 +176,16 @@ def test_a_rigid_line_takes_its_flow_rates_within_the_pipeline_flow_schedule_lim
 
     above = MAX_FLOW_RATE * (1.0 + 5e-3)
     edits = {"pipeline.flow_schedule.quantity": "flow_rate", "pipeline.flow_schedule.points": [[0.0, above]]}
-    path = _edited("paper_water", {})[0]
+    path = edited("paper_water", {})[0]
     assert _refusal("paper_water", edits) == (f"{path}: pipeline.flow_schedule.points: value {above!r} outside "
                                               f"[{-MAX_FLOW_RATE:g}, {MAX_FLOW_RATE:g}]")
 
 
 def test_a_velocity_schedule_is_held_to_the_flow_rate_limit_in_the_inlet_bore():
     """2.8 m/s in paper_water's 0.9868 m bore is 2.14 m3/s; the limit 100 m3/s is 130.753 m/s there."""
-    path = _edited("paper_water", {})[0]
+    path = edited("paper_water", {})[0]
     top = 100.0 / (math.pi / 4 * 0.9868 ** 2)
-    assert scenario_from_data(*_edited("paper_water", {"pipeline.flow_schedule.points": [[0.0, top * 0.999]]}))
+    assert scenario_from_data(*edited("paper_water", {"pipeline.flow_schedule.points": [[0.0, top * 0.999]]}))
     assert _refusal("paper_water", {"pipeline.flow_schedule.points": [[0.0, 2.8], [10.0, top * 1.001]]}) == (
         f"{path}: pipeline.flow_schedule.points: value {top * 1.001!r} outside [-130.753, 130.753] m/s: a flow rate "
         "within +-100 m3/s in the inlet bore 0.9868 m (pipeline.profile)")
@@ -223,17 +208,17 @@ def test_a_velocity_schedule_is_held_to_the_flow_rate_limit_in_the_inlet_bore():
 ])
 def test_the_reviewed_examples_are_refused_naming_file_and_key(edits, message):
     """The newcomer review's examples (paper_water: a 1 km line), each refused by an FMU before."""
-    path = _edited("paper_water", {})[0]
+    path = edited("paper_water", {})[0]
     assert _refusal("paper_water", edits) == f"{path}: {message}"
 
 
 def test_a_gas_line_needs_a_receiver_pressure_above_zero():
     """A gas's density is the receiver pressure's (ideal gas): 0 Pa would make the PIG's density 0, which
     PigTransit takes as "the map's reference density"."""
-    path = _edited("gas_surge", {})[0]
+    path = edited("gas_surge", {})[0]
     assert _refusal("gas_surge", {"pipeline.receiver_pressure": 0.0}) == (
         f"{path}: pipeline.receiver_pressure = 0.0 Pa: must be finite and > 0.0 and <= 100000000.0")
-    liquid = scenario_from_data(*_edited("liquid_surge", {"pipeline.receiver_pressure": 0.0,
+    liquid = scenario_from_data(*edited("liquid_surge", {"pipeline.receiver_pressure": 0.0,
                                                           "pipeline.compressible.initial_pressure": 1.0e5}))
     assert liquid.pipeline.receiver_pressure == 0.0
 
@@ -244,10 +229,10 @@ def test_values_at_the_fmus_bounds_load():
           "pig.seal_contact_force": 1.0e7, "pig.initial_speed": 200.0, "pipeline.density": 1.0,
           "pipeline.viscosity": 1.0e-6, "pipeline.roughness": 0.01, "pipeline.receiver_pressure": 1.0e8,
           "pig.bypass_diameter": 1.0e-3}
-    sc = scenario_from_data(*_edited("paper_water", at))
+    sc = scenario_from_data(*edited("paper_water", at))
     assert (sc.pig.mass, sc.pig.seal_contact_force, sc.pipeline.receiver_pressure) == (1.0e5, 1.0e7, 1.0e8)
     line = {"pipeline.pump.head": 1.0e-3, "pipeline.pump.coefficient": 1.0e12, "pipeline.pump.suction_pressure": 1e8}
-    assert scenario_from_data(*_edited("crude_trunkline", line)).pipeline.pump["head"] == 1.0e-3
+    assert scenario_from_data(*edited("crude_trunkline", line)).pipeline.pump["head"] == 1.0e-3
 
 
 def test_a_profile_shorter_than_a_pig_is_refused(tmp_path):
@@ -283,7 +268,7 @@ def test_run_refuses_before_building_any_fmu(tmp_path, capsys, monkeypatch):
 
     monkeypatch.setattr(build, "ensure_built", no_build)
     monkeypatch.setattr(build, "build", no_build)
-    src = _edited("paper_water", {})[0]
+    src = edited("paper_water", {})[0]
     path = tmp_path / "light.toml"
     path.write_text(src.read_text(encoding="utf-8").replace("bypass_diameter = 0.3", "bypass_diameter = 0.3\n"
                                                                                         "mass = 0.5"), encoding="utf-8")

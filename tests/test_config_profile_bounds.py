@@ -11,13 +11,13 @@
   exceed the map's largest bypass diameter 0.65 m``).
 """
 
-import copy
 import dataclasses
 import math
 from importlib import resources
 from pathlib import Path
 
 import pytest
+from scenario_edits import edited
 
 from pig_model import limits
 from pig_transit.config import (
@@ -40,17 +40,7 @@ def _scenario(tmp_path: Path, name: str, edits: dict, files: dict | None = None)
     value; ``None``: removed) and the data ``files`` (name: text) beside it."""
     for file, text in (files or {}).items():
         (tmp_path / file).write_text(text, encoding="utf-8")
-    data = read_scenario_data(name)[1]
-    for key, value in edits.items():
-        *tables, last = key.split(".")
-        table = data
-        for part in tables:
-            table = table.setdefault(part, {})
-        if value is None:
-            table.pop(last, None)
-        else:
-            table[last] = copy.deepcopy(value)  # a later edit must not change the caller's table
-    return tmp_path / f"{name}.toml", data
+    return tmp_path / f"{name}.toml", edited(name, edits)[1]
 
 
 def _refusal(tmp_path: Path, name: str, edits: dict, files: dict | None = None) -> str:
