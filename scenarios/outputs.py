@@ -80,6 +80,20 @@ def _file_parent(path: Path, option: str) -> list[Path]:
 
 
 @contextlib.contextmanager
+def _write_refused(folder: Path, option: str):
+    """Around :func:`output_folder`'s block: an :class:`OSError` of :data:`WRITE_ERRNOS` (a full disk as the run
+    writes its files) is refused as an :class:`OutputFolderError` naming ``option`` and ``folder``; another stays
+    the OS's own."""
+    try:
+        yield
+    except OSError as exc:
+        if exc.errno not in WRITE_ERRNOS:
+            raise
+        raise OutputFolderError(f"{option} {folder}: cannot write the run's files there ({exc.strerror or exc})") \
+            from exc
+
+
+@contextlib.contextmanager
 def _refused(path: Path, option: str | None):
     """Around :func:`atomic_file`'s own steps and its file's calls: with an ``option``, an :class:`OSError` is
     refused as an :class:`OutputFileError` naming it, ``path`` (not the temporary file) and the OS's reason."""
@@ -319,13 +333,8 @@ def output_folder(path: str | Path, option: str = "--out", completes: bool = Tru
                      "or from an earlier run\n")
         written: list[Path] = []
         try:
-            try:
+            with _write_refused(path, option):
                 yield path, written
-            except OSError as exc:
-                if exc.errno not in WRITE_ERRNOS:
-                    raise
-                raise OutputFolderError(f"{option} {path}: cannot write the run's files there "
-                                        f"({exc.strerror or exc})") from exc
         except KeyboardInterrupt:
             raise
         except BaseException:
