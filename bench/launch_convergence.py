@@ -30,8 +30,8 @@ from pig_transit_fmu.build import ensure_built
 FIGURES = ("peak drop [kPa]", "t peak [s]", "held [1]", "t95 [s]", "peak speed [m/s]")
 """The figures of a row; all but the sub-steps held (a count) compared against the finest sub-step's."""
 
-MASTER_SUBSTEP = 1.0
-"""The master's launch sub-step [ms] at a 1 s step (``LAUNCH_SPAN / LAUNCH_SUBSTEPS``)."""
+MASTER_SUBSTEP = 1000.0 * master.LAUNCH_SPAN / master.LAUNCH_SUBSTEPS
+"""The master's launch sub-step [ms] at a 1 s step."""
 
 
 def figures(result) -> tuple:
@@ -55,7 +55,7 @@ def table(name: str, substeps: list, stop_time: float, fmu_dir) -> list:
     rows, own = [], master.LAUNCH_SUBSTEPS
     try:
         for ms in substeps:
-            master.LAUNCH_SUBSTEPS = round(1000.0 / ms)
+            master.LAUNCH_SUBSTEPS = round(1000.0 * master.LAUNCH_SPAN / ms)
             result = run_scenario(sc, step=1.0, stop_time=stop_time, fmu_dir=fmu_dir, progress=False)
             rows.append((ms, figures(result), result.step_counts.launch))
             print(f"{ms:13g} " + " ".join(f"{x:16.6g}" for x in rows[-1][1]) + f" {rows[-1][2]:9d}", flush=True)
