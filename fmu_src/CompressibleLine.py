@@ -46,7 +46,7 @@ from pig_model.schedule import Schedule, load_value_schedule
 
 FLUIDS = (*GASES, "ideal_gas", "liquid")
 INITIAL_STATES = ("rest", "steady")
-INLET_SET = {mode: (f"inlet_set_{mode}", *INLET_COLUMNS[mode]) for mode in ("pressure", "flow", "mass_flow")}
+INLET_SET = {mode: (f"inlet_set_{mode}", *column) for mode, column in INLET_COLUMNS.items()}
 """Per inlet mode: the constant's parameter, the schedule column and its unit."""
 
 

@@ -430,7 +430,7 @@ class CompressibleLine:
         """:meth:`pig_shares` of the PIG ``r`` cells past face ``c`` (:meth:`pig_faces`), an end face's share
         (the PIG within 1.5 cells of an end) moved to the face inside it: all of the jump acts on interior
         faces (an inlet may impose its face's flow)."""
-        return np.array(self._jump_share_values(c, r)), self.pig_shares(r)[1]
+        return np.array(self._jump_share_values(c, r)), self.pig_shares(r)[1]  # the fractions: as the ramp's
 
     def _jump_share_values(self, c: int, r: float) -> tuple[float, float, float]:
         """:meth:`jump_shares`'s shares [1] on faces ``c - 1``, ``c``, ``c + 1``, as three floats (each sub-step's)."""

@@ -5,7 +5,7 @@ Anti-windup by clamped integration: the integral stops where the valve
 reaches the limit the error pushes it into (a plain freeze of the whole
 step's integration would hold the valve short of the limit, with a lasting
 speed error, whenever one step's integral would cross it). The law has direct
-feed-through: its opening at the start is already ``d_initial - kp e`` for the
+feed-through: its opening at the start is already ``clamp(d_initial - kp e)`` for the
 speed measured then (:meth:`PIController.start`), not ``d_initial`` until the
 first update, which a co-simulation would hand the PIG one communication step
 late, while it launches. Defaults (gains, valve limits, the law's bias

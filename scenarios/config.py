@@ -308,11 +308,10 @@ LINE_BOUNDS = {"rigid": limits.PIPELINE_FLOW, "compressible": limits.COMPRESSIBL
 """Per ``pipeline.model``: the bounds of its line FMU (:mod:`pig_model.limits`)."""
 RECEIVER_VARIABLE = {"rigid": "receiver_pressure", "compressible": "outlet_set_pressure"}
 """Per ``pipeline.model``: the line FMU's variable ``pipeline.receiver_pressure`` sets."""
-SCHEDULE_BOUNDS = {"flow_rate": (-limits.MAX_FLOW_RATE, limits.MAX_FLOW_RATE),
-                   "mass_flow": limits.COMPRESSIBLE_LINE["inlet_set_mass_flow"],
+SCHEDULE_BOUNDS = {"mass_flow": limits.COMPRESSIBLE_LINE["inlet_set_mass_flow"],
                    "pressure": limits.COMPRESSIBLE_LINE["inlet_set_pressure"]}
-"""Per quantity of ``[pipeline.flow_schedule]``: the range of its values, the line FMUs' (a velocity's is the flow
-rate's over the inlet bore's area)."""
+"""Per quantity of ``[pipeline.flow_schedule]`` other than a flow (whose range is :func:`_flow_limit`'s): the range
+of its values, the CompressibleLine's."""
 
 
 def _within(*variables, low=None, high=None, low_open=False, high_open=False, high_text="") -> dict:
@@ -525,7 +524,8 @@ def _flow_limit(model: str, narrowest: float) -> tuple[float, str]:
 
 def _flow_schedule(path: Path, st: _Table, model: str, profile) -> tuple[str, tuple | None, str | None]:
     """``(quantity, points or None, file or None)`` of ``[pipeline.flow_schedule]`` on the line of ``profile``;
-    points within :data:`SCHEDULE_BOUNDS`, a flow within :func:`_flow_limit` (a velocity [m/s] in the inlet bore)."""
+    points within :data:`SCHEDULE_BOUNDS`, a flow within :func:`_flow_limit` (a velocity [m/s] in the inlet
+    bore)."""
     quantities = ("flow_rate", "velocity") + (COMPRESSIBLE_QUANTITIES if model == "compressible" else ())
     quantity = st.string("quantity", "flow_rate", choices=quantities)
     if st.has("points") == st.has("file"):

@@ -359,8 +359,9 @@ def _launch_substeps_text(n: int, h: float) -> str:
 
 
 def _steps_line(s: dict) -> str:
-    """The steps line: ``N steps: G on the h s grid, H of held_step s (held_step: ...) and L launch sub-steps of
-    h/1000 s, in W s wall time`` (each kind only where there are some; ``N steps on the h s grid`` if all are).
+    """The steps line: ``N steps: G on the h s grid, H of held_step s (held_step: ...) and L launch sub-steps
+    (:func:`_launch_substeps_text`), in W s wall time`` (each kind only where there are some; ``N steps on the h s
+    grid`` if all are).
 
     A grid step ends on a multiple of ``h`` (or the stop time): ``h`` long but for those ending on the grid
     after launch sub-steps or held steps and one cut short by the stop time. Without the master's counts

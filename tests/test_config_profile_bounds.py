@@ -61,9 +61,7 @@ def test_every_bundled_scenario_loads(name):
 
 def _gas_surge(edits: dict):
     """gas_surge with ``edits`` (dotted ``pig`` keys), validated at its own file (its profile is beside it)."""
-    path, data = read_scenario_data("gas_surge")
-    data["pig"].update({key.split(".", 1)[1]: value for key, value in edits.items()})
-    return scenario_from_data(path, data)
+    return scenario_from_data(*edited("gas_surge", edits))
 
 
 def test_a_bypass_not_below_the_narrowest_bore_of_the_line_is_refused():
