@@ -127,7 +127,7 @@ def test_an_out_naming_a_device_or_fifo_is_refused_and_left_as_it_is(tmp_path, c
             pass
 
 
-def test_a_run_whose_disk_fills_is_refused_naming_its_folder(tmp_path, monkeypatch, capsys):
+def test_a_run_whose_disk_fills_is_refused_naming_its_folder(tmp_path, cache, monkeypatch, capsys):
     """A full disk as ``run`` writes ``trace.csv``: one error line naming ``--out`` and the folder, exit 2."""
     from pig_transit import report
 
